@@ -1,0 +1,10 @@
+add_library(ocplab_apps
+  model_report.cpp
+  commands.cpp
+  verify_plant_command.cpp
+)
+target_link_libraries(ocplab_apps PUBLIC ocplab_sim ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+                      PRIVATE ocplab_warnings)
+
+add_executable(ocplab main.cpp)
+target_link_libraries(ocplab PRIVATE ocplab_apps ocplab_warnings)

@@ -1,0 +1,13 @@
+#pragma once
+// Subcommand registration.  Each register_* adds a CLI11 subcommand whose
+// callback runs the command and stores its exit code.
+#include <CLI/CLI.hpp>
+
+namespace ocplab::apps {
+
+void register_model_command(CLI::App& app);
+void register_verify_plant_command(CLI::App& app);
+/// Exit code of the subcommand that ran (0 success, 1 runtime failure, 2 bad input).
+int last_exit_code();
+
+}  // namespace ocplab::apps

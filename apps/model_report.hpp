@@ -1,0 +1,17 @@
+#pragma once
+// `ocplab model`: the derived physical model of a configuration, as text or JSON.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "problems/freeflyer/assembly.hpp"
+
+namespace ocplab::apps {
+
+/// JSON keys: "mass", "com", "inertia" (rows), "lambda_rpm", "k2_over_k1",
+/// "vehicles": [{"name", "offset", "actuation" (rows Fx Fy Fz Mx My Mz, columns rotors)}],
+/// "bodies": [{"name", "mass", "position"}].
+nlohmann::json model_json(const std::string& configuration, const problems::freeflyer::RigidAssembly& assembly);
+/// The same for humans.
+std::string model_text(const std::string& configuration, const problems::freeflyer::RigidAssembly& assembly);
+
+}  // namespace ocplab::apps

@@ -1,0 +1,5 @@
+# Google Benchmark binaries (Release builds); no timing anywhere else.
+function(ocplab_add_benchmark name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark ocplab_warnings)
+endfunction()

@@ -1,0 +1,9 @@
+add_library(ocplab_core
+  status.cpp
+  validation.cpp
+  manifold.cpp
+  model.cpp
+  derivative_check.cpp
+)
+target_include_directories(ocplab_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ocplab_core PUBLIC Eigen3::Eigen PRIVATE ocplab_warnings)

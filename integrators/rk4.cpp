@@ -1,0 +1,77 @@
+#include "integrators/rk4.hpp"
+
+#include "core/ad_chunk.hpp"
+#include "core/quaternion.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::integrators {
+
+bool Rk4Options::is_valid(std::string* error) const {
+  if (substeps < 1) {
+    if (error) *error = "substeps: must be at least 1 (got " + std::to_string(substeps) + ")";
+    return false;
+  }
+  return true;
+}
+
+Rk4::Rk4(const core::Model& model, const Rk4Options& options)
+    : model_(model), options_(options), nx_(model.nx()), nu_(model.nu()), quaternions_(model.quaternion_offsets()) {
+  core::require_valid("rk4", options_);
+  std::apply(
+      [&](auto&... w) {
+        ((w.x.resize(nx_), w.u.resize(nu_), w.k1.resize(nx_), w.k2.resize(nx_), w.k3.resize(nx_), w.k4.resize(nx_),
+          w.tmp.resize(nx_)),
+         ...);
+      },
+      buffers_);
+}
+
+template <class S>
+void Rk4::integrate(Buffers<S>& w, std::span<const double> p, double h) {
+  const double hs = h / options_.substeps;
+  const std::span<const S> u(w.u);
+  auto f = [&](const std::vector<S>& x, std::vector<S>& xdot) {
+    model_.dynamics(std::span<const S>(x), u, p, std::span<S>(xdot));
+  };
+  for (int s = 0; s < options_.substeps; ++s) {
+    f(w.x, w.k1);
+    for (int i = 0; i < nx_; ++i) w.tmp[i] = w.x[i] + (0.5 * hs) * w.k1[i];
+    f(w.tmp, w.k2);
+    for (int i = 0; i < nx_; ++i) w.tmp[i] = w.x[i] + (0.5 * hs) * w.k2[i];
+    f(w.tmp, w.k3);
+    for (int i = 0; i < nx_; ++i) w.tmp[i] = w.x[i] + hs * w.k3[i];
+    f(w.tmp, w.k4);
+    for (int i = 0; i < nx_; ++i) {
+      w.x[i] += (hs / 6.0) * (w.k1[i] + 2.0 * (w.k2[i] + w.k3[i]) + w.k4[i]);
+    }
+    if (options_.normalize_quaternions) {
+      for (int o : quaternions_) {
+        const core::Quat<S> q = core::quat_normalized(core::Quat<S>{w.x[o], w.x[o + 1], w.x[o + 2], w.x[o + 3]});
+        for (int k = 0; k < 4; ++k) w.x[o + k] = q[k];
+      }
+    }
+  }
+}
+
+void Rk4::step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+               std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next) {
+  Buffers<double>& w = buffers<double>();
+  for (int i = 0; i < nx_; ++i) w.x[i] = x[i];
+  for (int i = 0; i < nu_; ++i) w.u[i] = u[i];
+  integrate(w, p, h);
+  for (int i = 0; i < nx_; ++i) x_next[i] = w.x[i];
+}
+
+void Rk4::step_with_sensitivities(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p, double h,
+                                  Eigen::Ref<Eigen::VectorXd> x_next, Eigen::Ref<Eigen::MatrixXd> a,
+                                  Eigen::Ref<Eigen::MatrixXd> b) {
+  core::for_each_ad_chunk(nx_ + nu_, [&]<class D>(int first, int count) {
+    Buffers<D>& w = buffers<D>();
+    core::seed_chunk<D>(x, u, first, count, std::span<D>(w.x), std::span<D>(w.u));
+    integrate(w, p, h);
+    core::harvest_chunk<D>(std::span<const D>(w.x), first, count, x_next, a, b);
+  });
+}
+
+}  // namespace ocplab::integrators

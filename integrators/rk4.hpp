@@ -1,0 +1,63 @@
+#pragma once
+// Explicit fourth-order Runge-Kutta over one interval of length h (split into
+// `substeps` equal steps), with exact forward sensitivities of the discrete map.
+//
+// Sensitivities are the derivatives of the computed x+ (renormalization of the
+// quaternion slices included), obtained by running the same RK4 code on dual
+// numbers: they are exact for the discrete map, not an approximation of the
+// continuous variational equations.  All buffers are sized in the constructor;
+// step() and step_with_sensitivities() never allocate.
+#include <Eigen/Core>
+#include <span>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "core/model.hpp"
+
+namespace ocplab::integrators {
+
+struct Rk4Options {
+  int substeps = 1;                  // RK4 steps per interval (>= 1)
+  bool normalize_quaternions = true;  // renormalize every quaternion slice after each substep
+  [[nodiscard]] bool is_valid(std::string* error) const;
+};
+
+class Rk4 {
+ public:
+  /// The model must outlive the integrator.  Throws core::ValidationError on bad options.
+  explicit Rk4(const core::Model& model, const Rk4Options& options = {});
+
+  /// x_next = Phi(x, u; p, h).
+  void step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+            std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next);
+
+  /// x_next and A = dx_next/dx (nx x nx), B = dx_next/du (nx x nu).
+  void step_with_sensitivities(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                               std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
+                               Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
+
+  [[nodiscard]] const core::Model& model() const { return model_; }
+  [[nodiscard]] const Rk4Options& options() const { return options_; }
+
+ private:
+  template <class S>
+  struct Buffers {
+    std::vector<S> x, u, k1, k2, k3, k4, tmp;
+  };
+  template <class S>
+  void integrate(Buffers<S>& w, std::span<const double> p, double h);
+  template <class S>
+  Buffers<S>& buffers() {
+    return std::get<Buffers<S>>(buffers_);
+  }
+
+  const core::Model& model_;
+  Rk4Options options_;
+  int nx_;
+  int nu_;
+  std::vector<int> quaternions_;
+  std::tuple<Buffers<double>, Buffers<core::Dual20>, Buffers<core::Dual28>, Buffers<core::Dual40>> buffers_;
+};
+
+}  // namespace ocplab::integrators

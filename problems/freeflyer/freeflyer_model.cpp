@@ -1,0 +1,77 @@
+#include "problems/freeflyer/freeflyer_model.hpp"
+
+#include <Eigen/LU>
+
+#include "core/validation.hpp"
+
+namespace ocplab::problems::freeflyer {
+
+FreeFlyerModel::FreeFlyerModel(int nu, std::vector<std::string> input_names)
+    : nu_(nu), input_names_(std::move(input_names)) {
+  if (nu < 1 || nu > kMaxDimension) {
+    throw core::ValidationError("nu", "must be in 1.." + std::to_string(kMaxDimension) + " (got " +
+                                          std::to_string(nu) + ")");
+  }
+  if (!input_names_.empty() && static_cast<int>(input_names_.size()) != nu) {
+    throw core::ValidationError("input_names", "expected " + std::to_string(nu) + " names");
+  }
+}
+
+FreeFlyerModel FreeFlyerModel::for_assembly(const RigidAssembly& assembly) {
+  std::vector<std::string> names;
+  for (const VehicleMount& v : assembly.vehicles) {
+    for (Eigen::Index i = 0; i < v.actuation.cols(); ++i) names.push_back(v.name + ".f" + std::to_string(i + 1));
+  }
+  return FreeFlyerModel(assembly.num_inputs(), std::move(names));
+}
+
+std::vector<std::string> FreeFlyerModel::state_names() const {
+  return {"px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wx", "wy", "wz"};
+}
+
+std::vector<std::string> FreeFlyerModel::input_names() const {
+  if (!input_names_.empty()) return input_names_;
+  return Model::input_names();
+}
+
+void FreeFlyerModel::validate_parameters(std::span<const double> p) const {
+  Model::validate_parameters(p);
+  core::require_positive("parameters.mass", p[kMass]);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j(p.data() + kInertia);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> ji(p.data() + kInertiaInverse);
+  core::require_spd("parameters.inertia", j);
+  if ((ji * j - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-9) {
+    throw core::ValidationError("parameters.inertia_inverse", "is not the inverse of parameters.inertia");
+  }
+}
+
+std::vector<double> FreeFlyerModel::parameters(const RigidAssembly& assembly) const {
+  return parameters(assembly.mass, assembly.inertia, assembly.actuation);
+}
+
+std::vector<double> FreeFlyerModel::parameters(double mass, const Eigen::Matrix3d& inertia,
+                                               const Eigen::MatrixXd& actuation) const {
+  core::require_positive("mass", mass);
+  core::require_spd("inertia", inertia);
+  if (actuation.rows() != 6 || actuation.cols() != nu_) {
+    throw core::ValidationError("actuation", "must be 6 x " + std::to_string(nu_) + " (got " +
+                                                 std::to_string(actuation.rows()) + " x " +
+                                                 std::to_string(actuation.cols()) + ")");
+  }
+  core::require_finite("actuation", actuation);
+  std::vector<double> p(static_cast<std::size_t>(np()));
+  p[kMass] = mass;
+  const Eigen::Matrix3d inv = inertia.inverse();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      p[kInertia + 3 * r + c] = inertia(r, c);
+      p[kInertiaInverse + 3 * r + c] = inv(r, c);
+    }
+  }
+  for (int j = 0; j < nu_; ++j) {
+    for (int r = 0; r < 6; ++r) p[kActuation + 6 * j + r] = actuation(r, j);
+  }
+  return p;
+}
+
+}  // namespace ocplab::problems::freeflyer

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs the main job.
+# Until the closed loop exists (issue: closed-loop experiments), the main job is
+# `ocplab model` on the three thesis configurations plus the plant verification.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$root/scripts/install_deps.sh"
+bash "$root/scripts/build.sh"
+build="${OCPLAB_BUILD_DIR:-$root/build}"
+out="${OCPLAB_DEMO_OUT:-$root/results/demo}"
+mkdir -p "$out"
+echo "ocplab demo: the closed loop (ocplab run) is not built yet; showing the derived models instead."
+for config in single payload formation; do
+  echo
+  echo "=== ocplab model $config ==="
+  "$build/bin/ocplab" model "$config"
+  "$build/bin/ocplab" model "$config" --json > "$out/model_$config.json"
+done
+echo
+echo "=== ocplab verify-plant ==="
+"$build/bin/ocplab" verify-plant --csv "$out/verify_plant.csv"
+echo
+echo "Results: $out (model_*.json, verify_plant.csv)"

@@ -1,0 +1,17 @@
+include(GoogleTest)
+
+# ocplab_add_test(<name> SOURCES <files...> LIBS <targets...>)
+# One test executable per module folder; each test file mirrors one module.
+function(ocplab_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main ocplab_warnings)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(integrators)
+add_subdirectory(problems)
+add_subdirectory(sim)
+add_subdirectory(apps)

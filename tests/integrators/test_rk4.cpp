@@ -1,0 +1,135 @@
+#include "integrators/rk4.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <random>
+
+#include "core/derivative_check.hpp"
+#include "core/manifold.hpp"
+#include "core/validation.hpp"
+#include "tests/support/test_models.hpp"
+
+namespace ocplab::integrators {
+namespace {
+
+using testing::LinearModel;
+using testing::TopModel;
+
+const std::vector<double> kTopParams{0.2, 0.3, 0.5, 1.7};
+
+Eigen::VectorXd top_state() {
+  Eigen::VectorXd x(8);
+  x << 0.8, 0.1, -0.4, 0.3, 1.5, -0.7, 2.1, 0.4;
+  x.head<4>().normalize();
+  return x;
+}
+
+TEST(Rk4, SensitivitiesMatchFiniteDifferencesOfTheDiscreteMap) {
+  TopModel model;
+  for (int substeps : {1, 3}) {
+    Rk4 rk4(model, {.substeps = substeps});
+    const Eigen::VectorXd x = top_state();
+    Eigen::VectorXd u(4);
+    u << 0.3, -0.2, 0.5, 0.1;
+    const double h = 0.1;
+    Eigen::VectorXd xn(8);
+    Eigen::MatrixXd a(8, 8), b(8, 4);
+    rk4.step_with_sensitivities(x, u, kTopParams, h, xn, a, b);
+    Eigen::VectorXd xn2(8);
+    rk4.step(x, u, kTopParams, h, xn2);
+    EXPECT_LT((xn - xn2).cwiseAbs().maxCoeff(), 1e-15);
+
+    Eigen::VectorXd z(12);
+    z << x, u;
+    Eigen::MatrixXd jz(8, 11);
+    jz << a * core::tangent_basis(x, model.quaternion_offsets()), b;
+    auto f = [&](const Eigen::VectorXd& zz) {
+      Eigen::VectorXd out(8);
+      rk4.step(zz.head(8), zz.tail(4), kTopParams, h, out);
+      return out;
+    };
+    const auto r = core::check_jacobian(f, z, jz, model.quaternion_offsets());
+    EXPECT_TRUE(r.ok) << "substeps " << substeps << ": " << r.report();
+  }
+}
+
+TEST(Rk4, ExactForLinearSystemsUpToFourthOrderTaylor) {
+  // For xdot = A x + B u, one RK4 step equals the degree-4 Taylor polynomial of e^{Ah}.
+  LinearModel model;
+  const std::vector<double> p{0.0, 1.0, -4.0, -0.4, 0.0, 1.0};
+  Eigen::Matrix2d a;
+  a << 0.0, 1.0, -4.0, -0.4;
+  Eigen::Vector2d bvec(0.0, 1.0);
+  Rk4 rk4(model);
+  const double h = 0.05;
+  Eigen::VectorXd x(2), u(1), xn(2);
+  x << 1.0, -0.5;
+  u << 0.7;
+  rk4.step(x, u, p, h, xn);
+  Eigen::Matrix2d ah = a * h, term = Eigen::Matrix2d::Identity(), phi = Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d gamma = Eigen::Matrix2d::Identity() * h, gterm = Eigen::Matrix2d::Identity() * h;
+  for (int k = 1; k <= 4; ++k) {
+    term = term * ah / k;
+    phi += term;
+    gterm = gterm * ah / (k + 1);
+    gamma += gterm;
+  }
+  const Eigen::Vector2d expect = phi * x + gamma * bvec * u[0];
+  EXPECT_LT((xn - expect).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+TEST(Rk4, ConvergesWithOrderFour) {
+  // Torque-free asymmetric top: compare with a very fine RK4 solution of the same
+  // ODE (the CVODE reference comparison lives in test_cvode/test_plant).
+  TopModel model;
+  const Eigen::VectorXd x0 = top_state();
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(4);
+  auto integrate = [&](int steps) {
+    Rk4 rk4(model, {.substeps = steps, .normalize_quaternions = false});
+    Eigen::VectorXd x(8);
+    rk4.step(x0, u, kTopParams, 1.0, x);
+    return x;
+  };
+  const Eigen::VectorXd ref = integrate(4096);
+  double prev = 0.0;
+  for (int steps : {16, 32, 64}) {
+    const double err = (integrate(steps) - ref).norm();
+    if (prev > 0.0) {
+      const double order = std::log2(prev / err);
+      EXPECT_GT(order, 3.8) << steps;
+      EXPECT_LT(order, 4.3) << steps;
+    }
+    prev = err;
+  }
+}
+
+TEST(Rk4, QuaternionNormStaysUnitOverManySteps) {
+  TopModel model;
+  Rk4 rk4(model);
+  Eigen::VectorXd x = top_state();
+  Eigen::VectorXd u(4);
+  u << 0.01, -0.02, 0.015, 0.0;
+  Eigen::VectorXd xn(8);
+  double worst = 0.0;
+  for (int k = 0; k < 100000; ++k) {
+    rk4.step(x, u, kTopParams, 0.01, xn);
+    x = xn;
+    x[7] = 0.0;  // keep the scalar state bounded
+    worst = std::max(worst, std::abs(x.head<4>().norm() - 1.0));
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(Rk4, RejectsBadOptions) {
+  TopModel model;
+  try {
+    Rk4 rk4(model, {.substeps = 0});
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "rk4.substeps");
+  }
+}
+
+}  // namespace
+}  // namespace ocplab::integrators

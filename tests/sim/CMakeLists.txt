@@ -1,0 +1,3 @@
+ocplab_add_test(test_sim
+  SOURCES test_plant.cpp test_plant_verification.cpp
+  LIBS ocplab_sim)
