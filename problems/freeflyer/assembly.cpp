@@ -1,5 +1,6 @@
 #include "problems/freeflyer/assembly.hpp"
 
+#include <Eigen/Geometry>
 #include <set>
 
 #include "core/validation.hpp"
@@ -88,9 +89,9 @@ RigidAssembly compose(const std::vector<Body>& bodies) {
     core::require_positive(prefix + ".mass", b.mass);
     core::require_finite(prefix + ".position", b.position);
     core::require_rotation(prefix + ".rotation", b.rotation);
+    if (b.vehicle) b.vehicle->validate(prefix + ".vehicle");
     // A point mass (zero inertia) is allowed for payloads; the composite is checked below.
     if (!b.inertia.isZero(0.0)) core::require_spd(prefix + ".inertia", b.inertia);
-    if (b.vehicle) b.vehicle->validate(prefix + ".vehicle");
   }
 
   RigidAssembly a;

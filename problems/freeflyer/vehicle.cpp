@@ -1,5 +1,6 @@
 #include "problems/freeflyer/vehicle.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
 

@@ -104,7 +104,7 @@ TEST(Assembly, AnyNumberOfVehiclesAndPayloads) {
 }
 
 TEST(Assembly, BadBodiesAreRejectedWithTheFieldNamed) {
-  EXPECT_EQ(field_of([] { AssemblyBuilder().build(); }), "bodies");
+  EXPECT_EQ(field_of([] { (void)AssemblyBuilder().build(); }), "bodies");
   EXPECT_EQ(field_of([] { AssemblyBuilder().add_payload("p", Shape::sphere(0.1), -1.0, {0, 0, 0}); }),
             "bodies[0].mass");
   EXPECT_EQ(field_of([] { AssemblyBuilder().add_payload("p", Shape::sphere(-0.1), 1.0, {0, 0, 0}); }),

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "core/derivative_check.hpp"
+#include "core/manifold.hpp"
 #include "core/validation.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"

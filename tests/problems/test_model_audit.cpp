@@ -138,14 +138,29 @@ TEST(ModelAudit, FormationMassPositionsAndInertiaEq5_13To5_16Agree) {
   EXPECT_TRUE(a.inertia.isDiagonal(1e-12));
 }
 
+/// The formation with K2/K1 rounded to eq. 5.4's printed 6.4e-3.
+RigidAssembly formation_with_rounded_k2_over_k1() {
+  VehicleDesign v = space_cobot();
+  v.k2_over_k1 = thesis::kK2OverK1;
+  return AssemblyBuilder()
+      .add_vehicle("cobot1", v, Eigen::Vector3d(0.0, -0.4, 0.0))
+      .add_vehicle("cobot2", v, Eigen::Vector3d(0.0, 0.4, 0.0))
+      .add_payload("cuboid", Shape::cuboid(Eigen::Vector3d(0.5, 0.8, 0.1)), 6.0, Eigen::Vector3d(0.0, 0.0, -0.2))
+      .build();
+}
+
 TEST(ModelAudit, FormationActuationVehicle1Eq5_28Agrees) {
+  // With the unrounded K2/K1 = 6.4195e-3 the entries differ by at most 2e-5 ...
   const RigidAssembly a = formation_configuration();
-  // 5 significant digits are printed; the smallest entries carry 7 decimals.
-  EXPECT_LT(max_abs(a.vehicles[0].actuation - thesis::a_formation_1()), 5e-6);
+  const double gap = max_abs(a.vehicles[0].actuation - thesis::a_formation_1());
+  EXPECT_GT(gap, 1e-5);
+  EXPECT_LT(gap, 2e-5);
+  // ... and with eq. 5.4's rounded 6.4e-3 they agree to the 5 printed digits.
+  EXPECT_LT(max_abs(formation_with_rounded_k2_over_k1().vehicles[0].actuation - thesis::a_formation_1()), 5e-6);
 }
 
 TEST(ModelAudit, FormationActuationVehicle2Eq5_29UsedAWrongVerticalOffset) {
-  const RigidAssembly a = formation_configuration();
+  const RigidAssembly a = formation_with_rounded_k2_over_k1();
   const Eigen::MatrixXd derived = a.vehicles[1].actuation;
   const Eigen::MatrixXd printed = thesis::a_formation_2();
   EXPECT_LT(max_abs(derived.topRows<3>() - printed.topRows<3>()), 5e-6);
