@@ -3,3 +3,6 @@ function(ocplab_add_benchmark name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark ocplab_warnings)
 endfunction()
+
+ocplab_add_benchmark(bench_model ocplab_problems)
+ocplab_add_benchmark(bench_integrators ocplab_problems ocplab_integrators)

@@ -8,6 +8,8 @@
 #include "core/derivative_check.hpp"
 #include "core/manifold.hpp"
 #include "core/validation.hpp"
+#include "integrators/cvode.hpp"
+#include "integrators/model_ode.hpp"
 #include "tests/support/test_models.hpp"
 
 namespace ocplab::integrators {
@@ -72,6 +74,8 @@ TEST(Rk4, ExactForLinearSystemsUpToFourthOrderTaylor) {
   for (int k = 1; k <= 4; ++k) {
     term = term * ah / k;
     phi += term;
+  }
+  for (int k = 1; k <= 3; ++k) {  // the input enters with h (I + Ah/2 + (Ah)^2/6 + (Ah)^3/24)
     gterm = gterm * ah / (k + 1);
     gamma += gterm;
   }
@@ -79,29 +83,35 @@ TEST(Rk4, ExactForLinearSystemsUpToFourthOrderTaylor) {
   EXPECT_LT((xn - expect).cwiseAbs().maxCoeff(), 1e-15);
 }
 
-TEST(Rk4, ConvergesWithOrderFour) {
-  // Torque-free asymmetric top: compare with a very fine RK4 solution of the same
-  // ODE (the CVODE reference comparison lives in test_cvode/test_plant).
+TEST(Rk4, ConvergesWithOrderFourAgainstTightCvode) {
+  // Forced asymmetric top over 1 s: the RK4 error against a CVODE solution at
+  // rtol 1e-13 falls by 2^4 per halving of the step.
   TopModel model;
   const Eigen::VectorXd x0 = top_state();
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(4);
+  Eigen::VectorXd u(4);
+  u << 0.05, -0.03, 0.02, 0.1;
+  ModelOdeSystem ode(model, std::span<const double>(u.data(), 4), kTopParams);
+  Cvode cvode(ode, {.rtol = 1e-13, .atol = 1e-15, .max_steps = 1000000});
+  cvode.reset(0.0, std::span<const double>(x0.data(), 8));
+  Eigen::VectorXd ref(8);
+  ASSERT_TRUE(cvode.advance(1.0, std::span<double>(ref.data(), 8)).status.ok());
   auto integrate = [&](int steps) {
     Rk4 rk4(model, {.substeps = steps, .normalize_quaternions = false});
     Eigen::VectorXd x(8);
     rk4.step(x0, u, kTopParams, 1.0, x);
     return x;
   };
-  const Eigen::VectorXd ref = integrate(4096);
   double prev = 0.0;
-  for (int steps : {16, 32, 64}) {
+  for (int steps : {8, 16, 32, 64}) {
     const double err = (integrate(steps) - ref).norm();
     if (prev > 0.0) {
       const double order = std::log2(prev / err);
-      EXPECT_GT(order, 3.8) << steps;
+      EXPECT_GT(order, 3.7) << steps;
       EXPECT_LT(order, 4.3) << steps;
     }
     prev = err;
   }
+  EXPECT_LT(prev, 1e-7);
 }
 
 TEST(Rk4, QuaternionNormStaysUnitOverManySteps) {
