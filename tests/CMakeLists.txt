@@ -1,11 +1,16 @@
 include(GoogleTest)
 
+# Replaces the global operator new to count allocations (tests/support/allocation_counter.hpp).
+add_library(ocplab_test_allocations OBJECT support/allocation_counter.cpp)
+target_link_libraries(ocplab_test_allocations PRIVATE ocplab_warnings)
+target_include_directories(ocplab_test_allocations PRIVATE ${PROJECT_SOURCE_DIR})
+
 # ocplab_add_test(<name> SOURCES <files...> LIBS <targets...>)
 # One test executable per module folder; each test file mirrors one module.
 function(ocplab_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main ocplab_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} ocplab_test_allocations GTest::gtest GTest::gtest_main ocplab_warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()

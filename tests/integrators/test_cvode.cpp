@@ -4,34 +4,15 @@
 #include <cvode/cvode_ls.h>
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <new>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core/validation.hpp"
-
-// Counts C++ heap allocations while g_count_allocations is set, to check that
-// Cvode::advance() does not allocate (CVODE's own malloc calls are not counted).
-// This replaces the global operator new for the whole test_integrators binary;
-// other test files of this binary may read the counters but must not redefine them.
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// noinline: keeps GCC from pairing the inlined free() with operator new (-Wmismatched-new-delete).
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t /*size*/) noexcept { std::free(p); }
+#include "tests/support/allocation_counter.hpp"
 
 namespace ocplab::integrators {
 namespace {
@@ -620,9 +601,9 @@ TEST(Cvode, TooFewStepsIsIntegratorFailureAndSilent) {
   const std::vector<double> x0 = {1.0, 0.0};
   cvode.reset(0.0, x0);
   std::vector<double> x(2);
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   const CvodeResult r = cvode.advance(10.0, x);
-  const std::string printed = testing::internal::GetCapturedStderr();
+  const std::string printed = ::testing::internal::GetCapturedStderr();
   EXPECT_EQ(r.status.code, StatusCode::integrator_failure);
   EXPECT_EQ(r.status.native_code, CV_TOO_MUCH_WORK);
   EXPECT_EQ(r.status.message.rfind("CV_TOO_MUCH_WORK: ", 0), 0u) << r.status.message;
@@ -645,9 +626,9 @@ TEST(Cvode, NonFiniteRhsIsNanDetectedFromModel) {
   const std::vector<double> x0 = {1.0, 1.0};
   cvode.reset(0.0, x0);
   std::vector<double> x(2);
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   const CvodeResult r = cvode.advance(1.0, x);
-  EXPECT_TRUE(testing::internal::GetCapturedStderr().empty());
+  EXPECT_TRUE(::testing::internal::GetCapturedStderr().empty());
   EXPECT_EQ(r.status.code, StatusCode::nan_detected) << core::describe(r.status);
   EXPECT_EQ(r.status.nan_origin, NanOrigin::model);
   EXPECT_LT(r.status.native_code, 0);
@@ -783,15 +764,17 @@ TEST(Cvode, AdvanceDoesNotAllocate) {
   cvode.reset(0.0, x0);
   std::vector<double> x(3);
   ASSERT_TRUE(cvode.advance(0.01, x).status.ok());  // warm-up outside the counted region
-  g_allocations = 0;
-  g_count_allocations = true;
+  long allocations = 0;
   bool ok = true;
-  for (int i = 2; i <= 100; ++i) ok = ok && cvode.advance(0.01 * i, x).status.ok();
-  cvode.reset(1.0, x0);  // reset() after the first one does not allocate either
-  ok = ok && cvode.advance(1.5, x).status.ok();
-  g_count_allocations = false;
+  {
+    const ocplab::testing::AllocationScope scope;
+    for (int i = 2; i <= 100; ++i) ok = ok && cvode.advance(0.01 * i, x).status.ok();
+    cvode.reset(1.0, x0);  // reset() after the first one does not allocate either
+    ok = ok && cvode.advance(1.5, x).status.ok();
+    allocations = scope.count();
+  }
   EXPECT_TRUE(ok);
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations, 0);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "core/validation.hpp"
 #include "integrators/cvode.hpp"
 #include "integrators/model_ode.hpp"
+#include "tests/support/allocation_counter.hpp"
 #include "tests/support/test_models.hpp"
 
 namespace ocplab::integrators {
@@ -129,6 +130,19 @@ TEST(Rk4, QuaternionNormStaysUnitOverManySteps) {
     worst = std::max(worst, std::abs(x.head<4>().norm() - 1.0));
   }
   EXPECT_LT(worst, 1e-12);
+}
+
+TEST(Rk4, StepsDoNotAllocate) {
+  TopModel model;
+  Rk4 rk4(model, {.substeps = 2});
+  const Eigen::VectorXd x = top_state();
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.1);
+  Eigen::VectorXd xn(8);
+  Eigen::MatrixXd a(8, 8), b(8, 4);
+  const ocplab::testing::AllocationScope scope;
+  rk4.step(x, u, kTopParams, 0.1, xn);
+  rk4.step_with_sensitivities(x, u, kTopParams, 0.1, xn, a, b);
+  EXPECT_EQ(scope.count(), 0);
 }
 
 TEST(Rk4, RejectsBadOptions) {
