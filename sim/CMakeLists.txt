@@ -1,5 +1,6 @@
 add_library(ocplab_sim
   plant.cpp
+  plant_cluster.cpp
   plant_verification.cpp
 )
 target_link_libraries(ocplab_sim PUBLIC ocplab_problems ocplab_integrators PRIVATE ocplab_warnings)

@@ -1,0 +1,62 @@
+#pragma once
+// Internal to sim/plant.cpp: one rigid cluster of the plant as a CVODE system.
+//
+// State layout: [p (3, world, CoM), v (3, world), q (4, [w x y z], world <- cluster
+// axes), w (3, cluster axes), then for every vehicle with motor lag its rotor
+// speeds in rpm].  Dynamics: pdot = v, vdot = (R F_b + F_ext) / m, qdot = 0.5 q (x) [0, w],
+// wdot = J^-1 (M_b - w x J w), Omega_dot = motor lag; F_b, M_b are the rotors'
+// wrench (rotor_aero.hpp) plus external loads, about the CoM in cluster axes.
+#include <Eigen/Core>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "integrators/cvode.hpp"
+#include "problems/freeflyer/assembly.hpp"
+#include "problems/freeflyer/rotor_aero.hpp"
+
+namespace ocplab::sim::detail {
+
+using State13 = Eigen::Matrix<double, 13, 1>;
+
+struct ClusterVehicle {
+  int body = -1;  // index into the plant's bodies
+  std::vector<problems::freeflyer::MountedRotor> rotors;  // cluster axes, about the cluster CoM
+  problems::freeflyer::RotorAero aero;
+  std::vector<double> command;  // clamped commands [rpm]; the speeds themselves without motor lag
+  int speed_offset = -1;        // first rotor-speed state, -1 without motor lag
+};
+
+/// External force and torque on one member, applied at its CoM (world axes).
+struct ClusterLoad {
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // member CoM about the cluster CoM, cluster axes
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // [N], world
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world
+};
+
+struct Cluster final : integrators::OdeSystem {
+  std::vector<int> members;                      // plant body indices; assembly.bodies[k] is members[k]
+  problems::freeflyer::RigidAssembly assembly;   // bodies about the cluster CoM, cluster axes
+  Eigen::Matrix3d inertia_inverse = Eigen::Matrix3d::Identity();
+  std::vector<ClusterVehicle> vehicles;          // in assembly.vehicles order
+  std::vector<ClusterLoad> loads;                // only members with a non-zero load
+  std::vector<double> x;                         // current state (layout above)
+  std::unique_ptr<integrators::Cvode> cvode;     // integrates *this; built by init()
+  bool needs_reset = true;                       // reset CVODE before the next advance
+
+  /// Sets x from the 13-state and the vehicles' rotor speeds, builds CVODE.
+  /// speeds[v] are vehicle v's initial rotor speeds (used with motor lag only).
+  void init(const State13& x13, const std::vector<std::vector<double>>& speeds,
+            const integrators::CvodeOptions& options);
+
+  [[nodiscard]] int size() const override { return static_cast<int>(x.size()); }
+  bool rhs(double t, std::span<const double> xs, std::span<double> xdot) const override;
+
+  /// Rotor speeds [rpm] of vehicle v in state xs.
+  [[nodiscard]] std::span<const double> speeds(std::span<const double> xs, int v) const;
+  /// The rotors' wrench of vehicle v at state xs (cluster axes, about the CoM).
+  [[nodiscard]] problems::freeflyer::RotorWrench rotor_wrench(std::span<const double> xs, int v) const;
+  [[nodiscard]] State13 state13() const { return Eigen::Map<const State13>(x.data()); }
+};
+
+}  // namespace ocplab::sim::detail
