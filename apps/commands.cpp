@@ -1,32 +1,18 @@
 #include "apps/commands.hpp"
 
-#include <exception>
 #include <iostream>
 
+#include "apps/command_support.hpp"
 #include "apps/model_report.hpp"
 #include "core/validation.hpp"
 #include "problems/freeflyer/configurations.hpp"
 
 namespace ocplab::apps {
 namespace {
-
 int g_exit_code = 0;
-
-/// Runs a command body, turning exceptions into an error line and exit code.
-template <class Body>
-void run_guarded(Body&& body) {
-  try {
-    g_exit_code = body();
-  } catch (const core::ValidationError& e) {
-    std::cerr << "ocplab: error: " << e.what() << "\n";
-    g_exit_code = 2;
-  } catch (const std::exception& e) {
-    std::cerr << "ocplab: error: " << e.what() << "\n";
-    g_exit_code = 1;
-  }
-}
-
 }  // namespace
+
+void set_exit_code(int code) { g_exit_code = code; }
 
 int last_exit_code() { return g_exit_code; }
 

@@ -6,3 +6,4 @@ endfunction()
 
 ocplab_add_benchmark(bench_model ocplab_problems)
 ocplab_add_benchmark(bench_integrators ocplab_problems ocplab_integrators)
+ocplab_add_benchmark(bench_plant ocplab_sim)
