@@ -2,8 +2,10 @@ add_library(ocplab_core
   status.cpp
   validation.cpp
   manifold.cpp
+  function.cpp
   model.cpp
   derivative_check.cpp
+  nlp.cpp
 )
 target_include_directories(ocplab_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ocplab_core PUBLIC Eigen3::Eigen PRIVATE ocplab_warnings)

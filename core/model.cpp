@@ -1,13 +1,10 @@
 #include "core/model.hpp"
 
-#include <array>
-#include <cmath>
-#include <stdexcept>
-
-#include "core/ad_chunk.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::core {
+
+std::vector<StateGroup> Model::state_groups() const { return {{"x", 0, nx(), GroupKind::vector}}; }
 
 std::vector<std::string> Model::state_names() const {
   std::vector<std::string> names;
@@ -29,32 +26,22 @@ void Model::validate_parameters(std::span<const double> p) const {
   for (std::size_t i = 0; i < p.size(); ++i) require_finite("parameters[" + std::to_string(i) + "]", p[i]);
 }
 
-void Model::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
-                     std::span<const double> p, Eigen::Ref<Eigen::VectorXd> xdot) const {
-  dynamics(std::span<const double>(x.data(), static_cast<std::size_t>(x.size())),
-           std::span<const double>(u.data(), static_cast<std::size_t>(u.size())), p,
-           std::span<double>(xdot.data(), static_cast<std::size_t>(xdot.size())));
+std::vector<int> Model::quaternion_offsets() const {
+  std::vector<int> out;
+  for (const StateGroup& g : state_groups()) {
+    if (g.kind == GroupKind::quaternion) out.push_back(g.offset);
+  }
+  return out;
 }
 
-void Model::jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
-                     std::span<const double> p, Eigen::Ref<Eigen::VectorXd> xdot, Eigen::Ref<Eigen::MatrixXd> fx,
-                     Eigen::Ref<Eigen::MatrixXd> fu) const {
-  const int n_x = nx();
-  const int n_u = nu();
-  if (n_x > kMaxDimension || n_u > kMaxDimension) {
-    throw std::length_error("Model::jacobian: nx and nu are limited to " + std::to_string(kMaxDimension));
+StateGroup Model::group(const std::string& group_name) const {
+  std::string known;
+  for (const StateGroup& g : state_groups()) {
+    if (g.name == group_name) return g;
+    known += (known.empty() ? "" : ", ") + g.name;
   }
-  for_each_ad_chunk(n_x + n_u, [&]<class D>(int first, int count) {
-    std::array<D, kMaxDimension> xd;
-    std::array<D, kMaxDimension> ud;
-    std::array<D, kMaxDimension> fd;
-    const std::span<D> xs(xd.data(), n_x);
-    const std::span<D> us(ud.data(), n_u);
-    const std::span<D> fs(fd.data(), n_x);
-    seed_chunk<D>(x, u, first, count, xs, us);
-    dynamics(std::span<const D>(xs), std::span<const D>(us), p, fs);
-    harvest_chunk<D>(fs, first, count, xdot, fx, fu);
-  });
+  throw ValidationError("state group", "model " + name() + " has no state group '" + group_name + "' (it has " +
+                                           known + ")");
 }
 
 }  // namespace ocplab::core

@@ -22,7 +22,7 @@ void ModelOdeSystem::set_input(std::span<const double> u) {
 }
 
 bool ModelOdeSystem::rhs(double /*t*/, std::span<const double> x, std::span<double> xdot) const {
-  model_.dynamics(x, std::span<const double>(u_.data(), static_cast<std::size_t>(u_.size())), p_, xdot);
+  model_.compute(x, std::span<const double>(u_.data(), static_cast<std::size_t>(u_.size())), p_, xdot);
   return true;
 }
 

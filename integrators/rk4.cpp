@@ -31,7 +31,7 @@ void Rk4::integrate(Buffers<S>& w, std::span<const double> p, double h) {
   const double hs = h / options_.substeps;
   const std::span<const S> u(w.u);
   auto f = [&](const std::vector<S>& x, std::vector<S>& xdot) {
-    model_.dynamics(std::span<const S>(x), u, p, std::span<S>(xdot));
+    model_.compute(std::span<const S>(x), u, p, std::span<S>(xdot));
   };
   for (int s = 0; s < options_.substeps; ++s) {
     f(w.x, w.k1);

@@ -25,6 +25,14 @@ FreeFlyerModel FreeFlyerModel::for_assembly(const RigidAssembly& assembly) {
   return FreeFlyerModel(assembly.num_inputs(), std::move(names));
 }
 
+std::vector<core::StateGroup> FreeFlyerModel::state_groups() const {
+  using core::GroupKind;
+  return {{"p", 0, 3, GroupKind::vector},
+          {"v", 3, 3, GroupKind::vector},
+          {"q", 6, 4, GroupKind::quaternion},
+          {"w", 10, 3, GroupKind::vector}};
+}
+
 std::vector<std::string> FreeFlyerModel::state_names() const {
   return {"px", "py", "pz", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "wx", "wy", "wz"};
 }

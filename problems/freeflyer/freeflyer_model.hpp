@@ -33,7 +33,8 @@ class FreeFlyerModel : public core::ModelBase<FreeFlyerModel> {
   [[nodiscard]] int nx() const override { return kNx; }
   [[nodiscard]] int nu() const override { return nu_; }
   [[nodiscard]] int np() const override { return kActuation + 6 * nu_; }
-  [[nodiscard]] std::vector<int> quaternion_offsets() const override { return {6}; }
+  /// p (inertial position), v (inertial velocity), q (attitude), w (body angular velocity).
+  [[nodiscard]] std::vector<core::StateGroup> state_groups() const override;
   [[nodiscard]] std::vector<std::string> state_names() const override;
   [[nodiscard]] std::vector<std::string> input_names() const override;
   /// Also checks mass > 0, J symmetric positive definite and J^-1 J = I.

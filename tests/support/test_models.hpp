@@ -14,7 +14,10 @@ class TopModel : public core::ModelBase<TopModel> {
   int nx() const override { return 8; }
   int nu() const override { return 4; }
   int np() const override { return 4; }
-  std::vector<int> quaternion_offsets() const override { return {0}; }
+  std::vector<core::StateGroup> state_groups() const override {
+    return {{"q", 0, 4, core::GroupKind::quaternion}, {"w", 4, 3, core::GroupKind::vector},
+            {"s", 7, 1, core::GroupKind::vector}};
+  }
 
   template <class T>
   void eval(std::span<const T> x, std::span<const T> u, std::span<const double> p, std::span<T> xdot) const {

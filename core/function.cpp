@@ -1,0 +1,41 @@
+#include "core/function.hpp"
+
+#include <array>
+#include <stdexcept>
+#include <string>
+
+#include "core/ad_chunk.hpp"
+
+namespace ocplab::core {
+
+void VectorFunction::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                              std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out) const {
+  compute(std::span<const double>(x.data(), static_cast<std::size_t>(x.size())),
+          std::span<const double>(u.data(), static_cast<std::size_t>(u.size())), data,
+          std::span<double>(out.data(), static_cast<std::size_t>(out.size())));
+}
+
+void VectorFunction::jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                              std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
+                              Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const {
+  const int n_x = nx();
+  const int n_u = nu();
+  const int n_out = size();
+  if (n_x > kMaxDimension || n_u > kMaxDimension || n_out > kMaxDimension) {
+    throw std::length_error("VectorFunction::jacobian: nx, nu and size are limited to " +
+                            std::to_string(kMaxDimension));
+  }
+  for_each_ad_chunk(n_x + n_u, [&]<class D>(int first, int count) {
+    std::array<D, kMaxDimension> xd;
+    std::array<D, kMaxDimension> ud;
+    std::array<D, kMaxDimension> fd;
+    const std::span<D> xs(xd.data(), n_x);
+    const std::span<D> us(ud.data(), n_u);
+    const std::span<D> fs(fd.data(), n_out);
+    seed_chunk<D>(x, u, first, count, xs, us);
+    compute(std::span<const D>(xs), std::span<const D>(us), data, fs);
+    harvest_chunk<D>(fs, first, count, out, jx, ju);
+  });
+}
+
+}  // namespace ocplab::core

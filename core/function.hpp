@@ -1,0 +1,106 @@
+#pragma once
+// Vector functions out = f(x, u; data) written once as a template over the
+// scalar type and differentiated by forward-mode AD.  Models (out = xdot, data =
+// parameters), cost residuals and path constraints (data = the stage's
+// references) all derive from VectorFunction, so every AD driver is written once.
+//
+// A concrete function is a class with
+//   template <class T> void eval(std::span<const T> x, std::span<const T> u,
+//                                std::span<const double> data, std::span<T> out) const;
+// deriving from FunctionBase<Concrete, Interface> (Interface = VectorFunction or
+// a subclass such as Model), which instantiates `eval` for every scalar type in
+// FunctionScalars behind the virtual `compute` entry points.
+#include <Eigen/Core>
+#include <span>
+
+#include "core/dual.hpp"
+
+namespace ocplab::core {
+
+// AD chunk widths: a Jacobian with n = nx + nu columns uses the smallest chunk
+// that fits, and chunks of the largest for n > 40.
+using Dual20 = ad::Dual<double, 20>;
+using Dual28 = ad::Dual<double, 28>;
+using Dual40 = ad::Dual<double, 40>;
+
+template <class... S>
+struct ScalarList {};
+using FunctionScalars = ScalarList<double, Dual20, Dual28, Dual40>;
+
+/// The entry point for one scalar type.
+template <class S>
+class ComputeFor {
+ public:
+  virtual void compute(std::span<const S> x, std::span<const S> u, std::span<const double> data,
+                       std::span<S> out) const = 0;
+
+ protected:
+  ~ComputeFor() = default;
+};
+
+template <class List>
+class ComputeInterface;
+template <class... S>
+class ComputeInterface<ScalarList<S...>> : public ComputeFor<S>... {
+ public:
+  using ComputeFor<S>::compute...;
+
+ protected:
+  ~ComputeInterface() = default;
+};
+
+class VectorFunction : public ComputeInterface<FunctionScalars> {
+ public:
+  virtual ~VectorFunction() = default;
+  [[nodiscard]] virtual int nx() const = 0;
+  [[nodiscard]] virtual int nu() const = 0;
+  [[nodiscard]] virtual int size() const = 0;  // dimension of out
+
+  /// out = f(x, u; data) in doubles.
+  void evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out) const;
+
+  /// out and its Jacobians jx = d out/dx (size x nx), ju = d out/du (size x nu).
+  /// Allocates nothing: all duals live on the stack, so nx, nu and size are each
+  /// limited to kMaxDimension.
+  void jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
+                Eigen::Ref<Eigen::MatrixXd> ju) const;
+
+  static constexpr int kMaxDimension = 64;
+};
+
+/// CRTP bridge from a concrete function's template `eval` to every `compute`.
+template <class Derived, class Base, class List>
+class FunctionBridge;
+template <class Derived, class Base>
+class FunctionBridge<Derived, Base, ScalarList<>> : public Base {};
+template <class Derived, class Base, class S, class... Rest>
+class FunctionBridge<Derived, Base, ScalarList<S, Rest...>> : public FunctionBridge<Derived, Base, ScalarList<Rest...>> {
+ public:
+  using VectorFunction::compute;
+  void compute(std::span<const S> x, std::span<const S> u, std::span<const double> data,
+               std::span<S> out) const final {
+    static_cast<const Derived&>(*this).template eval<S>(x, u, data, out);
+  }
+};
+
+template <class Derived, class Interface = VectorFunction>
+class FunctionBase : public FunctionBridge<Derived, Interface, FunctionScalars> {};
+
+/// Runs `body.template operator()<D>(first, count)` for consecutive chunks of at
+/// most D::kDirections of n directions (the chunking policy of every AD driver).
+template <class Body>
+void for_each_ad_chunk(int n, Body&& body) {
+  if (n <= Dual20::kDirections) {
+    body.template operator()<Dual20>(0, n);
+  } else if (n <= Dual28::kDirections) {
+    body.template operator()<Dual28>(0, n);
+  } else {
+    for (int first = 0; first < n; first += Dual40::kDirections) {
+      body.template operator()<Dual40>(first, std::min(Dual40::kDirections, n - first));
+    }
+  }
+}
+
+}  // namespace ocplab::core
