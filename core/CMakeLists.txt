@@ -6,6 +6,8 @@ add_library(ocplab_core
   model.cpp
   derivative_check.cpp
   nlp.cpp
+  ocp.cpp
+  costs.cpp
 )
 target_include_directories(ocplab_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ocplab_core PUBLIC Eigen3::Eigen PRIVATE ocplab_warnings)

@@ -21,6 +21,13 @@ RigidAssembly formation_configuration() {
       .build();
 }
 
+RigidAssembly pair_configuration() {
+  return AssemblyBuilder()
+      .add_vehicle("cobot1", space_cobot(), Eigen::Vector3d(0.0, -0.4, 0.0))
+      .add_vehicle("cobot2", space_cobot(), Eigen::Vector3d(0.0, 0.4, 0.0))
+      .build();
+}
+
 std::vector<std::string> configuration_names() { return {"single", "payload", "formation"}; }
 
 RigidAssembly configuration_by_name(const std::string& name) {

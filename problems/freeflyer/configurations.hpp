@@ -15,6 +15,10 @@ RigidAssembly payload_configuration();
 /// Two Space CoBots 0.8 m apart on y carrying a 6 kg, 0.5 x 0.8 x 0.1 m cuboid
 /// whose CoM is 0.2 m below their plane (Sec. 5.3); 12 inputs.
 RigidAssembly formation_configuration();
+/// The formation's two Space CoBots without the payload, 0.8 m apart on y, as
+/// one virtual rigid body: the planning model of the formation's approach phase
+/// (Sec. 6.6.1), where both vehicles hold a common attitude and fixed offsets.
+RigidAssembly pair_configuration();
 /// "single" | "payload" | "formation"; throws core::ValidationError("configuration", ...).
 RigidAssembly configuration_by_name(const std::string& name);
 /// The names configuration_by_name accepts.

@@ -1,0 +1,86 @@
+#include "core/costs.hpp"
+
+#include "core/validation.hpp"
+
+namespace ocplab::core {
+
+TrackingResidual::TrackingResidual(const Model& model, const std::vector<ResidualSegment>& segments)
+    : nx_(model.nx()), nu_(model.nu()) {
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const ResidualSegment& s = segments[i];
+    require_nonnegative("residual.segments[" + std::to_string(i) + "].weight", s.weight);
+    Block b;
+    b.weight = s.weight;
+    b.attitude = s.attitude;
+    if (s.group == "u") {
+      b.input = true;
+      b.rows = nu_;
+    } else {
+      const StateGroup g = model.group(s.group);
+      b.offset = g.offset;
+      b.size = g.size;
+      b.kind = g.kind;
+      b.rows = g.kind == GroupKind::quaternion && s.attitude == AttitudeResidual::dtheta ? 3
+               : g.kind == GroupKind::angle                                              ? 1
+                                                                                         : g.size;
+    }
+    size_ += b.rows;
+    blocks_.push_back(b);
+  }
+}
+
+Eigen::VectorXd TrackingResidual::weights() const {
+  Eigen::VectorXd w(size_);
+  int row = 0;
+  for (const Block& b : blocks_) {
+    w.segment(row, b.rows).setConstant(b.weight);
+    row += b.rows;
+  }
+  return w;
+}
+
+SphereObstacleConstraint::SphereObstacleConstraint(const Model& model, const std::string& position_group,
+                                                   const SphereObstacle& obstacle)
+    : nx_(model.nx()), nu_(model.nu()), center_(obstacle.center) {
+  const StateGroup g = model.group(position_group);
+  if (g.kind != GroupKind::vector || g.size < 2 || g.size > 3) {
+    throw ValidationError("obstacle", "state group '" + position_group + "' is not a 2- or 3-D position");
+  }
+  offset_ = g.offset;
+  dim_ = g.size;
+  const double r = obstacle.barrier_radius();
+  radius2_ = r * r;
+}
+
+namespace {
+
+CostTerm tracking_term(const Model& model, const std::string& name, const std::vector<ResidualSegment>& segments) {
+  auto residual = std::make_shared<TrackingResidual>(model, segments);
+  Eigen::VectorXd w = residual->weights();
+  return CostTerm{name, std::move(residual), std::move(w)};
+}
+
+}  // namespace
+
+void add_nmpc_cost(Ocp& ocp, double w_p, double w_theta, double w_u, double w_p_terminal, double w_theta_terminal) {
+  const Model& m = ocp.model();
+  ocp.add_stage_cost(tracking_term(
+      m, "nmpc_stage", {{"p", w_p}, {"q", w_theta, AttitudeResidual::dtheta}, {"u", w_u}}));
+  ocp.add_terminal_cost(tracking_term(
+      m, "nmpc_terminal", {{"p", w_p_terminal}, {"q", w_theta_terminal, AttitudeResidual::dtheta}}));
+}
+
+void add_lqr_tracking_cost(Ocp& ocp, double q_p, double q_theta, double r, double terminal_factor,
+                           AttitudeResidual attitude) {
+  const Model& m = ocp.model();
+  const std::vector<ResidualSegment> state = {
+      {"p", q_p}, {"v", q_p}, {"q", q_theta, attitude}, {"w", q_theta}};
+  std::vector<ResidualSegment> stage = state;
+  stage.push_back({"u", r});
+  ocp.add_stage_cost(tracking_term(m, "lqr_stage", stage));
+  std::vector<ResidualSegment> terminal = state;
+  for (ResidualSegment& s : terminal) s.weight *= terminal_factor;
+  ocp.add_terminal_cost(tracking_term(m, "lqr_terminal", terminal));
+}
+
+}  // namespace ocplab::core

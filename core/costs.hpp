@@ -1,0 +1,122 @@
+#pragma once
+// Stage functions for the OCP: tracking residuals and the sphere-obstacle
+// constraint, written against a model's named state groups so that they serve
+// every model.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/attitude_error.hpp"
+#include "core/function.hpp"
+#include "core/model.hpp"
+#include "core/ocp.hpp"
+
+namespace ocplab::core {
+
+/// How a quaternion group enters a residual.
+enum class AttitudeResidual {
+  raw,     // the 4 components q - q_ref (ALTRO's LQR cost as in the thesis, eq. 5.36)
+  dtheta,  // Delta Theta (eq. 5.32): the vector part of q_ref^* (x) q (3 components)
+};
+
+/// One block of a tracking residual: a state group (by name) or the input ("u").
+struct ResidualSegment {
+  std::string group;  // a state group name, or "u" for the whole input
+  double weight = 1.0;
+  AttitudeResidual attitude = AttitudeResidual::dtheta;  // for quaternion groups
+};
+
+/// r = [x_g (-) x_ref_g for each segment; u - u_ref]: vector groups subtract,
+/// quaternion groups use `attitude`, angle groups wrap the difference to (-pi, pi].
+class TrackingResidual : public FunctionBase<TrackingResidual> {
+ public:
+  TrackingResidual(const Model& model, const std::vector<ResidualSegment>& segments);
+
+  [[nodiscard]] int nx() const override { return nx_; }
+  [[nodiscard]] int nu() const override { return nu_; }
+  [[nodiscard]] int size() const override { return size_; }
+  /// The diagonal weights matching the residual layout (segment weight repeated).
+  [[nodiscard]] Eigen::VectorXd weights() const;
+
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> ref, std::span<T> r) const {
+    using std::atan2;
+    using std::cos;
+    using std::sin;
+    using ad::atan2;
+    using ad::cos;
+    using ad::sin;
+    int row = 0;
+    for (const Block& b : blocks_) {
+      if (b.input) {
+        for (int i = 0; i < nu_; ++i) r[row++] = u[i] - ref[nx_ + i];
+      } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+        const Quat<T> q{x[b.offset], x[b.offset + 1], x[b.offset + 2], x[b.offset + 3]};
+        const Quat<double> qr{ref[b.offset], ref[b.offset + 1], ref[b.offset + 2], ref[b.offset + 3]};
+        const Vec3<T> e = attitude_error_dtheta(q, qr);
+        for (int i = 0; i < 3; ++i) r[row++] = e[i];
+      } else if (b.kind == GroupKind::angle) {
+        const T d = x[b.offset] - ref[b.offset];
+        r[row++] = atan2(sin(d), cos(d));
+      } else {
+        for (int i = 0; i < b.size; ++i) r[row++] = x[b.offset + i] - ref[b.offset + i];
+      }
+    }
+  }
+
+ private:
+  struct Block {
+    bool input = false;
+    int offset = 0;
+    int size = 0;
+    GroupKind kind = GroupKind::vector;
+    AttitudeResidual attitude = AttitudeResidual::dtheta;
+    double weight = 1.0;
+    int rows = 0;
+  };
+  int nx_;
+  int nu_;
+  int size_ = 0;
+  std::vector<Block> blocks_;
+};
+
+/// g = R^2 - ||p - c||^2 <= 0 on a position group of size 2 or 3 (the center's
+/// first components are used for a planar group).
+class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
+ public:
+  SphereObstacleConstraint(const Model& model, const std::string& position_group, const SphereObstacle& obstacle);
+  [[nodiscard]] int nx() const override { return nx_; }
+  [[nodiscard]] int nu() const override { return nu_; }
+  [[nodiscard]] int size() const override { return 1; }
+
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> /*ref*/, std::span<T> g) const {
+    T d2 = T(0.0);
+    for (int i = 0; i < dim_; ++i) {
+      const T d = x[offset_ + i] - center_[i];
+      d2 += d * d;
+    }
+    g[0] = radius2_ - d2;
+  }
+
+ private:
+  int nx_;
+  int nu_;
+  int offset_;
+  int dim_;
+  Eigen::Vector3d center_;
+  double radius2_;
+};
+
+/// The thesis's NMPC cost (eq. 5.33): stage [p - p_ref, Delta Theta, u] with
+/// weights (W_p, W_theta, W_u); terminal [p - p_ref, Delta Theta] with (W_pN, W_thetaN).
+void add_nmpc_cost(Ocp& ocp, double w_p, double w_theta, double w_u, double w_p_terminal, double w_theta_terminal);
+
+/// ALTRO's LQR tracking cost (eqs. 5.36-5.39) towards the state reference: stage
+/// Q_p on p and v, Q_theta on q and w, R on u; terminal the same times
+/// `terminal_factor`.  `attitude` chooses raw quaternion components (as the
+/// thesis) or Delta Theta.
+void add_lqr_tracking_cost(Ocp& ocp, double q_p, double q_theta, double r, double terminal_factor,
+                           AttitudeResidual attitude);
+
+}  // namespace ocplab::core

@@ -1,0 +1,265 @@
+#include "core/ocp.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "core/costs.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::core {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+void require_size(const std::string& field, Eigen::Index got, int expected) {
+  if (got != expected) {
+    throw ValidationError(field, "must have " + std::to_string(expected) + " entries (got " + std::to_string(got) + ")");
+  }
+}
+
+void require_ordered(const std::string& field, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                     const std::vector<std::string>& names) {
+  for (Eigen::Index i = 0; i < lower.size(); ++i) {
+    if (std::isnan(lower[i]) || std::isnan(upper[i])) {
+      throw ValidationError(field + "[" + names[static_cast<std::size_t>(i)] + "]", "must not be NaN");
+    }
+    if (lower[i] > upper[i]) {
+      throw ValidationError(field + "[" + names[static_cast<std::size_t>(i)] + "]",
+                            "lower bound " + format_number(lower[i]) + " exceeds upper bound " +
+                                format_number(upper[i]));
+    }
+  }
+}
+
+}  // namespace
+
+Ocp::Ocp(std::shared_ptr<const Model> model, std::vector<double> parameters, int horizon, double dt)
+    : model_(std::move(model)) {
+  if (!model_) throw ValidationError("model", "must not be null");
+  if (horizon < 1) throw ValidationError("horizon", "must be at least 1 (got " + std::to_string(horizon) + ")");
+  require_positive("dt", dt);
+  set_parameters(std::move(parameters));
+  dt_.assign(static_cast<std::size_t>(horizon), dt);
+  x0_ = Eigen::VectorXd::Zero(nx());
+  for (int o : model_->quaternion_offsets()) x0_[o] = 1.0;
+  references_ = Eigen::MatrixXd::Zero(nx() + nu(), horizon + 1);
+  for (int o : model_->quaternion_offsets()) references_.row(o).setOnes();
+  x_lower_ = Eigen::VectorXd::Constant(nx(), -kInf);
+  x_upper_ = Eigen::VectorXd::Constant(nx(), kInf);
+  u_lower_ = Eigen::VectorXd::Constant(nu(), -kInf);
+  u_upper_ = Eigen::VectorXd::Constant(nu(), kInf);
+}
+
+void Ocp::set_parameters(std::vector<double> parameters) {
+  model_->validate_parameters(parameters);
+  parameters_ = std::move(parameters);
+}
+
+void Ocp::set_time_steps(std::vector<double> dt) {
+  require_size("time_steps", static_cast<Eigen::Index>(dt.size()), horizon());
+  for (std::size_t k = 0; k < dt.size(); ++k) require_positive("time_steps[" + std::to_string(k) + "]", dt[k]);
+  dt_ = std::move(dt);
+}
+
+double Ocp::time_at(int k) const {
+  double t = 0.0;
+  for (int i = 0; i < k; ++i) t += dt_[static_cast<std::size_t>(i)];
+  return t;
+}
+
+void Ocp::set_initial_state(const Eigen::VectorXd& x0) {
+  require_size("initial_state", x0.size(), nx());
+  require_finite("initial_state", x0);
+  x0_ = x0;
+}
+
+void Ocp::set_state_reference(const Eigen::VectorXd& x_ref) {
+  for (int k = 0; k <= horizon(); ++k) set_state_reference(k, x_ref);
+}
+
+void Ocp::set_state_reference(int k, const Eigen::VectorXd& x_ref) {
+  require_size("state_reference", x_ref.size(), nx());
+  require_finite("state_reference[" + std::to_string(k) + "]", x_ref);
+  references_.col(k).head(nx()) = x_ref;
+}
+
+void Ocp::set_input_reference(const Eigen::VectorXd& u_ref) {
+  for (int k = 0; k < horizon(); ++k) set_input_reference(k, u_ref);
+}
+
+void Ocp::set_input_reference(int k, const Eigen::VectorXd& u_ref) {
+  require_size("input_reference", u_ref.size(), nu());
+  require_finite("input_reference[" + std::to_string(k) + "]", u_ref);
+  if (k < horizon()) references_.col(k).tail(nu()) = u_ref;
+}
+
+std::span<const double> Ocp::stage_data(int k) const {
+  return {references_.col(k).data(), static_cast<std::size_t>(nx() + nu())};
+}
+
+Eigen::VectorXd Ocp::state_reference(int k) const { return references_.col(k).head(nx()); }
+Eigen::VectorXd Ocp::input_reference(int k) const { return references_.col(k).tail(nu()); }
+
+void Ocp::check_cost(const CostTerm& term, const std::string& where) const {
+  if (!term.residual) throw ValidationError(where + ".residual", "must not be null");
+  if (term.residual->nx() != nx() || term.residual->nu() != nu()) {
+    throw ValidationError(where + ".residual", "dimensions do not match the model");
+  }
+  require_size(where + ".weights", term.weights.size(), term.residual->size());
+  for (Eigen::Index i = 0; i < term.weights.size(); ++i) {
+    require_nonnegative(where + ".weights[" + std::to_string(i) + "]", term.weights[i]);
+  }
+}
+
+void Ocp::add_stage_cost(CostTerm term) {
+  check_cost(term, "stage_costs[" + std::to_string(stage_costs_.size()) + "]");
+  stage_costs_.push_back(std::move(term));
+}
+
+void Ocp::add_terminal_cost(CostTerm term) {
+  check_cost(term, "terminal_costs[" + std::to_string(terminal_costs_.size()) + "]");
+  terminal_costs_.push_back(std::move(term));
+}
+
+void Ocp::set_state_bounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  require_size("bounds.x.lower", lower.size(), nx());
+  require_size("bounds.x.upper", upper.size(), nx());
+  require_ordered("bounds.x", lower, upper, model_->state_names());
+  x_lower_ = lower;
+  x_upper_ = upper;
+}
+
+void Ocp::set_input_bounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  require_size("bounds.u.lower", lower.size(), nu());
+  require_size("bounds.u.upper", upper.size(), nu());
+  require_ordered("bounds.u", lower, upper, model_->input_names());
+  u_lower_ = lower;
+  u_upper_ = upper;
+}
+
+void Ocp::set_goal(const Eigen::VectorXd& goal, const std::vector<bool>& mask) {
+  require_size("goal", goal.size(), nx());
+  require_size("goal.mask", static_cast<Eigen::Index>(mask.size()), nx());
+  require_finite("goal", goal);
+  goal_ = goal;
+  goal_mask_ = mask;
+}
+
+void Ocp::clear_goal() {
+  goal_.resize(0);
+  goal_mask_.clear();
+}
+
+void Ocp::add_path_constraint(PathConstraint constraint) {
+  const std::string where = "path_constraints[" + std::to_string(constraints_.size()) + "]";
+  if (!constraint.function) throw ValidationError(where + ".function", "must not be null");
+  if (constraint.function->nx() != nx() || constraint.function->nu() != nu()) {
+    throw ValidationError(where + ".function", "dimensions do not match the model");
+  }
+  constraints_.push_back(std::move(constraint));
+}
+
+void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& position_group) {
+  const std::string where = "obstacles[" + std::to_string(obstacles_.size()) + "]";
+  require_finite(where + ".center", obstacle.center);
+  require_positive(where + ".radius", obstacle.radius);
+  require_nonnegative(where + ".margin", obstacle.margin);
+  require_nonnegative(where + ".clearance", obstacle.clearance);
+  const int offset = model_->group(position_group).offset;
+  if (position_offset_ >= 0 && offset != position_offset_) {
+    throw ValidationError(where, "all obstacles must constrain the same position group");
+  }
+  position_offset_ = offset;
+  position_dim_ = model_->group(position_group).size;
+  auto g = std::make_shared<SphereObstacleConstraint>(*model_, position_group, obstacle);
+  constraints_.push_back(PathConstraint{"obstacle" + std::to_string(obstacles_.size()), std::move(g),
+                                        StageRange{false, true, true}});
+  obstacles_.push_back(obstacle);
+}
+
+void Ocp::validate() const {
+  model_->validate_parameters(parameters_);
+  require_finite("initial_state", x0_);
+  for (int o : model_->quaternion_offsets()) {
+    require_unit_quaternion("initial_state.q", x0_.segment<4>(o), 1e-6);
+  }
+  const auto names = model_->state_names();
+  if (has_goal()) {
+    for (int i = 0; i < nx(); ++i) {
+      if (goal_mask_[static_cast<std::size_t>(i)] && (goal_[i] < x_lower_[i] || goal_[i] > x_upper_[i])) {
+        throw ValidationError("goal[" + names[static_cast<std::size_t>(i)] + "]",
+                              "value " + format_number(goal_[i]) + " is outside the state bounds [" +
+                                  format_number(x_lower_[i]) + ", " + format_number(x_upper_[i]) + "]");
+      }
+    }
+  }
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const double d = clearance_to(obstacles_[i], x0_);
+    if (d < 0.0) {
+      throw ValidationError("obstacles[" + std::to_string(i) + "]",
+                            "the initial position is inside the safety barrier (" + format_number(-d) + " m deep)");
+    }
+    bool goal_fixes_position = has_goal();
+    for (int k = 0; k < position_dim_ && goal_fixes_position; ++k) {
+      goal_fixes_position = goal_mask_[static_cast<std::size_t>(position_offset_ + k)];
+    }
+    if (goal_fixes_position && clearance_to(obstacles_[i], goal_) < 0.0) {
+      throw ValidationError("obstacles[" + std::to_string(i) + "]", "the goal position is inside the safety barrier");
+    }
+  }
+}
+
+double Ocp::clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  return (x.segment(position_offset_, position_dim_) - o.center.head(position_dim_)).norm() - o.barrier_radius();
+}
+
+double Ocp::cost(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
+  double total = 0.0;
+  Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu());
+  auto add_terms = [&](const std::vector<CostTerm>& terms, int k, const Eigen::Ref<const Eigen::VectorXd>& uk) {
+    for (const CostTerm& t : terms) {
+      Eigen::VectorXd r(t.residual->size());
+      t.residual->evaluate(x.col(k), uk, stage_data(k), r);
+      total += r.dot(t.weights.cwiseProduct(r));
+    }
+  };
+  for (int k = 0; k < horizon(); ++k) add_terms(stage_costs_, k, u.col(k));
+  add_terms(terminal_costs_, horizon(), zero_u);
+  return total;
+}
+
+double Ocp::constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
+  double worst = 0.0;
+  const int n = horizon();
+  for (int k = 1; k <= n; ++k) {
+    worst = std::max(worst, (x_lower_ - x.col(k)).cwiseMax(x.col(k) - x_upper_).maxCoeff());
+  }
+  for (int k = 0; k < n; ++k) {
+    worst = std::max(worst, (u_lower_ - u.col(k)).cwiseMax(u.col(k) - u_upper_).maxCoeff());
+  }
+  if (has_goal()) {
+    for (int i = 0; i < nx(); ++i) {
+      if (goal_mask_[static_cast<std::size_t>(i)]) worst = std::max(worst, std::abs(x(i, n) - goal_[i]));
+    }
+  }
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu());
+  for (const PathConstraint& c : constraints_) {
+    Eigen::VectorXd g(c.function->size());
+    for (int k = 0; k <= n; ++k) {
+      if (!c.stages.contains(k, n)) continue;
+      c.function->evaluate(x.col(k), k < n ? Eigen::VectorXd(u.col(k)) : zero_u, stage_data(k), g);
+      worst = std::max(worst, g.maxCoeff());
+    }
+  }
+  return std::max(worst, 0.0);
+}
+
+double Ocp::min_obstacle_clearance(const Eigen::MatrixXd& x) const {
+  double best = kInf;
+  for (Eigen::Index k = 0; k < x.cols(); ++k) {
+    for (const SphereObstacle& o : obstacles_) best = std::min(best, clearance_to(o, x.col(k)));
+  }
+  return best;
+}
+
+}  // namespace ocplab::core
