@@ -1,4 +1,21 @@
-# Solver backends (rti/, ipopt/, altro/, nlopt/) arrive with their issues; until
-# then the folder's target carries only its dependency edges.
-add_library(ocplab_backends INTERFACE)
-target_link_libraries(ocplab_backends INTERFACE ocplab_core ocplab_integrators)
+# Solver backends behind the one solver interface (DESIGN.md "Solver interface").
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+set(OCPLAB_BACKENDS_SOURCES
+  nlp_summary.cpp
+  ipopt/ipopt_solver.cpp
+  ipopt/ipopt_options.cpp
+  ipopt/ipopt_tnlp.cpp
+  transcription/transcription.cpp
+  transcription/stage_terms.cpp
+  transcription/multiple_shooting.cpp
+  transcription/collocation.cpp
+)
+
+add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})
+target_link_libraries(ocplab_backends
+  PUBLIC ocplab_core ocplab_integrators
+  PRIVATE PkgConfig::IPOPT ocplab_warnings)
+# Ipopt's headers are third-party: SYSTEM, so our warning flags do not apply to them.
+target_include_directories(ocplab_backends SYSTEM PRIVATE ${IPOPT_INCLUDE_DIRS})

@@ -3,6 +3,7 @@
 #include <array>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "core/ad_chunk.hpp"
 
@@ -35,6 +36,24 @@ void VectorFunction::jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const 
     seed_chunk<D>(x, u, first, count, xs, us);
     compute(std::span<const D>(xs), std::span<const D>(us), data, fs);
     harvest_chunk<D>(fs, first, count, out, jx, ju);
+  });
+}
+
+void VectorFunction::hessian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                             std::span<const double> data, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                             Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
+                             Eigen::Ref<Eigen::MatrixXd> ju, Eigen::Ref<Eigen::MatrixXd> h) const {
+  const int n_x = nx();
+  const int n_u = nu();
+  if (n_x + n_u > kMaxHessianInputs) {
+    throw std::length_error("VectorFunction::hessian: nx + nu is limited to " + std::to_string(kMaxHessianInputs));
+  }
+  with_second_order_dual(n_x + n_u, [&]<class D2>() {
+    std::vector<D2> xd(static_cast<std::size_t>(n_x)), ud(static_cast<std::size_t>(n_u)),
+        fd(static_cast<std::size_t>(size()));
+    seed_second_order<D2>(x, u, std::span<D2>(xd), std::span<D2>(ud));
+    compute(std::span<const D2>(xd), std::span<const D2>(ud), data, std::span<D2>(fd));
+    harvest_second_order<D2>(std::span<const D2>(fd), lambda, out, jx, ju, h);
   });
 }
 

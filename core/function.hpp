@@ -22,10 +22,13 @@ namespace ocplab::core {
 using Dual20 = ad::Dual<double, 20>;
 using Dual28 = ad::Dual<double, 28>;
 using Dual40 = ad::Dual<double, 40>;
+// Forward-over-forward duals for exact second derivatives (n = nx + nu <= 28).
+using Dual20x2 = ad::Dual<Dual20, 20>;
+using Dual28x2 = ad::Dual<Dual28, 28>;
 
 template <class... S>
 struct ScalarList {};
-using FunctionScalars = ScalarList<double, Dual20, Dual28, Dual40>;
+using FunctionScalars = ScalarList<double, Dual20, Dual28, Dual40, Dual20x2, Dual28x2>;
 
 /// The entry point for one scalar type.
 template <class S>
@@ -67,8 +70,67 @@ class VectorFunction : public ComputeInterface<FunctionScalars> {
                 std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
                 Eigen::Ref<Eigen::MatrixXd> ju) const;
 
+  /// out, its Jacobians and the weighted Hessian h = sum_i lambda_i d2 out_i / dz2
+  /// with z = [x; u] (n x n, n = nx + nu), by forward-over-forward AD.  Limited to
+  /// n <= kMaxHessianInputs; allocates (it serves offline transcriptions).
+  void hessian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+               std::span<const double> data, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+               Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju,
+               Eigen::Ref<Eigen::MatrixXd> h) const;
+
   static constexpr int kMaxDimension = 64;
+  static constexpr int kMaxHessianInputs = 28;
 };
+
+/// Runs `body.template operator()<D2>()` with the nested dual type whose width
+/// covers n <= 28 inputs (the second-order counterpart of for_each_ad_chunk).
+template <class Body>
+void with_second_order_dual(int n, Body&& body) {
+  if (n <= Dual20::kDirections) {
+    body.template operator()<Dual20x2>();
+  } else {
+    body.template operator()<Dual28x2>();
+  }
+}
+
+/// Seeds z = [x; u] into nested duals: value direction j and outer direction j.
+template <class D2>
+void seed_second_order(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                       std::span<D2> xd, std::span<D2> ud) {
+  using Inner = typename D2::Scalar;
+  const int nx = static_cast<int>(x.size());
+  auto seed = [](double value, int j) {
+    D2 z(Inner(value, j));
+    z.d[j] = Inner(1.0);
+    return z;
+  };
+  for (int i = 0; i < nx; ++i) xd[i] = seed(x[i], i);
+  for (int i = 0; i < static_cast<int>(u.size()); ++i) ud[i] = seed(u[i], nx + i);
+}
+
+/// Harvests values, the Jacobian [jx ju] and h += sum_i lambda_i Hessian(out_i).
+template <class D2>
+void harvest_second_order(std::span<const D2> out_d, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                          Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
+                          Eigen::Ref<Eigen::MatrixXd> ju, Eigen::Ref<Eigen::MatrixXd> h) {
+  const int nx = static_cast<int>(jx.cols());
+  const int n = nx + static_cast<int>(ju.cols());
+  h.setZero();
+  for (int r = 0; r < static_cast<int>(out_d.size()); ++r) {
+    out[r] = out_d[r].v.v;
+    for (int j = 0; j < n; ++j) {
+      const double dj = out_d[r].v.d[j];
+      if (j < nx) {
+        jx(r, j) = dj;
+      } else {
+        ju(r, j - nx) = dj;
+      }
+      if (lambda[r] != 0.0) {
+        for (int k = 0; k < n; ++k) h(j, k) += lambda[r] * out_d[r].d[j].d[k];
+      }
+    }
+  }
+}
 
 /// CRTP bridge from a concrete function's template `eval` to every `compute`.
 template <class Derived, class Base, class List>

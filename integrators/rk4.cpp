@@ -1,5 +1,7 @@
 #include "integrators/rk4.hpp"
 
+#include <stdexcept>
+
 #include "core/ad_chunk.hpp"
 #include "core/quaternion.hpp"
 #include "core/validation.hpp"
@@ -17,13 +19,11 @@ bool Rk4Options::is_valid(std::string* error) const {
 Rk4::Rk4(const core::Model& model, const Rk4Options& options)
     : model_(model), options_(options), nx_(model.nx()), nu_(model.nu()), quaternions_(model.quaternion_offsets()) {
   core::require_valid("rk4", options_);
-  std::apply(
-      [&](auto&... w) {
-        ((w.x.resize(nx_), w.u.resize(nu_), w.k1.resize(nx_), w.k2.resize(nx_), w.k3.resize(nx_), w.k4.resize(nx_),
-          w.tmp.resize(nx_)),
-         ...);
-      },
-      buffers_);
+  // Size the first-order buffers now so that the time-critical calls never allocate.
+  (void)buffers<double>();
+  (void)buffers<core::Dual20>();
+  (void)buffers<core::Dual28>();
+  (void)buffers<core::Dual40>();
 }
 
 template <class S>
@@ -71,6 +71,22 @@ void Rk4::step_with_sensitivities(const Eigen::Ref<const Eigen::VectorXd>& x,
     core::seed_chunk<D>(x, u, first, count, std::span<D>(w.x), std::span<D>(w.u));
     integrate(w, p, h);
     core::harvest_chunk<D>(std::span<const D>(w.x), first, count, x_next, a, b);
+  });
+}
+
+void Rk4::step_second_order(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                            std::span<const double> p, double h, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                            Eigen::Ref<Eigen::VectorXd> x_next, Eigen::Ref<Eigen::MatrixXd> a,
+                            Eigen::Ref<Eigen::MatrixXd> b, Eigen::Ref<Eigen::MatrixXd> hess) {
+  if (nx_ + nu_ > core::VectorFunction::kMaxHessianInputs) {
+    throw std::length_error("Rk4::step_second_order: nx + nu is limited to " +
+                            std::to_string(core::VectorFunction::kMaxHessianInputs));
+  }
+  core::with_second_order_dual(nx_ + nu_, [&]<class D2>() {
+    Buffers<D2>& w = buffers<D2>();
+    core::seed_second_order<D2>(x, u, std::span<D2>(w.x), std::span<D2>(w.u));
+    integrate(w, p, h);
+    core::harvest_second_order<D2>(std::span<const D2>(w.x), lambda, x_next, a, b, hess);
   });
 }
 

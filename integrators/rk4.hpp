@@ -37,6 +37,14 @@ class Rk4 {
                                std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
                                Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
 
+  /// x_next, A, B and the weighted Hessian hess = sum_i lambda_i d2 x_next_i / dz2
+  /// with z = [x; u] ((nx + nu) squared), by forward-over-forward AD.  Limited to
+  /// nx + nu <= VectorFunction::kMaxHessianInputs; for offline transcriptions.
+  void step_second_order(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         std::span<const double> p, double h, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                         Eigen::Ref<Eigen::VectorXd> x_next, Eigen::Ref<Eigen::MatrixXd> a,
+                         Eigen::Ref<Eigen::MatrixXd> b, Eigen::Ref<Eigen::MatrixXd> hess);
+
   [[nodiscard]] const core::Model& model() const { return model_; }
   [[nodiscard]] const Rk4Options& options() const { return options_; }
 
@@ -47,9 +55,16 @@ class Rk4 {
   };
   template <class S>
   void integrate(Buffers<S>& w, std::span<const double> p, double h);
+  /// The buffers of scalar type S, sized on first use (the second-order ones are
+  /// large and only offline code needs them).
   template <class S>
   Buffers<S>& buffers() {
-    return std::get<Buffers<S>>(buffers_);
+    Buffers<S>& w = std::get<Buffers<S>>(buffers_);
+    if (static_cast<int>(w.x.size()) != nx_) {
+      for (auto* v : {&w.x, &w.k1, &w.k2, &w.k3, &w.k4, &w.tmp}) v->resize(static_cast<std::size_t>(nx_));
+      w.u.resize(static_cast<std::size_t>(nu_));
+    }
+    return w;
   }
 
   const core::Model& model_;
@@ -57,7 +72,9 @@ class Rk4 {
   int nx_;
   int nu_;
   std::vector<int> quaternions_;
-  std::tuple<Buffers<double>, Buffers<core::Dual20>, Buffers<core::Dual28>, Buffers<core::Dual40>> buffers_;
+  std::tuple<Buffers<double>, Buffers<core::Dual20>, Buffers<core::Dual28>, Buffers<core::Dual40>,
+             Buffers<core::Dual20x2>, Buffers<core::Dual28x2>>
+      buffers_;
 };
 
 }  // namespace ocplab::integrators

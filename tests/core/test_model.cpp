@@ -120,3 +120,51 @@ TEST(Manifold, PlusMinusRoundTripAndTangentBasis) {
 
 }  // namespace
 }  // namespace ocplab::core
+
+namespace ocplab::core {
+namespace {
+
+TEST(Model, WeightedHessianMatchesFiniteDifferencesOfTheJacobian) {
+  testing::TopModel model;
+  const std::vector<double> p{0.2, 0.3, 0.5, 1.7};
+  std::mt19937 rng(14);
+  const Eigen::VectorXd x = random_top_state(rng);
+  Eigen::VectorXd u(4);
+  u << 0.3, -0.4, 0.2, 0.6;
+  Eigen::VectorXd lambda(8);
+  lambda << 0.5, -1.0, 2.0, 0.3, -0.7, 1.1, 0.9, -2.0;
+  Eigen::VectorXd f(8);
+  Eigen::MatrixXd jx(8, 8), ju(8, 4), h(12, 12);
+  model.hessian(x, u, p, lambda, f, jx, ju, h);
+  // Values and Jacobian equal the first-order driver's.
+  Eigen::VectorXd f1(8);
+  Eigen::MatrixXd jx1(8, 8), ju1(8, 4);
+  model.jacobian(x, u, p, f1, jx1, ju1);
+  EXPECT_LT((f - f1).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((jx - jx1).cwiseAbs().maxCoeff(), 1e-14);
+  // Hessian of lambda^T f in ambient coordinates vs central differences of lambda^T J.
+  const double step = 1e-6;
+  for (int j = 0; j < 12; ++j) {
+    Eigen::VectorXd xp = x, xm = x, up = u, um = u;
+    if (j < 8) {
+      xp[j] += step;
+      xm[j] -= step;
+    } else {
+      up[j - 8] += step;
+      um[j - 8] -= step;
+    }
+    Eigen::VectorXd fp(8), fm(8);
+    Eigen::MatrixXd jxp(8, 8), jup(8, 4), jxm(8, 8), jum(8, 4);
+    model.jacobian(xp, up, p, fp, jxp, jup);
+    model.jacobian(xm, um, p, fm, jxm, jum);
+    Eigen::MatrixXd jp(8, 12), jm(8, 12);
+    jp << jxp, jup;
+    jm << jxm, jum;
+    const Eigen::VectorXd col = (jp - jm).transpose() * lambda / (2 * step);
+    EXPECT_LT((col - h.col(j)).cwiseAbs().maxCoeff(), 1e-6) << j;
+  }
+  EXPECT_LT((h - h.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+}  // namespace
+}  // namespace ocplab::core

@@ -157,3 +157,40 @@ TEST(Rk4, RejectsBadOptions) {
 
 }  // namespace
 }  // namespace ocplab::integrators
+
+namespace ocplab::integrators {
+namespace {
+
+TEST(Rk4, SecondOrderSensitivitiesMatchFiniteDifferences) {
+  testing::TopModel model;
+  Rk4 rk4(model, {.substeps = 2});
+  const Eigen::VectorXd x = top_state();
+  Eigen::VectorXd u(4);
+  u << 0.3, -0.2, 0.5, 0.1;
+  Eigen::VectorXd lambda = Eigen::VectorXd::LinSpaced(8, -1.0, 1.5);
+  Eigen::VectorXd xn(8);
+  Eigen::MatrixXd a(8, 8), b(8, 4), h(12, 12);
+  rk4.step_second_order(x, u, kTopParams, 0.1, lambda, xn, a, b, h);
+  Eigen::VectorXd xn1(8);
+  Eigen::MatrixXd a1(8, 8), b1(8, 4);
+  rk4.step_with_sensitivities(x, u, kTopParams, 0.1, xn1, a1, b1);
+  EXPECT_LT((a - a1).cwiseAbs().maxCoeff(), 1e-14);
+  const double step = 1e-6;
+  for (int j = 0; j < 12; ++j) {
+    Eigen::VectorXd xp = x, xm = x, up = u, um = u;
+    (j < 8 ? xp[j] : up[j - 8]) += step;
+    (j < 8 ? xm[j] : um[j - 8]) -= step;
+    Eigen::VectorXd o(8);
+    Eigen::MatrixXd ap(8, 8), bp(8, 4), am(8, 8), bm(8, 4);
+    rk4.step_with_sensitivities(xp, up, kTopParams, 0.1, o, ap, bp);
+    rk4.step_with_sensitivities(xm, um, kTopParams, 0.1, o, am, bm);
+    Eigen::MatrixXd jp(8, 12), jm(8, 12);
+    jp << ap, bp;
+    jm << am, bm;
+    const Eigen::VectorXd col = (jp - jm).transpose() * lambda / (2 * step);
+    EXPECT_LT((col - h.col(j)).cwiseAbs().maxCoeff(), 1e-6) << j;
+  }
+}
+
+}  // namespace
+}  // namespace ocplab::integrators

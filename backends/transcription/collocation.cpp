@@ -1,0 +1,272 @@
+#include "backends/transcription/collocation.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "core/validation.hpp"
+
+namespace ocplab::backends::transcription {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool all_finite(std::span<const double> v) {
+  for (double d : v) {
+    if (!std::isfinite(d)) return false;
+  }
+  return true;
+}
+}  // namespace
+
+HermiteSimpsonNlp::HermiteSimpsonNlp(const core::Ocp& ocp)
+    : ocp_(ocp), terms_(ocp), n_(ocp.horizon()), nx_(ocp.nx()), nu_(ocp.nu()) {
+  np_ = 2 * n_ + 1;
+  nz_ = np_ * (nx_ + nu_);
+  row_of_stage_.resize(static_cast<std::size_t>(n_ + 1));
+  for (int k = 0; k <= n_; ++k) {
+    row_of_stage_[static_cast<std::size_t>(k)] = ng_;
+    ng_ += (k < n_ ? 2 * nx_ : 0) + terms_.constraint_rows(k);
+  }
+  for (int k = 0; k <= n_; ++k) {
+    int row = row_of_stage_[static_cast<std::size_t>(k)];
+    if (k < n_) {
+      add_dense_block(jac_, row, point_offset(2 * k), 2 * nx_, 3 * (nx_ + nu_));
+      row += 2 * nx_;
+    }
+    add_dense_block(jac_, row, point_offset(2 * k), terms_.constraint_rows(k), k < n_ ? nx_ + nu_ : nx_);
+  }
+  for (int j = 0; j < np_; ++j) add_lower_triangle(hess_, point_offset(j), nx_ + nu_);
+  f_.assign(static_cast<std::size_t>(np_), Eigen::VectorXd(nx_));
+  fx_.assign(static_cast<std::size_t>(np_), Eigen::MatrixXd(nx_, nx_));
+  fu_.assign(static_cast<std::size_t>(np_), Eigen::MatrixXd(nx_, nu_));
+  core::Trajectory hold;
+  hold.x = ocp.initial_state().replicate(1, n_ + 1);
+  hold.u = Eigen::MatrixXd::Zero(nu_, n_);
+  set_guess(hold);
+}
+
+void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std::span<double> g_l,
+                               std::span<double> g_u) const {
+  for (int j = 0; j < np_; ++j) {
+    const int o = point_offset(j);
+    for (int i = 0; i < nx_; ++i) {
+      double lo = ocp_.state_lower()[i], hi = ocp_.state_upper()[i];
+      if (j == 0) lo = hi = ocp_.initial_state()[i];
+      if (j == np_ - 1 && ocp_.has_goal() && ocp_.goal_mask()[static_cast<std::size_t>(i)]) lo = hi = ocp_.goal()[i];
+      z_l[o + i] = lo;
+      z_u[o + i] = hi;
+    }
+    for (int i = 0; i < nu_; ++i) {
+      z_l[o + nx_ + i] = ocp_.input_lower()[i];
+      z_u[o + nx_ + i] = ocp_.input_upper()[i];
+    }
+  }
+  for (int k = 0; k <= n_; ++k) {
+    int row = row_of_stage_[static_cast<std::size_t>(k)];
+    if (k < n_) {
+      for (int i = 0; i < 2 * nx_; ++i, ++row) g_l[row] = g_u[row] = 0.0;
+    }
+    for (int i = 0; i < terms_.constraint_rows(k); ++i, ++row) {
+      g_l[row] = -kInf;
+      g_u[row] = 0.0;
+    }
+  }
+}
+
+void HermiteSimpsonNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
+
+void HermiteSimpsonNlp::set_guess(const core::Trajectory& guess) { guess_ = pack(guess); }
+
+std::vector<double> HermiteSimpsonNlp::pack(const core::Trajectory& t) const {
+  if (t.x.rows() != nx_ || t.x.cols() != n_ + 1 || t.u.rows() != nu_ || t.u.cols() < n_) {
+    throw core::ValidationError("guess", "trajectory must be nx x (N+1) states and nu x N inputs");
+  }
+  const core::Model& m = ocp_.model();
+  std::vector<double> z(static_cast<std::size_t>(nz_));
+  auto put = [&](int point, const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
+    Eigen::Map<Eigen::VectorXd>(z.data() + point_offset(point), nx_) = x;
+    Eigen::Map<Eigen::VectorXd>(z.data() + point_offset(point) + nx_, nu_) = u;
+  };
+  Eigen::VectorXd fk(nx_), fk1(nx_);
+  for (int k = 0; k <= n_; ++k) {
+    const Eigen::VectorXd uk = t.u.col(std::min(k, n_ - 1));
+    put(2 * k, t.x.col(k), uk);
+    if (k == n_) break;
+    // Piecewise-constant inputs of a shooting trajectory: hold u_k over the interval.
+    m.evaluate(t.x.col(k), uk, ocp_.parameters(), fk);
+    m.evaluate(t.x.col(k + 1), uk, ocp_.parameters(), fk1);
+    const Eigen::VectorXd xm = 0.5 * (t.x.col(k) + t.x.col(k + 1)) + dt(k) / 8.0 * (fk - fk1);
+    put(2 * k + 1, xm, uk);
+  }
+  return z;
+}
+
+core::Trajectory HermiteSimpsonNlp::trajectory(std::span<const double> z) const {
+  core::Trajectory t;
+  t.x.resize(nx_, n_ + 1);
+  t.u.resize(nu_, n_);
+  for (int k = 0; k <= n_; ++k) {
+    t.t.push_back(ocp_.time_at(k));
+    t.x.col(k) = x_at(z, 2 * k);
+    if (k < n_) t.u.col(k) = u_at(z, 2 * k);
+  }
+  return t;
+}
+
+void HermiteSimpsonNlp::evaluate_dynamics(std::span<const double> z, bool with_jacobians) {
+  const core::Model& m = ocp_.model();
+  for (int j = 0; j < np_; ++j) {
+    const auto sj = static_cast<std::size_t>(j);
+    if (with_jacobians) {
+      m.jacobian(x_at(z, j), u_at(z, j), ocp_.parameters(), f_[sj], fx_[sj], fu_[sj]);
+    } else {
+      m.evaluate(x_at(z, j), u_at(z, j), ocp_.parameters(), f_[sj]);
+    }
+  }
+}
+
+bool HermiteSimpsonNlp::objective(std::span<const double> z, double& f) {
+  if (!all_finite(z)) return false;
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
+  f = 0.0;
+  for (int k = 0; k < n_; ++k) f += terms_.cost(k, x_at(z, 2 * k), u_at(z, 2 * k));
+  f += terms_.cost(n_, x_at(z, 2 * n_), zero_u);
+  return std::isfinite(f);
+}
+
+bool HermiteSimpsonNlp::gradient(std::span<const double> z, std::span<double> grad) {
+  if (!all_finite(z)) return false;
+  Eigen::Map<Eigen::VectorXd> g(grad.data(), nz_);
+  g.setZero();
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
+  Eigen::VectorXd gu_terminal = Eigen::VectorXd::Zero(nu_);
+  for (int k = 0; k < n_; ++k) {
+    const int o = point_offset(2 * k);
+    terms_.add_cost_gradient(k, x_at(z, 2 * k), u_at(z, 2 * k), g.segment(o, nx_), g.segment(o + nx_, nu_));
+  }
+  terms_.add_cost_gradient(n_, x_at(z, 2 * n_), zero_u, g.segment(point_offset(2 * n_), nx_), gu_terminal);
+  return g.allFinite();
+}
+
+bool HermiteSimpsonNlp::constraints(std::span<const double> z, std::span<double> g_out) {
+  if (!all_finite(z)) return false;
+  evaluate_dynamics(z, false);
+  Eigen::Map<Eigen::VectorXd> g(g_out.data(), ng_);
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
+  for (int k = 0; k <= n_; ++k) {
+    int row = row_of_stage_[static_cast<std::size_t>(k)];
+    if (k < n_) {
+      const double h = dt(k);
+      const auto& fk = f_[static_cast<std::size_t>(2 * k)];
+      const auto& fm = f_[static_cast<std::size_t>(2 * k + 1)];
+      const auto& fk1 = f_[static_cast<std::size_t>(2 * k + 2)];
+      g.segment(row, nx_) = x_at(z, 2 * k + 1) - 0.5 * (x_at(z, 2 * k) + x_at(z, 2 * k + 2)) - h / 8.0 * (fk - fk1);
+      g.segment(row + nx_, nx_) = x_at(z, 2 * k + 2) - x_at(z, 2 * k) - h / 6.0 * (fk + 4.0 * fm + fk1);
+      row += 2 * nx_;
+    }
+    const int m = terms_.constraint_rows(k);
+    if (m > 0) {
+      terms_.constraints(k, x_at(z, 2 * k), k < n_ ? Eigen::VectorXd(u_at(z, 2 * k)) : zero_u, g.segment(row, m));
+    }
+  }
+  return g.allFinite();
+}
+
+bool HermiteSimpsonNlp::jacobian(std::span<const double> z, std::span<double> values) {
+  if (!all_finite(z)) return false;
+  evaluate_dynamics(z, true);
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
+  const int w = 3 * (nx_ + nu_);
+  std::size_t v = 0;
+  for (int k = 0; k <= n_; ++k) {
+    if (k < n_) {
+      const double h = dt(k);
+      // Dense 2 nx x 3 (nx + nu) block over the points 2k, 2k+1, 2k+2.
+      Eigen::MatrixXd block = Eigen::MatrixXd::Zero(2 * nx_, w);
+      const int s = nx_ + nu_;
+      const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(nx_, nx_);
+      const auto p0 = static_cast<std::size_t>(2 * k), pm = p0 + 1, p1 = p0 + 2;
+      // Hermite midpoint rows.
+      block.block(0, 0, nx_, nx_) = -0.5 * eye - h / 8.0 * fx_[p0];
+      block.block(0, nx_, nx_, nu_) = -h / 8.0 * fu_[p0];
+      block.block(0, s, nx_, nx_) = eye;
+      block.block(0, 2 * s, nx_, nx_) = -0.5 * eye + h / 8.0 * fx_[p1];
+      block.block(0, 2 * s + nx_, nx_, nu_) = h / 8.0 * fu_[p1];
+      // Simpson defect rows.
+      block.block(nx_, 0, nx_, nx_) = -eye - h / 6.0 * fx_[p0];
+      block.block(nx_, nx_, nx_, nu_) = -h / 6.0 * fu_[p0];
+      block.block(nx_, s, nx_, nx_) = -4.0 * h / 6.0 * fx_[pm];
+      block.block(nx_, s + nx_, nx_, nu_) = -4.0 * h / 6.0 * fu_[pm];
+      block.block(nx_, 2 * s, nx_, nx_) = eye - h / 6.0 * fx_[p1];
+      block.block(nx_, 2 * s + nx_, nx_, nu_) = -h / 6.0 * fu_[p1];
+      for (int r = 0; r < 2 * nx_; ++r) {
+        for (int c = 0; c < w; ++c) values[v++] = block(r, c);
+      }
+    }
+    const int m = terms_.constraint_rows(k);
+    if (m == 0) continue;
+    Eigen::MatrixXd jx(m, nx_), ju(m, nu_);
+    terms_.constraint_jacobian(k, x_at(z, 2 * k), k < n_ ? Eigen::VectorXd(u_at(z, 2 * k)) : zero_u, jx, ju);
+    for (int r = 0; r < m; ++r) {
+      for (int c = 0; c < nx_; ++c) values[v++] = jx(r, c);
+      if (k < n_) {
+        for (int c = 0; c < nu_; ++c) values[v++] = ju(r, c);
+      }
+    }
+  }
+  return all_finite(values);
+}
+
+bool HermiteSimpsonNlp::hessian(std::span<const double> z, double sigma, std::span<const double> lambda,
+                                std::span<double> values) {
+  if (!has_hessian() || !all_finite(z) || !all_finite(lambda)) return false;
+  const core::Model& m = ocp_.model();
+  const Eigen::Map<const Eigen::VectorXd> lam(lambda.data(), ng_);
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
+  const int s = nx_ + nu_;
+  Eigen::VectorXd f(nx_);
+  Eigen::MatrixXd fx(nx_, nx_), fu(nx_, nu_), hf(s, s);
+  std::size_t v = 0;
+  for (int j = 0; j < np_; ++j) {
+    // Weight of f at this point in the Lagrangian of the collocation rows.
+    Eigen::VectorXd mu = Eigen::VectorXd::Zero(nx_);
+    const bool knot = j % 2 == 0;
+    const int k = j / 2;
+    if (knot) {
+      if (k < n_) {
+        const int row = row_of_stage_[static_cast<std::size_t>(k)];
+        mu += -dt(k) / 8.0 * lam.segment(row, nx_) - dt(k) / 6.0 * lam.segment(row + nx_, nx_);
+      }
+      if (k > 0) {
+        const int row = row_of_stage_[static_cast<std::size_t>(k - 1)];
+        mu += dt(k - 1) / 8.0 * lam.segment(row, nx_) - dt(k - 1) / 6.0 * lam.segment(row + nx_, nx_);
+      }
+    } else {
+      const int row = row_of_stage_[static_cast<std::size_t>(k)];
+      mu += -4.0 * dt(k) / 6.0 * lam.segment(row + nx_, nx_);
+    }
+    m.hessian(x_at(z, j), u_at(z, j), ocp_.parameters(), mu, f, fx, fu, hf);
+    Eigen::MatrixXd h = hf;
+    if (knot) {
+      const Eigen::VectorXd uk = k < n_ ? Eigen::VectorXd(u_at(z, j)) : zero_u;
+      Eigen::MatrixXd hk = Eigen::MatrixXd::Zero(s, s);
+      terms_.add_cost_hessian(k, x_at(z, j), uk, sigma, hk);
+      const int rows = terms_.constraint_rows(k);
+      if (rows > 0) {
+        const int row = row_of_stage_[static_cast<std::size_t>(k)] + (k < n_ ? 2 * nx_ : 0);
+        terms_.add_constraint_hessian(k, x_at(z, j), uk, lam.segment(row, rows), hk);
+      }
+      // At the terminal knot the stage terms see u = 0: their input block is dropped.
+      if (k == n_) {
+        hk.bottomRows(nu_).setZero();
+        hk.rightCols(nu_).setZero();
+      }
+      h += hk;
+    }
+    for (int r = 0; r < s; ++r) {
+      for (int c = 0; c <= r; ++c) values[v++] = h(r, c);
+    }
+  }
+  return all_finite(values);
+}
+
+}  // namespace ocplab::backends::transcription

@@ -1,0 +1,109 @@
+#include "backends/transcription/stage_terms.hpp"
+
+namespace ocplab::backends::transcription {
+
+StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
+  const int n = ocp.horizon();
+  rows_.assign(static_cast<std::size_t>(n + 1), 0);
+  for (int k = 0; k <= n; ++k) {
+    for (const core::PathConstraint& c : ocp.path_constraints()) {
+      if (c.stages.contains(k, n)) rows_[static_cast<std::size_t>(k)] += c.function->size();
+    }
+  }
+}
+
+bool StageTerms::exact_hessian_available() const {
+  return ocp_.nx() + ocp_.nu() <= core::VectorFunction::kMaxHessianInputs;
+}
+
+const std::vector<core::CostTerm>& StageTerms::costs_at(int k) const {
+  return k < ocp_.horizon() ? ocp_.stage_costs() : ocp_.terminal_costs();
+}
+
+double StageTerms::cost(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                        const Eigen::Ref<const Eigen::VectorXd>& u) const {
+  double total = 0.0;
+  for (const core::CostTerm& t : costs_at(k)) {
+    Eigen::VectorXd r(t.residual->size());
+    t.residual->evaluate(x, u, ocp_.stage_data(k), r);
+    total += r.dot(t.weights.cwiseProduct(r));
+  }
+  return total;
+}
+
+void StageTerms::add_cost_gradient(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                   const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd> gx,
+                                   Eigen::Ref<Eigen::VectorXd> gu) const {
+  for (const core::CostTerm& t : costs_at(k)) {
+    const int m = t.residual->size();
+    Eigen::VectorXd r(m);
+    Eigen::MatrixXd jx(m, ocp_.nx()), ju(m, ocp_.nu());
+    t.residual->jacobian(x, u, ocp_.stage_data(k), r, jx, ju);
+    const Eigen::VectorXd wr = 2.0 * t.weights.cwiseProduct(r);
+    gx += jx.transpose() * wr;
+    gu += ju.transpose() * wr;
+  }
+}
+
+void StageTerms::add_cost_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& u, double sigma,
+                                  Eigen::Ref<Eigen::MatrixXd> h) const {
+  const int nx = ocp_.nx(), nu = ocp_.nu();
+  for (const core::CostTerm& t : costs_at(k)) {
+    const int m = t.residual->size();
+    Eigen::VectorXd r(m);
+    Eigen::MatrixXd jx(m, nx), ju(m, nu), hr(nx + nu, nx + nu);
+    // First pass for r (the Hessian weights are 2 w_i r_i), then the weighted Hessian.
+    t.residual->evaluate(x, u, ocp_.stage_data(k), r);
+    const Eigen::VectorXd weights = 2.0 * t.weights.cwiseProduct(r);
+    t.residual->hessian(x, u, ocp_.stage_data(k), weights, r, jx, ju, hr);
+    Eigen::MatrixXd j(m, nx + nu);
+    j << jx, ju;
+    h += sigma * (2.0 * j.transpose() * t.weights.asDiagonal() * j + hr);
+  }
+}
+
+void StageTerms::constraints(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                             const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd> g) const {
+  int row = 0;
+  for (const core::PathConstraint& c : ocp_.path_constraints()) {
+    if (!c.stages.contains(k, ocp_.horizon())) continue;
+    const int m = c.function->size();
+    c.function->evaluate(x, u, ocp_.stage_data(k), g.segment(row, m));
+    row += m;
+  }
+}
+
+void StageTerms::constraint_jacobian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                     const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::MatrixXd> jx,
+                                     Eigen::Ref<Eigen::MatrixXd> ju) const {
+  int row = 0;
+  for (const core::PathConstraint& c : ocp_.path_constraints()) {
+    if (!c.stages.contains(k, ocp_.horizon())) continue;
+    const int m = c.function->size();
+    Eigen::VectorXd g(m);
+    c.function->jacobian(x, u, ocp_.stage_data(k), g, jx.middleRows(row, m), ju.middleRows(row, m));
+    row += m;
+  }
+}
+
+void StageTerms::add_constraint_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                        const Eigen::Ref<const Eigen::VectorXd>& u,
+                                        const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                                        Eigen::Ref<Eigen::MatrixXd> h) const {
+  const int nx = ocp_.nx(), nu = ocp_.nu();
+  int row = 0;
+  for (const core::PathConstraint& c : ocp_.path_constraints()) {
+    if (!c.stages.contains(k, ocp_.horizon())) continue;
+    const int m = c.function->size();
+    if (!lambda.segment(row, m).isZero(0.0)) {
+      Eigen::VectorXd g(m);
+      Eigen::MatrixXd jx(m, nx), ju(m, nu), hc(nx + nu, nx + nu);
+      c.function->hessian(x, u, ocp_.stage_data(k), lambda.segment(row, m), g, jx, ju, hc);
+      h += hc;
+    }
+    row += m;
+  }
+}
+
+}  // namespace ocplab::backends::transcription

@@ -1,0 +1,30 @@
+#include "backends/transcription/transcription.hpp"
+
+#include "backends/transcription/collocation.hpp"
+#include "backends/transcription/multiple_shooting.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::backends::transcription {
+
+void add_lower_triangle(core::SparsityPattern& pattern, int offset, int n) {
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c <= r; ++c) pattern.add(offset + r, offset + c);
+  }
+}
+
+void add_dense_block(core::SparsityPattern& pattern, int row0, int col0, int rows, int cols) {
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) pattern.add(row0 + r, col0 + c);
+  }
+}
+
+std::vector<std::string> transcription_names() { return {"multiple_shooting", "collocation"}; }
+
+std::unique_ptr<Transcription> make_transcription(const std::string& name, const core::Ocp& ocp) {
+  if (name == "multiple_shooting" || name == "ms") return std::make_unique<MultipleShootingNlp>(ocp);
+  if (name == "collocation" || name == "hermite_simpson") return std::make_unique<HermiteSimpsonNlp>(ocp);
+  throw core::ValidationError("transcription", "unknown transcription '" + name +
+                                                   "' (expected multiple_shooting or collocation)");
+}
+
+}  // namespace ocplab::backends::transcription
