@@ -7,6 +7,8 @@ set(OCPLAB_BACKENDS_SOURCES
   ipopt/ipopt_solver.cpp
   ipopt/ipopt_options.cpp
   ipopt/ipopt_tnlp.cpp
+  solver.cpp
+  ipopt/ipopt_ocp_solver.cpp
   transcription/transcription.cpp
   transcription/stage_terms.cpp
   transcription/multiple_shooting.cpp

@@ -19,7 +19,10 @@ add_library(ocplab_problems
   freeflyer/rotor_aero.cpp
   io/yaml_reader.cpp
   model_family.cpp
+  scenario.cpp
   ${OCPLAB_MODEL_FAMILY_FILES}
   ${CMAKE_CURRENT_BINARY_DIR}/model_families.cpp
 )
 target_link_libraries(ocplab_problems PUBLIC ocplab_core ocplab_integrators yaml-cpp PRIVATE ocplab_warnings)
+# scenario_directory(): the shipped scenarios live in the source tree.
+target_compile_definitions(ocplab_problems PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

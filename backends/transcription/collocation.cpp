@@ -8,6 +8,8 @@
 namespace ocplab::backends::transcription {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Simpson weights of an interval's stage cost at its knot, midpoint and next knot.
+constexpr double kSimpson[3] = {1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0};
 
 bool all_finite(std::span<const double> v) {
   for (double d : v) {
@@ -24,7 +26,7 @@ HermiteSimpsonNlp::HermiteSimpsonNlp(const core::Ocp& ocp)
   row_of_stage_.resize(static_cast<std::size_t>(n_ + 1));
   for (int k = 0; k <= n_; ++k) {
     row_of_stage_[static_cast<std::size_t>(k)] = ng_;
-    ng_ += (k < n_ ? 2 * nx_ : 0) + terms_.constraint_rows(k);
+    ng_ += (k < n_ ? 2 * nx_ : terms_.goal_rows()) + terms_.constraint_rows(k);
   }
   for (int k = 0; k <= n_; ++k) {
     int row = row_of_stage_[static_cast<std::size_t>(k)];
@@ -34,6 +36,7 @@ HermiteSimpsonNlp::HermiteSimpsonNlp(const core::Ocp& ocp)
     }
     add_dense_block(jac_, row, point_offset(2 * k), terms_.constraint_rows(k), k < n_ ? nx_ + nu_ : nx_);
   }
+  add_dense_block(jac_, ng_ - terms_.goal_rows(), point_offset(2 * n_), terms_.goal_rows(), nx_);
   for (int j = 0; j < np_; ++j) add_lower_triangle(hess_, point_offset(j), nx_ + nu_);
   f_.assign(static_cast<std::size_t>(np_), Eigen::VectorXd(nx_));
   fx_.assign(static_cast<std::size_t>(np_), Eigen::MatrixXd(nx_, nx_));
@@ -51,7 +54,7 @@ void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
     for (int i = 0; i < nx_; ++i) {
       double lo = ocp_.state_lower()[i], hi = ocp_.state_upper()[i];
       if (j == 0) lo = hi = ocp_.initial_state()[i];
-      if (j == np_ - 1 && ocp_.has_goal() && ocp_.goal_mask()[static_cast<std::size_t>(i)]) lo = hi = ocp_.goal()[i];
+      if (j == np_ - 1 && terms_.fixed_by_goal(i)) lo = hi = ocp_.goal()[i];
       z_l[o + i] = lo;
       z_u[o + i] = hi;
     }
@@ -70,6 +73,7 @@ void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
       g_u[row] = 0.0;
     }
   }
+  for (int row = ng_ - terms_.goal_rows(); row < ng_; ++row) g_l[row] = g_u[row] = 0.0;
 }
 
 void HermiteSimpsonNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
@@ -107,7 +111,11 @@ core::Trajectory HermiteSimpsonNlp::trajectory(std::span<const double> z) const 
   for (int k = 0; k <= n_; ++k) {
     t.t.push_back(ocp_.time_at(k));
     t.x.col(k) = x_at(z, 2 * k);
-    if (k < n_) t.u.col(k) = u_at(z, 2 * k);
+    // The interval's mean input (Simpson's rule over u_k, um_k, u_k+1): the input
+    // that, held over the interval, gives the same impulse.
+    if (k < n_) {
+      t.u.col(k) = kSimpson[0] * u_at(z, 2 * k) + kSimpson[1] * u_at(z, 2 * k + 1) + kSimpson[2] * u_at(z, 2 * k + 2);
+    }
   }
   return t;
 }
@@ -128,7 +136,9 @@ bool HermiteSimpsonNlp::objective(std::span<const double> z, double& f) {
   if (!all_finite(z)) return false;
   const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
   f = 0.0;
-  for (int k = 0; k < n_; ++k) f += terms_.cost(k, x_at(z, 2 * k), u_at(z, 2 * k));
+  for (int k = 0; k < n_; ++k) {
+    for (int q = 0; q < 3; ++q) f += kSimpson[q] * terms_.cost(k, x_at(z, 2 * k + q), u_at(z, 2 * k + q));
+  }
   f += terms_.cost(n_, x_at(z, 2 * n_), zero_u);
   return std::isfinite(f);
 }
@@ -138,12 +148,19 @@ bool HermiteSimpsonNlp::gradient(std::span<const double> z, std::span<double> gr
   Eigen::Map<Eigen::VectorXd> g(grad.data(), nz_);
   g.setZero();
   const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu_);
-  Eigen::VectorXd gu_terminal = Eigen::VectorXd::Zero(nu_);
+  Eigen::VectorXd gx(nx_), gu(nu_);
   for (int k = 0; k < n_; ++k) {
-    const int o = point_offset(2 * k);
-    terms_.add_cost_gradient(k, x_at(z, 2 * k), u_at(z, 2 * k), g.segment(o, nx_), g.segment(o + nx_, nu_));
+    for (int q = 0; q < 3; ++q) {
+      const int j = 2 * k + q;
+      gx.setZero();
+      gu.setZero();
+      terms_.add_cost_gradient(k, x_at(z, j), u_at(z, j), gx, gu);
+      g.segment(point_offset(j), nx_) += kSimpson[q] * gx;
+      g.segment(point_offset(j) + nx_, nu_) += kSimpson[q] * gu;
+    }
   }
-  terms_.add_cost_gradient(n_, x_at(z, 2 * n_), zero_u, g.segment(point_offset(2 * n_), nx_), gu_terminal);
+  gu.setZero();
+  terms_.add_cost_gradient(n_, x_at(z, 2 * n_), zero_u, g.segment(point_offset(2 * n_), nx_), gu);
   return g.allFinite();
 }
 
@@ -168,6 +185,7 @@ bool HermiteSimpsonNlp::constraints(std::span<const double> z, std::span<double>
       terms_.constraints(k, x_at(z, 2 * k), k < n_ ? Eigen::VectorXd(u_at(z, 2 * k)) : zero_u, g.segment(row, m));
     }
   }
+  terms_.goal_constraints(x_at(z, 2 * n_), g.tail(terms_.goal_rows()));
   return g.allFinite();
 }
 
@@ -213,6 +231,13 @@ bool HermiteSimpsonNlp::jacobian(std::span<const double> z, std::span<double> va
       }
     }
   }
+  if (terms_.goal_rows() > 0) {
+    Eigen::MatrixXd jg(terms_.goal_rows(), nx_);
+    terms_.goal_jacobian(x_at(z, 2 * n_), jg);
+    for (int r = 0; r < jg.rows(); ++r) {
+      for (int c = 0; c < nx_; ++c) values[v++] = jg(r, c);
+    }
+  }
   return all_finite(values);
 }
 
@@ -246,10 +271,17 @@ bool HermiteSimpsonNlp::hessian(std::span<const double> z, double sigma, std::sp
     }
     m.hessian(x_at(z, j), u_at(z, j), ocp_.parameters(), mu, f, fx, fu, hf);
     Eigen::MatrixXd h = hf;
+    // Simpson-weighted stage costs of the intervals this point belongs to.
+    if (knot) {
+      if (k < n_) terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[0], h);
+      if (k > 0) terms_.add_cost_hessian(k - 1, x_at(z, j), u_at(z, j), sigma * kSimpson[2], h);
+    } else {
+      terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[1], h);
+    }
     if (knot) {
       const Eigen::VectorXd uk = k < n_ ? Eigen::VectorXd(u_at(z, j)) : zero_u;
       Eigen::MatrixXd hk = Eigen::MatrixXd::Zero(s, s);
-      terms_.add_cost_hessian(k, x_at(z, j), uk, sigma, hk);
+      if (k == n_) terms_.add_cost_hessian(k, x_at(z, j), uk, sigma, hk);
       const int rows = terms_.constraint_rows(k);
       if (rows > 0) {
         const int row = row_of_stage_[static_cast<std::size_t>(k)] + (k < n_ ? 2 * nx_ : 0);
@@ -259,6 +291,7 @@ bool HermiteSimpsonNlp::hessian(std::span<const double> z, double sigma, std::sp
       if (k == n_) {
         hk.bottomRows(nu_).setZero();
         hk.rightCols(nu_).setZero();
+        terms_.add_goal_hessian(x_at(z, j), lam.tail(terms_.goal_rows()), hk);
       }
       h += hk;
     }

@@ -6,9 +6,12 @@
 // interval, with f_j = f(x_j, u_j), h = dt_k:
 //   xm_k - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0       (Hermite midpoint)
 //   x_{k+1} - x_k - h/6 (f_k + 4 f_m + f_{k+1})  = 0         (Simpson defect)
-// then the path constraints of stage k; finally those of stage N.  The cost is
-// the OCP's knot sum (as in multiple shooting), so both transcriptions solve the
-// same problem up to their discretization errors.
+// then the path constraints of stage k; finally those of stage N.  Each
+// interval's stage cost is Simpson's rule over its knot, midpoint and next knot,
+// (l(k) + 4 l(m) + l(k+1)) / 6 with the interval's references, where multiple
+// shooting charges l(x_k, u_k) for an input held over the interval: both are
+// the same per-interval mean of the running cost, so the two transcriptions
+// approach the same continuous problem as dt shrinks.
 //
 // Why Hermite-Simpson (and the separated form): its states are 4th-order
 // accurate like RK4 shooting; every nonlinear term is f at a single point, so

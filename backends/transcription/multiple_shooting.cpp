@@ -23,7 +23,7 @@ MultipleShootingNlp::MultipleShootingNlp(const core::Ocp& ocp, const integrators
   row_of_stage_.resize(static_cast<std::size_t>(n_ + 1));
   for (int k = 0; k <= n_; ++k) {
     row_of_stage_[static_cast<std::size_t>(k)] = ng_;
-    ng_ += (k < n_ ? nx_ : 0) + terms_.constraint_rows(k);
+    ng_ += (k < n_ ? nx_ : terms_.goal_rows()) + terms_.constraint_rows(k);
   }
   // Jacobian structure, stage by stage (values are written in the same order).
   for (int k = 0; k <= n_; ++k) {
@@ -35,6 +35,7 @@ MultipleShootingNlp::MultipleShootingNlp(const core::Ocp& ocp, const integrators
     }
     add_dense_block(jac_, row, x_offset(k), terms_.constraint_rows(k), k < n_ ? nx_ + nu_ : nx_);
   }
+  add_dense_block(jac_, ng_ - terms_.goal_rows(), x_offset(n_), terms_.goal_rows(), nx_);
   for (int k = 0; k <= n_; ++k) add_lower_triangle(hess_, x_offset(k), k < n_ ? nx_ + nu_ : nx_);
   // Default guess: the initial state held, zero inputs.
   core::Trajectory hold;
@@ -49,7 +50,7 @@ void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, s
     for (int i = 0; i < nx_; ++i) {
       double lo = ocp_.state_lower()[i], hi = ocp_.state_upper()[i];
       if (k == 0) lo = hi = ocp_.initial_state()[i];
-      if (k == n_ && ocp_.has_goal() && ocp_.goal_mask()[static_cast<std::size_t>(i)]) lo = hi = ocp_.goal()[i];
+      if (k == n_ && terms_.fixed_by_goal(i)) lo = hi = ocp_.goal()[i];
       z_l[x_offset(k) + i] = lo;
       z_u[x_offset(k) + i] = hi;
     }
@@ -69,6 +70,7 @@ void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, s
       g_u[row] = 0.0;
     }
   }
+  for (int row = ng_ - terms_.goal_rows(); row < ng_; ++row) g_l[row] = g_u[row] = 0.0;
 }
 
 void MultipleShootingNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
@@ -136,6 +138,7 @@ bool MultipleShootingNlp::constraints(std::span<const double> z, std::span<doubl
     const int m = terms_.constraint_rows(k);
     if (m > 0) terms_.constraints(k, x_of(z, k), k < n_ ? Eigen::VectorXd(u_of(z, k)) : zero_u, g.segment(row, m));
   }
+  terms_.goal_constraints(x_of(z, n_), g.tail(terms_.goal_rows()));
   return g.allFinite();
 }
 
@@ -166,6 +169,13 @@ bool MultipleShootingNlp::jacobian(std::span<const double> z, std::span<double> 
       }
     }
   }
+  if (terms_.goal_rows() > 0) {
+    Eigen::MatrixXd jg(terms_.goal_rows(), nx_);
+    terms_.goal_jacobian(x_of(z, n_), jg);
+    for (int r = 0; r < jg.rows(); ++r) {
+      for (int c = 0; c < nx_; ++c) values[v++] = jg(r, c);
+    }
+  }
   return all_finite(values);
 }
 
@@ -192,6 +202,7 @@ bool MultipleShootingNlp::hessian(std::span<const double> z, double sigma, std::
     terms_.add_cost_hessian(k, x_of(z, k), uk, sigma, h);
     const int m = terms_.constraint_rows(k);
     if (m > 0) terms_.add_constraint_hessian(k, x_of(z, k), uk, lam.segment(row, m), h);
+    if (k == n_) terms_.add_goal_hessian(x_of(z, k), lam.tail(terms_.goal_rows()), h);
     for (int r = 0; r < n; ++r) {
       for (int c = 0; c <= r; ++c) values[v++] = h(r, c);
     }

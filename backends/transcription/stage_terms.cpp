@@ -1,5 +1,7 @@
 #include "backends/transcription/stage_terms.hpp"
 
+#include "core/costs.hpp"
+
 namespace ocplab::backends::transcription {
 
 StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
@@ -10,6 +12,46 @@ StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
       if (c.stages.contains(k, n)) rows_[static_cast<std::size_t>(k)] += c.function->size();
     }
   }
+  quaternion_goal_.assign(static_cast<std::size_t>(ocp.nx()), false);
+  if (!ocp.has_goal()) return;
+  std::vector<core::ResidualSegment> segments;
+  for (const core::StateGroup& g : ocp.model().state_groups()) {
+    if (g.kind != core::GroupKind::quaternion) continue;
+    bool all = true;
+    for (int i = 0; i < g.size; ++i) all = all && ocp.goal_mask()[static_cast<std::size_t>(g.offset + i)];
+    if (!all) continue;
+    segments.push_back({g.name, 1.0, core::AttitudeResidual::dtheta});
+    for (int i = 0; i < g.size; ++i) quaternion_goal_[static_cast<std::size_t>(g.offset + i)] = true;
+  }
+  if (segments.empty()) return;
+  goal_residual_ = std::make_shared<core::TrackingResidual>(ocp.model(), segments);
+  goal_data_.assign(static_cast<std::size_t>(ocp.nx() + ocp.nu()), 0.0);
+  for (int i = 0; i < ocp.nx(); ++i) goal_data_[static_cast<std::size_t>(i)] = ocp.goal()[i];
+}
+
+bool StageTerms::fixed_by_goal(int i) const {
+  return ocp_.has_goal() && ocp_.goal_mask()[static_cast<std::size_t>(i)] && !quaternion_goal_[static_cast<std::size_t>(i)];
+}
+
+void StageTerms::goal_constraints(const Eigen::Ref<const Eigen::VectorXd>& x_n, Eigen::Ref<Eigen::VectorXd> g) const {
+  if (goal_residual_) goal_residual_->evaluate(x_n, Eigen::VectorXd::Zero(ocp_.nu()), goal_data_, g);
+}
+
+void StageTerms::goal_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x_n, Eigen::Ref<Eigen::MatrixXd> jx) const {
+  if (!goal_residual_) return;
+  Eigen::VectorXd r(goal_rows());
+  Eigen::MatrixXd ju(goal_rows(), ocp_.nu());
+  goal_residual_->jacobian(x_n, Eigen::VectorXd::Zero(ocp_.nu()), goal_data_, r, jx, ju);
+}
+
+void StageTerms::add_goal_hessian(const Eigen::Ref<const Eigen::VectorXd>& x_n,
+                                  const Eigen::Ref<const Eigen::VectorXd>& lambda, Eigen::Ref<Eigen::MatrixXd> h) const {
+  if (!goal_residual_) return;
+  const int nx = ocp_.nx(), nu = ocp_.nu(), m = goal_rows();
+  Eigen::VectorXd r(m);
+  Eigen::MatrixXd jx(m, nx), ju(m, nu), hg(nx + nu, nx + nu);
+  goal_residual_->hessian(x_n, Eigen::VectorXd::Zero(nu), goal_data_, lambda, r, jx, ju, hg);
+  h.topLeftCorner(nx, nx) += hg.topLeftCorner(nx, nx);
 }
 
 bool StageTerms::exact_hessian_available() const {

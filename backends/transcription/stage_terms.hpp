@@ -6,6 +6,7 @@
 // the terminal costs and u = 0 (its input derivatives are dropped by callers).
 // Hessian blocks are (nx + nu) square over z = [x; u].
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 #include "core/ocp.hpp"
@@ -19,6 +20,19 @@ class StageTerms {
   [[nodiscard]] const core::Ocp& ocp() const { return ocp_; }
   /// Rows of path constraints imposed at stage k.
   [[nodiscard]] int constraint_rows(int k) const { return rows_[static_cast<std::size_t>(k)]; }
+  /// Goal handling.  Goal components of vector groups are fixed through the
+  /// variable bounds of x_N (fixed_by_goal).  A goal on a unit quaternion is
+  /// imposed as Delta Theta(q_N, q_goal) = 0 instead (3 equality rows per
+  /// quaternion): fixing all four components would duplicate the unit norm that
+  /// the dynamics preserve, and the constraint Jacobian would lose rank.
+  [[nodiscard]] bool fixed_by_goal(int i) const;
+  [[nodiscard]] int goal_rows() const { return goal_residual_ ? goal_residual_->size() : 0; }
+  void goal_constraints(const Eigen::Ref<const Eigen::VectorXd>& x_n, Eigen::Ref<Eigen::VectorXd> g) const;
+  void goal_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x_n, Eigen::Ref<Eigen::MatrixXd> jx) const;
+  /// h (nx + nu square, input block untouched) += sum_i lambda_i d2 goal_i/dx2.
+  void add_goal_hessian(const Eigen::Ref<const Eigen::VectorXd>& x_n, const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                        Eigen::Ref<Eigen::MatrixXd> h) const;
+
   /// True when nx + nu allows exact (forward-over-forward) Hessians.
   [[nodiscard]] bool exact_hessian_available() const;
 
@@ -47,6 +61,9 @@ class StageTerms {
   [[nodiscard]] const std::vector<core::CostTerm>& costs_at(int k) const;
   const core::Ocp& ocp_;
   std::vector<int> rows_;
+  std::vector<bool> quaternion_goal_;            // per state component: goal imposed by goal rows
+  std::shared_ptr<core::VectorFunction> goal_residual_;  // Delta Theta of the goal's quaternions
+  std::vector<double> goal_data_;                // [goal state; zero input]
 };
 
 }  // namespace ocplab::backends::transcription

@@ -15,7 +15,8 @@ class Transcription : public core::Nlp {
   [[nodiscard]] virtual std::string name() const = 0;
   /// The initial point returned by initial_guess() (x: nx x (N+1), u: nu x N).
   virtual void set_guess(const core::Trajectory& guess) = 0;
-  /// The trajectory encoded in z (t, x at every knot, u on every interval).
+  /// The trajectory encoded in z (t, x at every knot, u on every interval: the
+  /// input held constant over the interval, or its mean for continuous inputs).
   [[nodiscard]] virtual core::Trajectory trajectory(std::span<const double> z) const = 0;
   /// The NLP vector of a trajectory (auxiliary variables, e.g. collocation
   /// midpoints, are filled consistently).

@@ -1,0 +1,30 @@
+#pragma once
+// Ipopt as an OCP backend: transcribe (multiple shooting or Hermite-Simpson
+// collocation), solve the sparse NLP with solve_with_ipopt, map back.
+#include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/solver.hpp"
+
+namespace ocplab::backends {
+
+class IpoptOcpSolver : public OcpSolver {
+ public:
+  /// Options (all text): tol, constr_viol_tol, acceptable_tol,
+  /// acceptable_constr_viol_tol, max_iter, max_wall_time_s, linear_solver,
+  /// hessian_approximation (exact | limited-memory), warm_start, print_level,
+  /// derivative_test; any other key is passed to Ipopt verbatim (a number with
+  /// '.', 'e' or 'E' as a real, digits as an integer, else a string).
+  explicit IpoptOcpSolver(const SolverConfig& config);
+
+  [[nodiscard]] std::string id() const override { return "ipopt"; }
+  [[nodiscard]] const IpoptOptions& options() const { return options_; }
+  [[nodiscard]] const std::string& transcription() const { return transcription_; }
+
+ protected:
+  OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) override;
+
+ private:
+  IpoptOptions options_;
+  std::string transcription_;
+};
+
+}  // namespace ocplab::backends

@@ -1,0 +1,79 @@
+#include "backends/solver.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+
+#include "backends/ipopt/ipopt_ocp_solver.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::backends {
+
+Support OcpSolver::supports(const core::Ocp& /*ocp*/) const { return {}; }
+
+OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
+  const auto start = std::chrono::steady_clock::now();
+  OcpResult result;
+  result.summary.backend = id();
+  auto fail = [&](core::StatusCode code, const std::string& message) {
+    result.summary.status.code = code;
+    result.summary.status.message = message;
+  };
+  try {
+    ocp.validate();
+    const Support s = supports(ocp);
+    if (!available()) {
+      fail(core::StatusCode::invalid_input, "backend " + id() + " is not available in this build");
+    } else if (!s.ok) {
+      fail(core::StatusCode::invalid_input, "backend " + id() + " does not support this problem: " + s.explanation);
+    } else {
+      result = do_solve(ocp, guess, warm);
+    }
+  } catch (const core::ValidationError& e) {
+    fail(core::StatusCode::invalid_input, e.what());
+  } catch (const std::exception& e) {
+    fail(core::StatusCode::internal_error, e.what());
+  }
+  result.summary.backend = id();
+  result.summary.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::vector<std::string> solver_ids() { return {"ipopt"}; }
+
+std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config) {
+  if (id == "ipopt") return std::make_unique<IpoptOcpSolver>(config);
+  std::string known;
+  for (const std::string& s : solver_ids()) known += (known.empty() ? "" : ", ") + s;
+  throw core::ValidationError("backend", "unknown backend '" + id + "' (available: " + known + ")");
+}
+
+double parse_double_option(const std::string& field, const std::string& text) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || std::isnan(v)) {
+    throw core::ValidationError(field, "must be a number (got '" + text + "')");
+  }
+  return v;
+}
+
+int parse_int_option(const std::string& field, const std::string& text) {
+  const double v = parse_double_option(field, text);
+  if (std::floor(v) != v || std::abs(v) > 2e9) {
+    throw core::ValidationError(field, "must be an integer (got '" + text + "')");
+  }
+  return static_cast<int>(v);
+}
+
+bool parse_bool_option(const std::string& field, const std::string& text) {
+  if (text == "true" || text == "yes") return true;
+  if (text == "false" || text == "no") return false;
+  throw core::ValidationError(field, "must be true or false (got '" + text + "')");
+}
+
+}  // namespace ocplab::backends

@@ -1,0 +1,583 @@
+#include "problems/scenario.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <optional>
+
+#include "core/validation.hpp"
+
+#ifndef OCPLAB_SOURCE_DIR
+#error "OCPLAB_SOURCE_DIR must be defined by the build (problems/CMakeLists.txt)"
+#endif
+
+namespace ocplab::problems {
+namespace {
+
+using io::YamlReader;
+namespace fs = std::filesystem;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kUnitTolerance = 1e-9;
+
+const std::vector<std::string> kTopLevelKeys = {"name", "description", "model",     "horizon",    "initial", "goal",
+                                                "cost", "bounds",      "obstacles", "controller", "planner"};
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+std::string stem_of(const std::string& path) {
+  std::string stem = fs::path(path).filename().string();
+  const auto dot = stem.rfind('.');
+  return dot == std::string::npos || dot == 0 ? stem : stem.substr(0, dot);
+}
+
+/// Rejects keys of a map section that are not in `known` before anything is read, so
+/// that a misspelt key is reported as unknown rather than a required one as missing.
+void require_known_keys(const YamlReader& section, const std::vector<std::string>& known) {
+  if (!section.is_map()) section.fail("must be a map");
+  for (const std::string& key : known) (void)section.optional(key);
+  section.reject_unknown_keys();
+}
+
+double finite(const YamlReader& r) {
+  const double v = r.as_double();
+  if (!std::isfinite(v)) r.fail("must be finite (got " + core::format_number(v) + ")");
+  return v;
+}
+
+double positive(const YamlReader& r) {
+  const double v = finite(r);
+  if (!(v > 0.0)) r.fail("must be positive (got " + core::format_number(v) + ")");
+  return v;
+}
+
+double nonnegative(const YamlReader& r) {
+  const double v = finite(r);
+  if (!(v >= 0.0)) r.fail("must be non-negative (got " + core::format_number(v) + ")");
+  return v;
+}
+
+double optional_value(const YamlReader& parent, const std::string& key, double fallback,
+                      double (*check)(const YamlReader&)) {
+  const auto c = parent.optional(key);
+  return c ? check(*c) : fallback;
+}
+
+int optional_int(const YamlReader& parent, const std::string& key, int fallback, int minimum) {
+  const auto c = parent.optional(key);
+  if (!c) return fallback;
+  const int v = c->as_int();
+  if (v < minimum) c->fail("must be at least " + std::to_string(minimum) + " (got " + std::to_string(v) + ")");
+  return v;
+}
+
+std::vector<std::string> group_names(const core::Model& model) {
+  std::vector<std::string> names;
+  for (const core::StateGroup& g : model.state_groups()) names.push_back(g.name);
+  return names;
+}
+
+std::optional<core::StateGroup> find_group(const core::Model& model, const std::string& name) {
+  for (const core::StateGroup& g : model.state_groups()) {
+    if (g.name == name) return g;
+  }
+  return std::nullopt;
+}
+
+core::StateGroup require_group(const core::Model& model, const YamlReader& r, const std::string& name,
+                               bool input_allowed) {
+  if (const auto g = find_group(model, name)) return *g;
+  r.fail("unknown state group '" + name + "' (model " + model.name() + " has " + join(group_names(model)) +
+         (input_allowed ? ", and u for the inputs)" : ")"));
+}
+
+Eigen::VectorXd default_state(const core::Model& model) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(model.nx());
+  for (int o : model.quaternion_offsets()) x[o] = 1.0;
+  return x;
+}
+
+/// A group's value: a list of its size (a scalar also for size-1 groups), finite,
+/// unit norm for quaternions.
+Eigen::VectorXd read_group_value(const YamlReader& r, const core::StateGroup& g) {
+  Eigen::VectorXd v = g.size == 1 && r.is_scalar() ? Eigen::VectorXd::Constant(1, r.as_double()) : r.as_vector(g.size);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) r.fail("must be finite (got " + core::format_number(v[i]) + ")");
+  }
+  if (g.kind == core::GroupKind::quaternion && std::abs(v.norm() - 1.0) > kUnitTolerance) {
+    r.fail("must be a unit quaternion [w, x, y, z] (norm " + core::format_number(v.norm()) + ")");
+  }
+  return v;
+}
+
+/// A map of state groups to values: writes each group's slice of x (and sets mask there)
+/// and records the groups' locations.
+void read_state_map(const YamlReader& section, const core::Model& model, Eigen::VectorXd& x, std::vector<bool>* mask,
+                    Scenario& s) {
+  if (!section.is_map()) section.fail("must be a map of state groups (" + join(group_names(model)) + ")");
+  for (const std::string& key : section.keys()) {
+    const YamlReader r = section[key];
+    const core::StateGroup g = require_group(model, r, key, false);
+    x.segment(g.offset, g.size) = read_group_value(r, g);
+    if (mask) std::fill_n(mask->begin() + g.offset, g.size, true);
+    s.locations[r.path()] = r.where();
+  }
+  section.reject_unknown_keys();
+}
+
+/// Segments of a weights map; "u" is the input where allowed.
+std::vector<core::ResidualSegment> read_weights(const YamlReader& section, const core::Model& model,
+                                                core::AttitudeResidual attitude, bool input_allowed) {
+  if (!section.is_map()) section.fail("must be a map of state groups" + std::string(input_allowed ? " and u" : ""));
+  std::vector<core::ResidualSegment> segments;
+  for (const std::string& key : section.keys()) {
+    const YamlReader r = section[key];
+    if (key == "u" && !input_allowed) r.fail("the terminal stage has no input");
+    if (key != "u") require_group(model, r, key, input_allowed);
+    segments.push_back({key, nonnegative(r), attitude});
+  }
+  section.reject_unknown_keys();
+  return segments;
+}
+
+void read_cost(const YamlReader& c, Scenario& s) {
+  require_known_keys(c, {"type", "attitude", "weights", "terminal_factor", "terminal_weights", "reference"});
+  const core::Model& model = *s.model.model;
+  ScenarioCost& cost = s.cost;
+  if (const auto t = c.optional("type")) {
+    cost.type =
+        t->as_enum({"lqr_tracking", "nmpc"}) == "nmpc" ? ScenarioCost::Type::nmpc : ScenarioCost::Type::lqr_tracking;
+  }
+  const bool lqr = cost.type == ScenarioCost::Type::lqr_tracking;
+  cost.attitude = lqr ? core::AttitudeResidual::raw : core::AttitudeResidual::dtheta;
+  if (const auto a = c.optional("attitude")) {
+    cost.attitude =
+        a->as_enum({"raw", "dtheta"}) == "raw" ? core::AttitudeResidual::raw : core::AttitudeResidual::dtheta;
+  }
+  cost.stage = read_weights(c["weights"], model, cost.attitude, true);
+  const auto factor = c.optional("terminal_factor");
+  if (const auto tw = c.optional("terminal_weights")) {
+    if (factor) tw->fail("cannot be combined with cost.terminal_factor");
+    cost.terminal = read_weights(*tw, model, cost.attitude, false);
+  } else {
+    const double f = factor ? nonnegative(*factor) : (lqr ? 10.0 : 1.0);
+    for (const core::ResidualSegment& seg : cost.stage) {
+      if (seg.group != "u") cost.terminal.push_back({seg.group, f * seg.weight, seg.attitude});
+    }
+  }
+  cost.reference = default_state(model);
+  for (int i = 0; i < model.nx(); ++i) {
+    if (s.goal_mask[static_cast<std::size_t>(i)]) cost.reference[i] = s.goal_state[i];
+  }
+  if (const auto r = c.optional("reference")) read_state_map(*r, model, cost.reference, nullptr, s);
+}
+
+/// lower/upper of a bounds map: absent = infinite, a scalar for every component, or a list of n.
+Eigen::VectorXd read_bound_side(const YamlReader& r, const std::string& key, int n, double fallback) {
+  const auto c = r.optional(key);
+  if (!c) return Eigen::VectorXd::Constant(n, fallback);
+  return c->is_scalar() ? Eigen::VectorXd::Constant(n, c->as_double()) : c->as_vector(n);
+}
+
+void read_bounds(const YamlReader& b, Scenario& s, const ModelFamily& family) {
+  const core::Model& model = *s.model.model;
+  ScenarioBounds& bounds = s.bounds;
+  if (!b.is_map()) b.fail("must be a map of state groups and u");
+  const std::vector<std::string> state_names = model.state_names();
+  const std::vector<std::string> input_names = model.input_names();
+  for (const std::string& key : b.keys()) {
+    const YamlReader r = b[key];
+    const bool input = key == "u";
+    const core::StateGroup g = input ? core::StateGroup{"u", 0, model.nu()} : require_group(model, r, key, true);
+    const int offset = g.offset;
+    const int n = g.size;
+    Eigen::VectorXd lo, hi;
+    std::optional<YamlReader> unit;
+    if (r.is_sequence()) {
+      const Eigen::VectorXd pair = r.as_vector(2);
+      lo = Eigen::VectorXd::Constant(n, pair[0]);
+      hi = Eigen::VectorXd::Constant(n, pair[1]);
+    } else if (r.is_map()) {
+      require_known_keys(
+          r, input ? std::vector<std::string>{"lower", "upper", "unit"} : std::vector<std::string>{"lower", "upper"});
+      lo = read_bound_side(r, "lower", n, -kInf);
+      hi = read_bound_side(r, "upper", n, kInf);
+      if (input) unit = r.optional("unit");
+    } else {
+      r.fail("must be [lower, upper] or a map with lower and upper");
+    }
+    for (int i = 0; i < n; ++i) {
+      if (lo[i] > hi[i]) {
+        const std::string& name =
+            input ? input_names[static_cast<std::size_t>(i)] : state_names[static_cast<std::size_t>(offset + i)];
+        r.fail("lower bound " + core::format_number(lo[i]) + " exceeds upper bound " + core::format_number(hi[i]) +
+               " for component " + name);
+      }
+    }
+    if (unit) {
+      const std::string u = unit->as_string();
+      for (int i = 0; i < n; ++i) {
+        lo[i] = family.input_from_unit(lo[i], u, *unit);
+        hi[i] = family.input_from_unit(hi[i], u, *unit);
+      }
+    }
+    (input ? bounds.input_lower : bounds.state_lower).segment(offset, n) = lo;
+    (input ? bounds.input_upper : bounds.state_upper).segment(offset, n) = hi;
+    bounds.groups.push_back(key);
+    s.locations[r.path()] = r.where();
+  }
+  b.reject_unknown_keys();
+}
+
+/// Obstacles constrain state group "p" (2-D or 3-D); centers have its size.
+void read_obstacles(const YamlReader& o, Scenario& s) {
+  if (!o.is_sequence()) o.fail("must be a list of obstacles");
+  const auto p = find_group(*s.model.model, "p");
+  if (!p || p->kind != core::GroupKind::vector || p->size < 2 || p->size > 3) {
+    o.fail("model " + s.model.model->name() + " has no 2-D or 3-D position group 'p' for obstacles");
+  }
+  const int dim = p->size;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    const YamlReader r = o[i];
+    if (!r.is_map()) r.fail("must be a map with center and radius");
+    require_known_keys(r, {"center", "radius", "margin", "clearance"});
+    core::SphereObstacle ob;
+    const YamlReader center = r["center"];
+    const Eigen::VectorXd c = center.as_vector(dim);
+    if (!c.allFinite()) center.fail("must be finite");
+    ob.center.head(dim) = c;
+    ob.radius = positive(r["radius"]);
+    ob.margin = optional_value(r, "margin", 0.5, nonnegative);
+    ob.clearance = optional_value(r, "clearance", s.model.clearance_radius, nonnegative);
+    s.obstacles.push_back(ob);
+    s.locations[r.path()] = r.where();
+  }
+}
+
+void read_controller(const YamlReader& c, Scenario::Controller& ctl) {
+  require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN"});
+  ctl.N = optional_int(c, "N", ctl.N, 1);
+  ctl.ts = optional_value(c, "ts", ctl.ts, positive);
+  ctl.W_p = optional_value(c, "W_p", ctl.W_p, nonnegative);
+  ctl.W_theta = optional_value(c, "W_theta", ctl.W_theta, nonnegative);
+  ctl.W_u = optional_value(c, "W_u", ctl.W_u, nonnegative);
+  ctl.W_pN = optional_value(c, "W_pN", ctl.W_p, nonnegative);
+  ctl.W_thetaN = optional_value(c, "W_thetaN", ctl.W_theta, nonnegative);
+}
+
+void read_planner(const YamlReader& p, Scenario::Planner& planner) {
+  require_known_keys(p, {"backend", "transcription", "options"});
+  if (const auto b = p.optional("backend")) planner.backend = b->as_enum({"ipopt", "altro", "rti", "nlopt-slsqp"});
+  if (const auto t = p.optional("transcription"))
+    planner.transcription = t->as_enum({"multiple_shooting", "collocation"});
+  if (const auto o = p.optional("options")) {
+    if (!o->is_map()) o->fail("must be a map of backend option names to values");
+    for (const std::string& key : o->keys()) {
+      const YamlReader v = (*o)[key];
+      if (!v.is_scalar()) v.fail("must be a single value (the backend parses it)");
+      planner.options.emplace_back(key, v.as_string());
+    }
+  }
+}
+
+/// The initial state must lie inside the state bounds (they hold from k = 1 on, so a
+/// start outside them is infeasible or a mistake in the file).
+void check_initial_in_bounds(const Scenario& s) {
+  const core::Model& model = *s.model.model;
+  const std::vector<std::string> names = model.state_names();
+  for (const core::StateGroup& g : model.state_groups()) {
+    for (int i = g.offset; i < g.offset + g.size; ++i) {
+      const double x = s.initial_state[i];
+      if (x < s.bounds.state_lower[i] || x > s.bounds.state_upper[i]) {
+        throw core::ValidationError(s.where("initial." + g.name),
+                                    "component " + names[static_cast<std::size_t>(i)] + " = " + core::format_number(x) +
+                                        " is outside the bounds [" + core::format_number(s.bounds.state_lower[i]) +
+                                        ", " + core::format_number(s.bounds.state_upper[i]) + "] of bounds." + g.name);
+      }
+    }
+  }
+}
+
+Scenario read_scenario(const YamlReader& root, const std::string& default_name) {
+  require_known_keys(root, kTopLevelKeys);
+  Scenario s;
+  s.locations[""] = root.file();
+  s.name = root.get_string("name", default_name);
+  s.description = root.get_string("description", "");
+
+  const YamlReader m = root["model"];
+  if (!m.is_map()) m.fail("must be a map with family and the family's keys");
+  const auto family_key = m.optional("family");
+  if (family_key) s.model_family = family_key->as_string();
+  const ModelFamily& family = model_family(s.model_family, family_key ? family_key->where() : m.where());
+  s.model = family.build(m);
+  m.reject_unknown_keys();
+  s.locations["model"] = m.where();
+  const core::Model& model = *s.model.model;
+
+  if (const auto h = root.optional("horizon")) {
+    require_known_keys(*h, {"knots", "dt"});
+    s.knots = optional_int(*h, "knots", s.knots, 2);
+    s.dt = optional_value(*h, "dt", s.dt, positive);
+    s.locations["horizon"] = h->where();
+  }
+
+  const YamlReader initial = root["initial"];
+  s.initial_state = default_state(model);
+  s.locations["initial"] = initial.where();
+  read_state_map(initial, model, s.initial_state, nullptr, s);
+
+  s.goal_state = default_state(model);
+  s.goal_mask.assign(static_cast<std::size_t>(model.nx()), false);
+  if (const auto g = root.optional("goal")) {
+    s.locations["goal"] = g->where();
+    read_state_map(*g, model, s.goal_state, &s.goal_mask, s);
+  }
+
+  const YamlReader cost = root["cost"];
+  s.locations["cost"] = cost.where();
+  read_cost(cost, s);
+
+  s.bounds.state_lower = Eigen::VectorXd::Constant(model.nx(), -kInf);
+  s.bounds.state_upper = Eigen::VectorXd::Constant(model.nx(), kInf);
+  s.bounds.input_lower = Eigen::VectorXd::Constant(model.nu(), -kInf);
+  s.bounds.input_upper = Eigen::VectorXd::Constant(model.nu(), kInf);
+  if (const auto b = root.optional("bounds")) {
+    s.locations["bounds"] = b->where();
+    read_bounds(*b, s, family);
+  }
+  if (const auto o = root.optional("obstacles")) {
+    s.locations["obstacles"] = o->where();
+    read_obstacles(*o, s);
+  }
+  if (const auto c = root.optional("controller")) read_controller(*c, s.controller);
+  if (const auto p = root.optional("planner")) read_planner(*p, s.planner);
+
+  check_initial_in_bounds(s);
+  (void)build_planning_ocp(s);  // the OCP's own checks (obstacles, goal in bounds), located
+  return s;
+}
+
+/// The scenario field an Ocp field concerns ("goal[py]" -> "goal.p").
+std::string scenario_field(const Scenario& s, const std::string& ocp_field) {
+  const auto starts = [&](const std::string& prefix) { return ocp_field.rfind(prefix, 0) == 0; };
+  const auto group_of = [&](const std::string& component, const std::vector<std::string>& names) -> std::string {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] != component) continue;
+      for (const core::StateGroup& g : s.model.model->state_groups()) {
+        if (static_cast<int>(i) >= g.offset && static_cast<int>(i) < g.offset + g.size) return "." + g.name;
+      }
+    }
+    return "";
+  };
+  const auto bracket = [&](std::size_t from) {
+    const auto open = ocp_field.find('[', from);
+    const auto close = ocp_field.find(']', open);
+    return open == std::string::npos || close == std::string::npos ? std::string()
+                                                                   : ocp_field.substr(open + 1, close - open - 1);
+  };
+  if (starts("obstacles[")) return ocp_field.substr(0, ocp_field.find(']') + 1);
+  if (starts("goal[")) return "goal" + group_of(bracket(0), s.model.model->state_names());
+  if (starts("initial_state")) return "initial" + (starts("initial_state.") ? ocp_field.substr(13) : "");
+  if (starts("bounds.x")) return "bounds" + group_of(bracket(0), s.model.model->state_names());
+  if (starts("bounds.u")) return "bounds.u";
+  if (starts("parameters")) return "model";
+  if (starts("stage_costs") || starts("terminal_costs")) return "cost";
+  if (starts("horizon") || starts("dt")) return "horizon";
+  return "";
+}
+
+double wrap_angle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+/// How far from c along direction n the box [lower, upper] extends (inf if unbounded).
+double room_along(const Eigen::Vector3d& c, const Eigen::Vector3d& n, const Eigen::Vector3d& lower,
+                  const Eigen::Vector3d& upper) {
+  double room = kInf;
+  for (int i = 0; i < 3; ++i) {
+    if (n[i] > 1e-12) room = std::min(room, (upper[i] - c[i]) / n[i]);
+    if (n[i] < -1e-12) room = std::min(room, (lower[i] - c[i]) / n[i]);
+  }
+  return room;
+}
+
+/// The position group's slice of a state column, padded to 3-D with `pad`.
+Eigen::Vector3d padded(const Eigen::Ref<const Eigen::VectorXd>& x, const core::StateGroup& p, double pad) {
+  Eigen::Vector3d v = Eigen::Vector3d::Constant(pad);
+  v.head(p.size) = x.segment(p.offset, p.size);
+  return v;
+}
+
+/// Moves the positions (group p, 2-D or 3-D, of columns 1..N of x) that lie inside a
+/// barrier sideways onto its surface (see initial_guess in the header).  A 2-D
+/// position is the plane z = 0, where line x e_z is the in-plane normal.
+void detour_obstacles(const core::Ocp& ocp, const core::StateGroup& p, const Eigen::VectorXd& from,
+                      const Eigen::VectorXd& to, Eigen::MatrixXd& x) {
+  const Eigen::Vector3d d = padded(to, p, 0.0) - padded(from, p, 0.0);
+  if (d.norm() < 1e-12) return;
+  const Eigen::Vector3d dir = d.normalized();
+  Eigen::Vector3d side = dir.cross(Eigen::Vector3d::UnitZ());
+  if (side.norm() < 1e-9) side = dir.cross(Eigen::Vector3d::UnitX());
+  side.normalize();
+  const Eigen::Vector3d lower = padded(ocp.state_lower(), p, -kInf);
+  const Eigen::Vector3d upper = padded(ocp.state_upper(), p, kInf);
+  for (const core::SphereObstacle& o : ocp.obstacles()) {
+    const double r = o.barrier_radius();
+    Eigen::Vector3d c = o.center;
+    if (p.size == 2) c.z() = 0.0;
+    const Eigen::Vector3d fallback =
+        room_along(c, -side, lower, upper) > room_along(c, side, lower, upper) ? -side : side;
+    for (Eigen::Index k = 1; k < x.cols(); ++k) {
+      const Eigen::Vector3d rel = padded(x.col(k), p, 0.0) - c;
+      if (rel.norm() >= r) continue;
+      const double along = rel.dot(dir);
+      const Eigen::Vector3d perp = rel - along * dir;
+      const Eigen::Vector3d n = perp.norm() > 1e-9 * r ? Eigen::Vector3d(perp.normalized()) : fallback;
+      const Eigen::Vector3d moved = c + along * dir + std::sqrt(std::max(r * r - along * along, 0.0)) * n;
+      x.col(k).segment(p.offset, p.size) = moved.head(p.size);
+    }
+  }
+}
+
+}  // namespace
+
+std::string Scenario::where(const std::string& field) const {
+  std::string f = field;
+  while (true) {
+    const auto it = locations.find(f);
+    if (it != locations.end()) return it->second;
+    const auto cut = f.find_last_of(".[");
+    if (cut == std::string::npos || f.empty()) break;
+    f = f.substr(0, cut);
+  }
+  const auto root = locations.find("");
+  return root != locations.end() ? root->second : file;
+}
+
+Scenario load_scenario(const std::string& path) {
+  Scenario s = read_scenario(YamlReader::from_file(path), stem_of(path));
+  s.file = path;
+  return s;
+}
+
+Scenario load_scenario_from_string(const std::string& yaml, const std::string& name) {
+  return read_scenario(YamlReader::from_string(yaml, name), stem_of(name));
+}
+
+core::Ocp build_planning_ocp(const Scenario& s) {
+  try {
+    if (!s.model.model) throw core::ValidationError("model", "the scenario has no model");
+    if (s.knots < 2)
+      throw core::ValidationError("horizon.knots", "must be at least 2 (got " + std::to_string(s.knots) + ")");
+    core::Ocp ocp(s.model.model, s.model.parameters, s.knots - 1, s.dt);
+    ocp.set_initial_state(s.initial_state);
+    ocp.set_state_reference(s.cost.reference);
+    const core::Model& model = ocp.model();
+    if (!s.cost.stage.empty()) {
+      auto r = std::make_shared<core::TrackingResidual>(model, s.cost.stage);
+      Eigen::VectorXd w = r->weights();
+      ocp.add_stage_cost({"scenario_stage", std::move(r), std::move(w)});
+    }
+    if (!s.cost.terminal.empty()) {
+      auto r = std::make_shared<core::TrackingResidual>(model, s.cost.terminal);
+      Eigen::VectorXd w = r->weights();
+      ocp.add_terminal_cost({"scenario_terminal", std::move(r), std::move(w)});
+    }
+    ocp.set_state_bounds(s.bounds.state_lower, s.bounds.state_upper);
+    ocp.set_input_bounds(s.bounds.input_lower, s.bounds.input_upper);
+    if (std::find(s.goal_mask.begin(), s.goal_mask.end(), true) != s.goal_mask.end()) {
+      ocp.set_goal(s.goal_state, s.goal_mask);
+    }
+    for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+    ocp.validate();
+    return ocp;
+  } catch (const core::ValidationError& e) {
+    const std::string field = scenario_field(s, e.field());
+    const std::string where = s.where(field);
+    if (where.empty()) throw;
+    const std::string reason = std::string(e.what()).substr(e.field().size() + 2);
+    const bool same = where.size() >= e.field().size() &&
+                      where.compare(where.size() - e.field().size(), e.field().size(), e.field()) == 0;
+    throw core::ValidationError(where, same ? reason : e.field() + ": " + reason);
+  }
+}
+
+core::Trajectory initial_guess(const Scenario& s, const core::Ocp& ocp) {
+  const int n = ocp.horizon();
+  const core::Model& model = ocp.model();
+  core::Trajectory guess;
+  guess.t.resize(static_cast<std::size_t>(n) + 1);
+  guess.t[0] = 0.0;
+  for (int k = 0; k < n; ++k)
+    guess.t[static_cast<std::size_t>(k) + 1] =
+        guess.t[static_cast<std::size_t>(k)] + ocp.time_steps()[static_cast<std::size_t>(k)];
+  const Eigen::VectorXd& from = s.initial_state;
+  Eigen::VectorXd to = from;
+  for (int i = 0; i < model.nx(); ++i) {
+    if (s.goal_mask[static_cast<std::size_t>(i)]) to[i] = s.goal_state[i];
+  }
+  guess.x.resize(model.nx(), n + 1);
+  guess.u = Eigen::MatrixXd::Zero(model.nu(), n);
+  const std::vector<core::StateGroup> groups = model.state_groups();
+  for (int k = 0; k <= n; ++k) {
+    const double a = static_cast<double>(k) / n;
+    Eigen::Ref<Eigen::VectorXd> xk = guess.x.col(k);
+    xk = (1.0 - a) * from + a * to;  // also components outside every group
+    for (const core::StateGroup& g : groups) {
+      if (g.kind == core::GroupKind::quaternion) {
+        const Eigen::Quaterniond q0(from[g.offset], from[g.offset + 1], from[g.offset + 2], from[g.offset + 3]);
+        const Eigen::Quaterniond q1(to[g.offset], to[g.offset + 1], to[g.offset + 2], to[g.offset + 3]);
+        const Eigen::Quaterniond q = q0.normalized().slerp(a, q1.normalized());
+        xk.segment<4>(g.offset) << q.w(), q.x(), q.y(), q.z();
+      } else if (g.kind == core::GroupKind::angle) {
+        xk[g.offset] = from[g.offset] + a * wrap_angle(to[g.offset] - from[g.offset]);
+      }
+    }
+  }
+  const auto p = find_group(model, "p");
+  if (p && (p->size == 2 || p->size == 3) && p->kind == core::GroupKind::vector && !ocp.obstacles().empty()) {
+    detour_obstacles(ocp, *p, from, to, guess.x);
+  }
+  std::vector<bool> quaternion(static_cast<std::size_t>(model.nx()), false);
+  for (const core::StateGroup& g : groups) {
+    if (g.kind == core::GroupKind::quaternion) std::fill_n(quaternion.begin() + g.offset, g.size, true);
+  }
+  for (int k = 1; k <= n; ++k) {
+    for (int i = 0; i < model.nx(); ++i) {
+      if (!quaternion[static_cast<std::size_t>(i)]) {
+        guess.x(i, k) = std::clamp(guess.x(i, k), ocp.state_lower()[i], ocp.state_upper()[i]);
+      }
+    }
+  }
+  return guess;
+}
+
+std::string scenario_directory() { return std::string(OCPLAB_SOURCE_DIR) + "/problems/freeflyer/scenarios"; }
+
+std::vector<std::string> shipped_scenarios() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(scenario_directory(), ec)) {
+    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string resolve_scenario(const std::string& name_or_path) {
+  std::error_code ec;
+  if (fs::is_regular_file(name_or_path, ec)) return name_or_path;
+  if (!name_or_path.empty() && name_or_path.find('/') == std::string::npos) {
+    const std::string file = name_or_path.ends_with(".yaml") ? name_or_path : name_or_path + ".yaml";
+    const std::string candidate = scenario_directory() + "/" + file;
+    if (fs::is_regular_file(candidate, ec)) return candidate;
+  }
+  throw core::ValidationError(
+      "scenario", "no file or shipped scenario '" + name_or_path + "' (shipped: " + join(shipped_scenarios()) + ")");
+}
+
+}  // namespace ocplab::problems

@@ -1,0 +1,115 @@
+#pragma once
+// Scenarios: the thesis's offline problems (and any other) as strict YAML files
+// (schema: docs/scenarios.md).  load_scenario() reads every value through the
+// YamlReader, rejects unknown keys and bad values with "<file>:<line>: <field path>:
+// <reason>", builds the planning OCP once to check it (a start inside an
+// obstacle is a load error located at that obstacle) and returns the resolved
+// Scenario; build_planning_ocp() turns it into the core::Ocp the planners solve.
+#include <Eigen/Core>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/costs.hpp"
+#include "core/ocp.hpp"
+#include "problems/model_family.hpp"
+
+namespace ocplab::problems {
+
+/// The objective: tracking residuals towards `reference` with diagonal weights.
+struct ScenarioCost {
+  enum class Type {
+    lqr_tracking,  // ALTRO's LQR tracking cost (eqs. 5.36-5.39); default attitude raw, terminal_factor 10
+    nmpc,          // the NMPC cost (eq. 5.33); default attitude dtheta, terminal_factor 1
+  };
+  Type type = Type::lqr_tracking;
+  core::AttitudeResidual attitude = core::AttitudeResidual::raw;
+  /// Stage segments (state groups and "u" for the input), in file order; weight 0 entries kept.
+  std::vector<core::ResidualSegment> stage;
+  /// Terminal segments (state groups only): terminal_factor x stage, or explicit weights.
+  std::vector<core::ResidualSegment> terminal;
+  /// The state reference x_f of every stage (nx): cost.reference, else the goal's
+  /// groups, else zero (identity for quaternions).  The input reference is zero.
+  Eigen::VectorXd reference;
+};
+
+/// Box bounds in model units (rpm already converted to N); +-inf = unbounded.
+struct ScenarioBounds {
+  Eigen::VectorXd state_lower, state_upper;  // nx, applied at k = 1..N
+  Eigen::VectorXd input_lower, input_upper;  // nu, applied at k = 0..N-1
+  std::vector<std::string> groups;           // the bounded groups ("u" included), in file order
+};
+
+struct Scenario {
+  std::string name;         // `name`, default the file's stem
+  std::string description;  // `description`, default ""
+  std::string file;         // the path it was loaded from ("" when loaded from a string)
+  std::string model_family = "freeflyer";
+  ModelSetup model;
+  int knots = 1001;  // horizon.knots: N + 1 knots = N intervals (Table 6.2)
+  double dt = 0.1;   // horizon.dt [s] (Table 6.2)
+  Eigen::VectorXd initial_state;
+  Eigen::VectorXd goal_state;   // nx; meaningful where goal_mask
+  std::vector<bool> goal_mask;  // nx; true for the components of the goal's groups (all false: no goal)
+  ScenarioCost cost;
+  ScenarioBounds bounds;
+  std::vector<core::SphereObstacle> obstacles;
+
+  /// The online NMPC settings (Sec. 6.3.2), used by the closed loop.
+  struct Controller {
+    int N = 20;         // prediction horizon (intervals)
+    double ts = 0.1;    // sample time [s]
+    double W_p = 20.0;  // eq. 5.33 weights: position, attitude (Delta Theta), input, terminal
+    double W_theta = 20.0;
+    double W_u = 1.0;
+    double W_pN = 20.0;      // default W_p
+    double W_thetaN = 20.0;  // default W_theta
+  } controller;
+
+  /// How to plan offline.
+  struct Planner {
+    std::string backend = "ipopt";                    // ipopt | altro | rti | nlopt-slsqp
+    std::string transcription = "multiple_shooting";  // multiple_shooting | collocation
+    /// Raw backend options in file order; the backend validates names and values.
+    std::vector<std::pair<std::string, std::string>> options;
+  } planner;
+
+  /// Source locations: scenario field path ("obstacles[0]", "goal.p", "bounds.u", ...)
+  /// -> "<file>:<line>: <path>".  Empty for scenarios built in code.
+  std::map<std::string, std::string> locations;
+
+  /// The location of `field` (or of its closest recorded parent), else the file name.
+  [[nodiscard]] std::string where(const std::string& field) const;
+};
+
+/// Reads a scenario file (throws core::ValidationError "<file>:<line>: <path>: <reason>").
+Scenario load_scenario(const std::string& path);
+/// The same from text; `name` stands in for the file in messages and is the default name.
+Scenario load_scenario_from_string(const std::string& yaml, const std::string& name);
+
+/// The offline problem: horizon knots - 1 intervals of dt, the initial state, the
+/// cost with its reference, the bounds, terminal equality on the goal's groups and
+/// the obstacles (on state group "p"); ocp.validate() has passed.  A ValidationError
+/// from the OCP is rethrown located at the scenario field it concerns.
+core::Ocp build_planning_ocp(const Scenario& scenario);
+
+/// A deterministic initial guess on ocp's grid: vector groups move on a straight
+/// line from the initial state to the goal (groups without goal stay at their
+/// initial value), quaternions by slerp, angles linearly along the wrapped
+/// difference, inputs zero.  Positions that the line puts inside an obstacle's
+/// barrier are moved sideways onto the barrier surface (away from the center, or
+/// for a line through the center towards the side with more room inside the
+/// position bounds, +(line x e_z) on a tie), then every state is clamped into the
+/// state bounds.  The guess is not dynamically consistent.
+core::Trajectory initial_guess(const Scenario& scenario, const core::Ocp& ocp);
+
+/// The folder of the shipped scenarios (<source>/problems/freeflyer/scenarios).
+std::string scenario_directory();
+/// The stems of the shipped scenario files, sorted.
+std::vector<std::string> shipped_scenarios();
+/// An existing file -> itself; "step" or "step.yaml" -> the shipped file; otherwise a
+/// ValidationError("scenario", ...) that lists the shipped names.
+std::string resolve_scenario(const std::string& name_or_path);
+
+}  // namespace ocplab::problems

@@ -1,0 +1,390 @@
+// Scenario files: every shipped thesis problem loads and builds a valid OCP of
+// the encoded size; malformed files are rejected with file:line and the field path.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include "core/validation.hpp"
+#include "problems/scenario.hpp"
+
+namespace ocplab::problems {
+namespace {
+
+struct Expected {
+  std::string name;
+  int nu;
+  int obstacles;
+  std::vector<std::string> bounded;  // bounds groups in file order
+  double q_weight;                   // Q_Theta
+  Eigen::Vector3d start, goal;
+  double w_p;  // controller W_p
+};
+
+const std::vector<std::string> kThesisBounds = {"u", "v", "w", "p"};
+
+const std::vector<Expected> kShipped = {
+    {"step_unconstrained", 6, 0, {}, 400, {0, 0, 5}, {0, 5, 5}, 20},
+    {"step", 6, 0, kThesisBounds, 400, {0, 0, 5}, {0, 5, 5}, 20},
+    {"step_payload", 6, 0, kThesisBounds, 400, {0, 0, 5}, {0, 5, 5}, 50},
+    {"obstacle", 6, 1, kThesisBounds, 400, {0, 0, 5}, {0, 10, 5}, 20},
+    {"obstacle_payload", 6, 1, kThesisBounds, 800, {0, 0, 5}, {0, 10, 5}, 20},
+    {"two_obstacles", 6, 2, kThesisBounds, 1000, {0, 0, 5}, {0, 12, 5}, 200},
+    {"formation_approach", 12, 1, kThesisBounds, 400, {0, 0, 5}, {0, 8, 5}, 20},
+    {"formation_transport", 12, 1, kThesisBounds, 2000, {0, 8, 5}, {0, 0, 5}, 500},
+};
+
+double weight_of(const std::vector<core::ResidualSegment>& segments, const std::string& group) {
+  for (const core::ResidualSegment& s : segments) {
+    if (s.group == group) return s.weight;
+  }
+  return -1.0;
+}
+
+TEST(Scenario, ShippedListIsTheEightThesisFiles) {
+  std::vector<std::string> names;
+  for (const Expected& e : kShipped) names.push_back(e.name);
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(shipped_scenarios(), names);
+}
+
+TEST(Scenario, EveryShippedScenarioLoadsAndBuildsItsOcp) {
+  for (const Expected& e : kShipped) {
+    SCOPED_TRACE(e.name);
+    const Scenario s = load_scenario(resolve_scenario(e.name));
+    EXPECT_EQ(s.name, e.name);
+    EXPECT_EQ(s.knots, 1001);
+    EXPECT_DOUBLE_EQ(s.dt, 0.1);
+    EXPECT_EQ(s.bounds.groups, e.bounded);
+    EXPECT_EQ(static_cast<int>(s.obstacles.size()), e.obstacles);
+    EXPECT_DOUBLE_EQ(weight_of(s.cost.stage, "p"), 10.0);
+    EXPECT_DOUBLE_EQ(weight_of(s.cost.stage, "q"), e.q_weight);
+    EXPECT_DOUBLE_EQ(weight_of(s.cost.stage, "u"), 100.0);
+    EXPECT_DOUBLE_EQ(weight_of(s.cost.terminal, "q"), 10.0 * e.q_weight);
+    EXPECT_EQ(weight_of(s.cost.terminal, "u"), -1.0);
+    EXPECT_EQ(s.controller.N, 20);
+    EXPECT_DOUBLE_EQ(s.controller.ts, 0.1);
+    EXPECT_DOUBLE_EQ(s.controller.W_p, e.w_p);
+    EXPECT_EQ(s.planner.backend, "ipopt");
+
+    const core::Ocp ocp = build_planning_ocp(s);
+    EXPECT_EQ(ocp.horizon(), 1000);
+    EXPECT_EQ(ocp.nx(), 13);
+    EXPECT_EQ(ocp.nu(), e.nu);
+    EXPECT_EQ(static_cast<int>(ocp.obstacles().size()), e.obstacles);
+    EXPECT_EQ(ocp.stage_costs().size(), 1u);
+    EXPECT_EQ(ocp.terminal_costs().size(), 1u);
+    EXPECT_TRUE((ocp.initial_state().head<3>() - e.start).isZero());
+    ASSERT_TRUE(ocp.has_goal());
+    EXPECT_TRUE((ocp.goal().head<3>() - e.goal).isZero());
+    EXPECT_TRUE((ocp.state_reference(500).head<3>() - e.goal).isZero());
+    int finite_state_bounds = 0;
+    for (int i = 0; i < ocp.nx(); ++i) finite_state_bounds += std::isfinite(ocp.state_upper()[i]) ? 1 : 0;
+    EXPECT_EQ(finite_state_bounds, e.bounded.empty() ? 0 : 9);  // p, v, w; never q
+    for (const core::SphereObstacle& o : ocp.obstacles()) {
+      EXPECT_DOUBLE_EQ(o.radius, 1.0);
+      EXPECT_DOUBLE_EQ(o.margin, 0.5);
+      EXPECT_DOUBLE_EQ(o.clearance, e.nu == 12 ? 1.0 : 0.5);
+    }
+    // The guess is deterministic, starts at x0, ends at the goal and stays out of every barrier.
+    const core::Trajectory guess = initial_guess(s, ocp);
+    ASSERT_EQ(guess.x.cols(), 1001);
+    EXPECT_EQ(guess.u.cols(), 1000);
+    EXPECT_TRUE(guess.u.isZero());
+    EXPECT_NEAR(guess.t.back(), 100.0, 1e-9);
+    EXPECT_TRUE(guess.x.col(0).isApprox(ocp.initial_state()));
+    EXPECT_TRUE((guess.x.col(1000).head<3>() - e.goal).isZero(1e-12));
+    EXPECT_GE(ocp.min_obstacle_clearance(guess.x), -1e-9);
+  }
+}
+
+TEST(Scenario, BoundsFollowTheThesis) {
+  const core::Ocp step = build_planning_ocp(load_scenario(resolve_scenario("step")));
+  // eq. 6.2: 4000 rpm -> lambda_rpm 4000^2 = 0.15085 N.
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(step.input_upper()[i], 0.15085, 1e-5);
+    EXPECT_NEAR(step.input_lower()[i], -0.15085, 1e-5);
+  }
+  EXPECT_EQ(step.state_lower().head<3>(), Eigen::Vector3d(-2, -1, 3));
+  EXPECT_EQ(step.state_upper().head<3>(), Eigen::Vector3d(2, 15, 7));
+  EXPECT_EQ(step.state_upper().segment<3>(3), Eigen::Vector3d::Constant(0.4));
+  EXPECT_EQ(step.state_lower().segment<3>(10), Eigen::Vector3d::Constant(-0.3));
+  EXPECT_TRUE(std::isinf(step.state_upper()[6]));
+
+  const core::Ocp approach = build_planning_ocp(load_scenario(resolve_scenario("formation_approach")));
+  EXPECT_EQ(approach.state_lower().head<3>(), Eigen::Vector3d(0, -1, 4));  // eqs. 6.17, 6.14, 6.16
+  EXPECT_EQ(approach.state_upper().head<3>(), Eigen::Vector3d(4, 15, 7));
+  EXPECT_NEAR(approach.input_upper()[11], 0.15085, 1e-5);
+  const core::Ocp transport = build_planning_ocp(load_scenario(resolve_scenario("formation_transport")));
+  EXPECT_EQ(transport.state_lower().head<3>(), Eigen::Vector3d(-4, -1, 3));  // eqs. 6.19, 6.14, 6.18
+  EXPECT_EQ(transport.state_upper().head<3>(), Eigen::Vector3d(0, 15, 7));
+}
+
+TEST(Scenario, GuessDetoursTowardsTheFreeSide) {
+  // The straight line of the approach passes through the obstacle's center; the
+  // guess goes round on +x (the only side the bounds allow), the transport on -x.
+  struct Case {
+    std::string name;
+    double side;
+    int knot_at_y5;  // y = 5 lies 5/8 of the way (approach) or 3/8 (transport)
+  };
+  for (const Case& c : {Case{"formation_approach", 1.0, 625}, Case{"formation_transport", -1.0, 375}}) {
+    SCOPED_TRACE(c.name);
+    const Scenario s = load_scenario(resolve_scenario(c.name));
+    const core::Ocp ocp = build_planning_ocp(s);
+    const core::Trajectory g = initial_guess(s, ocp);
+    EXPECT_NEAR(g.x(1, c.knot_at_y5), 5.0, 1e-12);
+    EXPECT_NEAR(c.side * g.x(0, c.knot_at_y5), 2.5, 1e-9);  // on the barrier: 1 + 0.5 + 1
+    EXPECT_LE(ocp.constraint_violation(g.x, g.u), 1e-9);    // bounds, goal and obstacles hold
+    EXPECT_TRUE(g.x.isApprox(initial_guess(s, ocp).x));     // deterministic
+  }
+}
+
+const std::string kBase = R"(name: base
+model:
+  family: freeflyer
+  configuration: single
+horizon: {knots: 11, dt: 0.1}
+initial: {p: [0, 0, 5], q: [1, 0, 0, 0]}
+goal: {p: [0, 5, 5], v: [0, 0, 0]}
+cost:
+  weights: {p: 10, v: 10, q: 400, w: 400, u: 100}
+bounds:
+  u: {lower: -4000, upper: 4000, unit: rpm}
+  p: {lower: [-2, -1, 3], upper: [2, 15, 7]}
+obstacles:
+  - {center: [0, 2.5, 5], radius: 0.2}
+)";
+
+/// kBase with `from` replaced by `to` (which must occur).
+std::string edited(const std::string& from, const std::string& to) {
+  std::string s = kBase;
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) s.replace(at, from.size(), to);
+  return s;
+}
+
+std::string load_error(const std::string& yaml) {
+  try {
+    (void)load_scenario_from_string(yaml, "bad.yaml");
+  } catch (const core::ValidationError& e) {
+    return e.what();
+  }
+  return "(loaded)";
+}
+
+TEST(Scenario, BaseLoadsWithDefaults) {
+  const Scenario s = load_scenario_from_string(kBase, "base.yaml");
+  EXPECT_EQ(s.file, "");
+  EXPECT_EQ(s.knots, 11);
+  // Goal mask: exactly p and v.
+  std::vector<bool> mask(13, false);
+  for (int i = 0; i < 6; ++i) mask[static_cast<std::size_t>(i)] = true;
+  EXPECT_EQ(s.goal_mask, mask);
+  // Initial groups not given are zero; the reference is the goal where given, else zero / identity.
+  EXPECT_TRUE(s.initial_state.segment<3>(3).isZero());
+  EXPECT_EQ(s.cost.reference.head<3>(), Eigen::Vector3d(0, 5, 5));
+  EXPECT_EQ(s.cost.reference[6], 1.0);
+  EXPECT_EQ(s.cost.attitude, core::AttitudeResidual::raw);
+  EXPECT_DOUBLE_EQ(weight_of(s.cost.terminal, "w"), 4000.0);
+  EXPECT_DOUBLE_EQ(s.obstacles[0].margin, 0.5);     // thesis default
+  EXPECT_DOUBLE_EQ(s.obstacles[0].clearance, 0.5);  // the family's r_clear of a single vehicle
+  EXPECT_EQ(s.controller.N, 20);
+  EXPECT_DOUBLE_EQ(s.controller.W_thetaN, 20.0);
+  EXPECT_EQ(s.planner.transcription, "multiple_shooting");
+  EXPECT_TRUE(std::isinf(s.bounds.state_upper[3]));
+}
+
+TEST(Scenario, OptionalSectionsAreRead) {
+  const Scenario s = load_scenario_from_string(
+      kBase +
+          "controller: {N: 40, ts: 0.05, W_p: 7}\n"
+          "planner: {backend: altro, transcription: collocation, options: {max_iter: 50, mu_strategy: adaptive}}\n",
+      "opt.yaml");
+  EXPECT_EQ(s.controller.N, 40);
+  EXPECT_DOUBLE_EQ(s.controller.W_pN, 7.0);  // defaults to W_p
+  EXPECT_EQ(s.planner.backend, "altro");
+  ASSERT_EQ(s.planner.options.size(), 2u);
+  EXPECT_EQ(s.planner.options[0], std::make_pair(std::string("max_iter"), std::string("50")));
+  const Scenario n = load_scenario_from_string(
+      edited("  weights:", "  type: nmpc\n  terminal_weights: {p: 3}\n  weights:"), "nmpc.yaml");
+  EXPECT_EQ(n.cost.attitude, core::AttitudeResidual::dtheta);
+  ASSERT_EQ(n.cost.terminal.size(), 1u);
+  EXPECT_DOUBLE_EQ(n.cost.terminal[0].weight, 3.0);
+  EXPECT_EQ(build_planning_ocp(n).stage_costs()[0].residual->size(), 3 + 3 + 3 + 3 + 6);
+}
+
+TEST(Scenario, OtherFamiliesUseTheirOwnGroups) {
+  const std::vector<std::string> families = model_family_names();
+  if (std::find(families.begin(), families.end(), "planar") == families.end()) GTEST_SKIP() << "no planar family";
+  const Scenario s = load_scenario_from_string(R"(model: {family: planar}
+horizon: {knots: 21, dt: 0.5}
+initial: {p: [0, 0], yaw: 3.0}
+goal: {p: [4, 0], yaw: -3.0, v: [0, 0], yaw_rate: 0}
+cost: {type: nmpc, weights: {p: 1, yaw: 1, u: 0.1}}
+bounds: {p: {lower: [-1, -1], upper: [5, 3]}}
+obstacles: [{center: [2, 0], radius: 0.3, margin: 0.1}]
+)",
+                                               "planar.yaml");
+  const core::Ocp ocp = build_planning_ocp(s);
+  EXPECT_EQ(ocp.nx(), 6);
+  EXPECT_EQ(s.obstacles[0].center, Eigen::Vector3d(2, 0, 0));
+  const core::Trajectory g = initial_guess(s, ocp);
+  EXPECT_NEAR(g.x(0, 10), 2.0, 1e-12);
+  EXPECT_NEAR(g.x(1, 10), 0.7, 1e-12);  // round on +y, the side with more room (3 m vs 1 m)
+  EXPECT_NEAR(g.x(2, 10), 3.0 + 0.5 * (2.0 * std::numbers::pi - 6.0), 1e-12);  // yaw along the short way round
+  EXPECT_GE(ocp.min_obstacle_clearance(g.x), -1e-12);
+  EXPECT_EQ(load_error(R"(model: {family: planar}
+initial: {p: [0, 0, 0]}
+cost: {weights: {p: 1}}
+)"),
+            "bad.yaml:2: initial.p: must have 2 entries (got 3)");
+}
+
+struct BadCase {
+  std::string what, from, to, message;
+};
+
+TEST(Scenario, MalformedFilesNameTheField) {
+  const std::vector<BadCase> cases = {
+      {"unknown top-level key", "name: base", "name: base\nobstacle: []", "bad.yaml:2: obstacle: unknown key"},
+      {"typo in nested key", "  weights:", "  weigths: {p: 1}\n  weights:", "bad.yaml:9: cost.weigths: unknown key"},
+      {"misspelt required key", "  weights:", "  weigths:", "bad.yaml:9: cost.weigths: unknown key"},
+      {"misspelt horizon key", "knots: 11", "knot: 11", "bad.yaml:5: horizon.knot: unknown key"},
+      {"misspelt bound side", "lower: [-2", "lowr: [-2", "bad.yaml:12: bounds.p.lowr: unknown key"},
+      {"misspelt controller key", "name: base", "name: base\ncontroller: {W_P: 1}",
+       "bad.yaml:2: controller.W_P: unknown key"},
+      {"unknown obstacle key", "radius: 0.2}", "radius: 0.2, colour: red}",
+       "bad.yaml:14: obstacles[0].colour: unknown key"},
+      {"string for a number", "dt: 0.1", "dt: fast", "bad.yaml:5: horizon.dt: must be a number (got 'fast')"},
+      {"wrong vector length", "p: [0, 0, 5], q", "p: [0, 5], q", "bad.yaml:6: initial.p: must have 3 entries (got 2)"},
+      {"non-unit quaternion", "q: [1, 0, 0, 0]", "q: [1, 0.1, 0, 0]",
+       "bad.yaml:6: initial.q: must be a unit quaternion [w, x, y, z] (norm 1.004987562)"},
+      {"lower > upper", "upper: [2, 15, 7]", "upper: [2, -3, 7]",
+       "bad.yaml:12: bounds.p: lower bound -1 exceeds upper bound -3 for component py"},
+      {"dt <= 0", "dt: 0.1", "dt: 0", "bad.yaml:5: horizon.dt: must be positive (got 0)"},
+      {"knots < 2", "knots: 11", "knots: 1", "bad.yaml:5: horizon.knots: must be at least 2 (got 1)"},
+      {"radius <= 0", "radius: 0.2", "radius: -1", "bad.yaml:14: obstacles[0].radius: must be positive (got -1)"},
+      {"negative margin", "radius: 0.2", "radius: 0.2, margin: -0.1",
+       "bad.yaml:14: obstacles[0].margin: must be non-negative (got -0.1)"},
+      {"unknown family", "family: freeflyer", "family: blimp",
+       "bad.yaml:3: model.family: unknown model family 'blimp' (known: "},
+      {"unknown configuration", "configuration: single", "configuration: triple",
+       "bad.yaml:4: model.configuration: unknown value 'triple' (expected one of: single, payload, formation, pair)"},
+      {"unknown group in weights", "q: 400, w", "qq: 400, w",
+       "bad.yaml:9: cost.weights.qq: unknown state group 'qq' (model freeflyer has p, v, q, w, and u for the inputs)"},
+      {"unknown group in goal", "goal: {p: [0, 5, 5]", "goal: {x: [0, 5, 5]",
+       "bad.yaml:7: goal.x: unknown state group 'x'"},
+      {"input in terminal weights", "  weights:", "  terminal_weights: {u: 1}\n  weights:",
+       "bad.yaml:9: cost.terminal_weights.u: the terminal stage has no input"},
+      {"negative weight", "u: 100}", "u: -1}", "bad.yaml:9: cost.weights.u: must be non-negative (got -1)"},
+      {"NaN", "dt: 0.1", "dt: .nan", "bad.yaml:5: horizon.dt: must be a number (got '.nan')"},
+      {"NaN without dot", "dt: 0.1", "dt: nan", "bad.yaml:5: horizon.dt: must not be NaN"},
+      {"infinite initial value", "p: [0, 0, 5], q", "p: [0, .inf, 5], q",
+       "bad.yaml:6: initial.p: must be finite (got inf)"},
+      {"missing required key", "  configuration: single\n", "",
+       "bad.yaml:3: model: missing required key 'configuration'"},
+      {"missing cost", "cost:\n  weights: {p: 10, v: 10, q: 400, w: 400, u: 100}\n", "",
+       "bad.yaml:1: missing required key 'cost'"},
+      {"unknown unit", "unit: rpm", "unit: rps",
+       "bad.yaml:11: bounds.u.unit: unknown input unit 'rps' (expected N or rpm)"},
+      {"unit on a state group", "upper: [2, 15, 7]}", "upper: [2, 15, 7], unit: rpm}",
+       "bad.yaml:12: bounds.p.unit: unknown key"},
+      {"unknown backend", "name: base", "name: base\nplanner: {backend: snopt}",
+       "bad.yaml:2: planner.backend: unknown value 'snopt' (expected one of: ipopt, altro, rti, nlopt-slsqp)"},
+      {"unknown transcription", "name: base", "name: base\nplanner: {transcription: pseudospectral}",
+       "bad.yaml:2: planner.transcription: unknown value 'pseudospectral'"},
+      {"controller N = 0", "name: base", "name: base\ncontroller: {N: 0}",
+       "bad.yaml:2: controller.N: must be at least 1 (got 0)"},
+      {"controller ts <= 0", "name: base", "name: base\ncontroller: {ts: -0.1}",
+       "bad.yaml:2: controller.ts: must be positive (got -0.1)"},
+      {"both terminal forms", "  weights:", "  terminal_factor: 2\n  terminal_weights: {p: 1}\n  weights:",
+       "bad.yaml:10: cost.terminal_weights: cannot be combined with cost.terminal_factor"},
+      {"obstacles not a list", "obstacles:\n  - {center: [0, 2.5, 5], radius: 0.2}", "obstacles: {center: [0, 2.5, 5]}",
+       "bad.yaml:13: obstacles: must be a list of obstacles"},
+      {"start inside an obstacle", "center: [0, 2.5, 5]", "center: [0, 0.5, 5]",
+       "bad.yaml:14: obstacles[0]: the initial position is inside the safety barrier (0.7 m deep)"},
+      {"goal inside an obstacle", "center: [0, 2.5, 5]", "center: [0, 5.5, 5]",
+       "bad.yaml:14: obstacles[0]: the goal position is inside the safety barrier"},
+      {"goal outside the bounds", "goal: {p: [0, 5, 5]", "goal: {p: [0, 16, 5]",
+       "bad.yaml:7: goal.p: goal[py]: value 16 is outside the state bounds [-1, 15]"},
+      {"start outside the bounds", "p: [0, 0, 5], q", "p: [0, 0, 8], q",
+       "bad.yaml:6: initial.p: component pz = 8 is outside the bounds [3, 7] of bounds.p"},
+      {"YAML syntax", "name: base", "name: [base", "bad.yaml:"},
+  };
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.what);
+    const std::string message = load_error(edited(c.from, c.to));
+    EXPECT_EQ(message.substr(0, c.message.size()), c.message) << message;
+  }
+}
+
+TEST(Scenario, ErrorsFromFilesCarryTheFileName) {
+  const std::string dir = ::testing::TempDir();
+  const std::string path = dir + "/typo_scenario.yaml";
+  {
+    std::ofstream out(path);
+    out << edited("  weights:", "  weigths: {p: 1}\n  weights:");
+  }
+  try {
+    (void)load_scenario(path);
+    ADD_FAILURE() << "loaded";
+  } catch (const core::ValidationError& e) {
+    EXPECT_STREQ(e.what(), "typo_scenario.yaml:9: cost.weigths: unknown key");
+  }
+  {
+    std::ofstream out(path);
+    out << kBase;
+  }
+  const Scenario s = load_scenario(path);
+  EXPECT_EQ(s.file, path);
+  EXPECT_EQ(s.name, "base");
+  EXPECT_EQ(resolve_scenario(path), path);  // an existing path is itself
+  std::filesystem::remove(path);
+  EXPECT_THROW((void)load_scenario(path), core::ValidationError);
+}
+
+TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
+  const std::string step = resolve_scenario("step");
+  EXPECT_EQ(step, scenario_directory() + "/step.yaml");
+  EXPECT_TRUE(std::filesystem::is_regular_file(step));
+  EXPECT_EQ(resolve_scenario("step.yaml"), step);
+  try {
+    (void)resolve_scenario("stpe");
+    ADD_FAILURE() << "resolved";
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "scenario: no file or shipped scenario 'stpe' (shipped: formation_approach, formation_transport, "
+              "obstacle, obstacle_payload, step, step_payload, step_unconstrained, two_obstacles)");
+  }
+}
+
+TEST(Scenario, ProgrammaticScenarioErrorsKeepTheOcpField) {
+  Scenario s = load_scenario_from_string(kBase, "base.yaml");
+  s.locations.clear();
+  s.obstacles[0].center = Eigen::Vector3d(0, 0, 5);
+  try {
+    (void)build_planning_ocp(s);
+    ADD_FAILURE() << "built";
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "obstacles[0]");
+  }
+  // lb > ub set in code is caught by the OCP, not by a crash.
+  Scenario t = load_scenario_from_string(kBase, "base.yaml");
+  t.bounds.input_lower[2] = 1.0;
+  t.bounds.input_upper[2] = 0.0;
+  try {
+    (void)build_planning_ocp(t);
+    ADD_FAILURE() << "built";
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(std::string(e.what()).substr(0, 21), "base.yaml:11: bounds.") << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ocplab::problems
