@@ -1,0 +1,54 @@
+#include <cstdio>
+#include <filesystem>
+
+#include "apps/command_support.hpp"
+#include "apps/commands.hpp"
+#include "apps/plan_output.hpp"
+#include "apps/run_files.hpp"
+#include "backends/solver.hpp"
+#include "problems/scenario.hpp"
+
+namespace ocplab::apps {
+
+void register_plan_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("plan", "Offline trajectory of a scenario: writes DIR/plan.csv and DIR/plan.json");
+  static std::string scenario_arg;
+  static std::string backend;
+  static std::string transcription;
+  static std::string out;
+  cmd->add_option("scenario", scenario_arg, "Scenario file, or the name of a shipped one (e.g. step)")->required();
+  cmd->add_option("--backend", backend, "Solver backend (default: the scenario's planner.backend)");
+  cmd->add_option("--transcription", transcription,
+                  "ms | multiple_shooting | collocation (default: the scenario's planner.transcription)");
+  cmd->add_option("--out", out, "Output directory (default: results/plan_<scenario>)");
+  cmd->callback([] {
+    run_guarded([] {
+      const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(scenario_arg));
+      const core::Ocp ocp = problems::build_planning_ocp(scenario);
+      backends::SolverConfig config;
+      config.transcription = transcription.empty() ? scenario.planner.transcription : transcription;
+      config.options = scenario.planner.options;
+      const std::string id = backend.empty() ? scenario.planner.backend : backend;
+      auto solver = backends::make_solver(id, config);
+      const std::string dir = out.empty() ? "results/plan_" + scenario.name : out;
+      make_directory(dir);
+      std::printf("planning %s (%d knots, nx %d, nu %d) with %s / %s ...\n", scenario.name.c_str(),
+                  ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(), config.transcription.c_str());
+      std::fflush(stdout);
+      const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
+      // plan.csv only when there is a trajectory; plan.json always (it carries the status).
+      const std::string csv_path = dir + "/plan.csv";
+      if (result.trajectory.x.cols() == ocp.horizon() + 1) {
+        write_file_atomically(csv_path, plan_csv(ocp.model(), result.trajectory));
+      } else {
+        std::filesystem::remove(csv_path);
+      }
+      write_file_atomically(dir + "/plan.json", plan_json(scenario, ocp, result).dump(2) + "\n");
+      std::printf("%s\nwrote %s/plan.json%s\n", result.summary.brief_report().c_str(), dir.c_str(),
+                  result.trajectory.x.cols() == ocp.horizon() + 1 ? " and plan.csv" : "");
+      return result.summary.status.ok() ? 0 : 1;
+    });
+  });
+}
+
+}  // namespace ocplab::apps

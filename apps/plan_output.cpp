@@ -1,0 +1,71 @@
+#include "apps/plan_output.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace ocplab::apps {
+namespace {
+
+/// JSON numbers must be finite; NaN/inf (e.g. a solver that never started) become null.
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+}  // namespace
+
+std::string plan_csv(const core::Model& model, const core::Trajectory& t) {
+  std::string out = "t";
+  for (const std::string& n : model.state_names()) out += "," + n;
+  for (const std::string& n : model.input_names()) out += "," + n;
+  out += "\n";
+  char buf[40];
+  const Eigen::Index knots = t.x.cols();
+  for (Eigen::Index k = 0; k < knots; ++k) {
+    std::snprintf(buf, sizeof buf, "%.6f", t.t[static_cast<std::size_t>(k)]);
+    out += buf;
+    for (Eigen::Index i = 0; i < t.x.rows(); ++i) {
+      std::snprintf(buf, sizeof buf, ",%.17g", t.x(i, k));
+      out += buf;
+    }
+    const Eigen::Index ku = std::min<Eigen::Index>(k, t.u.cols() - 1);
+    for (Eigen::Index i = 0; i < t.u.rows(); ++i) {
+      std::snprintf(buf, sizeof buf, ",%.17g", t.u(i, ku));
+      out += buf;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& ocp, const backends::OcpResult& r) {
+  const backends::NlpSummary& s = r.summary;
+  nlohmann::json j;
+  j["status"] = std::string(core::to_string(s.status.code));
+  j["message"] = s.status.message;
+  j["backend"] = s.backend;
+  j["transcription"] = r.transcription;
+  j["iterations"] = s.iterations;
+  j["cost"] = number(s.cost);
+  j["c_max"] = number(s.c_max);
+  j["kkt"] = number(s.kkt);
+  j["solve_time_s"] = s.solve_time_s;
+  j["knots"] = ocp.horizon() + 1;
+  j["dt"] = scenario.dt;
+  j["scenario"] = scenario.name;
+  j["scenario_file"] = scenario.file;
+  const bool has_traj = r.trajectory.x.cols() == ocp.horizon() + 1;
+  j["min_obstacle_clearance_m"] =
+      has_traj && !ocp.obstacles().empty() ? number(ocp.min_obstacle_clearance(r.trajectory.x)) : nlohmann::json(nullptr);
+  j["state_names"] = ocp.model().state_names();
+  j["input_names"] = ocp.model().input_names();
+  nlohmann::json log = nlohmann::json::array();
+  for (const backends::IterationRecord& it : s.iteration_log) {
+    log.push_back({{"iteration", it.iteration},
+                   {"objective", number(it.objective)},
+                   {"primal_infeasibility", number(it.primal_infeasibility)},
+                   {"dual_infeasibility", number(it.dual_infeasibility)},
+                   {"time_s", it.time_s}});
+  }
+  j["iterations_log"] = log;
+  return j;
+}
+
+}  // namespace ocplab::apps
