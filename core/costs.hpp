@@ -81,7 +81,7 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
 };
 
 /// g = R^2 - ||p - c||^2 <= 0 on a position group of size 2 or 3 (the center's
-/// first components are used for a planar group).
+/// first components are used for a 2-D position group).
 class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
  public:
   SphereObstacleConstraint(const Model& model, const std::string& position_group, const SphereObstacle& obstacle);

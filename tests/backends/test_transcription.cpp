@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -33,9 +34,9 @@ constexpr int kNx = FreeFlyerModel::kNx;
 // Problems.
 
 /// A user path constraint (two rows, both <= 0):
-///   g0 = v_x^2 + v_y^2 - 0.16            (a planar speed limit)
-///   g1 = u_0 u_1 + q_w v_z - 1           (couples input, attitude and velocity, so the
-///                                          constraint Hessian has x-u cross terms)
+///   g0 = v_x^2 + v_y^2 - 0.16                  (a planar speed limit)
+///   g1 = u_0 u_1 + q_w v_z + 0.5 u_0 v_x - 1   (couples input, attitude and velocity:
+///                                                u-u, x-x and x-u Hessian terms)
 class SpeedLimit : public core::FunctionBase<SpeedLimit> {
  public:
   SpeedLimit(int nx, int nu) : nx_(nx), nu_(nu) {}
@@ -46,11 +47,33 @@ class SpeedLimit : public core::FunctionBase<SpeedLimit> {
   template <class T>
   void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*ref*/, std::span<T> g) const {
     g[0] = x[3] * x[3] + x[4] * x[4] - 0.16;
-    g[1] = u[0] * u[1] + x[6] * x[5] - 1.0;
+    g[1] = u[0] * u[1] + x[6] * x[5] + 0.5 * u[0] * x[3] - 1.0;
   }
 
  private:
   int nx_;
+  int nu_;
+};
+
+/// A nonlinear user cost residual (the thesis's residuals are linear in x and u, so
+/// this one exercises the second-order term 2 sum_i w_i r_i d2 r_i of the exact
+/// cost Hessian):  r0 = sin(p_x) v_y + 0.3 q_x q_y,  r1 = q_x u_0 + w_z^2.
+class NonlinearResidual : public core::FunctionBase<NonlinearResidual> {
+ public:
+  explicit NonlinearResidual(int nu) : nu_(nu) {}
+  [[nodiscard]] int nx() const override { return kNx; }
+  [[nodiscard]] int nu() const override { return nu_; }
+  [[nodiscard]] int size() const override { return 2; }
+
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*ref*/, std::span<T> r) const {
+    using std::sin;
+    using ad::sin;
+    r[0] = sin(x[0]) * x[4] + 0.3 * x[7] * x[8];
+    r[1] = x[7] * u[0] + x[12] * x[12];
+  }
+
+ private:
   int nu_;
 };
 
@@ -104,8 +127,10 @@ Eigen::VectorXd initial_state() {
 
 /// A free-flyer OCP ("single" or "formation") with the given costs, state and
 /// input bounds, a goal on p and v, one sphere obstacle next to the nominal end
-/// point and the SpeedLimit path constraint on stages 1..N.
-Problem make_freeflyer_problem(const std::string& configuration, int horizon, CostSet costs) {
+/// point and the SpeedLimit path constraint on stages 1..N; optionally also the
+/// NonlinearResidual as stage and terminal cost.
+Problem make_freeflyer_problem(const std::string& configuration, int horizon, CostSet costs,
+                               bool with_user_cost = false) {
   const problems::freeflyer::RigidAssembly a = problems::freeflyer::configuration_by_name(configuration);
   auto model = std::make_shared<FreeFlyerModel>(FreeFlyerModel::for_assembly(a));
   Problem p;
@@ -139,6 +164,12 @@ Problem make_freeflyer_problem(const std::string& configuration, int horizon, Co
     case CostSet::nmpc:
       core::add_nmpc_cost(ocp, 20.0, 8.0, 0.5, 50.0, 30.0);
       break;
+  }
+
+  if (with_user_cost) {
+    auto r = std::make_shared<NonlinearResidual>(nu);
+    ocp.add_stage_cost({"user", r, Eigen::Vector2d(3.0, 2.0)});
+    ocp.add_terminal_cost({"user_terminal", r, Eigen::Vector2d(4.0, 1.0)});
   }
 
   Eigen::VectorXd xl(kNx), xu(kNx);
@@ -220,17 +251,24 @@ struct DerivativeCase {
   std::string configuration;
   int horizon;
   CostSet costs;
+  bool user_cost = false;  // add the NonlinearResidual cost
 };
 
+void PrintTo(const DerivativeCase& c, std::ostream* os) {
+  *os << c.transcription << "/" << c.configuration << "/N=" << c.horizon << "/" << cost_name(c.costs)
+      << (c.user_cost ? "+user" : "");
+}
+
 std::string case_name(const ::testing::TestParamInfo<DerivativeCase>& info) {
-  return info.param.transcription + "_" + info.param.configuration + "_" + cost_name(info.param.costs);
+  return info.param.transcription + "_" + info.param.configuration + "_" + cost_name(info.param.costs) +
+         (info.param.user_cost ? "_user" : "");
 }
 
 class TranscriptionDerivatives : public ::testing::TestWithParam<DerivativeCase> {};
 
 TEST_P(TranscriptionDerivatives, GradientJacobianAndHessianMatchFiniteDifferences) {
   const DerivativeCase& c = GetParam();
-  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, c.costs);
+  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, c.costs, c.user_cost);
   auto t = make_transcription(c.transcription, *p.ocp);
   ASSERT_TRUE(t->has_hessian()) << "nx + nu = " << p.ocp->nx() + p.ocp->nu();
   std::mt19937 rng(1234);
@@ -259,12 +297,16 @@ INSTANTIATE_TEST_SUITE_P(
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::lqr_raw},
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::lqr_dtheta},
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::nmpc},
+                      DerivativeCase{"multiple_shooting", "single", 4, CostSet::lqr_dtheta, true},
+                      DerivativeCase{"multiple_shooting", "formation", 3, CostSet::nmpc, true},
                       DerivativeCase{"collocation", "single", 4, CostSet::lqr_raw},
                       DerivativeCase{"collocation", "single", 4, CostSet::lqr_dtheta},
                       DerivativeCase{"collocation", "single", 4, CostSet::nmpc},
                       DerivativeCase{"collocation", "formation", 3, CostSet::lqr_raw},
                       DerivativeCase{"collocation", "formation", 3, CostSet::lqr_dtheta},
-                      DerivativeCase{"collocation", "formation", 3, CostSet::nmpc}),
+                      DerivativeCase{"collocation", "formation", 3, CostSet::nmpc},
+                      DerivativeCase{"collocation", "single", 4, CostSet::lqr_dtheta, true},
+                      DerivativeCase{"collocation", "formation", 3, CostSet::nmpc, true}),
     case_name);
 
 // ---------------------------------------------------------------------------
@@ -275,6 +317,10 @@ struct StructureCase {
   std::string configuration;
   int horizon;
 };
+
+void PrintTo(const StructureCase& c, std::ostream* os) {
+  *os << c.transcription << "/" << c.configuration << "/N=" << c.horizon;
+}
 
 class TranscriptionStructure : public ::testing::TestWithParam<StructureCase> {};
 
