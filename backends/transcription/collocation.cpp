@@ -90,16 +90,17 @@ std::vector<double> HermiteSimpsonNlp::pack(const core::Trajectory& t) const {
     Eigen::Map<Eigen::VectorXd>(z.data() + point_offset(point), nx_) = x;
     Eigen::Map<Eigen::VectorXd>(z.data() + point_offset(point) + nx_, nu_) = u;
   };
+  // Knot k carries u_k (the last knot repeats u_{N-1}), the midpoint u_k; the
+  // midpoint state follows the Hermite row with exactly those knot inputs.
+  auto knot_input = [&](int k) -> Eigen::VectorXd { return t.u.col(std::min(k, n_ - 1)); };
   Eigen::VectorXd fk(nx_), fk1(nx_);
   for (int k = 0; k <= n_; ++k) {
-    const Eigen::VectorXd uk = t.u.col(std::min(k, n_ - 1));
-    put(2 * k, t.x.col(k), uk);
+    put(2 * k, t.x.col(k), knot_input(k));
     if (k == n_) break;
-    // Piecewise-constant inputs of a shooting trajectory: hold u_k over the interval.
-    m.evaluate(t.x.col(k), uk, ocp_.parameters(), fk);
-    m.evaluate(t.x.col(k + 1), uk, ocp_.parameters(), fk1);
+    m.evaluate(t.x.col(k), knot_input(k), ocp_.parameters(), fk);
+    m.evaluate(t.x.col(k + 1), knot_input(k + 1), ocp_.parameters(), fk1);
     const Eigen::VectorXd xm = 0.5 * (t.x.col(k) + t.x.col(k + 1)) + dt(k) / 8.0 * (fk - fk1);
-    put(2 * k + 1, xm, uk);
+    put(2 * k + 1, xm, knot_input(k));
   }
   return z;
 }

@@ -126,11 +126,12 @@ Eigen::VectorXd initial_state() {
 }
 
 /// A free-flyer OCP ("single" or "formation") with the given costs, state and
-/// input bounds, a goal on p and v, one sphere obstacle next to the nominal end
-/// point and the SpeedLimit path constraint on stages 1..N; optionally also the
-/// NonlinearResidual as stage and terminal cost.
+/// input bounds, a goal on p and v (and q: imposed as 3 Delta Theta rows), one
+/// sphere obstacle next to the nominal end point and the SpeedLimit path
+/// constraint on stages 1..N; optionally also the NonlinearResidual as stage and
+/// terminal cost.
 Problem make_freeflyer_problem(const std::string& configuration, int horizon, CostSet costs,
-                               bool with_user_cost = false) {
+                               bool with_user_cost = false, bool quaternion_goal = false) {
   const problems::freeflyer::RigidAssembly a = problems::freeflyer::configuration_by_name(configuration);
   auto model = std::make_shared<FreeFlyerModel>(FreeFlyerModel::for_assembly(a));
   Problem p;
@@ -179,7 +180,7 @@ Problem make_freeflyer_problem(const std::string& configuration, int horizon, Co
   ocp.set_input_bounds(Eigen::VectorXd::Constant(nu, -1.5), Eigen::VectorXd::Constant(nu, 1.5));
 
   std::vector<bool> mask(kNx, false);
-  for (int i = 0; i < 6; ++i) mask[static_cast<std::size_t>(i)] = true;
+  for (int i = 0; i < (quaternion_goal ? 10 : 6); ++i) mask[static_cast<std::size_t>(i)] = true;
   ocp.set_goal(p.nominal.x.col(horizon), mask);
 
   // The obstacle's barrier surface passes just beside the nominal end point
@@ -251,24 +252,25 @@ struct DerivativeCase {
   std::string configuration;
   int horizon;
   CostSet costs;
-  bool user_cost = false;  // add the NonlinearResidual cost
+  bool user_cost = false;        // add the NonlinearResidual cost
+  bool quaternion_goal = false;  // the goal also masks q
 };
 
 void PrintTo(const DerivativeCase& c, std::ostream* os) {
   *os << c.transcription << "/" << c.configuration << "/N=" << c.horizon << "/" << cost_name(c.costs)
-      << (c.user_cost ? "+user" : "");
+      << (c.user_cost ? "+user" : "") << (c.quaternion_goal ? "+qgoal" : "");
 }
 
 std::string case_name(const ::testing::TestParamInfo<DerivativeCase>& info) {
   return info.param.transcription + "_" + info.param.configuration + "_" + cost_name(info.param.costs) +
-         (info.param.user_cost ? "_user" : "");
+         (info.param.user_cost ? "_user" : "") + (info.param.quaternion_goal ? "_qgoal" : "");
 }
 
 class TranscriptionDerivatives : public ::testing::TestWithParam<DerivativeCase> {};
 
 TEST_P(TranscriptionDerivatives, GradientJacobianAndHessianMatchFiniteDifferences) {
   const DerivativeCase& c = GetParam();
-  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, c.costs, c.user_cost);
+  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, c.costs, c.user_cost, c.quaternion_goal);
   auto t = make_transcription(c.transcription, *p.ocp);
   ASSERT_TRUE(t->has_hessian()) << "nx + nu = " << p.ocp->nx() + p.ocp->nu();
   std::mt19937 rng(1234);
@@ -297,16 +299,18 @@ INSTANTIATE_TEST_SUITE_P(
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::lqr_raw},
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::lqr_dtheta},
                       DerivativeCase{"multiple_shooting", "formation", 3, CostSet::nmpc},
-                      DerivativeCase{"multiple_shooting", "single", 4, CostSet::lqr_dtheta, true},
-                      DerivativeCase{"multiple_shooting", "formation", 3, CostSet::nmpc, true},
+                      DerivativeCase{"multiple_shooting", "single", 4, CostSet::lqr_dtheta, true, false},
+                      DerivativeCase{"multiple_shooting", "single", 4, CostSet::lqr_raw, true, true},
+                      DerivativeCase{"multiple_shooting", "formation", 3, CostSet::nmpc, true, true},
                       DerivativeCase{"collocation", "single", 4, CostSet::lqr_raw},
                       DerivativeCase{"collocation", "single", 4, CostSet::lqr_dtheta},
                       DerivativeCase{"collocation", "single", 4, CostSet::nmpc},
                       DerivativeCase{"collocation", "formation", 3, CostSet::lqr_raw},
                       DerivativeCase{"collocation", "formation", 3, CostSet::lqr_dtheta},
                       DerivativeCase{"collocation", "formation", 3, CostSet::nmpc},
-                      DerivativeCase{"collocation", "single", 4, CostSet::lqr_dtheta, true},
-                      DerivativeCase{"collocation", "formation", 3, CostSet::nmpc, true}),
+                      DerivativeCase{"collocation", "single", 4, CostSet::lqr_dtheta, true, false},
+                      DerivativeCase{"collocation", "single", 4, CostSet::lqr_raw, true, true},
+                      DerivativeCase{"collocation", "formation", 3, CostSet::nmpc, true, true}),
     case_name);
 
 // ---------------------------------------------------------------------------
@@ -316,32 +320,34 @@ struct StructureCase {
   std::string transcription;
   std::string configuration;
   int horizon;
+  bool quaternion_goal;
 };
 
 void PrintTo(const StructureCase& c, std::ostream* os) {
-  *os << c.transcription << "/" << c.configuration << "/N=" << c.horizon;
+  *os << c.transcription << "/" << c.configuration << "/N=" << c.horizon << (c.quaternion_goal ? "/qgoal" : "");
 }
 
 class TranscriptionStructure : public ::testing::TestWithParam<StructureCase> {};
 
 TEST_P(TranscriptionStructure, NnzCountsAndBoundsMatchTheLayout) {
   const StructureCase& c = GetParam();
-  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, CostSet::lqr_dtheta);
+  const Problem p = make_freeflyer_problem(c.configuration, c.horizon, CostSet::lqr_dtheta, false, c.quaternion_goal);
   const core::Ocp& ocp = *p.ocp;
   auto t = make_transcription(c.transcription, ocp);
   const bool colloc = c.transcription == "collocation";
   const int n = c.horizon, nx = ocp.nx(), nu = ocp.nu(), s = nx + nu;
   const int m = 3;  // path rows at stages 1..N (obstacle + SpeedLimit); none at stage 0
+  const int goal_rows = c.quaternion_goal ? 3 : 0;  // Delta Theta(q_N, q_goal) = 0
   const auto tri = [](int d) { return d * (d + 1) / 2; };
 
-  // Analytic counts.
-  //   MS:          nz = N s + nx,    ng = N nx + N m,
-  //                Jac = N (nx s + nx) + (N - 1) m s + m nx,   Hess = N tri(s) + tri(nx);
-  //   collocation: nz = (2N + 1) s,  ng = 2 N nx + N m,
-  //                Jac = N (2 nx)(3 s) + (N - 1) m s + m nx,   Hess = (2N + 1) tri(s).
+  // Analytic counts (G = goal rows, dense over x_N).
+  //   MS:          nz = N s + nx,    ng = N nx + N m + G,
+  //                Jac = N (nx s + nx) + (N - 1) m s + m nx + G nx,   Hess = N tri(s) + tri(nx);
+  //   collocation: nz = (2N + 1) s,  ng = 2 N nx + N m + G,
+  //                Jac = N (2 nx)(3 s) + (N - 1) m s + m nx + G nx,   Hess = (2N + 1) tri(s).
   const int nz = colloc ? (2 * n + 1) * s : n * s + nx;
-  const int ng = (colloc ? 2 * n * nx : n * nx) + n * m;
-  const int jac_path = (n - 1) * m * s + m * nx;
+  const int ng = (colloc ? 2 * n * nx : n * nx) + n * m + goal_rows;
+  const int jac_path = (n - 1) * m * s + m * nx + goal_rows * nx;
   const int jac_nnz = (colloc ? n * (2 * nx) * (3 * s) : n * (nx * s + nx)) + jac_path;
   const int hess_nnz = colloc ? (2 * n + 1) * tri(s) : n * tri(s) + tri(nx);
   EXPECT_EQ(t->num_variables(), nz);
@@ -362,7 +368,8 @@ TEST_P(TranscriptionStructure, NnzCountsAndBoundsMatchTheLayout) {
       const auto at = static_cast<std::size_t>(j * s + i);
       double lo = ocp.state_lower()[i], hi = ocp.state_upper()[i];
       if (first) lo = hi = ocp.initial_state()[i];
-      if (last && i < 6) lo = hi = ocp.goal()[i];  // the goal masks p and v
+      // The goal fixes p and v by bounds; a goal on q is imposed by the goal rows.
+      if (last && i < 6) lo = hi = ocp.goal()[i];
       EXPECT_EQ(zl[at], lo) << "point " << j << " state " << i;
       EXPECT_EQ(zu[at], hi) << "point " << j << " state " << i;
     }
@@ -373,7 +380,7 @@ TEST_P(TranscriptionStructure, NnzCountsAndBoundsMatchTheLayout) {
       EXPECT_EQ(zu[at], ocp.input_upper()[i]) << "point " << j << " input " << i;
     }
   }
-  // Constraint bounds: continuity rows 0 / 0, path rows -inf / 0.
+  // Constraint bounds: continuity rows 0 / 0, path rows -inf / 0, goal rows (last) 0 / 0.
   int row = 0;
   for (int k = 0; k <= n; ++k) {
     EXPECT_EQ(row, stage_row(c.transcription, ocp, m, k));
@@ -387,16 +394,39 @@ TEST_P(TranscriptionStructure, NnzCountsAndBoundsMatchTheLayout) {
       EXPECT_EQ(gu[static_cast<std::size_t>(row)], 0.0) << "path row " << row;
     }
   }
+  for (int i = 0; i < goal_rows; ++i, ++row) {
+    EXPECT_EQ(gl[static_cast<std::size_t>(row)], 0.0) << "goal row " << row;
+    EXPECT_EQ(gu[static_cast<std::size_t>(row)], 0.0) << "goal row " << row;
+  }
   EXPECT_EQ(row, ng);
+  if (c.quaternion_goal) {
+    // The goal rows vanish at x_N = goal (whatever the sign of q) and not elsewhere.
+    std::vector<double> z = t->pack(p.nominal);
+    const auto last = static_cast<std::size_t>((colloc ? 2 * n : n) * s);
+    std::vector<double> g = constraint_values(*t, z);
+    for (int i = ng - goal_rows; i < ng; ++i) EXPECT_NEAR(g[static_cast<std::size_t>(i)], 0.0, 1e-15);
+    for (int i = 6; i < 10; ++i) z[last + static_cast<std::size_t>(i)] *= -1.0;
+    g = constraint_values(*t, z);
+    for (int i = ng - goal_rows; i < ng; ++i) EXPECT_NEAR(g[static_cast<std::size_t>(i)], 0.0, 1e-15);
+    const Eigen::Vector4d q_off = unit_quaternion(1.0, 0.2, 0.0, 0.0);
+    for (int i = 0; i < 4; ++i) z[last + 6 + static_cast<std::size_t>(i)] = q_off[i];
+    g = constraint_values(*t, z);
+    double norm = 0.0;
+    for (int i = ng - goal_rows; i < ng; ++i) norm += g[static_cast<std::size_t>(i)] * g[static_cast<std::size_t>(i)];
+    EXPECT_GT(norm, 1e-4);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(FreeFlyer, TranscriptionStructure,
-                         ::testing::Values(StructureCase{"multiple_shooting", "single", 4},
-                                           StructureCase{"multiple_shooting", "formation", 3},
-                                           StructureCase{"collocation", "single", 4},
-                                           StructureCase{"collocation", "formation", 3}),
+                         ::testing::Values(StructureCase{"multiple_shooting", "single", 4, false},
+                                           StructureCase{"multiple_shooting", "formation", 3, false},
+                                           StructureCase{"multiple_shooting", "single", 4, true},
+                                           StructureCase{"collocation", "single", 4, false},
+                                           StructureCase{"collocation", "formation", 3, false},
+                                           StructureCase{"collocation", "formation", 3, true}),
                          [](const ::testing::TestParamInfo<StructureCase>& info) {
-                           return info.param.transcription + "_" + info.param.configuration;
+                           return info.param.transcription + "_" + info.param.configuration +
+                                  (info.param.quaternion_goal ? "_qgoal" : "");
                          });
 
 TEST(TranscriptionConstraints, PathRowsCarryTheObstacleAndUserConstraintValues) {
@@ -411,8 +441,12 @@ TEST(TranscriptionConstraints, PathRowsCarryTheObstacleAndUserConstraintValues) 
     const std::vector<double> g = constraint_values(*t, z);
     const core::Trajectory tr = t->trajectory(z);
     const SpeedLimit speed(kNx, ocp.nu());
+    const int nu = ocp.nu(), s = kNx + nu;
     for (int k = 1; k <= ocp.horizon(); ++k) {
-      const Eigen::VectorXd u = k < ocp.horizon() ? Eigen::VectorXd(tr.u.col(k)) : Eigen::VectorXd::Zero(ocp.nu());
+      // The input variables at knot k (collocation's trajectory() reports interval means).
+      const int knot = (name == "collocation" ? 2 * k : k) * s;
+      const Eigen::VectorXd u = k < ocp.horizon() ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(z.data() + knot + kNx, nu))
+                                                  : Eigen::VectorXd::Zero(nu);
       Eigen::VectorXd expected(2);
       speed.evaluate(tr.x.col(k), u, ocp.stage_data(k), expected);
       const int row = path_row(name, ocp, 3, k);
@@ -447,23 +481,41 @@ TEST(TranscriptionPacking, MultipleShootingRoundTripsExactly) {
 TEST(TranscriptionPacking, CollocationKeepsTheKnotsExactly) {
   const Problem p = make_freeflyer_problem("single", 4, CostSet::lqr_raw);
   auto t = make_transcription("collocation", *p.ocp);
+  const int nx = p.ocp->nx(), nu = p.ocp->nu(), s = nx + nu, n = p.ocp->horizon();
   const std::vector<double> z = t->pack(p.nominal);
   ASSERT_EQ(static_cast<int>(z.size()), t->num_variables());
+  auto x_at = [&](const std::vector<double>& v, int point) {
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data() + point * s, nx));
+  };
+  auto u_at = [&](const std::vector<double>& v, int point) {
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data() + point * s + nx, nu));
+  };
+  // pack: knot k holds (x_k, u_k) exactly, the midpoint holds u_k, knot N holds u_{N-1}.
+  for (int k = 0; k <= n; ++k) {
+    EXPECT_EQ(x_at(z, 2 * k), p.nominal.x.col(k)) << "knot " << k;
+    EXPECT_EQ(u_at(z, 2 * k), p.nominal.u.col(std::min(k, n - 1))) << "knot " << k;
+    if (k < n) {
+      EXPECT_EQ(u_at(z, 2 * k + 1), p.nominal.u.col(k)) << "midpoint " << k;
+    }
+  }
+  // trajectory: the knots exactly, the input as the interval's Simpson mean.
   const core::Trajectory back = t->trajectory(z);
   EXPECT_EQ(back.x, p.nominal.x);
-  EXPECT_EQ(back.u, p.nominal.u);
+  for (int k = 0; k < n; ++k) {
+    const Eigen::VectorXd mean = (u_at(z, 2 * k) + 4.0 * u_at(z, 2 * k + 1) + u_at(z, 2 * k + 2)) / 6.0;
+    EXPECT_LT((back.u.col(k) - mean).norm(), 1e-15) << "interval " << k;
+  }
+  ASSERT_EQ(back.t.size(), p.nominal.t.size());
   for (std::size_t k = 0; k < back.t.size(); ++k) EXPECT_EQ(back.t[k], p.ocp->time_at(static_cast<int>(k)));
-  // Knot variables of an arbitrary z survive trajectory -> pack (midpoints are refilled).
+  // An input constant over the horizon survives pack -> trajectory.
+  core::Trajectory constant = p.nominal;
+  constant.u = p.nominal.u.col(0).replicate(1, n);
+  EXPECT_LT((t->trajectory(t->pack(constant)).u - constant.u).lpNorm<Eigen::Infinity>(), 1e-15);
+  // The state knots of an arbitrary z survive trajectory -> pack (midpoints are refilled).
   std::mt19937 rng(4);
   const std::vector<double> zr = random_point(*t, p, rng, 0.3);
   const std::vector<double> again = t->pack(t->trajectory(zr));
-  const int nx = p.ocp->nx(), nu = p.ocp->nu(), s = nx + nu, n = p.ocp->horizon();
-  for (int k = 0; k <= n; ++k) {
-    for (int i = 0; i < (k < n ? s : nx); ++i) {
-      const auto at = static_cast<std::size_t>(2 * k * s + i);
-      EXPECT_EQ(again[at], zr[at]) << "knot " << k << " entry " << i;
-    }
-  }
+  for (int k = 0; k <= n; ++k) EXPECT_EQ(x_at(again, 2 * k), x_at(zr, 2 * k)) << "knot " << k;
 }
 
 TEST(TranscriptionPacking, InitialGuessIsThePackedGuess) {
@@ -543,7 +595,11 @@ double collocation_defect(int horizon, double total_time, const Eigen::VectorXd&
 TEST(TranscriptionDefects, CollocationDefectsOfAnRk4TrajectoryShrinkFasterThanH3) {
   // Smooth (constant) rotor forces: thrust and torque, with an initial spin, so the
   // trajectory translates and tumbles.  Both RK4 and Hermite-Simpson have O(h^5)
-  // local errors, so the defects shrink by ~2^4..2^5 per halving of dt.
+  // local errors, so the defects shrink by ~2^4..2^5 per halving of dt (measured:
+  // ~32).  The input must not vary between intervals: RK4 holds u_k over interval
+  // k while the collocation rows of interval k use u_{k+1} at its end knot, and
+  // pack() fills the midpoint with f(x_{k+1}, u_k), so a sampled smooth u(t_k)
+  // leaves O(h^2) defects (ratio ~4 per halving) that are no discretization error.
   Eigen::VectorXd u(6);
   u << 0.4, -0.2, 0.3, 0.1, -0.5, 0.25;
   double previous = collocation_defect(4, 0.8, u);
