@@ -30,7 +30,14 @@ IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config) : transcription_(conf
     } else if (key == "linear_solver") {
       options_.linear_solver = text;
     } else if (key == "hessian_approximation") {
-      options_.hessian_approximation = text;
+      // gauss-newton is ours: Ipopt gets it as a user Hessian ("exact" to Ipopt).
+      if (text == "gauss-newton") {
+        hessian_mode_ = transcription::HessianMode::gauss_newton;
+        options_.hessian_approximation = "exact";
+      } else {
+        hessian_mode_ = transcription::HessianMode::exact;
+        options_.hessian_approximation = text;
+      }
     } else if (key == "warm_start") {
       options_.warm_start = parse_bool_option(field, text);
     } else if (key == "print_level") {
@@ -51,6 +58,7 @@ IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config) : transcription_(conf
 
 OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
   const auto nlp = transcription::make_transcription(transcription_, ocp);
+  nlp->set_hessian_mode(hessian_mode_);
   nlp->set_guess(guess);
   OcpResult result;
   result.transcription = transcription_;
@@ -58,6 +66,7 @@ OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
                          static_cast<int>(warm->nlp.z.size()) == nlp->num_variables();
   result.summary = solve_with_ipopt(*nlp, options_, result.nlp, warm_fits ? &warm->nlp : nullptr);
   if (!result.nlp.z.empty()) result.trajectory = nlp->trajectory(result.nlp.z);
+  if (hessian_mode_ == transcription::HessianMode::gauss_newton) result.summary.hessian_approximation = "gauss-newton";
   return result;
 }
 

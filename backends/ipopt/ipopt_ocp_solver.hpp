@@ -3,6 +3,7 @@
 // collocation), solve the sparse NLP with solve_with_ipopt, map back.
 #include "backends/ipopt/ipopt_solver.hpp"
 #include "backends/solver.hpp"
+#include "backends/transcription/transcription.hpp"
 
 namespace ocplab::backends {
 
@@ -10,7 +11,7 @@ class IpoptOcpSolver : public OcpSolver {
  public:
   /// Options (all text): tol, constr_viol_tol, acceptable_tol,
   /// acceptable_constr_viol_tol, max_iter, max_wall_time_s, linear_solver,
-  /// hessian_approximation (exact | limited-memory), warm_start, print_level,
+  /// hessian_approximation (exact | gauss-newton | limited-memory), warm_start, print_level,
   /// derivative_test; any other key is passed to Ipopt verbatim (a number with
   /// '.', 'e' or 'E' as a real, digits as an integer, else a string).
   explicit IpoptOcpSolver(const SolverConfig& config);
@@ -25,6 +26,7 @@ class IpoptOcpSolver : public OcpSolver {
  private:
   IpoptOptions options_;
   std::string transcription_;
+  transcription::HessianMode hessian_mode_ = transcription::HessianMode::exact;
 };
 
 }  // namespace ocplab::backends

@@ -270,21 +270,25 @@ bool HermiteSimpsonNlp::hessian(std::span<const double> z, double sigma, std::sp
       const int row = row_of_stage_[static_cast<std::size_t>(k)];
       mu += -4.0 * dt(k) / 6.0 * lam.segment(row + nx_, nx_);
     }
-    m.hessian(x_at(z, j), u_at(z, j), ocp_.parameters(), mu, f, fx, fu, hf);
-    Eigen::MatrixXd h = hf;
+    const bool gn = hessian_mode_ == HessianMode::gauss_newton;
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(s, s);
+    if (!gn) {
+      m.hessian(x_at(z, j), u_at(z, j), ocp_.parameters(), mu, f, fx, fu, hf);
+      h = hf;
+    }
     // Simpson-weighted stage costs of the intervals this point belongs to.
     if (knot) {
-      if (k < n_) terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[0], h);
-      if (k > 0) terms_.add_cost_hessian(k - 1, x_at(z, j), u_at(z, j), sigma * kSimpson[2], h);
+      if (k < n_) terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[0], h, gn);
+      if (k > 0) terms_.add_cost_hessian(k - 1, x_at(z, j), u_at(z, j), sigma * kSimpson[2], h, gn);
     } else {
-      terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[1], h);
+      terms_.add_cost_hessian(k, x_at(z, j), u_at(z, j), sigma * kSimpson[1], h, gn);
     }
     if (knot) {
       const Eigen::VectorXd uk = k < n_ ? Eigen::VectorXd(u_at(z, j)) : zero_u;
       Eigen::MatrixXd hk = Eigen::MatrixXd::Zero(s, s);
-      if (k == n_) terms_.add_cost_hessian(k, x_at(z, j), uk, sigma, hk);
+      if (k == n_) terms_.add_cost_hessian(k, x_at(z, j), uk, sigma, hk, gn);
       const int rows = terms_.constraint_rows(k);
-      if (rows > 0) {
+      if (rows > 0 && !gn) {
         const int row = row_of_stage_[static_cast<std::size_t>(k)] + (k < n_ ? 2 * nx_ : 0);
         terms_.add_constraint_hessian(k, x_at(z, j), uk, lam.segment(row, rows), hk);
       }
@@ -292,7 +296,7 @@ bool HermiteSimpsonNlp::hessian(std::span<const double> z, double sigma, std::sp
       if (k == n_) {
         hk.bottomRows(nu_).setZero();
         hk.rightCols(nu_).setZero();
-        terms_.add_goal_hessian(x_at(z, j), lam.tail(terms_.goal_rows()), hk);
+        if (!gn) terms_.add_goal_hessian(x_at(z, j), lam.tail(terms_.goal_rows()), hk);
       }
       h += hk;
     }

@@ -192,17 +192,18 @@ bool MultipleShootingNlp::hessian(std::span<const double> z, double sigma, std::
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(nx_ + nu_, nx_ + nu_);
     const Eigen::VectorXd uk = k < n_ ? Eigen::VectorXd(u_of(z, k)) : zero_u;
     int row = row_of_stage_[static_cast<std::size_t>(k)];
-    if (k < n_) {
+    const bool gn = hessian_mode_ == HessianMode::gauss_newton;
+    if (k < n_ && !gn) {
       Eigen::MatrixXd hd(nx_ + nu_, nx_ + nu_);
       rk4_.step_second_order(x_of(z, k), uk, ocp_.parameters(), ocp_.time_steps()[static_cast<std::size_t>(k)],
                              lam.segment(row, nx_), xn, a, b, hd);
       h += hd;
-      row += nx_;
     }
-    terms_.add_cost_hessian(k, x_of(z, k), uk, sigma, h);
+    if (k < n_) row += nx_;
+    terms_.add_cost_hessian(k, x_of(z, k), uk, sigma, h, gn);
     const int m = terms_.constraint_rows(k);
-    if (m > 0) terms_.add_constraint_hessian(k, x_of(z, k), uk, lam.segment(row, m), h);
-    if (k == n_) terms_.add_goal_hessian(x_of(z, k), lam.tail(terms_.goal_rows()), h);
+    if (m > 0 && !gn) terms_.add_constraint_hessian(k, x_of(z, k), uk, lam.segment(row, m), h);
+    if (k == n_ && !gn) terms_.add_goal_hessian(x_of(z, k), lam.tail(terms_.goal_rows()), h);
     for (int r = 0; r < n; ++r) {
       for (int c = 0; c <= r; ++c) values[v++] = h(r, c);
     }

@@ -32,7 +32,9 @@ class MultipleShootingNlp : public Transcription {
   bool constraints(std::span<const double> z, std::span<double> g) override;
   [[nodiscard]] const core::SparsityPattern& jacobian_structure() const override { return jac_; }
   bool jacobian(std::span<const double> z, std::span<double> values) override;
-  [[nodiscard]] bool has_hessian() const override { return terms_.exact_hessian_available(); }
+  [[nodiscard]] bool has_hessian() const override {
+    return hessian_mode_ == HessianMode::gauss_newton || terms_.exact_hessian_available();
+  }
   [[nodiscard]] const core::SparsityPattern& hessian_structure() const override { return hess_; }
   bool hessian(std::span<const double> z, double sigma, std::span<const double> lambda,
                std::span<double> values) override;

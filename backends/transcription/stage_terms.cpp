@@ -89,16 +89,21 @@ void StageTerms::add_cost_gradient(int k, const Eigen::Ref<const Eigen::VectorXd
 
 void StageTerms::add_cost_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
                                   const Eigen::Ref<const Eigen::VectorXd>& u, double sigma,
-                                  Eigen::Ref<Eigen::MatrixXd> h) const {
+                                  Eigen::Ref<Eigen::MatrixXd> h, bool gauss_newton) const {
   const int nx = ocp_.nx(), nu = ocp_.nu();
   for (const core::CostTerm& t : costs_at(k)) {
     const int m = t.residual->size();
     Eigen::VectorXd r(m);
-    Eigen::MatrixXd jx(m, nx), ju(m, nu), hr(nx + nu, nx + nu);
-    // First pass for r (the Hessian weights are 2 w_i r_i), then the weighted Hessian.
-    t.residual->evaluate(x, u, ocp_.stage_data(k), r);
-    const Eigen::VectorXd weights = 2.0 * t.weights.cwiseProduct(r);
-    t.residual->hessian(x, u, ocp_.stage_data(k), weights, r, jx, ju, hr);
+    Eigen::MatrixXd jx(m, nx), ju(m, nu);
+    Eigen::MatrixXd hr = Eigen::MatrixXd::Zero(nx + nu, nx + nu);
+    if (gauss_newton) {
+      t.residual->jacobian(x, u, ocp_.stage_data(k), r, jx, ju);
+    } else {
+      // First pass for r (the Hessian weights are 2 w_i r_i), then the weighted Hessian.
+      t.residual->evaluate(x, u, ocp_.stage_data(k), r);
+      const Eigen::VectorXd weights = 2.0 * t.weights.cwiseProduct(r);
+      t.residual->hessian(x, u, ocp_.stage_data(k), weights, r, jx, ju, hr);
+    }
     Eigen::MatrixXd j(m, nx + nu);
     j << jx, ju;
     h += sigma * (2.0 * j.transpose() * t.weights.asDiagonal() * j + hr);

@@ -41,9 +41,10 @@ class StageTerms {
   /// gx += d cost/dx, gu += d cost/du.
   void add_cost_gradient(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                          Eigen::Ref<Eigen::VectorXd> gx, Eigen::Ref<Eigen::VectorXd> gu) const;
-  /// h += sigma * d2 cost/dz2 (exact: 2 sum (J^T W J + sum_i w_i r_i d2 r_i)).
+  /// h += sigma * d2 cost/dz2: exact, 2 sum (J^T W J + sum_i w_i r_i d2 r_i), or
+  /// with gauss_newton only 2 sum J^T W J.
   void add_cost_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
-                        double sigma, Eigen::Ref<Eigen::MatrixXd> h) const;
+                        double sigma, Eigen::Ref<Eigen::MatrixXd> h, bool gauss_newton = false) const;
 
   /// g (constraint_rows(k)) = the path constraints at stage k (<= 0 is feasible).
   void constraints(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,

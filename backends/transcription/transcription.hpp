@@ -10,8 +10,18 @@
 
 namespace ocplab::backends::transcription {
 
+/// What hessian() returns.  exact: the Lagrangian Hessian (dynamics, costs and
+/// constraints to second order).  gauss_newton: sigma times the costs'
+/// Gauss-Newton matrix 2 J^T W J only -- positive semidefinite and cheap, without
+/// the dynamics' curvature, which on long horizons is scaled by large cost-to-go
+/// multipliers and makes the exact Hessian strongly indefinite.
+enum class HessianMode { exact, gauss_newton };
+
 class Transcription : public core::Nlp {
  public:
+  void set_hessian_mode(HessianMode mode) { hessian_mode_ = mode; }
+  [[nodiscard]] HessianMode hessian_mode() const { return hessian_mode_; }
+
   [[nodiscard]] virtual std::string name() const = 0;
   /// The initial point returned by initial_guess() (x: nx x (N+1), u: nu x N).
   virtual void set_guess(const core::Trajectory& guess) = 0;
@@ -21,6 +31,9 @@ class Transcription : public core::Nlp {
   /// The NLP vector of a trajectory (auxiliary variables, e.g. collocation
   /// midpoints, are filled consistently).
   [[nodiscard]] virtual std::vector<double> pack(const core::Trajectory& trajectory) const = 0;
+
+ protected:
+  HessianMode hessian_mode_ = HessianMode::exact;
 };
 
 /// Appends the lower triangle (row >= col) of a dense n x n block at (offset, offset).
