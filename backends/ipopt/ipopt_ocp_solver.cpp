@@ -1,5 +1,7 @@
 #include "backends/ipopt/ipopt_ocp_solver.hpp"
 
+#include <algorithm>
+
 #include "backends/transcription/transcription.hpp"
 #include "core/validation.hpp"
 
@@ -31,13 +33,20 @@ IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config) : transcription_(conf
       options_.linear_solver = text;
     } else if (key == "hessian_approximation") {
       // gauss-newton is ours: Ipopt gets it as a user Hessian ("exact" to Ipopt).
+      auto_ = text == "auto";
       if (text == "gauss-newton") {
         hessian_mode_ = transcription::HessianMode::gauss_newton;
+        options_.hessian_approximation = "exact";
+      } else if (auto_) {
+        hessian_mode_ = transcription::HessianMode::exact;
         options_.hessian_approximation = "exact";
       } else {
         hessian_mode_ = transcription::HessianMode::exact;
         options_.hessian_approximation = text;
       }
+    } else if (key == "auto_switch_tol") {
+      auto_switch_tol_ = parse_double_option(field, text);
+      if (!(auto_switch_tol_ > 0.0)) throw core::ValidationError(field, "must be positive (got " + text + ")");
     } else if (key == "warm_start") {
       options_.warm_start = parse_bool_option(field, text);
     } else if (key == "print_level") {
@@ -64,7 +73,44 @@ OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   result.transcription = transcription_;
   const bool warm_fits = warm != nullptr && warm->transcription == transcription_ &&
                          static_cast<int>(warm->nlp.z.size()) == nlp->num_variables();
-  result.summary = solve_with_ipopt(*nlp, options_, result.nlp, warm_fits ? &warm->nlp : nullptr);
+  const NlpSolution* start = warm_fits ? &warm->nlp : nullptr;
+  if (auto_ && nlp->has_hessian()) {
+    // Phase 1: quasi-Newton, robust far from the optimum, to a loose tolerance.
+    IpoptOptions loose = options_;
+    loose.hessian_approximation = "limited-memory";
+    loose.tol = std::max(options_.tol, auto_switch_tol_);
+    loose.acceptable_tol = std::max(options_.acceptable_tol, auto_switch_tol_);
+    NlpSolution first;
+    const NlpSummary s1 = solve_with_ipopt(*nlp, loose, first, start);
+    const bool usable = s1.status.ok() || s1.status.code == core::StatusCode::max_iterations;
+    if (!usable || first.z.empty()) {
+      result.summary = s1;
+      result.nlp = std::move(first);
+    } else {
+      // Phase 2: exact Newton from there (primal and dual), quadratic near the optimum.
+      IpoptOptions refine = options_;
+      refine.warm_start = true;
+      result.summary = solve_with_ipopt(*nlp, refine, result.nlp, &first);
+      result.summary.iterations += s1.iterations;
+      result.summary.function_evaluations += s1.function_evaluations;
+      result.summary.derivative_evaluations += s1.derivative_evaluations;
+      result.summary.function_time_s += s1.function_time_s;
+      result.summary.derivative_time_s += s1.derivative_time_s;
+      std::vector<IterationRecord> log = s1.iteration_log;
+      for (IterationRecord r : result.summary.iteration_log) {
+        r.iteration += s1.iterations;
+        r.time_s += s1.solve_time_s;
+        log.push_back(r);
+      }
+      result.summary.iteration_log = std::move(log);
+      result.summary.status.message = "limited-memory phase: " + std::to_string(s1.iterations) +
+                                      " iterations to " + core::format_number(loose.tol) + "; exact phase: " +
+                                      result.summary.status.message;
+    }
+    result.summary.hessian_approximation = "auto (limited-memory, then exact)";
+  } else {
+    result.summary = solve_with_ipopt(*nlp, options_, result.nlp, start);
+  }
   if (!result.nlp.z.empty()) result.trajectory = nlp->trajectory(result.nlp.z);
   if (hessian_mode_ == transcription::HessianMode::gauss_newton) result.summary.hessian_approximation = "gauss-newton";
   return result;

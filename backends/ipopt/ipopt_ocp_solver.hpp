@@ -11,7 +11,8 @@ class IpoptOcpSolver : public OcpSolver {
  public:
   /// Options (all text): tol, constr_viol_tol, acceptable_tol,
   /// acceptable_constr_viol_tol, max_iter, max_wall_time_s, linear_solver,
-  /// hessian_approximation (exact | gauss-newton | limited-memory), warm_start, print_level,
+  /// hessian_approximation (auto [default] | exact | gauss-newton | limited-memory),
+  /// auto_switch_tol (default 1e-3), warm_start, print_level,
   /// derivative_test; any other key is passed to Ipopt verbatim (a number with
   /// '.', 'e' or 'E' as a real, digits as an integer, else a string).
   explicit IpoptOcpSolver(const SolverConfig& config);
@@ -27,6 +28,12 @@ class IpoptOcpSolver : public OcpSolver {
   IpoptOptions options_;
   std::string transcription_;
   transcription::HessianMode hessian_mode_ = transcription::HessianMode::exact;
+  // auto: limited-memory BFGS to auto_switch_tol_, then exact Newton warm-started
+  // from that point.  Exact Newton alone stalls on obstacle problems, whose
+  // Lagrangian Hessian is strongly indefinite far from the optimum
+  // (docs/benchmarks.md); near the optimum it converges in a few iterations.
+  bool auto_ = true;  // the default
+  double auto_switch_tol_ = 1e-3;
 };
 
 }  // namespace ocplab::backends

@@ -153,7 +153,10 @@ TEST(IpoptOcp, IpoptsOwnDerivativeCheckerPassesOnASmallScenario) {
   const core::Ocp ocp = step_ocp(4, true);
   for (const char* t : {"multiple_shooting", "collocation"}) {
     auto solver = make_solver(
-        "ipopt", {.transcription = t, .options = {{"derivative_test", "second-order"}, {"max_iter", "0"}, {"point_perturbation_radius", "0.0"}}});
+        "ipopt", {.transcription = t, .options = {{"derivative_test", "second-order"},
+                                                  {"hessian_approximation", "exact"},
+                                                  {"max_iter", "0"},
+                                                  {"point_perturbation_radius", "0.0"}}});
     const OcpResult r = solver->solve(ocp, hold_guess(ocp));
     EXPECT_EQ(r.summary.derivative_test_errors, 0) << t << "\n" << r.summary.derivative_test_output;
   }
