@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the main job.
 # Until the closed loop exists (issue: closed-loop experiments), the main job is
-# `ocplab model` on the three thesis configurations plus the plant verification.
+# `ocplab model` on the three thesis configurations, the plant verification and
+# the offline plan of the thesis's step (Table 6.3) with Ipopt.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/install_deps.sh"
@@ -9,7 +10,8 @@ bash "$root/scripts/build.sh"
 build="${OCPLAB_BUILD_DIR:-$root/build}"
 out="${OCPLAB_DEMO_OUT:-$root/results/demo}"
 mkdir -p "$out"
-echo "ocplab demo: the closed loop (ocplab run) is not built yet; showing the derived models instead."
+echo "ocplab demo: the closed loop (ocplab run) is not built yet; showing the derived models, the plant"
+echo "verification and an offline plan instead."
 for config in single payload formation; do
   echo
   echo "=== ocplab model $config ==="
@@ -20,4 +22,7 @@ echo
 echo "=== ocplab verify-plant ==="
 "$build/bin/ocplab" verify-plant --csv "$out/verify_plant.csv"
 echo
-echo "Results: $out (model_*.json, verify_plant.csv)"
+echo "=== ocplab plan step (1001 knots, Ipopt) ==="
+"$build/bin/ocplab" plan step --out "$out/plan_step"
+echo
+echo "Results: $out (model_*.json, verify_plant.csv, plan_step/plan.csv, plan_step/plan.json)"
