@@ -7,16 +7,8 @@
 
 namespace ocplab::backends::transcription {
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // Simpson weights of an interval's stage cost at its knot, midpoint and next knot.
 constexpr double kSimpson[3] = {1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0};
-
-bool all_finite(std::span<const double> v) {
-  for (double d : v) {
-    if (!std::isfinite(d)) return false;
-  }
-  return true;
-}
 }  // namespace
 
 HermiteSimpsonNlp::HermiteSimpsonNlp(const core::Ocp& ocp)
@@ -41,10 +33,7 @@ HermiteSimpsonNlp::HermiteSimpsonNlp(const core::Ocp& ocp)
   f_.assign(static_cast<std::size_t>(np_), Eigen::VectorXd(nx_));
   fx_.assign(static_cast<std::size_t>(np_), Eigen::MatrixXd(nx_, nx_));
   fu_.assign(static_cast<std::size_t>(np_), Eigen::MatrixXd(nx_, nu_));
-  core::Trajectory hold;
-  hold.x = ocp.initial_state().replicate(1, n_ + 1);
-  hold.u = Eigen::MatrixXd::Zero(nu_, n_);
-  set_guess(hold);
+  set_guess(hold_initial_state(ocp));
 }
 
 void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std::span<double> g_l,
@@ -63,17 +52,7 @@ void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
       z_u[o + nx_ + i] = ocp_.input_upper()[i];
     }
   }
-  for (int k = 0; k <= n_; ++k) {
-    int row = row_of_stage_[static_cast<std::size_t>(k)];
-    if (k < n_) {
-      for (int i = 0; i < 2 * nx_; ++i, ++row) g_l[row] = g_u[row] = 0.0;
-    }
-    for (int i = 0; i < terms_.constraint_rows(k); ++i, ++row) {
-      g_l[row] = -kInf;
-      g_u[row] = 0.0;
-    }
-  }
-  for (int row = ng_ - terms_.goal_rows(); row < ng_; ++row) g_l[row] = g_u[row] = 0.0;
+  terms_.fill_row_bounds(row_of_stage_, 2 * nx_, g_l, g_u);
 }
 
 void HermiteSimpsonNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }

@@ -6,16 +6,6 @@
 #include "core/validation.hpp"
 
 namespace ocplab::backends::transcription {
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-bool all_finite(std::span<const double> v) {
-  for (double d : v) {
-    if (!std::isfinite(d)) return false;
-  }
-  return true;
-}
-}  // namespace
 
 MultipleShootingNlp::MultipleShootingNlp(const core::Ocp& ocp, const integrators::Rk4Options& rk4)
     : ocp_(ocp), terms_(ocp), rk4_(ocp.model(), rk4), n_(ocp.horizon()), nx_(ocp.nx()), nu_(ocp.nu()) {
@@ -38,10 +28,7 @@ MultipleShootingNlp::MultipleShootingNlp(const core::Ocp& ocp, const integrators
   add_dense_block(jac_, ng_ - terms_.goal_rows(), x_offset(n_), terms_.goal_rows(), nx_);
   for (int k = 0; k <= n_; ++k) add_lower_triangle(hess_, x_offset(k), k < n_ ? nx_ + nu_ : nx_);
   // Default guess: the initial state held, zero inputs.
-  core::Trajectory hold;
-  hold.x = ocp.initial_state().replicate(1, n_ + 1);
-  hold.u = Eigen::MatrixXd::Zero(nu_, n_);
-  set_guess(hold);
+  set_guess(hold_initial_state(ocp));
 }
 
 void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, std::span<double> g_l,
@@ -60,17 +47,7 @@ void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, s
       z_u[u_offset(k) + i] = ocp_.input_upper()[i];
     }
   }
-  for (int k = 0; k <= n_; ++k) {
-    int row = row_of_stage_[static_cast<std::size_t>(k)];
-    if (k < n_) {
-      for (int i = 0; i < nx_; ++i, ++row) g_l[row] = g_u[row] = 0.0;
-    }
-    for (int i = 0; i < terms_.constraint_rows(k); ++i, ++row) {
-      g_l[row] = -kInf;
-      g_u[row] = 0.0;
-    }
-  }
-  for (int row = ng_ - terms_.goal_rows(); row < ng_; ++row) g_l[row] = g_u[row] = 0.0;
+  terms_.fill_row_bounds(row_of_stage_, nx_, g_l, g_u);
 }
 
 void MultipleShootingNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }

@@ -2,6 +2,8 @@
 
 #include "core/costs.hpp"
 
+#include <limits>
+
 namespace ocplab::backends::transcription {
 
 StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
@@ -52,6 +54,23 @@ void StageTerms::add_goal_hessian(const Eigen::Ref<const Eigen::VectorXd>& x_n,
   Eigen::MatrixXd jx(m, nx), ju(m, nu), hg(nx + nu, nx + nu);
   goal_residual_->hessian(x_n, Eigen::VectorXd::Zero(nu), goal_data_, lambda, r, jx, ju, hg);
   h.topLeftCorner(nx, nx) += hg.topLeftCorner(nx, nx);
+}
+
+void StageTerms::fill_row_bounds(const std::vector<int>& row_of_stage, int defect_rows, std::span<double> g_l,
+                                 std::span<double> g_u) const {
+  const int n = ocp_.horizon();
+  for (int k = 0; k <= n; ++k) {
+    int row = row_of_stage[static_cast<std::size_t>(k)];
+    if (k < n) {
+      for (int i = 0; i < defect_rows; ++i, ++row) g_l[row] = g_u[row] = 0.0;
+    }
+    for (int i = 0; i < constraint_rows(k); ++i, ++row) {
+      g_l[row] = -std::numeric_limits<double>::infinity();
+      g_u[row] = 0.0;
+    }
+  }
+  const auto ng = static_cast<int>(g_l.size());
+  for (int row = ng - goal_rows(); row < ng; ++row) g_l[row] = g_u[row] = 0.0;
 }
 
 bool StageTerms::exact_hessian_available() const {

@@ -7,6 +7,7 @@
 // Hessian blocks are (nx + nu) square over z = [x; u].
 #include <Eigen/Core>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "core/ocp.hpp"
@@ -32,6 +33,12 @@ class StageTerms {
   /// h (nx + nu square, input block untouched) += sum_i lambda_i d2 goal_i/dx2.
   void add_goal_hessian(const Eigen::Ref<const Eigen::VectorXd>& x_n, const Eigen::Ref<const Eigen::VectorXd>& lambda,
                         Eigen::Ref<Eigen::MatrixXd> h) const;
+
+  /// Constraint bounds of a transcription whose stage k < N starts at
+  /// row_of_stage[k] with `defect_rows` equality rows, followed by the stage's
+  /// path rows (-inf, 0]; the goal rows (0, 0) are the last goal_rows() rows.
+  void fill_row_bounds(const std::vector<int>& row_of_stage, int defect_rows, std::span<double> g_l,
+                       std::span<double> g_u) const;
 
   /// True when nx + nu allows exact (forward-over-forward) Hessians.
   [[nodiscard]] bool exact_hessian_available() const;

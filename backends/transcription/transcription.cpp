@@ -1,10 +1,26 @@
 #include "backends/transcription/transcription.hpp"
 
+#include <cmath>
+
 #include "backends/transcription/collocation.hpp"
 #include "backends/transcription/multiple_shooting.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends::transcription {
+
+bool all_finite(std::span<const double> v) {
+  for (double d : v) {
+    if (!std::isfinite(d)) return false;
+  }
+  return true;
+}
+
+core::Trajectory hold_initial_state(const core::Ocp& ocp) {
+  core::Trajectory hold;
+  hold.x = ocp.initial_state().replicate(1, ocp.horizon() + 1);
+  hold.u = Eigen::MatrixXd::Zero(ocp.nu(), ocp.horizon());
+  return hold;
+}
 
 void add_lower_triangle(core::SparsityPattern& pattern, int offset, int n) {
   for (int r = 0; r < n; ++r) {

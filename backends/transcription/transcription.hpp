@@ -36,6 +36,11 @@ class Transcription : public core::Nlp {
   HessianMode hessian_mode_ = HessianMode::exact;
 };
 
+/// True when every entry is finite (transcriptions refuse to evaluate otherwise).
+bool all_finite(std::span<const double> v);
+/// The initial state held at every knot with zero inputs (the default guess).
+core::Trajectory hold_initial_state(const core::Ocp& ocp);
+
 /// Appends the lower triangle (row >= col) of a dense n x n block at (offset, offset).
 void add_lower_triangle(core::SparsityPattern& pattern, int offset, int n);
 /// Appends a dense rows x cols block at (row0, col0), row by row.
