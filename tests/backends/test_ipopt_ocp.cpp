@@ -10,6 +10,7 @@
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/freeflyer/freeflyer_model.hpp"
 #include "problems/freeflyer/vehicle.hpp"
+#include "problems/scenario.hpp"
 
 namespace ocplab::backends {
 namespace {
@@ -150,14 +151,17 @@ TEST(IpoptOcp, BadOptionsAndNamesAreRejectedWithTheFieldNamed) {
 // perturbation of radius 10 moves the quaternions far off the unit sphere, where its
 // forward differences of the strongly curved dynamics exceed its own tolerance.
 TEST(IpoptOcp, IpoptsOwnDerivativeCheckerPassesOnASmallScenario) {
-  const core::Ocp ocp = step_ocp(4, true);
+  // The shipped one-obstacle scenario, cut to 5 knots (bounds, goal, obstacle and cost intact).
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("obstacle"));
+  s.knots = 5;
+  const core::Ocp ocp = problems::build_planning_ocp(s);
   for (const char* t : {"multiple_shooting", "collocation"}) {
-    auto solver = make_solver(
-        "ipopt", {.transcription = t, .options = {{"derivative_test", "second-order"},
-                                                  {"hessian_approximation", "exact"},
-                                                  {"max_iter", "0"},
-                                                  {"point_perturbation_radius", "0.0"}}});
-    const OcpResult r = solver->solve(ocp, hold_guess(ocp));
+    auto solver = make_solver("ipopt", {.transcription = t,
+                                        .options = {{"derivative_test", "second-order"},
+                                                    {"hessian_approximation", "exact"},
+                                                    {"max_iter", "0"},
+                                                    {"point_perturbation_radius", "0.0"}}});
+    const OcpResult r = solver->solve(ocp, problems::initial_guess(s, ocp));
     EXPECT_EQ(r.summary.derivative_test_errors, 0) << t << "\n" << r.summary.derivative_test_output;
   }
 }
