@@ -200,24 +200,9 @@ bool HermiteSimpsonNlp::jacobian(std::span<const double> z, std::span<double> va
         for (int c = 0; c < w; ++c) values[v++] = block(r, c);
       }
     }
-    const int m = terms_.constraint_rows(k);
-    if (m == 0) continue;
-    Eigen::MatrixXd jx(m, nx_), ju(m, nu_);
-    terms_.constraint_jacobian(k, x_at(z, 2 * k), k < n_ ? Eigen::VectorXd(u_at(z, 2 * k)) : zero_u, jx, ju);
-    for (int r = 0; r < m; ++r) {
-      for (int c = 0; c < nx_; ++c) values[v++] = jx(r, c);
-      if (k < n_) {
-        for (int c = 0; c < nu_; ++c) values[v++] = ju(r, c);
-      }
-    }
+    v = terms_.write_constraint_jacobian(k, x_at(z, 2 * k), k < n_ ? Eigen::VectorXd(u_at(z, 2 * k)) : zero_u, values, v);
   }
-  if (terms_.goal_rows() > 0) {
-    Eigen::MatrixXd jg(terms_.goal_rows(), nx_);
-    terms_.goal_jacobian(x_at(z, 2 * n_), jg);
-    for (int r = 0; r < jg.rows(); ++r) {
-      for (int c = 0; c < nx_; ++c) values[v++] = jg(r, c);
-    }
-  }
+  terms_.write_goal_jacobian(x_at(z, 2 * n_), values, v);
   return all_finite(values);
 }
 

@@ -153,6 +153,35 @@ void StageTerms::constraint_jacobian(int k, const Eigen::Ref<const Eigen::Vector
   }
 }
 
+std::size_t StageTerms::write_constraint_jacobian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                                  const Eigen::Ref<const Eigen::VectorXd>& u, std::span<double> values,
+                                                  std::size_t v) const {
+  const int m = constraint_rows(k);
+  if (m == 0) return v;
+  const int nx = ocp_.nx(), nu = ocp_.nu();
+  const bool with_u = k < ocp_.horizon();
+  Eigen::MatrixXd jx(m, nx), ju(m, nu);
+  constraint_jacobian(k, x, with_u ? Eigen::VectorXd(u) : Eigen::VectorXd::Zero(nu), jx, ju);
+  for (int r = 0; r < m; ++r) {
+    for (int c = 0; c < nx; ++c) values[v++] = jx(r, c);
+    if (with_u) {
+      for (int c = 0; c < nu; ++c) values[v++] = ju(r, c);
+    }
+  }
+  return v;
+}
+
+std::size_t StageTerms::write_goal_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x_n, std::span<double> values,
+                                            std::size_t v) const {
+  if (goal_rows() == 0) return v;
+  Eigen::MatrixXd jg(goal_rows(), ocp_.nx());
+  goal_jacobian(x_n, jg);
+  for (int r = 0; r < jg.rows(); ++r) {
+    for (int c = 0; c < jg.cols(); ++c) values[v++] = jg(r, c);
+  }
+  return v;
+}
+
 void StageTerms::add_constraint_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
                                         const Eigen::Ref<const Eigen::VectorXd>& u,
                                         const Eigen::Ref<const Eigen::VectorXd>& lambda,

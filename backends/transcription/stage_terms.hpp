@@ -60,6 +60,15 @@ class StageTerms {
   void constraint_jacobian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
                            const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::MatrixXd> jx,
                            Eigen::Ref<Eigen::MatrixXd> ju) const;
+  /// Writes the path-constraint Jacobian of stage k into values from index v, row
+  /// by row over [x u] (k < N) or x only (k = N), the order of the transcriptions'
+  /// sparsity patterns; returns the index after the last value written.
+  std::size_t write_constraint_jacobian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                        const Eigen::Ref<const Eigen::VectorXd>& u, std::span<double> values,
+                                        std::size_t v) const;
+  /// The same for the goal rows (dense over x_N).
+  std::size_t write_goal_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x_n, std::span<double> values,
+                                  std::size_t v) const;
   /// h += sum_i lambda_i d2 g_i/dz2.
   void add_constraint_hessian(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
                               const Eigen::Ref<const Eigen::VectorXd>& u,
