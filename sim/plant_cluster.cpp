@@ -38,9 +38,6 @@ std::span<const double> Cluster::speeds(std::span<const double> xs, int v) const
   return xs.subspan(static_cast<std::size_t>(veh.speed_offset), veh.rotors.size());
 }
 
-namespace {
-core::Vec3<double> vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-}  // namespace
 
 problems::freeflyer::RotorWrench Cluster::rotor_wrench(std::span<const double> xs, int v) const {
   const core::Quat<double> q = core::quat_normalized(core::Quat<double>{xs[6], xs[7], xs[8], xs[9]});
@@ -51,37 +48,51 @@ problems::freeflyer::RotorWrench Cluster::rotor_wrench(std::span<const double> x
   return problems::freeflyer::rotor_wrench(veh.aero, veh.rotors, speeds(xs, v), v_body, w_body);
 }
 
-bool Cluster::rhs(double /*t*/, std::span<const double> xs, std::span<double> xdot) const {
-  const core::Quat<double> q_raw{xs[6], xs[7], xs[8], xs[9]};
-  const core::Quat<double> q = core::quat_normalized(q_raw);
-  const core::Vec3<double> v_world{xs[3], xs[4], xs[5]};
-  const core::Vec3<double> w{xs[10], xs[11], xs[12]};
-  const core::Vec3<double> v_body = core::rotate_inverse(q, v_world);
+template <class T>
+void Cluster::eval(std::span<const T> xs, std::span<T> xdot) const {
+  using core::Quat;
+  using core::Vec3;
+  const Quat<T> q_raw{xs[6], xs[7], xs[8], xs[9]};
+  const Quat<T> q = core::quat_normalized(q_raw);
+  const Vec3<T> v_world{xs[3], xs[4], xs[5]};
+  const Vec3<T> w{xs[10], xs[11], xs[12]};
+  const Vec3<T> v_body = core::rotate_inverse(q, v_world);
 
-  std::array<double, 6> thrust{};
-  std::array<double, 6> drag{};
-  for (std::size_t v = 0; v < vehicles.size(); ++v) {
-    problems::freeflyer::accumulate_rotor_wrench<double>(vehicles[v].aero, vehicles[v].rotors,
-                                                         speeds(xs, static_cast<int>(v)), v_body, w, thrust, drag);
+  std::array<T, 6> thrust{};
+  std::array<T, 6> drag{};
+  std::array<T, kMaxRotors> rpm{};
+  for (const ClusterVehicle& veh : vehicles) {
+    const std::size_t n = veh.rotors.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      rpm[k] = veh.speed_offset < 0 ? T(veh.command[k]) : xs[static_cast<std::size_t>(veh.speed_offset) + k];
+    }
+    problems::freeflyer::accumulate_rotor_wrench<T>(veh.aero, veh.rotors, std::span<const T>(rpm.data(), n), v_body,
+                                                    w, thrust, drag);
   }
-  Eigen::Vector3d force_body(thrust[0] + drag[0], thrust[1] + drag[1], thrust[2] + drag[2]);
-  Eigen::Vector3d moment_body(thrust[3] + drag[3], thrust[4] + drag[4], thrust[5] + drag[5]);
+  Vec3<T> force{thrust[0] + drag[0], thrust[1] + drag[1], thrust[2] + drag[2]};
+  Vec3<T> moment{thrust[3] + drag[3], thrust[4] + drag[4], thrust[5] + drag[5]};
   for (const ClusterLoad& load : loads) {
-    const Eigen::Vector3d f_body(core::rotate_inverse(q, vec(load.force)).data());
-    const Eigen::Vector3d t_body(core::rotate_inverse(q, vec(load.torque)).data());
-    force_body += f_body;
-    moment_body += t_body + load.offset.cross(f_body);
+    const Vec3<T> f = core::rotate_inverse(q, Vec3<T>{T(load.force.x()), T(load.force.y()), T(load.force.z())});
+    const Vec3<T> tq = core::rotate_inverse(q, Vec3<T>{T(load.torque.x()), T(load.torque.y()), T(load.torque.z())});
+    const Vec3<T> arm = core::cross(Vec3<T>{T(load.offset.x()), T(load.offset.y()), T(load.offset.z())}, f);
+    for (int i = 0; i < 3; ++i) {
+      force[i] += f[i];
+      moment[i] += tq[i] + arm[i];
+    }
   }
 
-  const core::Vec3<double> acc = core::rotate(q, vec(force_body));
-  const Eigen::Vector3d w_e(w[0], w[1], w[2]);
-  const Eigen::Vector3d wdot = inertia_inverse * (moment_body - w_e.cross(assembly.inertia * w_e));
-  const core::Quat<double> qdot = core::quat_kinematics(q_raw, w);
+  const Vec3<T> acc = core::rotate(q, force);
+  Vec3<T> jw{};
+  for (int r = 0; r < 3; ++r) jw[r] = assembly.inertia(r, 0) * w[0] + assembly.inertia(r, 1) * w[1] + assembly.inertia(r, 2) * w[2];
+  const Vec3<T> gyro = core::cross(w, jw);
+  const Vec3<T> net{moment[0] - gyro[0], moment[1] - gyro[1], moment[2] - gyro[2]};
+  const Quat<T> qdot = core::quat_kinematics(q_raw, w);
   const double inv_mass = 1.0 / assembly.mass;
   for (int i = 0; i < 3; ++i) {
     xdot[static_cast<std::size_t>(i)] = xs[static_cast<std::size_t>(3 + i)];
     xdot[static_cast<std::size_t>(3 + i)] = acc[static_cast<std::size_t>(i)] * inv_mass;
-    xdot[static_cast<std::size_t>(10 + i)] = wdot[i];
+    xdot[static_cast<std::size_t>(10 + i)] =
+        inertia_inverse(i, 0) * net[0] + inertia_inverse(i, 1) * net[1] + inertia_inverse(i, 2) * net[2];
   }
   for (int i = 0; i < 4; ++i) xdot[static_cast<std::size_t>(6 + i)] = qdot[static_cast<std::size_t>(i)];
   for (const ClusterVehicle& veh : vehicles) {
@@ -91,6 +102,39 @@ bool Cluster::rhs(double /*t*/, std::span<const double> xs, std::span<double> xd
       xdot[idx] = problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx]);
     }
   }
+}
+
+bool Cluster::rhs(double /*t*/, std::span<const double> xs, std::span<double> xdot) const {
+  eval<double>(xs, xdot);
+  return true;
+}
+
+namespace {
+
+/// The cluster's right-hand side as a VectorFunction of x alone (nu = 0), for the AD drivers.
+class ClusterFunction : public core::FunctionBase<ClusterFunction> {
+ public:
+  explicit ClusterFunction(const Cluster& c) : c_(c) {}
+  [[nodiscard]] int nx() const override { return c_.size(); }
+  [[nodiscard]] int nu() const override { return 0; }
+  [[nodiscard]] int size() const override { return c_.size(); }
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> /*data*/, std::span<T> out) const {
+    c_.eval<T>(x, out);
+  }
+
+ private:
+  const Cluster& c_;
+};
+
+}  // namespace
+
+bool Cluster::jacobian(double /*t*/, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const {
+  const ClusterFunction f(*this);
+  const Eigen::Map<const Eigen::VectorXd> x(xs.data(), static_cast<Eigen::Index>(xs.size()));
+  Eigen::VectorXd out(size());
+  Eigen::MatrixXd ju(size(), 0);
+  f.jacobian(x, Eigen::VectorXd(0), {}, out, j, ju);
   return true;
 }
 

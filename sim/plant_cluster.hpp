@@ -13,6 +13,7 @@
 
 #include "integrators/cvode.hpp"
 #include "problems/freeflyer/assembly.hpp"
+#include "core/function.hpp"
 #include "problems/freeflyer/rotor_aero.hpp"
 
 namespace ocplab::sim::detail {
@@ -51,6 +52,13 @@ struct Cluster final : integrators::OdeSystem {
 
   [[nodiscard]] int size() const override { return static_cast<int>(x.size()); }
   bool rhs(double t, std::span<const double> xs, std::span<double> xdot) const override;
+  /// df/dx by forward-mode AD of eval() (CVODE's Newton iterations use it).
+  bool jacobian(double t, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const override;
+  /// The right-hand side for any scalar type (double or an ad::Dual).
+  template <class T>
+  void eval(std::span<const T> xs, std::span<T> xdot) const;
+
+  static constexpr std::size_t kMaxRotors = 64;  // per vehicle
 
   /// Rotor speeds [rpm] of vehicle v in state xs.
   [[nodiscard]] std::span<const double> speeds(std::span<const double> xs, int v) const;

@@ -54,11 +54,6 @@ RotorWrench rotor_wrench(const RotorAero& aero, std::span<const MountedRotor> ro
   return w;
 }
 
-double motor_lag_rate(const RotorAero& aero, double command_rpm, double speed_rpm) {
-  const double tau = std::abs(command_rpm) > std::abs(speed_rpm) ? aero.time_constant_up : aero.time_constant_down;
-  return (command_rpm - speed_rpm) / tau;
-}
-
 double clamp_rotor_command(double command_rpm, double max_rpm) {
   if (max_rpm <= 0.0) return command_rpm;
   return std::clamp(command_rpm, -max_rpm, max_rpm);

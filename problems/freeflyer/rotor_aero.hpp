@@ -132,7 +132,13 @@ RotorWrench rotor_wrench(const RotorAero& aero, std::span<const MountedRotor> ro
 
 /// The rotor-speed derivative of the first-order motor lag [rpm/s]: (cmd - Omega) / tau,
 /// tau = time_constant_up when |cmd| > |Omega|, else time_constant_down.
-double motor_lag_rate(const RotorAero& aero, double command_rpm, double speed_rpm);
+/// Written for any scalar type of the speed (the plant differentiates it).
+template <class T>
+T motor_lag_rate(const RotorAero& aero, double command_rpm, const T& speed_rpm) {
+  const double tau =
+      std::abs(command_rpm) > std::abs(ad::value_of(speed_rpm)) ? aero.time_constant_up : aero.time_constant_down;
+  return (command_rpm - speed_rpm) / tau;
+}
 
 /// The command the motor can follow: clamped to +-max_rpm (max_rpm = 0: unlimited).
 double clamp_rotor_command(double command_rpm, double max_rpm);
