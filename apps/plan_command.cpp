@@ -36,16 +36,18 @@ void register_plan_command(CLI::App& app) {
                   ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(), config.transcription.c_str());
       std::fflush(stdout);
       const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
-      // plan.csv only when there is a trajectory; plan.json always (it carries the status).
+      // plan.csv only for a usable plan (a stale one from an earlier run is removed, so no
+      // trajectory file outlives a failed solve); plan.json always, it carries the status.
       const std::string csv_path = dir + "/plan.csv";
-      if (result.trajectory.x.cols() == ocp.horizon() + 1) {
+      const bool usable = result.summary.status.ok() && result.trajectory.x.cols() == ocp.horizon() + 1;
+      if (usable) {
         write_file_atomically(csv_path, plan_csv(ocp.model(), result.trajectory));
       } else {
         std::filesystem::remove(csv_path);
       }
       write_file_atomically(dir + "/plan.json", plan_json(scenario, ocp, result).dump(2) + "\n");
       std::printf("%s\nwrote %s/plan.json%s\n", result.summary.brief_report().c_str(), dir.c_str(),
-                  result.trajectory.x.cols() == ocp.horizon() + 1 ? " and plan.csv" : "");
+                  usable ? " and plan.csv" : " (no plan.csv: the solve did not succeed)");
       return result.summary.status.ok() ? 0 : 1;
     });
   });

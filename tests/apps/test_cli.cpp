@@ -78,3 +78,73 @@ TEST(Cli, VerifyPlantWithDragShowsADifference) {
 }
 
 }  // namespace
+
+namespace {
+
+/// A small planar scenario written to a temporary file (fast to plan).
+std::string write_planar_scenario(const std::string& name, const std::string& planner_options) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".yaml";
+  FILE* f = std::fopen(path.c_str(), "w");
+  std::fprintf(f,
+               "name: %s\nmodel: {family: planar}\nhorizon: {knots: 41, dt: 0.2}\n"
+               "initial: {p: [0, 0]}\ngoal: {p: [0.5, 0.2], v: [0, 0], yaw: 0, yaw_rate: 0}\n"
+               "cost: {type: lqr_tracking, weights: {p: 1, v: 1, yaw: 1, yaw_rate: 1, u: 1}}\n"
+               "bounds: {u: [0, 0.5]}\nplanner: {backend: ipopt, options: {%s}}\n",
+               name.c_str(), planner_options.c_str());
+  std::fclose(f);
+  return path;
+}
+
+bool exists(const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (f) std::fclose(f);
+  return f != nullptr;
+}
+
+TEST(Cli, PlanWritesCsvAndJsonWithTheDocumentedKeys) {
+  const std::string out = ::testing::TempDir() + "/plan_ok";
+  const CliRun r = run("plan " + write_planar_scenario("tiny", "") + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  FILE* f = std::fopen((out + "/plan.json").c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  const auto j = nlohmann::json::parse(f);
+  std::fclose(f);
+  for (const char* key : {"status", "backend", "transcription", "iterations", "cost", "c_max", "solve_time_s", "knots"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["status"], "success");
+  EXPECT_EQ(j["knots"], 41);
+  EXPECT_LE(j["c_max"].get<double>(), 1e-6);
+  // plan.csv: a header and one row per knot.
+  FILE* c = std::fopen((out + "/plan.csv").c_str(), "r");
+  ASSERT_NE(c, nullptr);
+  int lines = 0;
+  for (int ch = std::fgetc(c); ch != EOF; ch = std::fgetc(c)) lines += ch == '\n';
+  std::fclose(c);
+  EXPECT_EQ(lines, 42);
+}
+
+TEST(Cli, FailedPlanWritesItsStatusAndNoTrajectoryFile) {
+  const std::string out = ::testing::TempDir() + "/plan_fail";
+  ASSERT_EQ(run("plan " + write_planar_scenario("tiny_ok", "") + " --out " + out).exit_code, 0);
+  ASSERT_TRUE(exists(out + "/plan.csv"));
+  // Two iterations cannot solve it: exit 1, plan.json says why, the old plan.csv is gone.
+  const CliRun r = run("plan " + write_planar_scenario("tiny_fail", "max_iter: 2, hessian_approximation: exact") +
+                       " --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  FILE* f = std::fopen((out + "/plan.json").c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  const auto j = nlohmann::json::parse(f);
+  std::fclose(f);
+  EXPECT_EQ(j["status"], "max_iterations");
+  EXPECT_FALSE(exists(out + "/plan.csv"));
+}
+
+TEST(Cli, PlanRejectsABadScenarioWithTheFieldNamed) {
+  const std::string path = write_planar_scenario("bad_opt", "tol: -1");
+  const CliRun r = run("plan " + path + " --out " + ::testing::TempDir() + "/plan_bad");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("planner.options.tol"), std::string::npos) << r.output;
+}
+
+}  // namespace
