@@ -1,22 +1,12 @@
 #include "apps/model_report.hpp"
 
+#include "problems/freeflyer/assembly_report.hpp"
+
 #include <cstdio>
 #include <sstream>
 
 namespace ocplab::apps {
 namespace {
-
-nlohmann::json rows(const Eigen::MatrixXd& m) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    out.push_back(row);
-  }
-  return out;
-}
-
-nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 std::string format_matrix(const Eigen::MatrixXd& m, const char* const* row_labels, const std::string& indent) {
   std::string out;
@@ -39,24 +29,8 @@ std::string format_matrix(const Eigen::MatrixXd& m, const char* const* row_label
 }  // namespace
 
 nlohmann::json model_json(const std::string& configuration, const problems::freeflyer::RigidAssembly& a) {
-  nlohmann::json j;
+  nlohmann::json j = problems::freeflyer::assembly_json(a);
   j["configuration"] = configuration;
-  j["mass"] = a.mass;
-  j["com"] = vec(a.com);
-  j["inertia"] = rows(a.inertia);
-  j["lambda_rpm"] = a.vehicles.empty() ? 0.0 : a.vehicles.front().design.lambda_rpm;
-  j["k2_over_k1"] = a.vehicles.empty() ? 0.0 : a.vehicles.front().design.k2_over_k1;
-  j["vehicles"] = nlohmann::json::array();
-  for (const auto& v : a.vehicles) {
-    j["vehicles"].push_back({{"name", v.name},
-                             {"offset", vec(v.offset)},
-                             {"lambda_rpm", v.design.lambda_rpm},
-                             {"actuation", rows(v.actuation)}});
-  }
-  j["bodies"] = nlohmann::json::array();
-  for (const auto& b : a.bodies) {
-    j["bodies"].push_back({{"name", b.name}, {"mass", b.mass}, {"position", vec(b.position)}});
-  }
   return j;
 }
 
@@ -81,6 +55,40 @@ std::string model_text(const std::string& configuration, const problems::freefly
        << v.actuation.cols() << "):\n"
        << format_matrix(v.actuation, kWrench, "  ");
   }
+  return os.str();
+}
+
+nlohmann::json scenario_model_json(const problems::Scenario& s) {
+  const core::Model& m = *s.model.model;
+  nlohmann::json j;
+  j["scenario"] = s.name;
+  j["family"] = s.model_family;
+  j["nx"] = m.nx();
+  j["nu"] = m.nu();
+  j["np"] = m.np();
+  j["state_groups"] = nlohmann::json::array();
+  for (const core::StateGroup& g : m.state_groups()) {
+    const char* kind = g.kind == core::GroupKind::quaternion ? "quaternion"
+                       : g.kind == core::GroupKind::angle    ? "angle"
+                                                             : "vector";
+    j["state_groups"].push_back({{"name", g.name}, {"offset", g.offset}, {"size", g.size}, {"kind", kind}});
+  }
+  j["state_names"] = m.state_names();
+  j["input_names"] = m.input_names();
+  j["clearance_radius"] = s.model.clearance_radius;
+  j["properties"] = s.model.properties;
+  return j;
+}
+
+std::string scenario_model_text(const nlohmann::json& j) {
+  std::ostringstream os;
+  os << "scenario: " << j["scenario"].get<std::string>() << "\nmodel family: " << j["family"].get<std::string>()
+     << "\nnx " << j["nx"] << ", nu " << j["nu"] << ", np " << j["np"] << "\nstate groups:";
+  for (const auto& g : j["state_groups"]) {
+    os << " " << g["name"].get<std::string>() << "[" << g["offset"] << ".." << g["offset"].get<int>() + g["size"].get<int>() - 1
+       << "]" << (g["kind"] == "vector" ? "" : " (" + g["kind"].get<std::string>() + ")");
+  }
+  os << "\nclearance radius [m]: " << j["clearance_radius"] << "\nproperties:\n" << j["properties"].dump(2) << "\n";
   return os.str();
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "problems/freeflyer/assembly.hpp"
+#include "problems/scenario.hpp"
 
 namespace ocplab::apps {
 
@@ -13,5 +14,12 @@ namespace ocplab::apps {
 nlohmann::json model_json(const std::string& configuration, const problems::freeflyer::RigidAssembly& assembly);
 /// The same for humans.
 std::string model_text(const std::string& configuration, const problems::freeflyer::RigidAssembly& assembly);
+
+/// The model of a scenario: "scenario", "family", "nx", "nu", "np", "state_groups"
+/// [{"name", "offset", "size", "kind"}], "state_names", "input_names",
+/// "clearance_radius" and the family's "properties" (for freeflyer: the keys of model_json).
+nlohmann::json scenario_model_json(const problems::Scenario& scenario);
+/// The same for humans.
+std::string scenario_model_text(const nlohmann::json& description);
 
 }  // namespace ocplab::apps

@@ -17,12 +17,13 @@ add_library(ocplab_problems
   freeflyer/rigid_transform.cpp
   freeflyer/freeflyer_model.cpp
   freeflyer/rotor_aero.cpp
+  freeflyer/assembly_report.cpp
   io/yaml_reader.cpp
   model_family.cpp
   scenario.cpp
   ${OCPLAB_MODEL_FAMILY_FILES}
   ${CMAKE_CURRENT_BINARY_DIR}/model_families.cpp
 )
-target_link_libraries(ocplab_problems PUBLIC ocplab_core ocplab_integrators yaml-cpp PRIVATE ocplab_warnings)
+target_link_libraries(ocplab_problems PUBLIC ocplab_core ocplab_integrators yaml-cpp nlohmann_json::nlohmann_json PRIVATE ocplab_warnings)
 # scenario_directory(): the shipped scenarios live in the source tree.
 target_compile_definitions(ocplab_problems PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

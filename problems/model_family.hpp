@@ -6,6 +6,7 @@
 // touches no other file.
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ struct ModelSetup {
   /// Radius of the sphere enclosing the system around its reference point [m]
   /// (the r_clear of eq. 6.12), used by obstacle constraints.
   double clearance_radius = 0.0;
+  /// The family's derived physical description for `ocplab model <scenario>`
+  /// (e.g. mass, CoM, inertia and actuation matrices of a free-flyer assembly).
+  nlohmann::json properties = nlohmann::json::object();
 };
 
 class ModelFamily {

@@ -7,6 +7,7 @@
 //     clearance_radius: 0.5      # r_clear of eq. 6.12 [m] (default: per configuration)
 #include <memory>
 
+#include "problems/freeflyer/assembly_report.hpp"
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/freeflyer/freeflyer_model.hpp"
 #include "problems/model_family.hpp"
@@ -29,6 +30,8 @@ class FreeFlyerFamily : public ModelFamily {
     auto model = std::make_shared<freeflyer::FreeFlyerModel>(freeflyer::FreeFlyerModel::for_assembly(assembly));
     ModelSetup setup;
     setup.parameters = model->parameters(assembly);
+    setup.properties = freeflyer::assembly_json(assembly);
+    setup.properties["configuration"] = config;
     setup.model = std::move(model);
     // Thesis Secs. 6.5-6.6: 0.5 m for a single vehicle (with or without its payload), 1 m for a formation.
     const double default_clearance = (config == "formation" || config == "pair") ? 1.0 : 0.5;

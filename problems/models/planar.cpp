@@ -307,6 +307,11 @@ class PlanarFamily : public ModelFamily {
     setup.parameters = model->parameters(mass, inertia, friction, thrusters);
     setup.model = std::move(model);
     setup.clearance_radius = clearance;
+    setup.properties = {{"mass", mass}, {"inertia", inertia}, {"friction", friction}, {"thrusters", nlohmann::json::array()}};
+    for (const Thruster& t : thrusters) {
+      setup.properties["thrusters"].push_back({{"position", {t.position.x(), t.position.y()}},
+                                               {"direction", {t.direction.x(), t.direction.y()}}});
+    }
     return setup;
   }
 

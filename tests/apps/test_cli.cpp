@@ -148,3 +148,21 @@ TEST(Cli, PlanRejectsABadScenarioWithTheFieldNamed) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, ModelOfAScenarioDescribesItsFamilyAndProperties) {
+  const CliRun r = run("model step_payload --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["family"], "freeflyer");
+  EXPECT_EQ(j["nx"], 13);
+  EXPECT_EQ(j["nu"], 6);
+  EXPECT_EQ(j["properties"]["configuration"], "payload");
+  EXPECT_NEAR(j["properties"]["mass"].get<double>(), 12.047, 1e-12);
+  EXPECT_EQ(j["state_groups"][2]["kind"], "quaternion");
+  const CliRun bad = run("model nowhere.yaml");
+  EXPECT_EQ(bad.exit_code, 2);
+}
+
+}  // namespace
