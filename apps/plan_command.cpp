@@ -1,5 +1,6 @@
 #include <cstdio>
 #include <filesystem>
+#include <unistd.h>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
@@ -28,6 +29,15 @@ void register_plan_command(CLI::App& app) {
       backends::SolverConfig config;
       config.transcription = transcription.empty() ? scenario.planner.transcription : transcription;
       config.options = scenario.planner.options;
+      // A progress line on a terminal; quiet when the output is a file or a pipe.
+      const bool tty = ::isatty(STDOUT_FILENO) != 0;
+      if (tty) {
+        config.progress = [](const backends::IterationRecord& r) {
+          std::printf("\r  iteration %4d  objective %.6e  primal inf %.2e  dual inf %.2e  %7.1f s", r.iteration,
+                      r.objective, r.primal_infeasibility, r.dual_infeasibility, r.time_s);
+          std::fflush(stdout);
+        };
+      }
       const std::string id = backend.empty() ? scenario.planner.backend : backend;
       auto solver = backends::make_solver(id, config);
       const std::string dir = out.empty() ? "results/plan_" + scenario.name : out;
@@ -36,6 +46,7 @@ void register_plan_command(CLI::App& app) {
                   ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(), config.transcription.c_str());
       std::fflush(stdout);
       const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
+      if (tty) std::printf("\n");
       // plan.csv only for a usable plan (a stale one from an earlier run is removed, so no
       // trajectory file outlives a failed solve); plan.json always, it carries the status.
       const std::string csv_path = dir + "/plan.csv";

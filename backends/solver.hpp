@@ -3,6 +3,7 @@
 // a registry creates backends by id from text options, a backend says which
 // OCP features it supports, and the non-virtual solve() validates, times and
 // turns exceptions into statuses before calling the backend's do_solve().
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -21,6 +22,8 @@ struct SolverConfig {
   std::string transcription = "multiple_shooting";  // for NLP backends
   OptionMap options{};
   std::string option_prefix = "planner.options";     // field path used in error messages
+  /// Called after every iteration of iterative backends (progress display); may be empty.
+  std::function<void(const IterationRecord&)> progress{};
 };
 
 struct Support {

@@ -63,6 +63,7 @@ IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config) : transcription_(conf
     }
   }
   core::require_valid(config.option_prefix, options_);
+  options_.progress = config.progress;
 }
 
 OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
@@ -90,6 +91,13 @@ OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
       // Phase 2: exact Newton from there (primal and dual), quadratic near the optimum.
       IpoptOptions refine = options_;
       refine.warm_start = true;
+      if (options_.progress) {  // number the exact phase's iterations after the first phase's
+        refine.progress = [&, offset = s1.iterations, t0 = s1.solve_time_s](IterationRecord r) {
+          r.iteration += offset;
+          r.time_s += t0;
+          options_.progress(r);
+        };
+      }
       result.summary = solve_with_ipopt(*nlp, refine, result.nlp, &first);
       result.summary.iterations += s1.iterations;
       result.summary.function_evaluations += s1.function_evaluations;

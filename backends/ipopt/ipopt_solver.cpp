@@ -335,6 +335,7 @@ NlpSummary solve_with_ipopt(core::Nlp& nlp, const IpoptOptions& options, NlpSolu
   setup.exact_hessian = exact_hessian;
   setup.wall_limit_s = options.max_wall_time_s;
   setup.start_time = t0;
+  setup.progress = options.progress;
 
   Ipopt::ApplicationReturnStatus rc = Ipopt::Internal_Error;
   Ipopt::SmartPtr<detail::NlpTnlp> tnlp = new detail::NlpTnlp(nlp, setup, summary.iteration_log);

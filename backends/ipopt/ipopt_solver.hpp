@@ -7,6 +7,7 @@
 // print_level 0, and keeps no state between calls: a failed solve does not affect the next.
 // Ipopt solves are serialized process-wide (Ipopt 3.11 + sequential MUMPS keep global state);
 // the Nlp callbacks must therefore not call solve_with_ipopt themselves.
+#include <functional>
 #include <string>
 #include <utility>
 #include <variant>
@@ -56,6 +57,8 @@ struct IpoptOptions {
   /// Further Ipopt options, applied last, passed through verbatim; Ipopt validates name, type
   /// and value.  Names of the typed fields above (and "sb") are rejected: set the field.
   std::vector<std::pair<std::string, std::variant<int, double, std::string>>> extra;
+  /// Called with every iteration's record (e.g. a progress line); exceptions it throws are ignored.
+  std::function<void(const IterationRecord&)> progress;
 
   /// Ceres-style check: false and *error = "<field>: <reason>" for the first bad field (extra
   /// entries are checked against Ipopt's option registry: "extra[2]: ...").

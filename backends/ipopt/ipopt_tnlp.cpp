@@ -238,8 +238,9 @@ bool NlpTnlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter
     r.restoration = mode == Ipopt::RestorationPhaseMode;
     r.time_s = elapsed;
     log_.push_back(r);
+    if (setup_.progress) setup_.progress(r);
   } catch (...) {
-    // Losing a log record (out of memory) must not stop the solve.
+    // Losing a log record or a progress line must not stop the solve.
   }
   if (setup_.wall_limit_s > 0.0 && elapsed > setup_.wall_limit_s) {
     timed_out_ = true;

@@ -6,6 +6,7 @@
 #include <IpTNLP.hpp>
 #include <chrono>
 #include <cstdarg>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,6 +39,7 @@ struct TnlpSetup {
   bool exact_hessian = true;
   double wall_limit_s = 0.0;  // 0 = none; checked after every iteration
   Clock::time_point start_time;
+  std::function<void(const IterationRecord&)> progress;  // called after every iteration (may be empty)
 };
 
 /// Forwards every Ipopt callback to the Nlp; never lets an exception escape; checks every

@@ -168,3 +168,24 @@ TEST(IpoptOcp, IpoptsOwnDerivativeCheckerPassesOnASmallScenario) {
 
 }  // namespace
 }  // namespace ocplab::backends
+
+namespace ocplab::backends {
+namespace {
+
+TEST(IpoptOcp, ProgressCallbackSeesEveryIteration) {
+  const core::Ocp ocp = step_ocp(21);
+  int calls = 0;
+  int last = -1;
+  auto solver = make_solver("ipopt", {.options = {{"hessian_approximation", "exact"}},
+                                      .progress = [&](const IterationRecord& r) {
+                                        ++calls;
+                                        last = r.iteration;
+                                      }});
+  const OcpResult r = solver->solve(ocp, hold_guess(ocp));
+  ASSERT_TRUE(r.summary.status.ok());
+  EXPECT_EQ(last, r.summary.iterations);
+  EXPECT_EQ(calls, r.summary.iterations + 1);  // iteration 0 is the starting point
+}
+
+}  // namespace
+}  // namespace ocplab::backends
