@@ -44,6 +44,17 @@ class Model : public VectorFunction {
   /// Throws ValidationError naming the offending entry if p is unusable.
   virtual void validate_parameters(std::span<const double> p) const;
 
+  /// A hand-derived Jacobian, as an optimization of the AD one (VectorFunction::
+  /// jacobian): a model that overrides it must have a test proving the two equal.
+  /// Returns false when the model has none (the default).  Must not allocate.
+  virtual bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& /*x*/,
+                                 const Eigen::Ref<const Eigen::VectorXd>& /*u*/, std::span<const double> /*p*/,
+                                 Eigen::Ref<Eigen::VectorXd> /*xdot*/, Eigen::Ref<Eigen::MatrixXd> /*fx*/,
+                                 Eigen::Ref<Eigen::MatrixXd> /*fu*/) const {
+    return false;
+  }
+  [[nodiscard]] virtual bool has_analytic_jacobian() const { return false; }
+
   /// Start index of every unit-quaternion slice (from state_groups()).
   [[nodiscard]] std::vector<int> quaternion_offsets() const;
   /// Dimension of the tangent space of the state (nx minus one per quaternion).

@@ -24,6 +24,21 @@ Rk4::Rk4(const core::Model& model, const Rk4Options& options)
   (void)buffers<core::Dual20>();
   (void)buffers<core::Dual28>();
   (void)buffers<core::Dual40>();
+  const bool analytic = model.has_analytic_jacobian();
+  if (options_.sensitivities == Sensitivities::variational && !analytic) {
+    throw core::ValidationError("rk4.sensitivities",
+                                "variational needs a model with an analytic Jacobian (" + model.name() + " has none)");
+  }
+  use_variational_ = options_.sensitivities == Sensitivities::variational ||
+                     (options_.sensitivities == Sensitivities::automatic && analytic);
+  const int n = nx_ + nu_;
+  var_.x0.resize(nx_);
+  var_.xi.resize(nx_);
+  var_.xdot.resize(nx_);
+  var_.acc.resize(nx_);
+  for (Eigen::MatrixXd* m : {&var_.s0, &var_.si, &var_.k, &var_.sacc}) m->resize(nx_, n);
+  var_.fx.resize(nx_, nx_);
+  var_.fu.resize(nx_, nu_);
 }
 
 template <class S>
@@ -66,12 +81,64 @@ void Rk4::step_with_sensitivities(const Eigen::Ref<const Eigen::VectorXd>& x,
                                   const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p, double h,
                                   Eigen::Ref<Eigen::VectorXd> x_next, Eigen::Ref<Eigen::MatrixXd> a,
                                   Eigen::Ref<Eigen::MatrixXd> b) {
+  if (use_variational_) {
+    variational_step(x, u, p, h, x_next, a, b);
+    return;
+  }
   core::for_each_ad_chunk(nx_ + nu_, [&]<class D>(int first, int count) {
     Buffers<D>& w = buffers<D>();
     core::seed_chunk<D>(x, u, first, count, std::span<D>(w.x), std::span<D>(w.u));
     integrate(w, p, h);
     core::harvest_chunk<D>(std::span<const D>(w.x), first, count, x_next, a, b);
   });
+}
+
+void Rk4::variational_step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                           std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
+                           Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b) {
+  // S = d x / d [x0; u] is carried through every stage: for a stage point x_i with
+  // sensitivity S_i, K_i = f_x(x_i) S_i + [0 f_u(x_i)] is the sensitivity of k_i.
+  Variational& w = var_;
+  const double hs = h / options_.substeps;
+  w.x0 = x;
+  w.s0.setZero();
+  w.s0.leftCols(nx_).setIdentity();
+  const double c[4] = {0.0, 0.5, 0.5, 1.0};        // stage offsets
+  const double weight[4] = {1.0, 2.0, 2.0, 1.0};   // Simpson-like RK4 weights
+  for (int sub = 0; sub < options_.substeps; ++sub) {
+    w.acc.setZero();
+    w.sacc.setZero();
+    for (int stage = 0; stage < 4; ++stage) {
+      if (stage == 0) {
+        w.xi = w.x0;
+        w.si = w.s0;
+      } else {
+        w.xi = w.x0 + (c[stage] * hs) * w.xdot;
+        w.si = w.s0 + (c[stage] * hs) * w.k;
+      }
+      model_.analytic_jacobian(w.xi, u, p, w.xdot, w.fx, w.fu);
+      w.k.noalias() = w.fx * w.si;
+      w.k.rightCols(nu_) += w.fu;
+      w.acc += weight[stage] * w.xdot;
+      w.sacc += weight[stage] * w.k;
+    }
+    w.x0 += (hs / 6.0) * w.acc;
+    w.s0 += (hs / 6.0) * w.sacc;
+    if (options_.normalize_quaternions) {
+      for (int o : quaternions_) {
+        // q = q~/|q~|: dq = (I - q q^T) dq~ / |q~|.
+        const double r = w.x0.segment<4>(o).norm();
+        const Eigen::Vector4d q = w.x0.segment<4>(o) / r;
+        const Eigen::Matrix4d proj = (Eigen::Matrix4d::Identity() - q * q.transpose()) / r;
+        w.x0.segment<4>(o) = q;
+        w.si.topRows<4>().noalias() = proj * w.s0.middleRows<4>(o);
+        w.s0.middleRows<4>(o) = w.si.topRows<4>();
+      }
+    }
+  }
+  x_next = w.x0;
+  a = w.s0.leftCols(nx_);
+  b = w.s0.rightCols(nu_);
 }
 
 void Rk4::step_second_order(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,

@@ -17,9 +17,18 @@
 
 namespace ocplab::integrators {
 
+/// How step_with_sensitivities differentiates the discrete map.  Both give the
+/// exact derivative of the computed x+ (up to rounding):
+///  - ad: the RK4 code run on dual numbers;
+///  - variational: the chain rule through the RK4 stages with the model's
+///    analytic_jacobian() at each stage point (several times faster);
+///  - automatic: variational when the model has an analytic Jacobian, else ad.
+enum class Sensitivities { automatic, ad, variational };
+
 struct Rk4Options {
   int substeps = 1;                  // RK4 steps per interval (>= 1)
   bool normalize_quaternions = true;  // renormalize every quaternion slice after each substep
+  Sensitivities sensitivities = Sensitivities::automatic;
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
 
@@ -55,6 +64,15 @@ class Rk4 {
   };
   template <class S>
   void integrate(Buffers<S>& w, std::span<const double> p, double h);
+  void variational_step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                        std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
+                        Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
+  // Workspace of the variational path (sized in the constructor).
+  struct Variational {
+    Eigen::VectorXd x0, xi, xdot, acc;
+    Eigen::MatrixXd s0, si, k, sacc, fx, fu;
+  } var_;
+  bool use_variational_ = false;
   /// The buffers of scalar type S, sized on first use (the second-order ones are
   /// large and only offline code needs them).
   template <class S>

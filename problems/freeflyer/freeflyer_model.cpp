@@ -1,5 +1,6 @@
 #include "problems/freeflyer/freeflyer_model.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include "core/validation.hpp"
@@ -51,6 +52,59 @@ void FreeFlyerModel::validate_parameters(std::span<const double> p) const {
   if ((ji * j - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-9) {
     throw core::ValidationError("parameters.inertia_inverse", "is not the inverse of parameters.inertia");
   }
+}
+
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d s;
+  s << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return s;
+}
+
+}  // namespace
+
+bool FreeFlyerModel::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                       const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p,
+                                       Eigen::Ref<Eigen::VectorXd> xdot, Eigen::Ref<Eigen::MatrixXd> fx,
+                                       Eigen::Ref<Eigen::MatrixXd> fu) const {
+  evaluate(x, u, p, xdot);
+  const double m = p[kMass];
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j(p.data() + kInertia);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> ji(p.data() + kInertiaInverse);
+  const Eigen::Map<const Eigen::MatrixXd> b(p.data() + kActuation, 6, nu_);
+  const Eigen::Vector3d force = b.topRows<3>() * u;
+  const double qw = x[6];
+  const Eigen::Vector3d qv = x.segment<3>(7);
+  const Eigen::Vector3d w = x.segment<3>(10);
+  // rotate(q, F) = F + 2 qw (qv x F) + 2 qv x (qv x F), linear in F with matrix rq.
+  const Eigen::Matrix3d sv = skew(qv);
+  const Eigen::Matrix3d rq = Eigen::Matrix3d::Identity() + 2.0 * qw * sv + 2.0 * sv * sv;
+  const Eigen::Vector3d t = qv.cross(force);
+  const Eigen::Matrix3d sf = skew(force);
+  fx.setZero();
+  fx.block<3, 3>(0, 3).setIdentity();
+  fx.block<3, 1>(3, 6) = 2.0 * t / m;
+  fx.block<3, 3>(3, 7) = (-2.0 * qw * sf - 2.0 * skew(t) - 2.0 * sv * sf) / m;
+  // qdot = 0.5 q (x) [0, w]: linear in q and in w.
+  Eigen::Matrix4d dq;
+  dq << 0.0, -w.x(), -w.y(), -w.z(),  //
+      w.x(), 0.0, w.z(), -w.y(),        //
+      w.y(), -w.z(), 0.0, w.x(),        //
+      w.z(), w.y(), -w.x(), 0.0;
+  fx.block<4, 4>(6, 6) = 0.5 * dq;
+  Eigen::Matrix<double, 4, 3> dw;
+  dw << -qv.x(), -qv.y(), -qv.z(),  //
+      qw, -qv.z(), qv.y(),            //
+      qv.z(), qw, -qv.x(),            //
+      -qv.y(), qv.x(), qw;
+  fx.block<4, 3>(6, 10) = 0.5 * dw;
+  // wdot = J^-1 (M - w x J w): d/dw = J^-1 ([J w]x - [w]x J).
+  fx.block<3, 3>(10, 10) = ji * (skew(j * w) - skew(w) * j);
+  fu.setZero();
+  fu.middleRows<3>(3) = rq * b.topRows<3>() / m;
+  fu.middleRows<3>(10) = ji * b.bottomRows<3>();
+  return true;
 }
 
 std::vector<double> FreeFlyerModel::parameters(const RigidAssembly& assembly) const {

@@ -40,6 +40,12 @@ class FreeFlyerModel : public core::ModelBase<FreeFlyerModel> {
   /// Also checks mass > 0, J symmetric positive definite and J^-1 J = I.
   void validate_parameters(std::span<const double> p) const override;
 
+  /// The hand-derived Jacobian (test: FreeFlyerModel.AnalyticJacobianEqualsAd).
+  bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         std::span<const double> p, Eigen::Ref<Eigen::VectorXd> xdot, Eigen::Ref<Eigen::MatrixXd> fx,
+                         Eigen::Ref<Eigen::MatrixXd> fu) const override;
+  [[nodiscard]] bool has_analytic_jacobian() const override { return true; }
+
   /// The parameter vector of an assembly (throws if its input count differs from nu).
   [[nodiscard]] std::vector<double> parameters(const RigidAssembly& assembly) const;
   /// The same from raw values.

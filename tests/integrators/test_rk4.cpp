@@ -194,3 +194,24 @@ TEST(Rk4, SecondOrderSensitivitiesMatchFiniteDifferences) {
 
 }  // namespace
 }  // namespace ocplab::integrators
+
+namespace ocplab::integrators {
+namespace {
+
+TEST(Rk4, VariationalSensitivitiesNeedAnAnalyticJacobian) {
+  testing::TopModel model;
+  try {
+    Rk4 rk4(model, {.sensitivities = Sensitivities::variational});
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "rk4.sensitivities");
+  }
+  Rk4 automatic(model);  // falls back to AD through RK4
+  Eigen::VectorXd xn(8);
+  Eigen::MatrixXd a(8, 8), b(8, 4);
+  automatic.step_with_sensitivities(top_state(), Eigen::VectorXd::Zero(4), kTopParams, 0.1, xn, a, b);
+  EXPECT_TRUE(a.allFinite());
+}
+
+}  // namespace
+}  // namespace ocplab::integrators

@@ -10,6 +10,7 @@
 #include "core/validation.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"
+#include "tests/support/allocation_counter.hpp"
 
 namespace ocplab::problems::freeflyer {
 namespace {
@@ -136,6 +137,70 @@ TEST(FreeFlyerModel, NamesStatesAndInputs) {
   EXPECT_EQ(model.input_names()[6], "cobot2.f1");
   EXPECT_EQ(model.state_names()[6], "qw");
   EXPECT_EQ(model.ndx(), 12);
+}
+
+}  // namespace
+}  // namespace ocplab::problems::freeflyer
+
+namespace ocplab::problems::freeflyer {
+namespace {
+
+TEST(FreeFlyerModel, AnalyticJacobianEqualsAd) {
+  std::mt19937 rng(31);
+  std::normal_distribution<double> n;
+  for (const std::string& name : configuration_names()) {
+    const RigidAssembly a = configuration_by_name(name);
+    const FreeFlyerModel model = FreeFlyerModel::for_assembly(a);
+    const std::vector<double> p = model.parameters(a);
+    for (int k = 0; k < 20; ++k) {
+      Eigen::VectorXd x(13);
+      for (int i = 0; i < 13; ++i) x[i] = n(rng);
+      if (k % 2 == 0) x.segment<4>(6).normalize();  // also off the unit sphere: the model is defined there too
+      const Eigen::VectorXd u = Eigen::VectorXd::Random(model.nu());
+      Eigen::VectorXd f_ad(13), f_an(13);
+      Eigen::MatrixXd fx_ad(13, 13), fu_ad(13, model.nu()), fx_an(13, 13), fu_an(13, model.nu());
+      model.jacobian(x, u, p, f_ad, fx_ad, fu_ad);
+      ASSERT_TRUE(model.analytic_jacobian(x, u, p, f_an, fx_an, fu_an));
+      EXPECT_LT((f_ad - f_an).cwiseAbs().maxCoeff(), 1e-14) << name;
+      EXPECT_LT((fx_ad - fx_an).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, fx_ad.cwiseAbs().maxCoeff())) << name;
+      EXPECT_LT((fu_ad - fu_an).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, fu_ad.cwiseAbs().maxCoeff())) << name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ocplab::problems::freeflyer
+
+namespace ocplab::problems::freeflyer {
+namespace {
+
+TEST(FreeFlyerModel, VariationalRk4SensitivitiesEqualAdThroughRk4AndDoNotAllocate) {
+  std::mt19937 rng(32);
+  for (const std::string name : {"single", "formation"}) {
+    const RigidAssembly a = configuration_by_name(name);
+    const FreeFlyerModel model = FreeFlyerModel::for_assembly(a);
+    const std::vector<double> p = model.parameters(a);
+    for (int substeps : {1, 3}) {
+      integrators::Rk4 ad(model, {.substeps = substeps, .sensitivities = integrators::Sensitivities::ad});
+      integrators::Rk4 var(model, {.substeps = substeps, .sensitivities = integrators::Sensitivities::variational});
+      const int nu = model.nu();
+      const Eigen::VectorXd x = random_state(rng);
+      const Eigen::VectorXd u = 0.5 * Eigen::VectorXd::Random(nu);
+      Eigen::VectorXd x1(13), x2(13);
+      Eigen::MatrixXd a1(13, 13), b1(13, nu), a2(13, 13), b2(13, nu);
+      ad.step_with_sensitivities(x, u, p, 0.1, x1, a1, b1);
+      long allocations = 0;
+      {
+        const ocplab::testing::AllocationScope scope;
+        var.step_with_sensitivities(x, u, p, 0.1, x2, a2, b2);
+        allocations = scope.count();
+      }
+      EXPECT_EQ(allocations, 0);
+      EXPECT_LT((x1 - x2).cwiseAbs().maxCoeff(), 1e-14) << name;
+      EXPECT_LT((a1 - a2).cwiseAbs().maxCoeff(), 1e-12) << name << " substeps " << substeps;
+      EXPECT_LT((b1 - b2).cwiseAbs().maxCoeff(), 1e-12) << name << " substeps " << substeps;
+    }
+  }
 }
 
 }  // namespace
