@@ -86,10 +86,10 @@ std::vector<double> HermiteSimpsonNlp::pack(const core::Trajectory& t) const {
 
 core::Trajectory HermiteSimpsonNlp::trajectory(std::span<const double> z) const {
   core::Trajectory t;
+  t.t = knot_times(ocp_);
   t.x.resize(nx_, n_ + 1);
   t.u.resize(nu_, n_);
   for (int k = 0; k <= n_; ++k) {
-    t.t.push_back(ocp_.time_at(k));
     t.x.col(k) = x_at(z, 2 * k);
     // The interval's mean input (Simpson's rule over u_k, um_k, u_k+1): the input
     // that, held over the interval, gives the same impulse.

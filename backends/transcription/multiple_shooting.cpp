@@ -68,10 +68,10 @@ std::vector<double> MultipleShootingNlp::pack(const core::Trajectory& t) const {
 
 core::Trajectory MultipleShootingNlp::trajectory(std::span<const double> z) const {
   core::Trajectory t;
+  t.t = knot_times(ocp_);
   t.x.resize(nx_, n_ + 1);
   t.u.resize(nu_, n_);
   for (int k = 0; k <= n_; ++k) {
-    t.t.push_back(ocp_.time_at(k));
     t.x.col(k) = x_of(z, k);
     if (k < n_) t.u.col(k) = u_of(z, k);
   }

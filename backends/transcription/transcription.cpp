@@ -15,6 +15,14 @@ bool all_finite(std::span<const double> v) {
   return true;
 }
 
+std::vector<double> knot_times(const core::Ocp& ocp) {
+  std::vector<double> t(static_cast<std::size_t>(ocp.horizon() + 1), 0.0);
+  for (int k = 0; k < ocp.horizon(); ++k) {
+    t[static_cast<std::size_t>(k + 1)] = t[static_cast<std::size_t>(k)] + ocp.time_steps()[static_cast<std::size_t>(k)];
+  }
+  return t;
+}
+
 core::Trajectory hold_initial_state(const core::Ocp& ocp) {
   core::Trajectory hold;
   hold.x = ocp.initial_state().replicate(1, ocp.horizon() + 1);

@@ -38,6 +38,8 @@ class Transcription : public core::Nlp {
 
 /// True when every entry is finite (transcriptions refuse to evaluate otherwise).
 bool all_finite(std::span<const double> v);
+/// t_0 .. t_N of the OCP's grid (cumulative time steps).
+std::vector<double> knot_times(const core::Ocp& ocp);
 /// The initial state held at every knot with zero inputs (the default guess).
 core::Trajectory hold_initial_state(const core::Ocp& ocp);
 
