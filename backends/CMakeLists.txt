@@ -2,6 +2,14 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
+# The stage-wise QP layer: data, KKT check, structured and condensed solvers, JSON dump.
+add_library(ocplab_qp STATIC
+  qp/ocp_qp.cpp
+  qp/riccati.cpp
+  qp/structured_ipm.cpp
+)
+target_link_libraries(ocplab_qp PUBLIC ocplab_core PRIVATE ocplab_warnings)
+
 set(OCPLAB_BACKENDS_SOURCES
   nlp_summary.cpp
   ipopt/ipopt_solver.cpp
@@ -17,7 +25,7 @@ set(OCPLAB_BACKENDS_SOURCES
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})
 target_link_libraries(ocplab_backends
-  PUBLIC ocplab_core ocplab_integrators
+  PUBLIC ocplab_core ocplab_integrators ocplab_qp
   PRIVATE PkgConfig::IPOPT ocplab_warnings)
 # Ipopt's headers are third-party: SYSTEM, so our warning flags do not apply to them.
 target_include_directories(ocplab_backends SYSTEM PRIVATE ${IPOPT_INCLUDE_DIRS})

@@ -2,3 +2,7 @@ ocplab_add_test(test_backends
   SOURCES test_ipopt.cpp test_ipopt_ocp.cpp test_model_plugin.cpp test_transcription.cpp ../support/nlp_check.cpp
   LIBS ocplab_backends ocplab_problems)
 target_compile_definitions(test_backends PRIVATE OCPLAB_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+ocplab_add_test(test_qp
+  SOURCES test_qp_structured.cpp
+  LIBS ocplab_qp)

@@ -1,0 +1,215 @@
+#include "backends/qp/ocp_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/validation.hpp"
+
+namespace ocplab::qp {
+namespace {
+
+std::size_t idx(int k) { return static_cast<std::size_t>(k); }
+
+template <class V>
+void resize_vectors(std::vector<V>& v, int count) {
+  v.resize(static_cast<std::size_t>(std::max(count, 0)));
+}
+
+/// Adds the bound terms of a box-bounded vector to the stationarity residual and
+/// accumulates violation and complementarity.
+void box_terms(const Eigen::VectorXd& v, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub,
+               const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub, Eigen::Ref<Eigen::VectorXd> grad,
+               KktResiduals& res) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (std::isfinite(lb[i])) {
+      grad[i] -= lam_lb[i];
+      const double slack = v[i] - lb[i];
+      res.inequality = std::max(res.inequality, -slack);
+      res.complementarity = std::max({res.complementarity, std::abs(lam_lb[i] * slack), -lam_lb[i]});
+    }
+    if (std::isfinite(ub[i])) {
+      grad[i] += lam_ub[i];
+      const double slack = ub[i] - v[i];
+      res.inequality = std::max(res.inequality, -slack);
+      res.complementarity = std::max({res.complementarity, std::abs(lam_ub[i] * slack), -lam_ub[i]});
+    }
+  }
+}
+
+bool finite_or_inf(const Eigen::VectorXd& v) {
+  return std::none_of(v.data(), v.data() + v.size(), [](double d) { return std::isnan(d); });
+}
+
+}  // namespace
+
+OcpQpDims OcpQpDims::uniform(int horizon, int nx, int nu, int ng, int ng0) {
+  OcpQpDims d;
+  d.nx.assign(idx(horizon + 1), nx);
+  d.nu.assign(idx(horizon + 1), nu);
+  d.nu.back() = 0;
+  d.ng.assign(idx(horizon + 1), ng);
+  d.ng.front() = ng0;
+  return d;
+}
+
+void OcpQpDims::validate() const {
+  if (nx.size() < 2) throw core::ValidationError("qp.dims.nx", "need at least two stages (N >= 1)");
+  if (nu.size() != nx.size() || ng.size() != nx.size())
+    throw core::ValidationError("qp.dims", "nx, nu and ng must have N + 1 entries each");
+  for (std::size_t k = 0; k < nx.size(); ++k) {
+    const std::string at = "[" + std::to_string(k) + "]";
+    if (nx[k] < 0) throw core::ValidationError("qp.dims.nx" + at, "must be >= 0");
+    if (nu[k] < 0) throw core::ValidationError("qp.dims.nu" + at, "must be >= 0");
+    if (ng[k] < 0) throw core::ValidationError("qp.dims.ng" + at, "must be >= 0");
+  }
+  if (nu.back() != 0) throw core::ValidationError("qp.dims.nu[N]", "the last stage has no input (must be 0)");
+}
+
+void OcpQp::resize(const OcpQpDims& d) {
+  d.validate();
+  dims = d;
+  const int n = d.horizon();
+  x0 = Eigen::VectorXd::Zero(d.nx[0]);
+  for (auto* v : {&A, &B}) resize_vectors(*v, n);
+  resize_vectors(b, n);
+  for (auto* v : {&Q, &S, &R, &C, &D}) resize_vectors(*v, n + 1);
+  for (auto* v : {&q, &r, &lbx, &ubx, &lbu, &ubu, &lg, &ug}) resize_vectors(*v, n + 1);
+  for (int k = 0; k <= n; ++k) {
+    const int nx = d.nx[idx(k)], nu = d.nu[idx(k)], ng = d.ng[idx(k)];
+    if (k < n) {
+      const int nx1 = d.nx[idx(k + 1)];
+      A[idx(k)] = Eigen::MatrixXd::Zero(nx1, nx);
+      B[idx(k)] = Eigen::MatrixXd::Zero(nx1, nu);
+      b[idx(k)] = Eigen::VectorXd::Zero(nx1);
+    }
+    Q[idx(k)] = Eigen::MatrixXd::Zero(nx, nx);
+    S[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
+    R[idx(k)] = Eigen::MatrixXd::Zero(nu, nu);
+    q[idx(k)] = Eigen::VectorXd::Zero(nx);
+    r[idx(k)] = Eigen::VectorXd::Zero(nu);
+    lbx[idx(k)] = Eigen::VectorXd::Constant(nx, -kInf);
+    ubx[idx(k)] = Eigen::VectorXd::Constant(nx, kInf);
+    lbu[idx(k)] = Eigen::VectorXd::Constant(nu, -kInf);
+    ubu[idx(k)] = Eigen::VectorXd::Constant(nu, kInf);
+    C[idx(k)] = Eigen::MatrixXd::Zero(ng, nx);
+    D[idx(k)] = Eigen::MatrixXd::Zero(ng, nu);
+    lg[idx(k)] = Eigen::VectorXd::Constant(ng, -kInf);
+    ug[idx(k)] = Eigen::VectorXd::Constant(ng, kInf);
+  }
+}
+
+void OcpQpSolution::resize(const OcpQpDims& d) {
+  d.validate();
+  const int n = d.horizon();
+  for (auto* v : {&x, &u, &lam_lbx, &lam_ubx, &lam_lbu, &lam_ubu, &lam_lg, &lam_ug}) resize_vectors(*v, n + 1);
+  resize_vectors(pi, n);
+  for (int k = 0; k <= n; ++k) {
+    const int nx = d.nx[idx(k)], nu = d.nu[idx(k)], ng = d.ng[idx(k)];
+    x[idx(k)] = lam_lbx[idx(k)] = lam_ubx[idx(k)] = Eigen::VectorXd::Zero(nx);
+    u[idx(k)] = lam_lbu[idx(k)] = lam_ubu[idx(k)] = Eigen::VectorXd::Zero(nu);
+    lam_lg[idx(k)] = lam_ug[idx(k)] = Eigen::VectorXd::Zero(ng);
+    if (k < n) pi[idx(k)] = Eigen::VectorXd::Zero(d.nx[idx(k + 1)]);
+  }
+}
+
+double KktResiduals::max() const { return std::max({stationarity, equality, inequality, complementarity}); }
+
+KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol) {
+  KktResiduals res;
+  const int n = qp.horizon();
+  // Scratch on the stack: stage dimensions are small.
+  constexpr int kMax = 256;
+  double gx_buf[kMax], gu_buf[kMax], gv_buf[kMax], lg_buf[kMax];
+  res.equality = (sol.x[0] - qp.x0).lpNorm<Eigen::Infinity>();
+  for (int k = 0; k <= n; ++k) {
+    const std::size_t s = idx(k);
+    const int nx = qp.dims.nx[s], nu = qp.dims.nu[s], ng = qp.dims.ng[s];
+    if (nx > kMax || nu > kMax || ng > kMax) {
+      res.stationarity = std::numeric_limits<double>::quiet_NaN();
+      return res;
+    }
+    Eigen::Map<Eigen::VectorXd> gx(gx_buf, nx), gu(gu_buf, nu), gv(gv_buf, ng), lgm(lg_buf, ng);
+    gx.noalias() = qp.Q[s] * sol.x[s];
+    gx.noalias() += qp.S[s].transpose() * sol.u[s];
+    gx += qp.q[s];
+    gu.noalias() = qp.S[s] * sol.x[s];
+    gu.noalias() += qp.R[s] * sol.u[s];
+    gu += qp.r[s];
+    if (k < n) {
+      gx.noalias() += qp.A[s].transpose() * sol.pi[s];
+      gu.noalias() += qp.B[s].transpose() * sol.pi[s];
+      double defect = 0.0;
+      for (Eigen::Index i = 0; i < qp.b[s].size(); ++i) {
+        const double v = qp.A[s].row(i).dot(sol.x[s]) + qp.B[s].row(i).dot(sol.u[s]) + qp.b[s][i] - sol.x[s + 1][i];
+        defect = std::max(defect, std::abs(v));
+      }
+      res.equality = std::max(res.equality, defect);
+    }
+    if (k > 0) {
+      gx -= sol.pi[s - 1];
+      box_terms(sol.x[s], qp.lbx[s], qp.ubx[s], sol.lam_lbx[s], sol.lam_ubx[s], gx, res);
+    }
+    box_terms(sol.u[s], qp.lbu[s], qp.ubu[s], sol.lam_lbu[s], sol.lam_ubu[s], gu, res);
+    if (ng > 0) {
+      gv.noalias() = qp.C[s] * sol.x[s];
+      gv.noalias() += qp.D[s] * sol.u[s];
+      lgm.setZero();
+      for (int i = 0; i < ng; ++i) {
+        if (std::isfinite(qp.lg[s][i])) {
+          lgm[i] -= sol.lam_lg[s][i];
+          const double slack = gv[i] - qp.lg[s][i];
+          res.inequality = std::max(res.inequality, -slack);
+          res.complementarity =
+              std::max({res.complementarity, std::abs(sol.lam_lg[s][i] * slack), -sol.lam_lg[s][i]});
+        }
+        if (std::isfinite(qp.ug[s][i])) {
+          lgm[i] += sol.lam_ug[s][i];
+          const double slack = qp.ug[s][i] - gv[i];
+          res.inequality = std::max(res.inequality, -slack);
+          res.complementarity =
+              std::max({res.complementarity, std::abs(sol.lam_ug[s][i] * slack), -sol.lam_ug[s][i]});
+        }
+      }
+      gx.noalias() += qp.C[s].transpose() * lgm;
+      gu.noalias() += qp.D[s].transpose() * lgm;
+    }
+    if (k > 0) res.stationarity = std::max(res.stationarity, gx.lpNorm<Eigen::Infinity>());
+    if (nu > 0) res.stationarity = std::max(res.stationarity, gu.lpNorm<Eigen::Infinity>());
+  }
+  return res;
+}
+
+double objective(const OcpQp& qp, const OcpQpSolution& sol) {
+  double f = 0.0;
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    const std::size_t s = idx(k);
+    const auto& x = sol.x[s];
+    const auto& u = sol.u[s];
+    f += 0.5 * x.dot(qp.Q[s] * x) + u.dot(qp.S[s] * x) + 0.5 * u.dot(qp.R[s] * u) + qp.q[s].dot(x) + qp.r[s].dot(u);
+  }
+  return f;
+}
+
+bool all_finite(const OcpQp& qp) {
+  auto finite = [](const auto& list) {
+    return std::all_of(list.begin(), list.end(), [](const auto& m) { return m.allFinite(); });
+  };
+  auto no_nan = [](const auto& list) { return std::all_of(list.begin(), list.end(), finite_or_inf); };
+  return qp.x0.allFinite() && finite(qp.A) && finite(qp.B) && finite(qp.b) && finite(qp.Q) && finite(qp.S) &&
+         finite(qp.R) && finite(qp.q) && finite(qp.r) && finite(qp.C) && finite(qp.D) && no_nan(qp.lbx) &&
+         no_nan(qp.ubx) && no_nan(qp.lbu) && no_nan(qp.ubu) && no_nan(qp.lg) && no_nan(qp.ug);
+}
+
+bool QpSolverOptions::is_valid(std::string* error) const {
+  if (max_iterations < 1) {
+    if (error) *error = "max_iterations must be >= 1";
+    return false;
+  }
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
+    if (error) *error = "tolerance must be positive and finite";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace ocplab::qp

@@ -1,0 +1,154 @@
+#include "backends/qp/riccati.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+
+namespace ocplab::qp {
+namespace {
+std::size_t idx(int k) { return static_cast<std::size_t>(k); }
+}  // namespace
+
+void Riccati::setup(const OcpQpDims& dims) {
+  dims.validate();
+  dims_ = dims;
+  const int n = dims.horizon();
+  const std::size_t stages = idx(n + 1);
+  for (auto* v : {&Q, &S, &R, &P_, &K_, &Hux_, &Huu_, &L_, &PA_, &PB_}) v->resize(stages);
+  for (auto* v : {&q, &r, &b, &ufix, &p_, &k_}) v->resize(stages);
+  fixed.resize(stages);
+  int max_dim = 0;
+  for (int k = 0; k <= n; ++k) {
+    const int nx = dims.nx[idx(k)], nu = dims.nu[idx(k)];
+    const int nx1 = k < n ? dims.nx[idx(k + 1)] : 0;
+    max_dim = std::max({max_dim, nx, nu});
+    Q[idx(k)] = Eigen::MatrixXd::Zero(nx, nx);
+    S[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
+    R[idx(k)] = Eigen::MatrixXd::Zero(nu, nu);
+    fixed[idx(k)] = Eigen::VectorXi::Zero(nu);
+    q[idx(k)] = Eigen::VectorXd::Zero(nx);
+    r[idx(k)] = Eigen::VectorXd::Zero(nu);
+    b[idx(k)] = Eigen::VectorXd::Zero(nx1);
+    ufix[idx(k)] = Eigen::VectorXd::Zero(nu);
+    P_[idx(k)] = Eigen::MatrixXd::Zero(nx, nx);
+    p_[idx(k)] = Eigen::VectorXd::Zero(nx);
+    K_[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
+    k_[idx(k)] = Eigen::VectorXd::Zero(nu);
+    Hux_[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
+    Huu_[idx(k)] = Eigen::MatrixXd::Zero(nu, nu);
+    L_[idx(k)] = Eigen::MatrixXd::Zero(nu, nu);
+    PA_[idx(k)] = Eigen::MatrixXd::Zero(nx1, nx);
+    PB_[idx(k)] = Eigen::MatrixXd::Zero(nx1, nu);
+  }
+  t1_ = Eigen::VectorXd::Zero(max_dim);
+  t2_ = Eigen::VectorXd::Zero(max_dim);
+  hu_ = Eigen::VectorXd::Zero(max_dim);
+}
+
+bool Riccati::factorize(const OcpQp& qp) {
+  const int n = dims_.horizon();
+  P_[idx(n)] = Q[idx(n)];
+  for (int k = n - 1; k >= 0; --k) {
+    const std::size_t s = idx(k);
+    const Eigen::MatrixXd& P1 = P_[s + 1];
+    const Eigen::MatrixXd& A = qp.A[s];
+    const Eigen::MatrixXd& B = qp.B[s];
+    PA_[s].noalias() = P1 * A;
+    PB_[s].noalias() = P1 * B;
+    Eigen::MatrixXd& Huu = Huu_[s];
+    Eigen::MatrixXd& Hux = Hux_[s];
+    Huu = R[s];
+    Huu.noalias() += B.transpose() * PB_[s];
+    Hux = S[s];
+    Hux.noalias() += B.transpose() * PA_[s];
+    // Reduced input Hessian: fixed inputs decouple (identity rows and columns).
+    Eigen::MatrixXd& L = L_[s];
+    L = Huu;
+    Eigen::MatrixXd& K = K_[s];
+    K = -Hux;
+    const Eigen::VectorXi& fix = fixed[s];
+    for (Eigen::Index i = 0; i < fix.size(); ++i) {
+      if (fix[i] == 0) continue;
+      L.row(i).setZero();
+      L.col(i).setZero();
+      L(i, i) = 1.0;
+      K.row(i).setZero();
+    }
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
+    if (llt.info() != Eigen::Success) return false;
+    llt.solveInPlace(K);
+    // P_k = Q + A^T P A + Hux^T K  (K is optimal in its free rows, zero in the fixed ones).
+    Eigen::MatrixXd& P = P_[s];
+    if (P.size() > 0) {
+      P = Q[s];
+      P.noalias() += A.transpose() * PA_[s];
+      P.noalias() += Hux.transpose() * K;
+      P = 0.5 * (P + P.transpose()).eval();
+    }
+  }
+  return true;
+}
+
+void Riccati::backward_vectors(const OcpQp& qp) {
+  const int n = dims_.horizon();
+  p_[idx(n)] = q[idx(n)];
+  for (int k = n - 1; k >= 0; --k) {
+    const std::size_t s = idx(k);
+    const int nx1 = dims_.nx[s + 1], nu = dims_.nu[s];
+    // t1 = p_{k+1} + P_{k+1} b_k
+    auto t1 = t1_.head(nx1);
+    t1 = p_[s + 1];
+    t1.noalias() += P_[s + 1] * b[s];
+    // hu = r + B^T t1 + (coupling to fixed inputs); k = -Huu_F^{-1} hu_F, k_X = ufix.
+    auto hu = hu_.head(nu);
+    hu = r[s];
+    hu.noalias() += qp.B[s].transpose() * t1;
+    Eigen::VectorXd& kk = k_[s];
+    const Eigen::VectorXi& fix = fixed[s];
+    kk = -hu;
+    for (Eigen::Index i = 0; i < nu; ++i) {
+      if (fix[i] == 0) continue;
+      // Move the fixed input's coupling to the right-hand side of the free rows.
+      for (Eigen::Index j = 0; j < nu; ++j)
+        if (fix[j] == 0) kk[j] -= Huu_[s](j, i) * ufix[s][i];
+    }
+    for (Eigen::Index i = 0; i < nu; ++i)
+      if (fix[i] != 0) kk[i] = ufix[s][i];
+    // L_[s] holds the Cholesky factor in its lower triangle; solve in place.
+    // Fixed rows are identity rows of the factor, so their entries pass through unchanged.
+    const Eigen::MatrixXd& factor = L_[s];
+    factor.triangularView<Eigen::Lower>().solveInPlace(kk);
+    factor.triangularView<Eigen::Lower>().adjoint().solveInPlace(kk);
+    // p_k = q + A^T t1 + Hux^T k
+    Eigen::VectorXd& p = p_[s];
+    if (p.size() > 0) {
+      p = q[s];
+      p.noalias() += qp.A[s].transpose() * t1;
+      p.noalias() += Hux_[s].transpose() * kk;
+    }
+  }
+}
+
+void Riccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, std::vector<Eigen::VectorXd>& x,
+                      std::vector<Eigen::VectorXd>& u, std::vector<Eigen::VectorXd>* pi) const {
+  const int n = dims_.horizon();
+  x[0] = x0;
+  for (int k = 0; k < n; ++k) {
+    const std::size_t s = idx(k);
+    u[s] = k_[s];
+    u[s].noalias() += K_[s] * x[s];
+    x[s + 1] = b[s];
+    x[s + 1].noalias() += qp.A[s] * x[s];
+    x[s + 1].noalias() += qp.B[s] * u[s];
+    if (pi != nullptr) {
+      (*pi)[s] = p_[s + 1];
+      (*pi)[s].noalias() += P_[s + 1] * x[s + 1];
+    }
+  }
+}
+
+void Riccati::first_input(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) const {
+  u0 = k_[0];
+  u0.noalias() += K_[0] * x0;
+}
+
+}  // namespace ocplab::qp

@@ -1,0 +1,397 @@
+#include "backends/qp/structured_ipm.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/validation.hpp"
+
+namespace ocplab::qp {
+namespace {
+
+std::size_t idx(int k) { return static_cast<std::size_t>(k); }
+
+constexpr double kInitialSlack = 1.0;        // floor of the initial slacks
+constexpr double kDivergedMultiplier = 1e12;  // multipliers beyond this: dual unbounded, primal infeasible
+constexpr double kFractionToBoundary = 0.995;
+
+}  // namespace
+
+StructuredIpm::StructuredIpm(QpSolverOptions options) { set_options(options); }
+
+void StructuredIpm::set_options(const QpSolverOptions& options) {
+  std::string error;
+  if (!options.is_valid(&error)) throw core::ValidationError("qp", error);
+  options_ = options;
+}
+
+void StructuredIpm::setup(const OcpQpDims& dims) {
+  dims.validate();
+  dims_ = dims;
+  riccati_.setup(dims);
+  const int n = dims.horizon();
+  stages_.assign(idx(n + 1), Stage{});
+  zero_x0_ = Eigen::VectorXd::Zero(dims.nx[0]);
+  for (auto* v : {&rdx_, &rdu_, &dx_, &du_}) v->resize(idx(n + 1));
+  for (auto* v : {&rp_, &dpi_}) v->resize(idx(n));
+  for (int k = 0; k <= n; ++k) {
+    const int nx = dims.nx[idx(k)], nu = dims.nu[idx(k)], ng = dims.ng[idx(k)];
+    Stage& st = stages_[idx(k)];
+    const std::size_t cap = idx(2 * (nx + nu + ng));
+    st.kind.resize(cap);
+    st.index.resize(cap);
+    st.sigma.resize(cap);
+    st.bound.resize(cap);
+    for (auto* v : {&st.s, &st.lam, &st.ds, &st.dlam, &st.rs, &st.rc, &st.w})
+      *v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cap));
+    st.gv = st.gw = st.gr = Eigen::VectorXd::Zero(ng);
+    rdx_[idx(k)] = dx_[idx(k)] = Eigen::VectorXd::Zero(nx);
+    rdu_[idx(k)] = du_[idx(k)] = Eigen::VectorXd::Zero(nu);
+    if (k < n) rp_[idx(k)] = dpi_[idx(k)] = Eigen::VectorXd::Zero(dims.nx[idx(k + 1)]);
+  }
+}
+
+void StructuredIpm::collect_constraints(const OcpQp& qp) {
+  total_m_ = 0;
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    Stage& st = stages_[idx(k)];
+    int m = 0;
+    auto add = [&](Kind kind, int i, double sigma, double bound) {
+      st.kind[idx(m)] = kind;
+      st.index[idx(m)] = i;
+      st.sigma[idx(m)] = sigma;
+      st.bound[idx(m)] = bound;
+      ++m;
+    };
+    auto add_box = [&](Kind kind, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub) {
+      for (int i = 0; i < lb.size(); ++i) {
+        if (std::isfinite(lb[i])) add(kind, i, 1.0, lb[i]);
+        if (std::isfinite(ub[i])) add(kind, i, -1.0, ub[i]);
+      }
+    };
+    if (k > 0) add_box(Kind::x, qp.lbx[idx(k)], qp.ubx[idx(k)]);
+    add_box(Kind::u, qp.lbu[idx(k)], qp.ubu[idx(k)]);
+    add_box(Kind::g, qp.lg[idx(k)], qp.ug[idx(k)]);
+    st.m = m;
+    total_m_ += m;
+  }
+}
+
+void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_start) {
+  const int n = qp.horizon();
+  if (!warm_start) {
+    // Dynamically feasible start: u = 0, x by forward simulation; pi = 0.
+    sol.x[0] = qp.x0;
+    for (int k = 0; k < n; ++k) {
+      sol.u[idx(k)].setZero();
+      sol.x[idx(k + 1)] = qp.b[idx(k)];
+      sol.x[idx(k + 1)].noalias() += qp.A[idx(k)] * sol.x[idx(k)];
+      sol.pi[idx(k)].setZero();
+    }
+  } else {
+    sol.x[0] = qp.x0;
+  }
+  for (int k = 0; k <= n; ++k) {
+    Stage& st = stages_[idx(k)];
+    const std::size_t s = idx(k);
+    if (qp.dims.ng[s] > 0) {
+      st.gv.noalias() = qp.C[s] * sol.x[s];
+      st.gv.noalias() += qp.D[s] * sol.u[s];
+    }
+    for (int j = 0; j < st.m; ++j) {
+      const std::size_t jj = idx(j);
+      const int i = st.index[jj];
+      const double v = st.kind[jj] == Kind::x ? sol.x[s][i] : (st.kind[jj] == Kind::u ? sol.u[s][i] : st.gv[i]);
+      st.s[j] = std::max(st.sigma[jj] * (v - st.bound[jj]), kInitialSlack);
+      double lam = 1.0;
+      if (warm_start) {
+        const double prev = st.sigma[jj] > 0
+                                ? (st.kind[jj] == Kind::x   ? sol.lam_lbx[s][i]
+                                   : st.kind[jj] == Kind::u ? sol.lam_lbu[s][i]
+                                                            : sol.lam_lg[s][i])
+                                : (st.kind[jj] == Kind::x   ? sol.lam_ubx[s][i]
+                                   : st.kind[jj] == Kind::u ? sol.lam_ubu[s][i]
+                                                            : sol.lam_ug[s][i]);
+        lam = std::max(prev, 1e-2);
+      }
+      st.lam[j] = lam;
+    }
+  }
+}
+
+double StructuredIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
+  // Returns mu; fills rdx_, rdu_, rp_, and each stage's rs.
+  const int n = qp.horizon();
+  double comp = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    const std::size_t s = idx(k);
+    Stage& st = stages_[s];
+    Eigen::VectorXd& rx = rdx_[s];
+    Eigen::VectorXd& ru = rdu_[s];
+    rx = qp.q[s];
+    rx.noalias() += qp.Q[s] * sol.x[s];
+    rx.noalias() += qp.S[s].transpose() * sol.u[s];
+    ru = qp.r[s];
+    ru.noalias() += qp.S[s] * sol.x[s];
+    ru.noalias() += qp.R[s] * sol.u[s];
+    if (k < n) {
+      rx.noalias() += qp.A[s].transpose() * sol.pi[s];
+      ru.noalias() += qp.B[s].transpose() * sol.pi[s];
+      rp_[s] = qp.b[s];
+      rp_[s].noalias() += qp.A[s] * sol.x[s];
+      rp_[s].noalias() += qp.B[s] * sol.u[s];
+      rp_[s] -= sol.x[s + 1];
+    }
+    if (k > 0) rx -= sol.pi[s - 1];
+    const int ng = qp.dims.ng[s];
+    if (ng > 0) {
+      st.gv.noalias() = qp.C[s] * sol.x[s];
+      st.gv.noalias() += qp.D[s] * sol.u[s];
+      st.gr.setZero();
+    }
+    for (int j = 0; j < st.m; ++j) {
+      const std::size_t jj = idx(j);
+      const int i = st.index[jj];
+      const double sl = st.sigma[jj] * st.lam[j];
+      double v = 0.0;
+      switch (st.kind[jj]) {
+        case Kind::x:
+          v = sol.x[s][i];
+          rx[i] -= sl;
+          break;
+        case Kind::u:
+          v = sol.u[s][i];
+          ru[i] -= sl;
+          break;
+        case Kind::g:
+          v = st.gv[i];
+          st.gr[i] += sl;
+          break;
+      }
+      st.rs[j] = st.s[j] - st.sigma[jj] * (v - st.bound[jj]);
+      comp += st.s[j] * st.lam[j];
+    }
+    if (ng > 0) {
+      rx.noalias() -= qp.C[s].transpose() * st.gr;
+      ru.noalias() -= qp.D[s].transpose() * st.gr;
+    }
+  }
+  return total_m_ > 0 ? comp / total_m_ : 0.0;
+}
+
+void StructuredIpm::build_newton(const OcpQp& qp, double sigma_mu, bool corrector) {
+  // The barrier-augmented LQ problem: Hessian H + G^T W G, gradient
+  // r_d - G^T t with t_j = sigma_j (-rc_j + lam_j rs_j) / s_j.
+  const int n = qp.horizon();
+  for (int k = 0; k <= n; ++k) {
+    const std::size_t s = idx(k);
+    Stage& st = stages_[s];
+    Eigen::VectorXd& gq = riccati_.q[s];
+    Eigen::VectorXd& gu = riccati_.r[s];
+    gq = rdx_[s];
+    gu = rdu_[s];
+    if (k < n) riccati_.b[s] = rp_[s];
+    if (!corrector) {
+      riccati_.Q[s] = qp.Q[s];
+      riccati_.S[s] = qp.S[s];
+      riccati_.R[s] = qp.R[s];
+    }
+    const int ng = qp.dims.ng[s];
+    if (ng > 0) {
+      st.gw.setZero();
+      st.gr.setZero();
+    }
+    for (int j = 0; j < st.m; ++j) {
+      const std::size_t jj = idx(j);
+      const int i = st.index[jj];
+      // rc: predictor s*lam; corrector s*lam + ds_aff*dlam_aff - sigma*mu.
+      const double rc = corrector ? st.s[j] * st.lam[j] + st.ds[j] * st.dlam[j] - sigma_mu : st.s[j] * st.lam[j];
+      st.rc[j] = rc;
+      const double w = st.lam[j] / st.s[j];
+      const double t = st.sigma[jj] * (-rc + st.lam[j] * st.rs[j]) / st.s[j];
+      switch (st.kind[jj]) {
+        case Kind::x:
+          if (!corrector) riccati_.Q[s](i, i) += w;
+          gq[i] -= t;
+          break;
+        case Kind::u:
+          if (!corrector) riccati_.R[s](i, i) += w;
+          gu[i] -= t;
+          break;
+        case Kind::g:
+          st.gw[i] += w;
+          st.gr[i] += t;
+          break;
+      }
+    }
+    if (ng > 0) {
+      gq.noalias() -= qp.C[s].transpose() * st.gr;
+      gu.noalias() -= qp.D[s].transpose() * st.gr;
+      if (!corrector) {
+        const auto W = st.gw.asDiagonal();
+        riccati_.Q[s].noalias() += qp.C[s].transpose() * (W * qp.C[s]);
+        riccati_.S[s].noalias() += qp.D[s].transpose() * (W * qp.C[s]);
+        riccati_.R[s].noalias() += qp.D[s].transpose() * (W * qp.D[s]);
+      }
+    }
+  }
+}
+
+void StructuredIpm::recover_steps(const OcpQp& qp) {
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    const std::size_t s = idx(k);
+    Stage& st = stages_[s];
+    if (qp.dims.ng[s] > 0) {
+      st.gv.noalias() = qp.C[s] * dx_[s];
+      st.gv.noalias() += qp.D[s] * du_[s];
+    }
+    for (int j = 0; j < st.m; ++j) {
+      const std::size_t jj = idx(j);
+      const int i = st.index[jj];
+      const double dv = st.kind[jj] == Kind::x ? dx_[s][i] : (st.kind[jj] == Kind::u ? du_[s][i] : st.gv[i]);
+      st.ds[j] = st.sigma[jj] * dv - st.rs[j];
+      st.dlam[j] = (-st.rc[j] - st.lam[j] * st.ds[j]) / st.s[j];
+    }
+  }
+}
+
+double StructuredIpm::max_step() const {
+  double alpha = 1.0;
+  for (const Stage& st : stages_) {
+    for (int j = 0; j < st.m; ++j) {
+      if (st.ds[j] < 0.0) alpha = std::min(alpha, -st.s[j] / st.ds[j]);
+      if (st.dlam[j] < 0.0) alpha = std::min(alpha, -st.lam[j] / st.dlam[j]);
+    }
+  }
+  return alpha;
+}
+
+void StructuredIpm::write_multipliers(OcpQpSolution& sol) const {
+  for (int k = 0; k <= dims_.horizon(); ++k) {
+    const std::size_t s = idx(k);
+    for (auto* v : {&sol.lam_lbx[s], &sol.lam_ubx[s], &sol.lam_lbu[s], &sol.lam_ubu[s], &sol.lam_lg[s], &sol.lam_ug[s]})
+      v->setZero();
+    const Stage& st = stages_[s];
+    for (int j = 0; j < st.m; ++j) {
+      const std::size_t jj = idx(j);
+      const bool lower = st.sigma[jj] > 0;
+      Eigen::VectorXd* target = nullptr;
+      switch (st.kind[jj]) {
+        case Kind::x: target = lower ? &sol.lam_lbx[s] : &sol.lam_ubx[s]; break;
+        case Kind::u: target = lower ? &sol.lam_lbu[s] : &sol.lam_ubu[s]; break;
+        case Kind::g: target = lower ? &sol.lam_lg[s] : &sol.lam_ug[s]; break;
+      }
+      (*target)[st.index[jj]] = st.lam[j];
+    }
+  }
+}
+
+QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start) {
+  QpStats stats;
+  if (!(qp.dims == dims_)) {
+    stats.status = core::StatusCode::invalid_input;
+    stats.message = "QP dimensions differ from setup()";
+    return stats;
+  }
+  if (!all_finite(qp)) {
+    stats.status = core::StatusCode::nan_detected;
+    stats.message = "non-finite QP data";
+    return stats;
+  }
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    const std::size_t s = idx(k);
+    if ((k > 0 && (qp.lbx[s].array() > qp.ubx[s].array()).any()) || (qp.lbu[s].array() > qp.ubu[s].array()).any() ||
+        (qp.lg[s].array() > qp.ug[s].array()).any()) {
+      stats.status = core::StatusCode::qp_infeasible;
+      stats.message = "a lower bound exceeds its upper bound";
+      return stats;
+    }
+  }
+  collect_constraints(qp);
+  initialize(qp, sol, warm_start);
+  const int n = qp.horizon();
+  double data_scale = 1.0;
+  for (int k = 0; k <= n; ++k) {
+    data_scale = std::max({data_scale, qp.q[idx(k)].lpNorm<Eigen::Infinity>(), qp.r[idx(k)].lpNorm<Eigen::Infinity>()});
+  }
+  const double tol = options_.tolerance;
+  stats.status = core::StatusCode::max_iterations;
+  stats.message = "iteration limit reached";
+  for (int it = 0;; ++it) {
+    const double mu = residuals(qp, sol);
+    double stat = 0.0, eq = 0.0, slack = 0.0, lam_max = 0.0;
+    for (int k = 0; k <= n; ++k) {
+      if (k > 0) stat = std::max(stat, rdx_[idx(k)].lpNorm<Eigen::Infinity>());
+      if (rdu_[idx(k)].size() > 0) stat = std::max(stat, rdu_[idx(k)].lpNorm<Eigen::Infinity>());
+      if (k < n) eq = std::max(eq, rp_[idx(k)].lpNorm<Eigen::Infinity>());
+      const Stage& st = stages_[idx(k)];
+      if (st.m > 0) {
+        slack = std::max(slack, st.rs.head(st.m).lpNorm<Eigen::Infinity>());
+        lam_max = std::max(lam_max, st.lam.head(st.m).maxCoeff());
+      }
+    }
+    stats.iterations = it;
+    if (!std::isfinite(mu + stat + eq + slack)) {
+      stats.status = core::StatusCode::nan_detected;
+      stats.message = "non-finite iterate";
+      break;
+    }
+    if (stat <= tol * data_scale && eq <= tol && slack <= tol && mu <= tol) {
+      stats.status = core::StatusCode::success;
+      stats.message = "converged";
+      break;
+    }
+    if (lam_max > kDivergedMultiplier) {
+      stats.status = core::StatusCode::qp_infeasible;
+      stats.message = "multipliers diverge: the constraints are inconsistent";
+      break;
+    }
+    if (it >= options_.max_iterations) {
+      if (eq > std::sqrt(tol) || slack > std::sqrt(tol)) {
+        stats.status = core::StatusCode::qp_infeasible;
+        stats.message = "no feasible point found within the iteration limit";
+      }
+      break;
+    }
+    // Predictor.
+    build_newton(qp, 0.0, false);
+    if (!riccati_.factorize(qp)) {
+      stats.status = core::StatusCode::qp_numerical_failure;
+      stats.message = "Riccati factorization failed (reduced Hessian not positive definite)";
+      break;
+    }
+    riccati_.backward_vectors(qp);
+    riccati_.forward(qp, zero_x0_, dx_, du_, &dpi_);
+    recover_steps(qp);
+    double alpha = max_step();
+    if (total_m_ > 0) {
+      double mu_aff = 0.0;
+      for (const Stage& st : stages_)
+        for (int j = 0; j < st.m; ++j) mu_aff += (st.s[j] + alpha * st.ds[j]) * (st.lam[j] + alpha * st.dlam[j]);
+      mu_aff /= total_m_;
+      const double centering = std::pow(mu_aff / mu, 3);
+      // Corrector (same factorization).
+      build_newton(qp, centering * mu, true);
+      riccati_.backward_vectors(qp);
+      riccati_.forward(qp, zero_x0_, dx_, du_, &dpi_);
+      recover_steps(qp);
+      alpha = std::min(1.0, kFractionToBoundary * max_step());
+    }
+    for (int k = 0; k <= n; ++k) {
+      const std::size_t s = idx(k);
+      sol.x[s] += alpha * dx_[s];
+      sol.u[s] += alpha * du_[s];
+      if (k < n) sol.pi[s] += alpha * dpi_[s];
+      Stage& st = stages_[s];
+      for (int j = 0; j < st.m; ++j) {
+        st.s[j] += alpha * st.ds[j];
+        st.lam[j] += alpha * st.dlam[j];
+      }
+    }
+  }
+  write_multipliers(sol);
+  stats.objective = objective(qp, sol);
+  stats.kkt = kkt_residuals(qp, sol);
+  return stats;
+}
+
+}  // namespace ocplab::qp

@@ -1,0 +1,212 @@
+// The Riccati recursion and the structured interior point method against dense
+// KKT solves, on small hand-checkable stage-wise QPs.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "backends/qp/riccati.hpp"
+#include "backends/qp/structured_ipm.hpp"
+#include "tests/support/allocation_counter.hpp"
+
+namespace ocplab::qp {
+namespace {
+
+/// A random LQ problem with a positive definite stage Hessian.
+OcpQp random_lq(int n, int nx, int nu, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> d(-1.0, 1.0);
+  auto rnd = [&](int r, int c) {
+    Eigen::MatrixXd m(r, c);
+    for (int i = 0; i < r; ++i)
+      for (int j = 0; j < c; ++j) m(i, j) = d(gen);
+    return m;
+  };
+  OcpQp qp(OcpQpDims::uniform(n, nx, nu));
+  qp.x0 = rnd(nx, 1);
+  for (int k = 0; k <= n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    const int nuk = k < n ? nu : 0;
+    const Eigen::MatrixXd m = rnd(nx + nuk, nx + nuk);
+    const Eigen::MatrixXd h = m * m.transpose() + 0.5 * Eigen::MatrixXd::Identity(nx + nuk, nx + nuk);
+    qp.Q[s] = h.topLeftCorner(nx, nx);
+    qp.S[s] = h.bottomLeftCorner(nuk, nx);
+    qp.R[s] = h.bottomRightCorner(nuk, nuk);
+    qp.q[s] = rnd(nx, 1);
+    qp.r[s] = rnd(nuk, 1);
+    if (k < n) {
+      qp.A[s] = Eigen::MatrixXd::Identity(nx, nx) + 0.3 * rnd(nx, nx);
+      qp.B[s] = rnd(nx, nu);
+      qp.b[s] = 0.1 * rnd(nx, 1);
+    }
+  }
+  return qp;
+}
+
+/// Dense solution of the LQ problem with some inputs fixed: z = [x_0 u_0 ... x_N].
+Eigen::VectorXd dense_lq(const OcpQp& qp, const std::vector<std::pair<int, int>>& fixed_inputs,
+                         const std::vector<double>& fixed_values) {
+  const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
+  const int nz = (n + 1) * nx + n * nu;
+  const int neq = nx + n * nx + static_cast<int>(fixed_inputs.size());
+  auto xo = [&](int k) { return k * (nx + nu); };
+  auto uo = [&](int k) { return k * (nx + nu) + nx; };
+  Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(nz + neq, nz + neq);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nz + neq);
+  for (int k = 0; k <= n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    kkt.block(xo(k), xo(k), nx, nx) = qp.Q[s];
+    rhs.segment(xo(k), nx) = -qp.q[s];
+    if (k < n) {
+      kkt.block(uo(k), uo(k), nu, nu) = qp.R[s];
+      kkt.block(uo(k), xo(k), nu, nx) = qp.S[s];
+      kkt.block(xo(k), uo(k), nx, nu) = qp.S[s].transpose();
+      rhs.segment(uo(k), nu) = -qp.r[s];
+    }
+  }
+  int row = nz;
+  kkt.block(row, xo(0), nx, nx).setIdentity();
+  rhs.segment(row, nx) = qp.x0;
+  row += nx;
+  for (int k = 0; k < n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    kkt.block(row, xo(k), nx, nx) = qp.A[s];
+    kkt.block(row, uo(k), nx, nu) = qp.B[s];
+    kkt.block(row, xo(k + 1), nx, nx) = -Eigen::MatrixXd::Identity(nx, nx);
+    rhs.segment(row, nx) = -qp.b[s];
+    row += nx;
+  }
+  for (std::size_t i = 0; i < fixed_inputs.size(); ++i) {
+    kkt(row, uo(fixed_inputs[i].first) + fixed_inputs[i].second) = 1.0;
+    rhs[row] = fixed_values[i];
+    ++row;
+  }
+  kkt.topRightCorner(nz, neq) = kkt.bottomLeftCorner(neq, nz).transpose();
+  return kkt.fullPivLu().solve(rhs).head(nz);
+}
+
+TEST(Riccati, MatchesDenseKktSolve) {
+  const OcpQp qp = random_lq(8, 5, 3, 1);
+  Riccati ric;
+  ric.setup(qp.dims);
+  for (int k = 0; k <= 8; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    ric.Q[s] = qp.Q[s];
+    ric.S[s] = qp.S[s];
+    ric.R[s] = qp.R[s];
+    ric.q[s] = qp.q[s];
+    ric.r[s] = qp.r[s];
+    if (k < 8) ric.b[s] = qp.b[s];
+  }
+  ASSERT_TRUE(ric.factorize(qp));
+  ric.backward_vectors(qp);
+  OcpQpSolution sol(qp.dims);
+  ric.forward(qp, qp.x0, sol.x, sol.u, &sol.pi);
+  const Eigen::VectorXd z = dense_lq(qp, {}, {});
+  for (int k = 0; k <= 8; ++k) {
+    EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * 8, 5)).norm(), 1e-9) << k;
+    if (k < 8) {
+      EXPECT_LT((sol.u[static_cast<std::size_t>(k)] - z.segment(k * 8 + 5, 3)).norm(), 1e-9) << k;
+    }
+  }
+  // The costates are the dynamics multipliers: the KKT conditions hold.
+  EXPECT_LT(kkt_residuals(qp, sol).max(), 1e-9);
+  Eigen::VectorXd u0(3);
+  ric.first_input(qp.x0, u0);
+  EXPECT_LT((u0 - sol.u[0]).norm(), 1e-12);
+}
+
+TEST(Riccati, FixedInputsMatchDenseEqualityConstrainedSolve) {
+  const OcpQp qp = random_lq(6, 4, 3, 2);
+  Riccati ric;
+  ric.setup(qp.dims);
+  for (int k = 0; k <= 6; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    ric.Q[s] = qp.Q[s];
+    ric.S[s] = qp.S[s];
+    ric.R[s] = qp.R[s];
+    ric.q[s] = qp.q[s];
+    ric.r[s] = qp.r[s];
+    if (k < 6) ric.b[s] = qp.b[s];
+  }
+  const std::vector<std::pair<int, int>> fixed = {{0, 1}, {2, 0}, {2, 2}, {5, 1}};
+  const std::vector<double> values = {0.7, -0.3, 1.2, 0.05};
+  for (std::size_t i = 0; i < fixed.size(); ++i) {
+    const auto s = static_cast<std::size_t>(fixed[i].first);
+    ric.fixed[s][fixed[i].second] = 1;
+    ric.ufix[s][fixed[i].second] = values[i];
+  }
+  ASSERT_TRUE(ric.factorize(qp));
+  ric.backward_vectors(qp);
+  OcpQpSolution sol(qp.dims);
+  ric.forward(qp, qp.x0, sol.x, sol.u, &sol.pi);
+  const Eigen::VectorXd z = dense_lq(qp, fixed, values);
+  for (int k = 0; k < 6; ++k)
+    EXPECT_LT((sol.u[static_cast<std::size_t>(k)] - z.segment(k * 7 + 4, 3)).norm(), 1e-9) << k;
+  EXPECT_DOUBLE_EQ(sol.u[2][0], -0.3);
+}
+
+TEST(StructuredIpm, UnconstrainedEqualsRiccati) {
+  const OcpQp qp = random_lq(10, 6, 3, 3);
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  const QpStats st = ipm.solve(qp, sol);
+  ASSERT_EQ(st.status, core::StatusCode::success) << st.message;
+  EXPECT_LE(st.iterations, 2);
+  EXPECT_LT(st.kkt.max(), 1e-9);
+}
+
+TEST(StructuredIpm, BoxBoundedInputsSatisfyKkt) {
+  OcpQp qp = random_lq(12, 4, 2, 4);
+  for (int k = 0; k < 12; ++k) {
+    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
+    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
+    qp.r[static_cast<std::size_t>(k)] *= 10.0;  // pushes the unconstrained optimum outside the box
+  }
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  const QpStats st = ipm.solve(qp, sol);
+  ASSERT_EQ(st.status, core::StatusCode::success) << st.message;
+  EXPECT_LT(st.kkt.max(), 1e-8);
+  int active = 0;
+  for (int k = 0; k < 12; ++k)
+    for (int i = 0; i < 2; ++i) active += std::abs(std::abs(sol.u[static_cast<std::size_t>(k)][i]) - 0.2) < 1e-8;
+  EXPECT_GT(active, 0);
+  // A second solve of the same QP allocates nothing.
+  testing::AllocationScope scope;
+  const QpStats again = ipm.solve(qp, sol);
+  EXPECT_EQ(scope.count(), 0);
+  EXPECT_EQ(again.status, core::StatusCode::success);
+}
+
+TEST(StructuredIpm, ContradictoryBoundsAreInfeasible) {
+  OcpQp qp = random_lq(5, 3, 2, 5);
+  for (int k = 0; k < 5; ++k) {
+    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.01);
+    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.01);
+  }
+  // x_1 far from anything reachable in one step.
+  qp.lbx[1].setConstant(50.0);
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  const QpStats st = ipm.solve(qp, sol);
+  EXPECT_EQ(st.status, core::StatusCode::qp_infeasible) << st.message;
+  // The next good QP succeeds again.
+  const OcpQp good = random_lq(5, 3, 2, 5);
+  EXPECT_EQ(ipm.solve(good, sol).status, core::StatusCode::success);
+}
+
+TEST(StructuredIpm, NanDataIsReported) {
+  OcpQp qp = random_lq(4, 3, 2, 6);
+  qp.Q[2](1, 1) = std::numeric_limits<double>::quiet_NaN();
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  EXPECT_EQ(ipm.solve(qp, sol).status, core::StatusCode::nan_detected);
+}
+
+}  // namespace
+}  // namespace ocplab::qp
