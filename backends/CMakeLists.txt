@@ -7,8 +7,10 @@ add_library(ocplab_qp STATIC
   qp/ocp_qp.cpp
   qp/riccati.cpp
   qp/structured_ipm.cpp
+  qp/condensed_qp.cpp
+  qp/qp_json.cpp
 )
-target_link_libraries(ocplab_qp PUBLIC ocplab_core PRIVATE ocplab_warnings)
+target_link_libraries(ocplab_qp PUBLIC ocplab_core nlohmann_json::nlohmann_json PRIVATE ocplab_warnings)
 
 set(OCPLAB_BACKENDS_SOURCES
   nlp_summary.cpp
@@ -21,6 +23,8 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/stage_terms.cpp
   transcription/multiple_shooting.cpp
   transcription/collocation.cpp
+  rti/tangent_space.cpp
+  rti/rti_sqp.cpp
 )
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})

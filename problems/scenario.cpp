@@ -506,6 +506,25 @@ core::Ocp build_planning_ocp(const Scenario& s) {
   }
 }
 
+core::Ocp build_nmpc_ocp(const Scenario& s) {
+  if (!s.model.model) throw core::ValidationError("model", "the scenario has no model");
+  const Scenario::Controller& c = s.controller;
+  if (c.N < 1) throw core::ValidationError("controller.N", "must be >= 1 (got " + std::to_string(c.N) + ")");
+  if (!(c.ts > 0.0) || !std::isfinite(c.ts)) throw core::ValidationError("controller.ts", "must be > 0");
+  core::Ocp ocp(s.model.model, s.model.parameters, c.N, c.ts);
+  ocp.set_initial_state(s.initial_state);
+  Eigen::VectorXd reference = s.initial_state;
+  for (std::size_t i = 0; i < s.goal_mask.size(); ++i)
+    if (s.goal_mask[i]) reference[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
+  ocp.set_state_reference(reference);
+  core::add_nmpc_cost(ocp, c.W_p, c.W_theta, c.W_u, c.W_pN, c.W_thetaN);
+  ocp.set_state_bounds(s.bounds.state_lower, s.bounds.state_upper);
+  ocp.set_input_bounds(s.bounds.input_lower, s.bounds.input_upper);
+  for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+  ocp.validate();
+  return ocp;
+}
+
 core::Trajectory initial_guess(const Scenario& s, const core::Ocp& ocp) {
   const int n = ocp.horizon();
   const core::Model& model = ocp.model();

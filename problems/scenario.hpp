@@ -94,6 +94,14 @@ Scenario load_scenario_from_string(const std::string& yaml, const std::string& n
 /// from the OCP is rethrown located at the scenario field it concerns.
 core::Ocp build_planning_ocp(const Scenario& scenario);
 
+/// The online NMPC problem of the controller section (Sec. 5.4.3): N intervals
+/// of ts, the thesis's cost (eq. 5.33: W_p on p, W_theta on Delta Theta, W_u on u,
+/// terminal W_pN, W_thetaN) towards a set-point reference -- the goal where the
+/// scenario has one, else the initial state -- with zero input reference, the
+/// scenario's state and input bounds and its obstacles; no terminal equality.
+/// The closed loop overwrites the references every step.
+core::Ocp build_nmpc_ocp(const Scenario& scenario);
+
 /// A deterministic initial guess on ocp's grid: vector groups move on a straight
 /// line from the initial state to the goal (groups without goal stay at their
 /// initial value), quaternions by slerp, angles linearly along the wrapped

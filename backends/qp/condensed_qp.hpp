@@ -28,6 +28,13 @@
 // at least one finite bound and pads the rest with zero rows without bounds
 // (the padding costs flops in the inner solver, not correctness).
 //
+// Accuracy: the tolerance applies to the dense QP.  The inner solver scales its
+// stationarity test by the dense gradient, which accumulates the free response
+// over the horizon and is typically 10-30x larger than the stage-wise q, r, so
+// at equal tolerance the stage-wise stationarity residual of the expanded
+// solution is looser by that factor (the expansion itself is exact: the
+// stage-wise residuals equal the dense ones to rounding).
+//
 // setup() requires the same nx at every stage and the same nu at stages
 // 0..N-1 and allocates everything; solve() does not allocate.
 #include <vector>
@@ -53,6 +60,8 @@ class CondensedQp final : public QpSolver {
 
   /// The dense QP of the last solve (for tests and diagnostics).
   [[nodiscard]] const OcpQp& dense_qp() const { return dense_; }
+  /// Its solution by the inner solver.
+  [[nodiscard]] const OcpQpSolution& dense_solution() const { return dense_sol_; }
   /// Rows of the dense QP filled by the last solve (the rest is padding).
   [[nodiscard]] int dense_rows_used() const { return rows_used_; }
 
@@ -81,7 +90,7 @@ class CondensedQp final : public QpSolver {
   Eigen::MatrixXd y_, y_next_;        // nx x nu: Hessian column sweep
   std::vector<RowSource> rows_;       // capacity N nx + sum ng
   Eigen::VectorXd gtmp_;              // max ng: general-row multiplier differences
-  Eigen::VectorXd xtmp_;              // nx
+  Eigen::VectorXd rowtmp_;            // N nu: one dense general row
 };
 
 }  // namespace ocplab::qp

@@ -209,6 +209,10 @@ bool QpSolverOptions::is_valid(std::string* error) const {
     if (error) *error = "tolerance must be positive and finite";
     return false;
   }
+  if (!(complementarity_tolerance > 0.0) || !std::isfinite(complementarity_tolerance)) {
+    if (error) *error = "complementarity_tolerance must be positive and finite";
+    return false;
+  }
   return true;
 }
 

@@ -86,7 +86,8 @@ bool all_finite(const OcpQp& qp);
 
 struct QpSolverOptions {
   int max_iterations = 50;
-  double tolerance = 1e-10;  // on every KKT residual (scaled by 1 + |data|)
+  double tolerance = 1e-10;                 // stationarity, dynamics and slack residuals (absolute, inf-norm)
+  double complementarity_tolerance = 1e-9;  // max_i s_i lam_i; the centering never aims below a tenth of it
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
 

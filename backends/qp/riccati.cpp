@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <cmath>
 
 namespace ocplab::qp {
 namespace {
@@ -73,9 +74,28 @@ bool Riccati::factorize(const OcpQp& qp) {
       L(i, i) = 1.0;
       K.row(i).setZero();
     }
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
-    if (llt.info() != Eigen::Success) return false;
-    llt.solveInPlace(K);
+    // Rounding in the Schur complements (barrier weights far apart in scale) can
+    // make a positive definite reduced Hessian fail the Cholesky test: retry with
+    // a growing diagonal shift before giving up.
+    bool factored = false;
+    for (int attempt = 0; attempt < 5 && !factored; ++attempt) {
+      if (attempt > 0) {
+        L = Huu;
+        for (Eigen::Index i = 0; i < fix.size(); ++i) {
+          if (fix[i] == 0) continue;
+          L.row(i).setZero();
+          L.col(i).setZero();
+          L(i, i) = 1.0;
+        }
+        const double shift = 1e-10 * std::pow(100.0, attempt - 1) * std::max(1.0, Huu.diagonal().cwiseAbs().maxCoeff());
+        L.diagonal().array() += shift;
+      }
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);
+      factored = llt.info() == Eigen::Success;
+    }
+    if (!factored) return false;
+    L.triangularView<Eigen::Lower>().solveInPlace(K);
+    L.triangularView<Eigen::Lower>().adjoint().solveInPlace(K);
     // P_k = Q + A^T P A + Hux^T K  (K is optimal in its free rows, zero in the fixed ones).
     Eigen::MatrixXd& P = P_[s];
     if (P.size() > 0) {

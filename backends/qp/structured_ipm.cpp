@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "core/validation.hpp"
 
@@ -309,16 +311,12 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
   collect_constraints(qp);
   initialize(qp, sol, warm_start);
   const int n = qp.horizon();
-  double data_scale = 1.0;
-  for (int k = 0; k <= n; ++k) {
-    data_scale = std::max({data_scale, qp.q[idx(k)].lpNorm<Eigen::Infinity>(), qp.r[idx(k)].lpNorm<Eigen::Infinity>()});
-  }
   const double tol = options_.tolerance;
   stats.status = core::StatusCode::max_iterations;
   stats.message = "iteration limit reached";
   for (int it = 0;; ++it) {
     const double mu = residuals(qp, sol);
-    double stat = 0.0, eq = 0.0, slack = 0.0, lam_max = 0.0;
+    double stat = 0.0, eq = 0.0, slack = 0.0, lam_max = 0.0, comp_max = 0.0;
     for (int k = 0; k <= n; ++k) {
       if (k > 0) stat = std::max(stat, rdx_[idx(k)].lpNorm<Eigen::Infinity>());
       if (rdu_[idx(k)].size() > 0) stat = std::max(stat, rdu_[idx(k)].lpNorm<Eigen::Infinity>());
@@ -327,15 +325,17 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       if (st.m > 0) {
         slack = std::max(slack, st.rs.head(st.m).lpNorm<Eigen::Infinity>());
         lam_max = std::max(lam_max, st.lam.head(st.m).maxCoeff());
+        comp_max = std::max(comp_max, (st.lam.head(st.m).array() * st.s.head(st.m).array()).maxCoeff());
       }
     }
     stats.iterations = it;
+    if (std::getenv("OCPLAB_IPM_DEBUG")) std::fprintf(stderr, "it %d mu %g stat %g eq %g slack %g lam %g\n", it, mu, stat, eq, slack, lam_max);
     if (!std::isfinite(mu + stat + eq + slack)) {
       stats.status = core::StatusCode::nan_detected;
       stats.message = "non-finite iterate";
       break;
     }
-    if (stat <= tol * data_scale && eq <= tol && slack <= tol && mu <= tol) {
+    if (stat <= tol && eq <= tol && slack <= tol && comp_max <= options_.complementarity_tolerance) {
       stats.status = core::StatusCode::success;
       stats.message = "converged";
       break;
@@ -370,7 +370,9 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       mu_aff /= total_m_;
       const double centering = std::pow(mu_aff / mu, 3);
       // Corrector (same factorization).
-      build_newton(qp, centering * mu, true);
+      // Aiming below the complementarity tolerance only ill-conditions the
+      // barrier weights (lam / s) without improving the answer.
+      build_newton(qp, std::max(centering * mu, 0.1 * options_.complementarity_tolerance), true);
       riccati_.backward_vectors(qp);
       riccati_.forward(qp, zero_x0_, dx_, du_, &dpi_);
       recover_steps(qp);

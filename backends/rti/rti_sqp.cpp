@@ -1,0 +1,634 @@
+#include "backends/rti/rti_sqp.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "backends/qp/condensed_qp.hpp"
+#include "backends/qp/structured_ipm.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::backends::rti {
+namespace {
+
+std::size_t idx(int k) { return static_cast<std::size_t>(k); }
+constexpr double kActiveMultiplier = 1e-7;  // a multiplier above this marks its constraint active
+constexpr double kVerifyTolerance = 1e-9;   // primal and dual feasibility of the predicted solution
+
+}  // namespace
+
+struct RtiSqp::Term {
+  const core::CostTerm* cost = nullptr;
+  Eigen::VectorXd r, wr;
+  Eigen::MatrixXd jx, ju, wjx, wju;
+};
+
+const char* to_string(ControlSource source) {
+  switch (source) {
+    case ControlSource::optimal: return "optimal";
+    case ControlSource::shifted_previous: return "shifted_previous";
+    case ControlSource::safe_fallback: return "safe_fallback";
+  }
+  return "?";
+}
+
+bool RtiOptions::is_valid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (qp_solver != "structured" && qp_solver != "condensed")
+    return fail("qp_solver: '" + qp_solver + "' is not one of structured, condensed");
+  std::string sub;
+  if (!qp.is_valid(&sub)) return fail("qp." + sub);
+  if (!rk4.is_valid(&sub)) return fail("rk4." + sub);
+  if (!(levenberg >= 0.0) || !std::isfinite(levenberg)) return fail("levenberg: must be >= 0 and finite");
+  if (sqp_max_iterations < 1) return fail("sqp_max_iterations: must be >= 1");
+  if (!(sqp_tolerance > 0.0)) return fail("sqp_tolerance: must be > 0");
+  if (!(armijo > 0.0 && armijo < 0.5)) return fail("armijo: must be in (0, 0.5)");
+  if (max_line_search < 1) return fail("max_line_search: must be >= 1");
+  if (max_active_set_iterations < 1) return fail("max_active_set_iterations: must be >= 1");
+  return true;
+}
+
+std::string RtiSqp::unsupported(const core::Ocp& ocp) {
+  if (ocp.has_goal())
+    return "terminal goal constraints are not supported by rti (the NMPC formulation uses terminal costs)";
+  const TangentSpace t(ocp.model());
+  for (int i = 0; i < ocp.nx(); ++i) {
+    if (t.is_quaternion_component(i) && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i])))
+      return "bounds on quaternion component " + ocp.model().state_names()[idx(i)] + " are not supported by rti";
+  }
+  return "";
+}
+
+RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
+    : ocp_(ocp),
+      options_(options),
+      tangent_(ocp.model()),
+      rk4_(ocp.model(), options.rk4),
+      n_(ocp.horizon()),
+      nx_(ocp.nx()),
+      ndx_(tangent_.ndx()),
+      nu_(ocp.nu()) {
+  std::string error;
+  if (!options.is_valid(&error)) throw core::ValidationError("rti", error);
+  if (const std::string why = unsupported(ocp); !why.empty()) throw core::ValidationError("rti", why);
+  path_rows_.assign(idx(n_ + 1), 0);
+  for (int k = 0; k <= n_; ++k)
+    for (const core::PathConstraint& c : ocp.path_constraints())
+      if (c.stages.contains(k, n_)) path_rows_[idx(k)] += c.function->size();
+  qp::OcpQpDims dims = qp::OcpQpDims::uniform(n_, ndx_, nu_);
+  dims.ng = path_rows_;
+  qp_.resize(dims);
+  sol_.resize(dims);
+  riccati_.setup(dims);
+  if (options.qp_solver == "condensed") {
+    qp_solver_ = std::make_unique<qp::CondensedQp>(options.qp);
+  } else {
+    qp_solver_ = std::make_unique<qp::StructuredIpm>(options.qp);
+  }
+  qp_solver_->setup(dims);
+
+  auto make_terms = [&](const std::vector<core::CostTerm>& costs, std::vector<std::unique_ptr<Term>>& out) {
+    for (const core::CostTerm& c : costs) {
+      auto t = std::make_unique<Term>();
+      const int m = c.residual->size();
+      t->cost = &c;
+      t->r = t->wr = Eigen::VectorXd::Zero(m);
+      t->jx = t->wjx = Eigen::MatrixXd::Zero(m, nx_);
+      t->ju = t->wju = Eigen::MatrixXd::Zero(m, nu_);
+      out.push_back(std::move(t));
+    }
+  };
+  make_terms(ocp.stage_costs(), stage_terms_);
+  make_terms(ocp.terminal_costs(), terminal_terms_);
+
+  const int max_rows = *std::max_element(path_rows_.begin(), path_rows_.end());
+  xs_ = Eigen::MatrixXd::Zero(nx_, n_ + 1);
+  us_ = Eigen::MatrixXd::Zero(nu_, n_);
+  xs_trial_ = xs_;
+  us_trial_ = us_;
+  phi_ = xtmp_ = Eigen::VectorXd::Zero(nx_);
+  zero_u_ = Eigen::VectorXd::Zero(nu_);
+  dx0_ = Eigen::VectorXd::Zero(ndx_);
+  fx_ = hxx_ = Eigen::MatrixXd::Zero(nx_, nx_);
+  fu_ = Eigen::MatrixXd::Zero(nx_, nu_);
+  hux_ = Eigen::MatrixXd::Zero(nu_, nx_);
+  huu_ = Eigen::MatrixXd::Zero(nu_, nu_);
+  tmp_nx_ndx_ = Eigen::MatrixXd::Zero(nx_, ndx_);
+  tmp_ndx_nx_ = Eigen::MatrixXd::Zero(ndx_, nx_);
+  hxx_t_ = Eigen::MatrixXd::Zero(nu_, ndx_);
+  jcx_ = Eigen::MatrixXd::Zero(max_rows, nx_);
+  jcu_ = Eigen::MatrixXd::Zero(max_rows, nu_);
+  gc_ = Eigen::VectorXd::Zero(max_rows);
+  gx_ = Eigen::VectorXd::Zero(nx_);
+  gu_ = Eigen::VectorXd::Zero(nu_);
+  active_u_.assign(idx(n_ + 1), Eigen::VectorXi::Zero(nu_));
+  active_other_.assign(idx(n_ + 1), 0);
+  initialize_from_reference();
+}
+
+RtiSqp::~RtiSqp() = default;
+
+void RtiSqp::initialize_from_reference() {
+  for (int k = 0; k <= n_; ++k) {
+    const std::span<const double> d = ocp_.stage_data(k);
+    xs_.col(k) = Eigen::Map<const Eigen::VectorXd>(d.data(), nx_);
+    if (k < n_) us_.col(k) = Eigen::Map<const Eigen::VectorXd>(d.data() + nx_, nu_);
+  }
+  // A reference may carry non-unit or zero quaternions: normalize (identity if zero).
+  for (const int q : ocp_.model().quaternion_offsets()) {
+    for (int k = 0; k <= n_; ++k) {
+      auto v = xs_.col(k).segment<4>(q);
+      if (v.norm() < 1e-12) v << 1.0, 0.0, 0.0, 0.0;
+      v.normalize();
+    }
+  }
+  has_solution_ = false;
+  prepared_ = false;
+  for (auto& a : active_u_) a.setZero();
+  std::fill(active_other_.begin(), active_other_.end(), 0);
+}
+
+void RtiSqp::initialize_from_bounds(const Eigen::VectorXd& x0) {
+  // ACADO: the mean of two finite bounds, the one finite bound, or zero; states by simulation.
+  const Eigen::VectorXd& lo = ocp_.input_lower();
+  const Eigen::VectorXd& hi = ocp_.input_upper();
+  for (int i = 0; i < nu_; ++i) {
+    const bool fl = std::isfinite(lo[i]), fh = std::isfinite(hi[i]);
+    const double v = fl && fh ? 0.5 * (lo[i] + hi[i]) : (fl ? lo[i] : (fh ? hi[i] : 0.0));
+    us_.row(i).setConstant(v);
+  }
+  xs_.col(0) = x0;
+  for (int k = 0; k < n_; ++k) rk4_.step(xs_.col(k), us_.col(k), ocp_.parameters(), ocp_.time_steps()[idx(k)], xs_.col(k + 1));
+  has_solution_ = false;
+  prepared_ = false;
+  for (auto& a : active_u_) a.setZero();
+  std::fill(active_other_.begin(), active_other_.end(), 0);
+}
+
+void RtiSqp::initialize(const core::Trajectory& guess) {
+  if (guess.x.rows() != nx_ || guess.x.cols() != n_ + 1)
+    throw core::ValidationError("rti.guess.x", "expected " + std::to_string(nx_) + " x " + std::to_string(n_ + 1));
+  if (guess.u.rows() != nu_ || guess.u.cols() != n_)
+    throw core::ValidationError("rti.guess.u", "expected " + std::to_string(nu_) + " x " + std::to_string(n_));
+  if (!guess.x.allFinite() || !guess.u.allFinite()) throw core::ValidationError("rti.guess", "non-finite entries");
+  xs_ = guess.x;
+  us_ = guess.u;
+  for (const int q : ocp_.model().quaternion_offsets())
+    for (int k = 0; k <= n_; ++k) xs_.col(k).segment<4>(q).normalize();
+  has_solution_ = true;
+  prepared_ = false;
+}
+
+void RtiSqp::shift() {
+  for (int k = 0; k < n_; ++k) xs_.col(k) = xs_.col(k + 1);
+  for (int k = 0; k + 1 < n_; ++k) us_.col(k) = us_.col(k + 1);
+  // The last input repeated, the last state simulated with it.
+  rk4_.step(xs_.col(n_ - 1), us_.col(n_ - 1), ocp_.parameters(), ocp_.time_steps()[idx(n_ - 1)], phi_);
+  if (phi_.allFinite()) xs_.col(n_) = phi_;
+  for (int k = 0; k < n_; ++k) {
+    active_u_[idx(k)] = active_u_[idx(k + 1)];
+    active_other_[idx(k)] = active_other_[idx(k + 1)];
+  }
+  if (n_ >= 1) active_u_[idx(n_ - 1)] = active_u_[idx(n_ - 2 >= 0 ? n_ - 2 : 0)];
+  prepared_ = false;
+}
+
+bool RtiSqp::linearize() {
+  const std::span<const double> p = ocp_.parameters();
+  const std::vector<double>& dt = ocp_.time_steps();
+  bool finite = true;
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    const auto x = xs_.col(k);
+    const bool last = k == n_;
+    const Eigen::Ref<const Eigen::VectorXd> u = last ? Eigen::Ref<const Eigen::VectorXd>(zero_u_) : us_.col(k);
+    const std::span<const double> data = ocp_.stage_data(k);
+    // Gauss-Newton cost: H = 2 sum J^T W J, g = 2 sum J^T W r.
+    hxx_.setZero();
+    hux_.setZero();
+    huu_.setZero();
+    gx_.setZero();
+    gu_.setZero();
+    for (const auto& t : last ? terminal_terms_ : stage_terms_) {
+      t->cost->residual->jacobian(x, u, data, t->r, t->jx, t->ju);
+      const auto w = t->cost->weights.asDiagonal();
+      t->wr.noalias() = 2.0 * (w * t->r);
+      t->wjx.noalias() = 2.0 * (w * t->jx);
+      hxx_.noalias() += t->jx.transpose() * t->wjx;
+      gx_.noalias() += t->jx.transpose() * t->wr;
+      if (!last) {
+        t->wju.noalias() = 2.0 * (w * t->ju);
+        hux_.noalias() += t->ju.transpose() * t->wjx;
+        huu_.noalias() += t->ju.transpose() * t->wju;
+        gu_.noalias() += t->ju.transpose() * t->wr;
+      }
+    }
+    tangent_.right_basis(hxx_, x, tmp_nx_ndx_);
+    tangent_.left_basis_transpose(tmp_nx_ndx_, x, qp_.Q[s]);
+    tangent_.left_basis_transpose(gx_, x, qp_.q[s]);
+    if (options_.levenberg > 0.0) qp_.Q[s].diagonal().array() += options_.levenberg;
+    if (!last) {
+      tangent_.right_basis(hux_, x, qp_.S[s]);
+      qp_.R[s] = huu_;
+      if (options_.levenberg > 0.0) qp_.R[s].diagonal().array() += options_.levenberg;
+      qp_.r[s] = gu_;
+    }
+    finite = finite && qp_.Q[s].allFinite() && qp_.q[s].allFinite();
+    // Dynamics in tangent coordinates: A = E+(x_{k+1}) Fx E(x_k), B = E+(x_{k+1}) Fu.
+    if (!last) {
+      rk4_.step_with_sensitivities(x, u, p, dt[s], phi_, fx_, fu_);
+      const auto x1 = xs_.col(k + 1);
+      tangent_.minus(phi_, x1, qp_.b[s]);
+      tangent_.right_basis(fx_, x, tmp_nx_ndx_);
+      tangent_.left_pseudo_inverse(tmp_nx_ndx_, x1, qp_.A[s]);
+      tangent_.left_pseudo_inverse(fu_, x1, qp_.B[s]);
+      finite = finite && qp_.A[s].allFinite() && qp_.B[s].allFinite() && qp_.b[s].allFinite();
+    }
+    // Path constraints g(x, u) <= 0, linearized: C dx + D du <= -g.
+    const int rows = path_rows_[s];
+    if (rows > 0) {
+      int row = 0;
+      for (const core::PathConstraint& c : ocp_.path_constraints()) {
+        if (!c.stages.contains(k, n_)) continue;
+        const int m = c.function->size();
+        c.function->jacobian(x, u, data, gc_.segment(row, m), jcx_.middleRows(row, m), jcu_.middleRows(row, m));
+        row += m;
+      }
+      tangent_.right_basis(jcx_.topRows(rows), x, qp_.C[s]);
+      if (!last) qp_.D[s] = jcu_.topRows(rows);
+      qp_.ug[s] = -gc_.head(rows);
+      finite = finite && qp_.C[s].allFinite() && qp_.ug[s].allFinite();
+    }
+  }
+  return finite;
+}
+
+void RtiSqp::set_bounds() {
+  const Eigen::VectorXd& xl = ocp_.state_lower();
+  const Eigen::VectorXd& xu = ocp_.state_upper();
+  for (int k = 1; k <= n_; ++k) {
+    for (int i = 0; i < nx_; ++i) {
+      const int j = tangent_.tangent_index(i);
+      if (j < 0) continue;
+      qp_.lbx[idx(k)][j] = xl[i] - xs_(i, k);
+      qp_.ubx[idx(k)][j] = xu[i] - xs_(i, k);
+    }
+  }
+  for (int k = 0; k < n_; ++k) {
+    qp_.lbu[idx(k)] = ocp_.input_lower() - us_.col(k);
+    qp_.ubu[idx(k)] = ocp_.input_upper() - us_.col(k);
+  }
+}
+
+bool RtiSqp::factorize_predicted() {
+  for (int k = 0; k <= n_; ++k)
+    if (active_other_[idx(k)] != 0) return false;
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    riccati_.Q[s] = qp_.Q[s];
+    riccati_.S[s] = qp_.S[s];
+    riccati_.R[s] = qp_.R[s];
+    riccati_.q[s] = qp_.q[s];
+    riccati_.r[s] = qp_.r[s];
+    if (k < n_) riccati_.b[s] = qp_.b[s];
+    for (int i = 0; i < qp_.dims.nu[s]; ++i) {
+      const int a = active_u_[s][i];
+      const double bound = a < 0 ? qp_.lbu[s][i] : qp_.ubu[s][i];
+      const bool fix = a != 0 && std::isfinite(bound);
+      riccati_.fixed[s][i] = fix ? 1 : 0;
+      riccati_.ufix[s][i] = fix ? bound : 0.0;
+    }
+  }
+  if (!riccati_.factorize(qp_)) return false;
+  riccati_.backward_vectors(qp_);
+  return true;
+}
+
+RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
+  // Primal feasibility of everything not fixed, dual feasibility of the fixed
+  // inputs.  With update, wrong input-bound guesses are corrected (primal-dual
+  // active set step) and the sweep goes on over every stage.
+  Verdict verdict = Verdict::confirmed;
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    const Eigen::VectorXd& x = sol_.x[s];
+    const Eigen::VectorXd& u = sol_.u[s];
+    sol_.lam_lbx[s].setZero();
+    sol_.lam_ubx[s].setZero();
+    sol_.lam_lg[s].setZero();
+    sol_.lam_ug[s].setZero();
+    sol_.lam_lbu[s].setZero();
+    sol_.lam_ubu[s].setZero();
+    if (k > 0) {
+      for (int j = 0; j < ndx_; ++j) {
+        if (x[j] < qp_.lbx[s][j] - kVerifyTolerance || x[j] > qp_.ubx[s][j] + kVerifyTolerance) return Verdict::needs_ipm;
+      }
+    }
+    const int rows = path_rows_[s];
+    if (rows > 0) {
+      auto v = gc_.head(rows);
+      v.noalias() = qp_.C[s] * x;
+      if (qp_.dims.nu[s] > 0) v.noalias() += qp_.D[s] * u;
+      for (int i = 0; i < rows; ++i)
+        if (v[i] > qp_.ug[s][i] + kVerifyTolerance || v[i] < qp_.lg[s][i] - kVerifyTolerance) return Verdict::needs_ipm;
+    }
+    if (k == n_) continue;
+    // Gradient of the Lagrangian w.r.t. u without bound terms.
+    gu_ = qp_.r[s];
+    gu_.noalias() += qp_.S[s] * x;
+    gu_.noalias() += qp_.R[s] * u;
+    gu_.noalias() += qp_.B[s].transpose() * sol_.pi[s];
+    for (int i = 0; i < nu_; ++i) {
+      if (riccati_.fixed[s][i] != 0) {
+        const bool lower = active_u_[s][i] < 0;
+        const double lam = lower ? gu_[i] : -gu_[i];
+        if (lam < -kVerifyTolerance) {
+          if (!update) return Verdict::changed;
+          verdict = Verdict::changed;
+          active_u_[s][i] = 0;
+        }
+        (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])[i] = std::max(lam, 0.0);
+      } else if (u[i] < qp_.lbu[s][i] - kVerifyTolerance || u[i] > qp_.ubu[s][i] + kVerifyTolerance) {
+        if (!update) return Verdict::changed;
+        verdict = Verdict::changed;
+        active_u_[s][i] = u[i] < qp_.lbu[s][i] ? -1 : 1;
+      }
+    }
+  }
+  return verdict;
+}
+
+bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0) {
+  // Primal-dual active-set iterations on the input bounds: factorize with the
+  // current guess, sweep, correct the guess; each costs one Riccati recursion.
+  for (int it = 0; it < options_.max_active_set_iterations; ++it) {
+    if (!factorize_predicted()) return false;
+    riccati_.forward(qp_, dx0, sol_.x, sol_.u, &sol_.pi);
+    const Verdict v = verify_fast_solution(true);
+    if (v == Verdict::confirmed) return true;
+    if (v == Verdict::needs_ipm) return false;
+  }
+  return false;
+}
+
+void RtiSqp::record_active_set() {
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    for (int i = 0; i < qp_.dims.nu[s]; ++i) {
+      active_u_[s][i] = sol_.lam_lbu[s][i] > kActiveMultiplier ? -1 : (sol_.lam_ubu[s][i] > kActiveMultiplier ? 1 : 0);
+    }
+    const bool other = (k > 0 && ((sol_.lam_lbx[s].array() > kActiveMultiplier).any() ||
+                                  (sol_.lam_ubx[s].array() > kActiveMultiplier).any())) ||
+                       (sol_.lam_lg[s].array() > kActiveMultiplier).any() ||
+                       (sol_.lam_ug[s].array() > kActiveMultiplier).any();
+    active_other_[s] = other ? 1 : 0;
+  }
+}
+
+void RtiSqp::apply_step(double alpha) {
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    xtmp_ = xs_.col(k);
+    dx0_ = alpha * sol_.x[s];
+    tangent_.plus(xtmp_, dx0_, xs_.col(k));
+    if (k < n_) us_.col(k) += alpha * sol_.u[s];
+  }
+}
+
+void RtiSqp::safe_control(Eigen::Ref<Eigen::VectorXd> u0) const {
+  const std::span<const double> d = ocp_.stage_data(0);
+  for (int i = 0; i < nu_; ++i) {
+    const double ref = d[idx(nx_ + i)];
+    u0[i] = std::clamp(std::isfinite(ref) ? ref : 0.0, ocp_.input_lower()[i], ocp_.input_upper()[i]);
+  }
+}
+
+PrepareInfo RtiSqp::prepare() {
+  PrepareInfo info;
+  prepared_ = true;
+  fast_ready_ = false;
+  if (!linearize()) {
+    info.status = core::StatusCode::nan_detected;
+    info.nan_origin = core::NanOrigin::model;
+    info.message = "non-finite linearization (model or cost at the guess)";
+    qp_ok_ = false;
+    return info;
+  }
+  qp_ok_ = true;
+  set_bounds();
+  if (options_.predict_active_set && options_.qp_solver == "structured") {
+    // The active set of the QP at the predicted state (dx0 = 0): when the
+    // measured state is close to the prediction, feedback is one sweep.
+    dx0_.setZero();
+    fast_ready_ = active_set_iterations(dx0_);
+    info.fast_path = fast_ready_;
+    for (const auto& a : active_u_) info.predicted_active += static_cast<int>((a.array() != 0).count());
+  }
+  return info;
+}
+
+FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) {
+  FeedbackInfo info;
+  auto fall_back = [&](core::StatusCode code, core::NanOrigin origin, const char* message) {
+    info.status = code;
+    info.nan_origin = origin;
+    info.message = message;
+    if (has_solution_) {
+      // The shifted previous solution's first input, clamped into the bounds.
+      for (int i = 0; i < nu_; ++i) u0[i] = std::clamp(us_(i, 0), ocp_.input_lower()[i], ocp_.input_upper()[i]);
+      info.source = ControlSource::shifted_previous;
+    } else {
+      safe_control(u0);
+      info.source = ControlSource::safe_fallback;
+    }
+    if (!u0.allFinite()) {
+      safe_control(u0);
+      info.source = ControlSource::safe_fallback;
+    }
+    return info;
+  };
+  if (x0.size() != nx_) return fall_back(core::StatusCode::invalid_input, core::NanOrigin::none, "x0 has the wrong size");
+  if (!x0.allFinite()) return fall_back(core::StatusCode::nan_detected, core::NanOrigin::input, "non-finite state");
+  if (!prepared_) return fall_back(core::StatusCode::internal_error, core::NanOrigin::none, "feedback() before prepare()");
+  prepared_ = false;
+  if (!qp_ok_) return fall_back(core::StatusCode::nan_detected, core::NanOrigin::model, "the preparation failed");
+  tangent_.minus(x0, xs_.col(0), dx0_);
+  qp_.x0 = dx0_;
+  bool solved = false;
+  if (fast_ready_) {
+    riccati_.forward(qp_, dx0_, sol_.x, sol_.u, &sol_.pi);
+    const Verdict v = verify_fast_solution(false);
+    if (v == Verdict::confirmed || (v == Verdict::changed && active_set_iterations(dx0_))) {
+      solved = true;
+      info.fast_path = true;
+      info.kkt = qp::kkt_residuals(qp_, sol_).max();
+      info.objective = qp::objective(qp_, sol_);
+    }
+  }
+  if (!solved) {
+    const qp::QpStats st = qp_solver_->solve(qp_, sol_);
+    info.qp_iterations = st.iterations;
+    info.kkt = st.kkt.max();
+    info.objective = st.objective;
+    if (st.status != core::StatusCode::success) {
+      return fall_back(st.status, st.status == core::StatusCode::nan_detected ? core::NanOrigin::qp : core::NanOrigin::none,
+                       st.message);
+    }
+  }
+  apply_step(1.0);
+  record_active_set();
+  has_solution_ = true;
+  u0 = us_.col(0);
+  info.message = info.fast_path ? "predicted active set confirmed" : "interior point solve";
+  return info;
+}
+
+core::Trajectory RtiSqp::trajectory() const {
+  core::Trajectory t;
+  t.x = xs_;
+  t.u = us_;
+  t.t.resize(idx(n_ + 1));
+  for (int k = 0; k <= n_; ++k) t.t[idx(k)] = ocp_.time_at(k);
+  return t;
+}
+
+double RtiSqp::cost() const { return ocp_.cost(xs_, us_); }
+
+double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation) {
+  // l1 exact penalty: cost + rho (|defects|_1 + |x_0 - x0|_1 + bound and path violations).
+  double viol = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    rk4_.step(xs.col(k), us.col(k), ocp_.parameters(), ocp_.time_steps()[idx(k)], phi_);
+    tangent_.minus(phi_, xs.col(k + 1), dx0_);
+    viol += dx0_.lpNorm<1>();
+  }
+  tangent_.minus(ocp_.initial_state(), xs.col(0), dx0_);
+  viol += dx0_.lpNorm<1>();
+  double bound_viol = 0.0;
+  for (int k = 0; k <= n_; ++k) {
+    for (int i = 0; i < nx_ && k > 0; ++i)
+      bound_viol += std::max(0.0, ocp_.state_lower()[i] - xs(i, k)) + std::max(0.0, xs(i, k) - ocp_.state_upper()[i]);
+    for (int i = 0; i < nu_ && k < n_; ++i)
+      bound_viol += std::max(0.0, ocp_.input_lower()[i] - us(i, k)) + std::max(0.0, us(i, k) - ocp_.input_upper()[i]);
+    const int rows = path_rows_[idx(k)];
+    if (rows == 0) continue;
+    int row = 0;
+    const Eigen::Ref<const Eigen::VectorXd> u = k == n_ ? Eigen::Ref<const Eigen::VectorXd>(zero_u_) : us.col(k);
+    for (const core::PathConstraint& c : ocp_.path_constraints()) {
+      if (!c.stages.contains(k, n_)) continue;
+      const int m = c.function->size();
+      c.function->evaluate(xs.col(k), u, ocp_.stage_data(k), gc_.segment(row, m));
+      row += m;
+    }
+    bound_viol += gc_.head(rows).cwiseMax(0.0).sum();
+  }
+  viol += bound_viol;
+  if (violation) *violation = viol;
+  return ocp_.cost(xs, us) + rho * viol;
+}
+
+SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
+  SqpResult res;
+  const auto start = std::chrono::steady_clock::now();
+  double rho = 1.0;
+  res.status = core::StatusCode::max_iterations;
+  res.message = "iteration limit reached";
+  for (int it = 0; it < options_.sqp_max_iterations; ++it) {
+    if (!linearize()) {
+      res.status = core::StatusCode::nan_detected;
+      res.message = "non-finite linearization";
+      break;
+    }
+    set_bounds();
+    tangent_.minus(x0, xs_.col(0), qp_.x0);
+    const qp::QpStats st = qp_solver_->solve(qp_, sol_);
+    if (st.status != core::StatusCode::success) {
+      res.status = st.status;
+      res.message = std::string("QP: ") + st.message;
+      break;
+    }
+    double step = 0.0, slope = 0.0, lam = 0.0;
+    for (int k = 0; k <= n_; ++k) {
+      const std::size_t s = idx(k);
+      step = std::max(step, sol_.x[s].lpNorm<Eigen::Infinity>());
+      slope += qp_.q[s].dot(sol_.x[s]);
+      if (k < n_) {
+        step = std::max(step, sol_.u[s].lpNorm<Eigen::Infinity>());
+        slope += qp_.r[s].dot(sol_.u[s]);
+        lam = std::max(lam, sol_.pi[s].lpNorm<Eigen::Infinity>());
+      }
+      for (const auto* v : {&sol_.lam_lbx[s], &sol_.lam_ubx[s], &sol_.lam_lbu[s], &sol_.lam_ubu[s], &sol_.lam_lg[s],
+                            &sol_.lam_ug[s]})
+        if (v->size() > 0) lam = std::max(lam, v->lpNorm<Eigen::Infinity>());
+    }
+    rho = std::max(rho, 2.0 * lam + 1.0);
+    double viol0 = 0.0;
+    const double phi0 = merit(xs_, us_, rho, &viol0);
+    const double derivative = slope - rho * viol0;
+    double alpha = 1.0;
+    int trials = 0;
+    bool accepted = false;
+    for (; trials < options_.max_line_search; ++trials) {
+      for (int k = 0; k <= n_; ++k) {
+        dx0_ = alpha * sol_.x[idx(k)];
+        tangent_.plus(xs_.col(k), dx0_, xs_trial_.col(k));
+        if (k < n_) us_trial_.col(k) = us_.col(k) + alpha * sol_.u[idx(k)];
+      }
+      double viol = 0.0;
+      const double phi = merit(xs_trial_, us_trial_, rho, &viol);
+      if (std::isfinite(phi) && phi <= phi0 + options_.armijo * alpha * std::min(derivative, 0.0)) {
+        accepted = true;
+        break;
+      }
+      alpha *= 0.5;
+    }
+    if (!accepted) {
+      // Near the solution rounding can defeat the Armijo test: accept a full step that is tiny.
+      if (step <= std::sqrt(options_.sqp_tolerance)) {
+        alpha = 1.0;
+        for (int k = 0; k <= n_; ++k) {
+          dx0_ = sol_.x[idx(k)];
+          tangent_.plus(xs_.col(k), dx0_, xs_trial_.col(k));
+          if (k < n_) us_trial_.col(k) = us_.col(k) + sol_.u[idx(k)];
+        }
+      } else {
+        res.status = core::StatusCode::no_progress;
+        res.message = "line search failed";
+        break;
+      }
+    }
+    xs_.swap(xs_trial_);
+    us_.swap(us_trial_);
+    xs_trial_ = xs_;
+    us_trial_ = us_;
+    has_solution_ = true;
+    record_active_set();
+    double viol = 0.0;
+    res.cost = merit(xs_, us_, 0.0, &viol);
+    res.iterations = it + 1;
+    res.step = alpha * step;
+    res.violation = viol;
+    IterationRecord rec;
+    rec.iteration = it + 1;
+    rec.objective = res.cost;
+    rec.primal_infeasibility = viol;
+    rec.dual_infeasibility = st.kkt.stationarity;
+    rec.line_search_trials = trials;
+    rec.alpha_primal = alpha;
+    rec.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    res.log.push_back(rec);
+    if (alpha * step <= options_.sqp_tolerance && viol <= options_.sqp_tolerance * 10.0) {
+      res.status = core::StatusCode::success;
+      res.message = "converged";
+      break;
+    }
+  }
+  res.cost = cost();
+  prepared_ = false;
+  return res;
+}
+
+}  // namespace ocplab::backends::rti

@@ -1,0 +1,166 @@
+#pragma once
+// Real-time iteration SQP (Diehl's RTI, ACADO's and acados's scheme) on the
+// multiple-shooting OCP, in the tangent space of the state manifold:
+//
+//   prepare():   linearize at the current guess -- RK4 with sensitivities per
+//                interval, Gauss-Newton cost Hessians, constraint Jacobians --
+//                build the stage-wise QP in (dx, du) and, with the active set
+//                predicted from the previous solution, factorize it (Riccati);
+//                nothing here needs the new state.
+//   feedback(x): embed dx_0 = x (-) x_0, one forward sweep of the feedback laws,
+//                check the predicted active set (primal and dual feasibility);
+//                if it was wrong, solve the QP exactly with the interior point
+//                method.  Update the guess and return u_0.
+//   shift():     move the guess one interval ahead (ACADO's shift: the last
+//                input repeated, the last state simulated).
+//
+// solve() iterates the same linearization to convergence (SQP with an l1
+// merit line search) for comparison with the converged optimum.  Nothing in
+// prepare(), feedback() or shift() allocates.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/nlp_summary.hpp"
+#include "backends/qp/ocp_qp.hpp"
+#include "backends/qp/riccati.hpp"
+#include "backends/rti/tangent_space.hpp"
+#include "core/ocp.hpp"
+#include "integrators/rk4.hpp"
+
+namespace ocplab::backends::rti {
+
+struct RtiOptions {
+  std::string qp_solver = "structured";  // structured (Riccati IPM) | condensed (dense baseline)
+  qp::QpSolverOptions qp{};
+  integrators::Rk4Options rk4{};
+  /// Feedback by one forward sweep when the active set predicted from the
+  /// previous solution is confirmed (structured solver only).
+  bool predict_active_set = true;
+  /// Primal-dual active-set corrections of the input bounds (one Riccati
+  /// recursion each) before falling back to the interior point method.
+  int max_active_set_iterations = 4;
+  double levenberg = 0.0;  // added to the diagonal of the Gauss-Newton Hessian (>= 0)
+  // Iterating to convergence (solve()).
+  int sqp_max_iterations = 100;
+  double sqp_tolerance = 1e-9;  // on the step (inf-norm) and the constraint violation
+  double armijo = 1e-4;
+  int max_line_search = 30;
+  [[nodiscard]] bool is_valid(std::string* error) const;
+};
+
+/// Where a returned control came from (DESIGN.md status taxonomy).
+enum class ControlSource { optimal, shifted_previous, safe_fallback };
+const char* to_string(ControlSource source);
+
+struct PrepareInfo {
+  core::StatusCode status = core::StatusCode::success;
+  core::NanOrigin nan_origin = core::NanOrigin::none;
+  bool fast_path = false;  // the predicted active set was factorized
+  int predicted_active = 0;
+  const char* message = "";
+};
+
+struct FeedbackInfo {
+  core::StatusCode status = core::StatusCode::success;
+  core::NanOrigin nan_origin = core::NanOrigin::none;
+  ControlSource source = ControlSource::optimal;
+  bool fast_path = false;    // solved by Riccati sweeps on the predicted/corrected active set
+  int qp_iterations = 0;     // interior point iterations (0 on the fast path)
+  double kkt = 0.0;          // QP KKT residual (inf-norm)
+  double objective = 0.0;    // QP objective
+  const char* message = "";
+};
+
+struct SqpResult {
+  core::StatusCode status = core::StatusCode::success;
+  int iterations = 0;
+  double cost = 0.0;
+  double step = 0.0;       // last step's inf-norm
+  double violation = 0.0;  // defects, bounds and path constraints
+  std::vector<IterationRecord> log;
+  std::string message;
+};
+
+class RtiSqp {
+ public:
+  /// The OCP must outlive the solver; its references, parameters, x0 and bounds
+  /// are read at every prepare()/feedback() (a model switch by parameters needs
+  /// nothing else).  Throws core::ValidationError for options or unsupported OCPs.
+  RtiSqp(const core::Ocp& ocp, const RtiOptions& options = {});
+  ~RtiSqp();
+  RtiSqp(const RtiSqp&) = delete;
+  RtiSqp& operator=(const RtiSqp&) = delete;
+
+  /// Why this OCP cannot be solved by RTI ("" when it can).
+  static std::string unsupported(const core::Ocp& ocp);
+
+  // Initialization of the guess.
+  void initialize_from_reference();                         // x_k = x_ref_k, u_k = u_ref_k
+  void initialize_from_bounds(const Eigen::VectorXd& x0);  // ACADO auto-initialization (Sec. 5.5.3)
+  void initialize(const core::Trajectory& guess);           // previous solution or a plan
+  void shift();
+
+  PrepareInfo prepare();
+  /// u0 (nu) receives the control; it is usable whatever the status.
+  FeedbackInfo feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
+
+  /// Iterates to convergence from the current guess with x_0 fixed to x0.
+  SqpResult solve(const Eigen::VectorXd& x0);
+
+  [[nodiscard]] const Eigen::MatrixXd& states() const { return xs_; }  // nx x (N+1)
+  [[nodiscard]] const Eigen::MatrixXd& inputs() const { return us_; }  // nu x N
+  [[nodiscard]] core::Trajectory trajectory() const;
+  /// The QP of the last prepare() (x0 embedded after feedback()) and its solution.
+  [[nodiscard]] const qp::OcpQp& qp() const { return qp_; }
+  [[nodiscard]] const qp::OcpQpSolution& qp_solution() const { return sol_; }
+  [[nodiscard]] const core::Ocp& ocp() const { return ocp_; }
+  [[nodiscard]] const RtiOptions& options() const { return options_; }
+  /// Cost of the current guess (the OCP's objective).
+  [[nodiscard]] double cost() const;
+
+ private:
+  struct Term;
+  bool linearize();
+  void set_bounds();
+  bool factorize_predicted();
+  enum class Verdict { confirmed, changed, needs_ipm };
+  Verdict verify_fast_solution(bool update);
+  bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0);
+  void record_active_set();
+  void apply_step(double alpha);
+  [[nodiscard]] double merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation);
+  void safe_control(Eigen::Ref<Eigen::VectorXd> u0) const;
+
+  const core::Ocp& ocp_;
+  RtiOptions options_;
+  TangentSpace tangent_;
+  integrators::Rk4 rk4_;
+  int n_, nx_, ndx_, nu_;
+  std::unique_ptr<qp::QpSolver> qp_solver_;
+  qp::Riccati riccati_;
+  qp::OcpQp qp_;
+  qp::OcpQpSolution sol_;
+
+  Eigen::MatrixXd xs_, us_;          // the guess
+  Eigen::MatrixXd xs_trial_, us_trial_;
+  bool has_solution_ = false;        // a QP solution updated the guess since initialization
+  bool prepared_ = false;
+  bool fast_ready_ = false;
+  bool qp_ok_ = false;               // the last linearization was finite
+  // Predicted active set: per stage and input -1 (lower), 0, +1 (upper); other
+  // constraints (state bounds, path rows) active in the previous solution.
+  std::vector<Eigen::VectorXi> active_u_;
+  std::vector<char> active_other_;
+
+  // Linearization workspace.
+  std::vector<std::unique_ptr<Term>> stage_terms_, terminal_terms_;
+  std::vector<int> path_rows_;  // path-constraint rows per stage
+  Eigen::VectorXd phi_, zero_u_, dx0_, xtmp_;
+  Eigen::MatrixXd fx_, fu_, tmp_nx_ndx_, hxx_, hux_, huu_, hxx_t_, jcx_, jcu_;
+  Eigen::VectorXd gx_, gu_, gc_;
+  Eigen::MatrixXd tmp_ndx_nx_;
+};
+
+}  // namespace ocplab::backends::rti

@@ -1,0 +1,182 @@
+// The real-time iteration SQP on the free-flyer NMPC problem: tangent maps,
+// convergence of the iterated SQP to Ipopt's optimum, the fast feedback path
+// against the exact QP solution, zero allocations, and failure handling.
+#include <gtest/gtest.h>
+
+#include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/qp/structured_ipm.hpp"
+#include "backends/rti/rti_sqp.hpp"
+#include "backends/solver.hpp"
+#include "core/manifold.hpp"
+#include "problems/scenario.hpp"
+#include "tests/support/allocation_counter.hpp"
+
+namespace ocplab::backends::rti {
+namespace {
+
+core::Ocp step_nmpc(int horizon = 20) {
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  s.controller.N = horizon;
+  return problems::build_nmpc_ocp(s);
+}
+
+TEST(TangentSpace, MatchesManifoldBasisAndInverts) {
+  const core::Ocp ocp = step_nmpc();
+  const TangentSpace t(ocp.model());
+  EXPECT_EQ(t.ndx(), 12);
+  Eigen::VectorXd x = Eigen::VectorXd::Random(13);
+  x.segment<4>(6).normalize();
+  const std::vector<int> q = ocp.model().quaternion_offsets();
+  const Eigen::MatrixXd e = core::tangent_basis(x, q);
+  Eigen::MatrixXd out(13, 12);
+  t.right_basis(Eigen::MatrixXd::Identity(13, 13), x, out);
+  EXPECT_LT((out - e).norm(), 1e-14);
+  Eigen::MatrixXd pinv(12, 13);
+  t.left_pseudo_inverse(Eigen::MatrixXd::Identity(13, 13), x, pinv);
+  EXPECT_LT((pinv * e - Eigen::MatrixXd::Identity(12, 12)).norm(), 1e-13);
+  const Eigen::VectorXd dx = 0.1 * Eigen::VectorXd::Random(12);
+  Eigen::VectorXd y(13), back(12);
+  t.plus(x, dx, y);
+  t.minus(y, x, back);
+  EXPECT_LT((back - dx).norm(), 1e-12);
+  EXPECT_LT((y - core::state_plus(x, dx, q)).norm(), 1e-14);
+}
+
+TEST(RtiSqp, IteratedSqpConvergesToIpoptOptimum) {
+  core::Ocp ocp = step_nmpc(20);
+  RtiSqp rti(ocp);
+  rti.initialize_from_bounds(ocp.initial_state());
+  const SqpResult res = rti.solve(ocp.initial_state());
+  ASSERT_EQ(res.status, core::StatusCode::success) << res.message;
+  SolverConfig cfg;
+  cfg.options = {{"tol", "1e-12"}, {"hessian_approximation", "exact"}};
+  auto ipopt = make_solver("ipopt", cfg);
+  core::Trajectory guess = rti.trajectory();
+  const OcpResult ip = ipopt->solve(ocp, guess);
+  ASSERT_TRUE(ip.summary.status.ok()) << core::describe(ip.summary.status);
+  EXPECT_LT((ip.trajectory.x - rti.states()).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_LT((ip.trajectory.u - rti.inputs()).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_NEAR(ip.summary.cost, res.cost, 1e-6 * (1.0 + std::abs(res.cost)));
+}
+
+/// Runs RTI steps on the model itself (perfect prediction) from the step scenario's start.
+struct Loop {
+  /// The waypoint step of Fig. 6.4: a set point 1 m along y from the start.
+  explicit Loop(int horizon, const std::string& qp_solver = "structured")
+      : ocp(step_nmpc(horizon)), rti(ocp, options(qp_solver)), x(ocp.initial_state()), u(ocp.nu()) {
+    Eigen::VectorXd ref = ocp.initial_state();
+    ref[1] += 1.0;
+    ocp.set_state_reference(ref);
+    rti.initialize_from_bounds(x);
+  }
+  static RtiOptions options(const std::string& qp_solver) {
+    RtiOptions o;
+    o.qp_solver = qp_solver;
+    return o;
+  }
+  FeedbackInfo step() {
+    rti.prepare();
+    const FeedbackInfo info = rti.feedback(x, u);
+    integrators::Rk4 rk4(ocp.model());
+    Eigen::VectorXd next(ocp.nx());
+    rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
+    x = next;
+    rti.shift();
+    return info;
+  }
+  core::Ocp ocp;
+  RtiSqp rti;
+  Eigen::VectorXd x, u;
+};
+
+TEST(RtiSqp, ClosedLoopOnTheModelConvergesAndFastFeedbackIsExact) {
+  Loop loop(20);
+  qp::StructuredIpm ipm;
+  ipm.setup(loop.rti.qp().dims);
+  qp::OcpQpSolution exact(loop.rti.qp().dims);
+  int fast = 0;
+  for (int i = 0; i < 300; ++i) {
+    const FeedbackInfo info = loop.step();
+    ASSERT_EQ(info.status, core::StatusCode::success) << i << ": " << info.message;
+    EXPECT_LT(info.kkt, 1e-8) << i;
+    if (!info.fast_path) continue;
+    // The forward sweep with the predicted active set is the exact QP solution.
+    ++fast;
+    const qp::QpStats st = ipm.solve(loop.rti.qp(), exact);
+    ASSERT_EQ(st.status, core::StatusCode::success);
+    for (int k = 0; k < 20; ++k) {
+      const auto s = static_cast<std::size_t>(k);
+      EXPECT_LT((exact.u[s] - loop.rti.qp_solution().u[s]).lpNorm<Eigen::Infinity>(), 1e-5) << i << " " << k;
+    }
+    // The active-set solution is the exact minimizer; the interior point one is
+    // above it by at most its duality gap (sum of s_i lam_i <= m * 1e-9).
+    EXPECT_LE(info.objective, st.objective + 1e-12) << i;
+    EXPECT_LE(st.objective - info.objective, 240 * 1e-9) << i;
+  }
+  const Eigen::VectorXd ref = loop.ocp.state_reference(0);
+  EXPECT_LT((loop.x.head<3>() - ref.head<3>()).norm(), 1e-3);
+  EXPECT_GT(fast, 200);  // most steps: Riccati sweeps on the predicted active set
+}
+
+TEST(RtiSqp, PrepareFeedbackShiftDoNotAllocate) {
+  for (const char* solver : {"structured", "condensed"}) {
+    core::Ocp ocp = step_nmpc(20);
+    RtiOptions opt;
+    opt.qp_solver = solver;
+    RtiSqp rti(ocp, opt);
+    rti.initialize_from_bounds(ocp.initial_state());
+    Eigen::VectorXd x = ocp.initial_state(), u(ocp.nu());
+    rti.prepare();
+    rti.feedback(x, u);
+    rti.shift();
+    testing::AllocationScope scope;
+    for (int i = 0; i < 5; ++i) {
+      rti.prepare();
+      rti.feedback(x, u);
+      rti.shift();
+    }
+    EXPECT_EQ(scope.count(), 0) << solver;
+  }
+}
+
+TEST(RtiSqp, NanStateGivesFallbackAndTheNextStepSucceeds) {
+  Loop loop(20);
+  for (int i = 0; i < 5; ++i) loop.step();
+  loop.rti.prepare();
+  Eigen::VectorXd bad = loop.x;
+  bad[4] = std::numeric_limits<double>::quiet_NaN();
+  const FeedbackInfo info = loop.rti.feedback(bad, loop.u);
+  EXPECT_EQ(info.status, core::StatusCode::nan_detected);
+  EXPECT_EQ(info.nan_origin, core::NanOrigin::input);
+  EXPECT_EQ(info.source, ControlSource::shifted_previous);
+  EXPECT_TRUE(loop.u.allFinite());
+  EXPECT_TRUE((loop.u.array() <= loop.ocp.input_upper().array()).all());
+  loop.rti.prepare();
+  EXPECT_EQ(loop.rti.feedback(loop.x, loop.u).status, core::StatusCode::success);
+}
+
+TEST(RtiSqp, InfeasibleQpGivesFallbackAndRecovers) {
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  core::Ocp ocp = problems::build_nmpc_ocp(s);
+  RtiSqp rti(ocp);
+  rti.initialize_from_bounds(ocp.initial_state());
+  Eigen::VectorXd u(ocp.nu());
+  rti.prepare();
+  ASSERT_EQ(rti.feedback(ocp.initial_state(), u).status, core::StatusCode::success);
+  rti.shift();
+  // A measured velocity far beyond the velocity bound: no input brings it back in one step.
+  Eigen::VectorXd x = ocp.initial_state();
+  const int v = ocp.model().group("v").offset;
+  ASSERT_TRUE(std::isfinite(ocp.state_upper()[v]));
+  x[v] = ocp.state_upper()[v] + 5.0;
+  rti.prepare();
+  const FeedbackInfo info = rti.feedback(x, u);
+  EXPECT_EQ(info.status, core::StatusCode::qp_infeasible) << info.message;
+  EXPECT_EQ(info.source, ControlSource::shifted_previous);
+  EXPECT_TRUE(u.allFinite());
+  rti.prepare();
+  EXPECT_EQ(rti.feedback(ocp.initial_state(), u).status, core::StatusCode::success);
+}
+
+}  // namespace
+}  // namespace ocplab::backends::rti
