@@ -361,10 +361,11 @@ RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
   return verdict;
 }
 
-bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0) {
+bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count) {
   // Primal-dual active-set iterations on the input bounds: factorize with the
   // current guess, sweep, correct the guess; each costs one Riccati recursion.
   for (int it = 0; it < options_.max_active_set_iterations; ++it) {
+    if (count != nullptr) ++*count;
     if (!factorize_predicted()) return false;
     riccati_.forward(qp_, dx0, sol_.x, sol_.u, &sol_.pi);
     const Verdict v = verify_fast_solution(true);
@@ -410,7 +411,11 @@ PrepareInfo RtiSqp::prepare() {
   PrepareInfo info;
   prepared_ = true;
   fast_ready_ = false;
-  if (!linearize()) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool finite = linearize();
+  const auto t1 = std::chrono::steady_clock::now();
+  info.linearization_s = std::chrono::duration<double>(t1 - t0).count();
+  if (!finite) {
     info.status = core::StatusCode::nan_detected;
     info.nan_origin = core::NanOrigin::model;
     info.message = "non-finite linearization (model or cost at the guess)";
@@ -423,8 +428,9 @@ PrepareInfo RtiSqp::prepare() {
     // The active set of the QP at the predicted state (dx0 = 0): when the
     // measured state is close to the prediction, feedback is one sweep.
     dx0_.setZero();
-    fast_ready_ = active_set_iterations(dx0_);
+    fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
     info.fast_path = fast_ready_;
+    info.factorization_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     for (const auto& a : active_u_) info.predicted_active += static_cast<int>((a.array() != 0).count());
   }
   return info;

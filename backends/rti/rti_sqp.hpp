@@ -59,6 +59,9 @@ struct PrepareInfo {
   core::NanOrigin nan_origin = core::NanOrigin::none;
   bool fast_path = false;  // the predicted active set was factorized
   int predicted_active = 0;
+  int active_set_iterations = 0;  // Riccati factorizations spent on the active set
+  double linearization_s = 0.0;   // sensitivities, cost and constraint derivatives
+  double factorization_s = 0.0;   // active-set Riccati iterations at the predicted state
   const char* message = "";
 };
 
@@ -127,7 +130,7 @@ class RtiSqp {
   bool factorize_predicted();
   enum class Verdict { confirmed, changed, needs_ipm };
   Verdict verify_fast_solution(bool update);
-  bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0);
+  bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
   void record_active_set();
   void apply_step(double alpha);
   [[nodiscard]] double merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation);
