@@ -25,6 +25,7 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/collocation.cpp
   rti/tangent_space.cpp
   rti/rti_sqp.cpp
+  rti/mpc_controller.cpp
 )
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})

@@ -79,7 +79,9 @@ void Ocp::set_state_reference(const Eigen::VectorXd& x_ref) {
 
 void Ocp::set_state_reference(int k, const Eigen::VectorXd& x_ref) {
   require_size("state_reference", x_ref.size(), nx());
-  require_finite("state_reference[" + std::to_string(k) + "]", x_ref);
+  if (k < 0 || k > horizon()) throw ValidationError("state_reference", "stage " + std::to_string(k) + " outside 0..N");
+  // The field name is built only on failure: the controller calls this every step.
+  if (!x_ref.allFinite()) require_finite("state_reference[" + std::to_string(k) + "]", x_ref);
   references_.col(k).head(nx()) = x_ref;
 }
 
@@ -89,7 +91,8 @@ void Ocp::set_input_reference(const Eigen::VectorXd& u_ref) {
 
 void Ocp::set_input_reference(int k, const Eigen::VectorXd& u_ref) {
   require_size("input_reference", u_ref.size(), nu());
-  require_finite("input_reference[" + std::to_string(k) + "]", u_ref);
+  if (k < 0 || k > horizon()) throw ValidationError("input_reference", "stage " + std::to_string(k) + " outside 0..N");
+  if (!u_ref.allFinite()) require_finite("input_reference[" + std::to_string(k) + "]", u_ref);
   if (k < horizon()) references_.col(k).tail(nu()) = u_ref;
 }
 

@@ -10,3 +10,7 @@ ocplab_add_test(test_qp
 ocplab_add_test(test_rti
   SOURCES test_rti.cpp
   LIBS ocplab_backends ocplab_problems)
+
+ocplab_add_test(test_mpc
+  SOURCES test_mpc.cpp
+  LIBS ocplab_backends ocplab_problems ocplab_sim)

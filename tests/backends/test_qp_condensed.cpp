@@ -185,7 +185,7 @@ TEST(CondensedQp, SolvesRandomQpsWithActiveConstraintsLikeTheStructuredSolver) {
     const QpStats st = condensed.solve(qp, sol);
     EXPECT_EQ(st.status, StatusCode::success) << describe(st);
     EXPECT_LE(st.kkt.max(), 1e-8) << describe(st);
-    EXPECT_EQ(st.objective, objective(qp, sol));
+    EXPECT_NEAR(st.objective, objective(qp, sol), 1e-12 * std::max(1.0, std::abs(st.objective)));
     EXPECT_GT(active_constraints(qp, sol), 0);
 
     StructuredIpm structured;

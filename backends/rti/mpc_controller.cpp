@@ -1,0 +1,137 @@
+#include "backends/rti/mpc_controller.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "backends/qp/qp_json.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::backends::rti {
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace
+
+MpcController::MpcController(core::Ocp ocp, const MpcOptions& options)
+    : ocp_(std::make_unique<core::Ocp>(std::move(ocp))), options_(options) {
+  rebuild();
+}
+
+void MpcController::rebuild() {
+  ocp_->validate();
+  rti_ = std::make_unique<RtiSqp>(*ocp_, options_.rti);
+  xr_ = Eigen::VectorXd::Zero(ocp_->nx());
+  ur_ = Eigen::VectorXd::Zero(ocp_->nu());
+  hint_ = 0;
+}
+
+void MpcController::set_reference(core::Trajectory plan) {
+  const Eigen::Index m = plan.x.cols();
+  if (plan.x.rows() != ocp_->nx() || m < 1)
+    throw core::ValidationError("reference.x", "expected " + std::to_string(ocp_->nx()) + " rows and >= 1 column");
+  if (static_cast<Eigen::Index>(plan.t.size()) != m)
+    throw core::ValidationError("reference.t", "expected one time per state column");
+  if (plan.u.size() > 0 && (plan.u.rows() != ocp_->nu() || (plan.u.cols() != m - 1 && plan.u.cols() != m)))
+    throw core::ValidationError("reference.u", "expected " + std::to_string(ocp_->nu()) + " rows and M-1 or M columns");
+  for (std::size_t i = 1; i < plan.t.size(); ++i)
+    if (!(plan.t[i] > plan.t[i - 1])) throw core::ValidationError("reference.t", "times must increase");
+  if (!plan.x.allFinite() || !plan.u.allFinite()) throw core::ValidationError("reference", "non-finite entries");
+  plan_ = std::move(plan);
+  has_plan_ = true;
+  hint_ = 0;
+}
+
+void MpcController::set_setpoint(const Eigen::VectorXd& x_ref) {
+  if (x_ref.size() != ocp_->nx())
+    throw core::ValidationError("setpoint", "expected " + std::to_string(ocp_->nx()) + " entries, got " +
+                                                std::to_string(x_ref.size()));
+  core::require_finite("setpoint", x_ref);
+  has_plan_ = false;
+  ocp_->set_state_reference(x_ref);
+  ocp_->set_input_reference(Eigen::VectorXd::Zero(ocp_->nu()));
+}
+
+void MpcController::set_parameters(std::vector<double> parameters) { ocp_->set_parameters(std::move(parameters)); }
+
+void MpcController::set_problem(core::Ocp ocp) {
+  *ocp_ = std::move(ocp);
+  rebuild();
+  has_plan_ = has_plan_ && plan_.x.rows() == ocp_->nx() && (plan_.u.size() == 0 || plan_.u.rows() == ocp_->nu());
+}
+
+void MpcController::sample_reference(double t) {
+  // Per stage: the plan at t + t_k, linear between knots (quaternions renormalized).
+  const std::vector<double>& pt = plan_.t;
+  const auto m = pt.size();
+  for (int k = 0; k <= ocp_->horizon(); ++k) {
+    const double tk = t + ocp_->time_at(k);
+    while (hint_ + 1 < m && pt[hint_ + 1] <= tk) ++hint_;
+    while (hint_ > 0 && pt[hint_] > tk) --hint_;
+    const std::size_t i = hint_;
+    const bool inside = i + 1 < m && tk > pt[i];
+    const double a = inside ? std::clamp((tk - pt[i]) / (pt[i + 1] - pt[i]), 0.0, 1.0) : 0.0;
+    const auto ci = static_cast<Eigen::Index>(i);
+    xr_ = plan_.x.col(ci);
+    if (inside) xr_ += a * (plan_.x.col(ci + 1) - plan_.x.col(ci));
+    for (const int q : ocp_->model().quaternion_offsets()) {
+      // The shorter way between the two knots' quaternions.
+      if (inside && plan_.x.col(ci).segment<4>(q).dot(plan_.x.col(ci + 1).segment<4>(q)) < 0.0)
+        xr_.segment<4>(q) = plan_.x.col(ci).segment<4>(q) - a * (plan_.x.col(ci + 1).segment<4>(q) + plan_.x.col(ci).segment<4>(q));
+      xr_.segment<4>(q).normalize();
+    }
+    ocp_->set_state_reference(k, xr_);
+    if (k < ocp_->horizon()) {
+      if (plan_.u.cols() > 0) {
+        const Eigen::Index cu = std::min<Eigen::Index>(ci, plan_.u.cols() - 1);
+        ur_ = plan_.u.col(cu);
+        if (inside && cu + 1 < plan_.u.cols()) ur_ += a * (plan_.u.col(cu + 1) - plan_.u.col(cu));
+      } else {
+        ur_.setZero();
+      }
+      ocp_->set_input_reference(k, ur_);
+    }
+  }
+}
+
+void MpcController::initialize(const Eigen::VectorXd& x0) {
+  if (has_plan_) sample_reference(0.0);
+  if (options_.initialization == Initialization::bounds) {
+    rti_->initialize_from_bounds(x0);
+  } else {
+    rti_->initialize_from_reference();
+  }
+}
+
+PrepareInfo MpcController::prepare(double t) {
+  const auto t0 = Clock::now();
+  if (has_plan_) sample_reference(t);
+  prep_ = rti_->prepare();
+  prep_time_ = seconds_since(t0);
+  return prep_;
+}
+
+const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0,
+                                       Eigen::Ref<Eigen::VectorXd> u0) {
+  const auto t0 = Clock::now();
+  const FeedbackInfo info = rti_->feedback(x0, u0);
+  step_.feedback_s = seconds_since(t0);
+  step_.t = t;
+  step_.status = info.status;
+  step_.nan_origin = info.nan_origin;
+  step_.source = info.source;
+  step_.fast_path = info.fast_path;
+  step_.preparation_s = prep_time_;
+  step_.linearization_s = prep_.linearization_s;
+  step_.active_set_iterations = prep_.active_set_iterations;
+  step_.qp_iterations = info.qp_iterations;
+  step_.kkt = info.kkt;
+  step_.objective = info.objective;
+  step_.message = info.message;
+  return step_;
+}
+
+void MpcController::shift() { rti_->shift(); }
+
+void MpcController::write_qp(const std::string& path) const { qp::write_qp_json_file(rti_->qp(), path); }
+
+}  // namespace ocplab::backends::rti

@@ -1,0 +1,95 @@
+#pragma once
+// NMPC on top of the real-time iteration (DESIGN.md "MpcController"):
+//
+//   prepare(t)          references for the window starting at t, then the RTI
+//                       preparation (everything that does not need the state);
+//   feedback(t, x) -> u the time-critical part, timed;
+//   shift()             the guess one sample ahead.
+//
+// References come from a plan (a core::Trajectory sampled at t + t_k, linear in
+// time, quaternions normalized, held after the plan's end: Sec. 5.6) or a set
+// point.  A model switch by parameters (single -> payload: same dimensions)
+// changes nothing else; a dimension change (6 -> 12 inputs) rebuilds the solver
+// once through set_problem(), outside the time-critical path.  Every step's
+// statistics are kept in last_step(); any step's QP can be written to JSON.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/rti/rti_sqp.hpp"
+#include "core/ocp.hpp"
+
+namespace ocplab::backends::rti {
+
+enum class Initialization { reference, bounds };
+
+struct MpcOptions {
+  RtiOptions rti{};
+  Initialization initialization = Initialization::bounds;  // ACADO's auto-initialization by default
+};
+
+/// One control step's statistics (the thesis's Figs. 6.5 and 6.13 and more).
+struct MpcStep {
+  double t = 0.0;
+  core::StatusCode status = core::StatusCode::success;
+  core::NanOrigin nan_origin = core::NanOrigin::none;
+  ControlSource source = ControlSource::optimal;
+  bool fast_path = false;
+  double feedback_s = 0.0;     // fd: x0 in, u0 out
+  double preparation_s = 0.0;  // the preparation that preceded this feedback
+  double linearization_s = 0.0;
+  int qp_iterations = 0;
+  int active_set_iterations = 0;
+  double kkt = 0.0;
+  double objective = 0.0;
+  const char* message = "";
+};
+
+class MpcController {
+ public:
+  explicit MpcController(core::Ocp ocp, const MpcOptions& options = {});
+  MpcController(const MpcController&) = delete;
+  MpcController& operator=(const MpcController&) = delete;
+
+  [[nodiscard]] const core::Ocp& ocp() const { return *ocp_; }
+  [[nodiscard]] const RtiSqp& solver() const { return *rti_; }
+  [[nodiscard]] int nu() const { return ocp_->nu(); }
+  [[nodiscard]] int nx() const { return ocp_->nx(); }
+
+  /// Tracks a plan (x: nx x M, u: nu x (M-1) or nu x M, t: M increasing times).
+  void set_reference(core::Trajectory plan);
+  /// Tracks a constant state (input reference zero).
+  void set_setpoint(const Eigen::VectorXd& x_ref);
+  /// Model switch with unchanged dimensions (e.g. grasping a payload).
+  void set_parameters(std::vector<double> parameters);
+  /// Model switch with other dimensions: a new OCP, the solver rebuilt (allocates).
+  void set_problem(core::Ocp ocp);
+  /// The guess for the first step, from x0 and the references.
+  void initialize(const Eigen::VectorXd& x0);
+
+  PrepareInfo prepare(double t);
+  const MpcStep& feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
+  void shift();
+
+  [[nodiscard]] const MpcStep& last_step() const { return step_; }
+  /// Writes the QP of the last feedback (x0 embedded) as JSON (qp_json.hpp).
+  void write_qp(const std::string& path) const;
+
+ private:
+  void sample_reference(double t);
+  void rebuild();
+
+  std::unique_ptr<core::Ocp> ocp_;
+  MpcOptions options_;
+  std::unique_ptr<RtiSqp> rti_;
+  core::Trajectory plan_;
+  bool has_plan_ = false;
+  std::size_t hint_ = 0;
+  Eigen::VectorXd xr_, ur_;
+  PrepareInfo prep_;
+  double prep_time_ = 0.0;
+  MpcStep step_;
+};
+
+}  // namespace ocplab::backends::rti

@@ -1,0 +1,149 @@
+// The MpcController: the waypoint step of Fig. 6.4 flown on the CVODE plant,
+// plan tracking, model switches by parameters and by dimensions.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "backends/qp/qp_json.hpp"
+#include "backends/qp/structured_ipm.hpp"
+#include "backends/rti/mpc_controller.hpp"
+#include "core/attitude_error.hpp"
+#include "problems/freeflyer/configurations.hpp"
+#include "problems/freeflyer/vehicle.hpp"
+#include "problems/scenario.hpp"
+#include "sim/plant.hpp"
+#include "tests/support/allocation_counter.hpp"
+
+namespace ocplab::backends::rti {
+namespace {
+
+namespace fr = problems::freeflyer;
+
+problems::Scenario scenario(const std::string& name) {
+  return problems::load_scenario(problems::resolve_scenario(name));
+}
+
+std::vector<double> to_rpm(const Eigen::VectorXd& force) {
+  std::vector<double> rpm(static_cast<std::size_t>(force.size()));
+  for (Eigen::Index i = 0; i < force.size(); ++i)
+    rpm[static_cast<std::size_t>(i)] = fr::force_to_rpm(force[i], fr::space_cobot().lambda_rpm);
+  return rpm;
+}
+
+TEST(MpcController, WaypointStepOnTheCvodePlantConverges) {
+  const problems::Scenario s = scenario("step");
+  MpcController mpc(problems::build_nmpc_ocp(s));
+  const Eigen::VectorXd x0 = s.initial_state;
+  Eigen::VectorXd ref = x0;
+  ref[1] += 1.0;  // Fig. 6.4: 1 m along y
+  mpc.set_setpoint(ref);
+  sim::Plant plant = sim::Plant::from_assembly(fr::configuration_by_name("single"), x0);
+  mpc.initialize(x0);
+  Eigen::VectorXd u(mpc.nu());
+  const double ts = s.controller.ts;
+  double att_max_late = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const double t = i * ts;
+    mpc.prepare(t);
+    const Eigen::VectorXd x = plant.cluster_state(0);
+    const MpcStep& st = mpc.feedback(t, x, u);
+    ASSERT_EQ(st.status, core::StatusCode::success) << i << ": " << st.message;
+    ASSERT_EQ(st.source, ControlSource::optimal);
+    plant.set_commands(to_rpm(u));
+    ASSERT_TRUE(plant.advance(ts).ok());
+    mpc.shift();
+    if (i >= 150) {
+      const Eigen::Vector4d q = x.segment<4>(6);
+      att_max_late = std::max(att_max_late, 2.0 * std::acos(std::min(1.0, std::abs(q[0]))));
+    }
+  }
+  const Eigen::VectorXd x = plant.cluster_state(0);
+  EXPECT_LT((x.head<3>() - ref.head<3>()).norm(), 0.02);
+  EXPECT_LT(x.segment<3>(3).norm(), 0.01);
+  EXPECT_LT(att_max_late, 0.01);
+}
+
+TEST(MpcController, SamplesThePlanAtTheStageTimes) {
+  const problems::Scenario s = scenario("step");
+  MpcController mpc(problems::build_nmpc_ocp(s));
+  core::Trajectory plan;
+  const int m = 11;
+  plan.t.resize(m);
+  plan.x = Eigen::MatrixXd::Zero(13, m);
+  plan.u = Eigen::MatrixXd::Zero(6, m - 1);
+  for (int i = 0; i < m; ++i) {
+    plan.t[static_cast<std::size_t>(i)] = 0.5 * i;
+    plan.x(1, i) = 0.1 * i;  // y = 0.2 t
+    plan.x(6, i) = 1.0;
+  }
+  mpc.set_reference(plan);
+  mpc.prepare(0.3);
+  for (int k = 0; k <= mpc.ocp().horizon(); ++k) {
+    const double t = std::min(0.3 + mpc.ocp().time_at(k), 5.0);
+    EXPECT_NEAR(mpc.ocp().state_reference(k)[1], 0.2 * t, 1e-12) << k;
+  }
+}
+
+TEST(MpcController, ParameterSwitchKeepsTheWorkspace) {
+  const problems::Scenario single = scenario("step");
+  const problems::Scenario payload = scenario("step_payload");
+  ASSERT_EQ(single.model.model->nu(), payload.model.model->nu());
+  MpcController mpc(problems::build_nmpc_ocp(single));
+  const Eigen::VectorXd x0 = single.initial_state;
+  mpc.set_setpoint(x0);
+  mpc.initialize(x0);
+  Eigen::VectorXd u(mpc.nu());
+  mpc.prepare(0.0);
+  mpc.feedback(0.0, x0, u);
+  mpc.shift();
+  const Eigen::MatrixXd b_single = mpc.solver().qp().B[0];
+  mpc.set_parameters(payload.model.parameters);
+  testing::AllocationScope scope;
+  mpc.prepare(0.1);
+  const MpcStep& st = mpc.feedback(0.1, x0, u);
+  EXPECT_EQ(scope.count(), 0);
+  EXPECT_EQ(st.status, core::StatusCode::success);
+  // The heavier assembly responds less to the same forces.
+  EXPECT_LT(mpc.solver().qp().B[0].norm(), b_single.norm());
+}
+
+TEST(MpcController, DimensionSwitchRebuildsOnce) {
+  const problems::Scenario single = scenario("step");
+  const problems::Scenario formation = scenario("formation_transport");
+  MpcController mpc(problems::build_nmpc_ocp(single));
+  mpc.set_setpoint(single.initial_state);
+  mpc.initialize(single.initial_state);
+  EXPECT_EQ(mpc.nu(), 6);
+  mpc.set_problem(problems::build_nmpc_ocp(formation));
+  EXPECT_EQ(mpc.nu(), 12);
+  mpc.set_setpoint(formation.initial_state);
+  mpc.initialize(formation.initial_state);
+  Eigen::VectorXd u(12);
+  mpc.prepare(0.0);
+  EXPECT_EQ(mpc.feedback(0.0, formation.initial_state, u).status, core::StatusCode::success);
+  EXPECT_TRUE(u.allFinite());
+}
+
+TEST(MpcController, QpDumpReplaysWithTheSameSolution) {
+  const problems::Scenario s = scenario("step");
+  MpcController mpc(problems::build_nmpc_ocp(s));
+  Eigen::VectorXd ref = s.initial_state;
+  ref[1] += 1.0;
+  mpc.set_setpoint(ref);
+  mpc.initialize(s.initial_state);
+  Eigen::VectorXd u(6);
+  mpc.prepare(0.0);
+  mpc.feedback(0.0, s.initial_state, u);
+  const std::string path = (std::filesystem::temp_directory_path() / "ocplab_test_qp_dump.json").string();
+  mpc.write_qp(path);
+  const qp::OcpQp replay = qp::read_qp_json(path);
+  std::filesystem::remove(path);
+  qp::StructuredIpm ipm;
+  ipm.setup(replay.dims);
+  qp::OcpQpSolution sol(replay.dims);
+  ASSERT_EQ(ipm.solve(replay, sol).status, core::StatusCode::success);
+  EXPECT_LT((sol.u[0] - mpc.solver().qp_solution().u[0]).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+}  // namespace
+}  // namespace ocplab::backends::rti
