@@ -5,8 +5,10 @@ add_library(ocplab_apps
   run_files.cpp
   plan_output.cpp
   plan_command.cpp
+  qp_output.cpp
+  qp_command.cpp
 )
-target_link_libraries(ocplab_apps PUBLIC ocplab_sim ocplab_backends ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(ocplab_apps PUBLIC ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)

@@ -7,6 +7,7 @@ add_library(ocplab_qp STATIC
   qp/ocp_qp.cpp
   qp/riccati.cpp
   qp/structured_ipm.cpp
+  qp/active_set_riccati.cpp
   qp/condensed_qp.cpp
   qp/qp_json.cpp
 )

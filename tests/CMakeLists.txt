@@ -4,6 +4,9 @@ include(GoogleTest)
 add_library(ocplab_test_allocations OBJECT support/allocation_counter.cpp)
 target_link_libraries(ocplab_test_allocations PRIVATE ocplab_warnings)
 target_include_directories(ocplab_test_allocations PRIVATE ${PROJECT_SOURCE_DIR})
+if(OCPLAB_SANITIZE)
+  target_compile_definitions(ocplab_test_allocations PRIVATE OCPLAB_SANITIZE)
+endif()
 
 # ocplab_add_test(<name> SOURCES <files...> LIBS <targets...>)
 # One test executable per module folder; each test file mirrors one module.

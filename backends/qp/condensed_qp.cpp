@@ -14,29 +14,7 @@ std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
 }  // namespace
 
-double CondensedQp::stagewise_objective(const OcpQp& qp, const OcpQpSolution& sol) {
-  // qp::objective's products would allocate temporaries.
-  double f = 0.0;
-  for (int k = 0; k <= n_; ++k) {
-    const std::size_t s = idx(k);
-    const Eigen::VectorXd& x = sol.x[s];
-    const Eigen::VectorXd& u = sol.u[s];
-    auto hx = xtmp_.head(x.size());
-    hx.noalias() = 0.5 * qp.Q[s] * x;
-    hx += qp.q[s];
-    f += x.dot(hx);
-    if (u.size() > 0) {
-      auto hu = utmp_.head(u.size());
-      hu.noalias() = 0.5 * qp.R[s] * u;
-      hu.noalias() += qp.S[s] * x;
-      hu += qp.r[s];
-      f += u.dot(hu);
-    }
-  }
-  return f;
-}
-
-CondensedQp::CondensedQp(QpSolverOptions options) : inner_(options) {}
+CondensedQp::CondensedQp(QpSolverOptions options) : inner_(options) { inner_.set_report_kkt(false); }
 
 void CondensedQp::setup(const OcpQpDims& dims) {
   dims.validate();
@@ -83,8 +61,6 @@ void CondensedQp::setup(const OcpQpDims& dims) {
   rows_.assign(idx(capacity), RowSource{});
   gtmp_ = Eigen::VectorXd::Zero(max_ng);
   rowtmp_ = Eigen::VectorXd::Zero(nU_);
-  xtmp_ = Eigen::VectorXd::Zero(nx_);
-  utmp_ = Eigen::VectorXd::Zero(nu_);
   rows_used_ = 0;
   ready_ = true;
 }
@@ -312,7 +288,7 @@ QpStats CondensedQp::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start)
   stats.status = inner.status;
   stats.iterations = inner.iterations;
   stats.message = inner.message;
-  stats.objective = stagewise_objective(qp, sol);
+  stats.objective = objective(qp, sol);
   stats.kkt = kkt_residuals(qp, sol);
   return stats;
 }

@@ -76,7 +76,6 @@ class CondensedQp final : public QpSolver {
   void build_rows(const OcpQp& qp);
   void warm_start_dense(const OcpQpSolution& sol);
   void expand(const OcpQp& qp, OcpQpSolution& sol);
-  double stagewise_objective(const OcpQp& qp, const OcpQpSolution& sol);
 
   StructuredIpm inner_;
   OcpQpDims dims_;
@@ -92,7 +91,6 @@ class CondensedQp final : public QpSolver {
   std::vector<RowSource> rows_;       // capacity N nx + sum ng
   Eigen::VectorXd gtmp_;              // max ng: general-row multiplier differences
   Eigen::VectorXd rowtmp_;            // N nu: one dense general row
-  Eigen::VectorXd xtmp_, utmp_;       // nx, nu: objective
 };
 
 }  // namespace ocplab::qp

@@ -117,17 +117,28 @@ double KktResiduals::max() const { return std::max({stationarity, equality, ineq
 KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol) {
   KktResiduals res;
   const int n = qp.horizon();
-  // Scratch on the stack: stage dimensions are small.
-  constexpr int kMax = 256;
-  double gx_buf[kMax], gu_buf[kMax], gv_buf[kMax], lg_buf[kMax];
+  // Scratch: on the stack for the usual stage sizes; only a dense stage with more
+  // than kStack rows (a condensed QP checked as one stage) takes it from the heap.
+  constexpr int kStack = 256;
+  double stack_buf[4 * kStack];
+  int max_dim = 0;
+  for (int k = 0; k <= n; ++k)
+    max_dim = std::max({max_dim, qp.dims.nx[idx(k)], qp.dims.nu[idx(k)], qp.dims.ng[idx(k)]});
+  std::vector<double> heap_buf;
+  double* buf = stack_buf;
+  if (max_dim > kStack) {
+    heap_buf.resize(idx(4 * max_dim));
+    buf = heap_buf.data();
+  }
+  const int stride = std::max(max_dim, kStack);
+  double* gx_buf = buf;
+  double* gu_buf = buf + stride;
+  double* gv_buf = buf + 2 * stride;
+  double* lg_buf = buf + 3 * stride;
   res.equality = (sol.x[0] - qp.x0).lpNorm<Eigen::Infinity>();
   for (int k = 0; k <= n; ++k) {
     const std::size_t s = idx(k);
     const int nx = qp.dims.nx[s], nu = qp.dims.nu[s], ng = qp.dims.ng[s];
-    if (nx > kMax || nu > kMax || ng > kMax) {
-      res.stationarity = std::numeric_limits<double>::quiet_NaN();
-      return res;
-    }
     Eigen::Map<Eigen::VectorXd> gx(gx_buf, nx), gu(gu_buf, nu), gv(gv_buf, ng), lgm(lg_buf, ng);
     gx.noalias() = qp.Q[s] * sol.x[s];
     gx.noalias() += qp.S[s].transpose() * sol.u[s];
@@ -185,7 +196,10 @@ double objective(const OcpQp& qp, const OcpQpSolution& sol) {
     const std::size_t s = idx(k);
     const auto& x = sol.x[s];
     const auto& u = sol.u[s];
-    f += 0.5 * x.dot(qp.Q[s] * x) + u.dot(qp.S[s] * x) + 0.5 * u.dot(qp.R[s] * u) + qp.q[s].dot(x) + qp.r[s].dot(u);
+    // Column by column: a matrix-vector product would need a temporary.
+    for (Eigen::Index j = 0; j < x.size(); ++j) f += x[j] * (0.5 * qp.Q[s].col(j).dot(x) + qp.S[s].col(j).dot(u));
+    for (Eigen::Index j = 0; j < u.size(); ++j) f += 0.5 * u[j] * qp.R[s].col(j).dot(u);
+    f += qp.q[s].dot(x) + qp.r[s].dot(u);
   }
   return f;
 }

@@ -2,6 +2,8 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+
+#include "backends/qp/dense_kernels.hpp"
 #include <cmath>
 
 namespace ocplab::qp {
@@ -94,15 +96,17 @@ bool Riccati::factorize(const OcpQp& qp) {
       factored = llt.info() == Eigen::Success;
     }
     if (!factored) return false;
-    L.triangularView<Eigen::Lower>().solveInPlace(K);
-    L.triangularView<Eigen::Lower>().adjoint().solveInPlace(K);
+    if (K.cols() > 0) {  // a stage without states (the dense layout of the condensed QP)
+      L.triangularView<Eigen::Lower>().solveInPlace(K);
+      L.triangularView<Eigen::Lower>().adjoint().solveInPlace(K);
+    }
     // P_k = Q + A^T P A + Hux^T K  (K is optimal in its free rows, zero in the fixed ones).
     Eigen::MatrixXd& P = P_[s];
     if (P.size() > 0) {
       P = Q[s];
       P.noalias() += A.transpose() * PA_[s];
       P.noalias() += Hux.transpose() * K;
-      P = 0.5 * (P + P.transpose()).eval();
+      symmetrize(P);
     }
   }
   return true;

@@ -46,6 +46,8 @@ void StructuredIpm::setup(const OcpQpDims& dims) {
     for (auto* v : {&st.s, &st.lam, &st.ds, &st.dlam, &st.rs, &st.rc, &st.w})
       *v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cap));
     st.gv = st.gw = st.gr = Eigen::VectorXd::Zero(ng);
+    st.wc = Eigen::MatrixXd::Zero(ng, nx);
+    st.wd = Eigen::MatrixXd::Zero(ng, nu);
     rdx_[idx(k)] = dx_[idx(k)] = Eigen::VectorXd::Zero(nx);
     rdu_[idx(k)] = du_[idx(k)] = Eigen::VectorXd::Zero(nu);
     if (k < n) rp_[idx(k)] = dpi_[idx(k)] = Eigen::VectorXd::Zero(dims.nx[idx(k + 1)]);
@@ -229,10 +231,11 @@ void StructuredIpm::build_newton(const OcpQp& qp, double sigma_mu, bool correcto
       gq.noalias() -= qp.C[s].transpose() * st.gr;
       gu.noalias() -= qp.D[s].transpose() * st.gr;
       if (!corrector) {
-        const auto W = st.gw.asDiagonal();
-        riccati_.Q[s].noalias() += qp.C[s].transpose() * (W * qp.C[s]);
-        riccati_.S[s].noalias() += qp.D[s].transpose() * (W * qp.C[s]);
-        riccati_.R[s].noalias() += qp.D[s].transpose() * (W * qp.D[s]);
+        st.wc.noalias() = st.gw.asDiagonal() * qp.C[s];
+        st.wd.noalias() = st.gw.asDiagonal() * qp.D[s];
+        riccati_.Q[s].noalias() += qp.C[s].transpose() * st.wc;
+        riccati_.S[s].noalias() += qp.D[s].transpose() * st.wc;
+        riccati_.R[s].noalias() += qp.D[s].transpose() * st.wd;
       }
     }
   }
@@ -305,6 +308,14 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
         (qp.lg[s].array() > qp.ug[s].array()).any()) {
       stats.status = core::StatusCode::qp_infeasible;
       stats.message = "a lower bound exceeds its upper bound";
+      return stats;
+    }
+    // lower == upper leaves the barrier no interior: not supported (yet) rather
+    // than a slow divergence.
+    if ((k > 0 && (qp.lbx[s].array() == qp.ubx[s].array()).any()) || (qp.lbu[s].array() == qp.ubu[s].array()).any() ||
+        (qp.lg[s].array() == qp.ug[s].array()).any()) {
+      stats.status = core::StatusCode::invalid_input;
+      stats.message = "equality bounds or rows (lower == upper) are not supported by the interior point method";
       return stats;
     }
   }
@@ -391,8 +402,10 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
     }
   }
   write_multipliers(sol);
-  stats.objective = objective(qp, sol);
-  stats.kkt = kkt_residuals(qp, sol);
+  if (report_kkt_) {
+    stats.objective = objective(qp, sol);
+    stats.kkt = kkt_residuals(qp, sol);
+  }
   return stats;
 }
 

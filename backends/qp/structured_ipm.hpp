@@ -3,7 +3,9 @@
 // stage-wise QP: each iteration factorizes the barrier-augmented LQ problem
 // once with the Riccati recursion and solves it twice, so an iteration costs
 // O(N (nx + nu)^3) -- linear in the horizon.  Box bounds on x and u add to the
-// diagonal; general rows add C^T W C, C^T W D, D^T W D.
+// diagonal; general rows add C^T W C, C^T W D, D^T W D.  Bounds or rows with
+// lower == upper (equalities) are rejected with invalid_input: a barrier has no
+// interior there (they would need the active-set Riccati's equality rows).
 #include <vector>
 
 #include "backends/qp/ocp_qp.hpp"
@@ -19,6 +21,9 @@ class StructuredIpm final : public QpSolver {
   QpStats solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start = false) override;
   [[nodiscard]] const QpSolverOptions& options() const { return options_; }
   void set_options(const QpSolverOptions& options);
+  /// Whether solve() evaluates the final KKT residuals and objective into its
+  /// stats (callers that check another problem's KKT, as the condensed solver, skip it).
+  void set_report_kkt(bool report) { report_kkt_ = report; }
 
  private:
   // One-sided inequality s = sigma (v - bound) >= 0, where v is x[index],
@@ -31,6 +36,7 @@ class StructuredIpm final : public QpSolver {
     Eigen::VectorXd s, lam, ds, dlam, rs, rc, w;  // per constraint
     Eigen::VectorXd gv;                           // C x + D u (ng)
     Eigen::VectorXd gw, gr;                       // per general row: summed weight and rhs
+    Eigen::MatrixXd wc, wd;                       // diag(gw) C, diag(gw) D
     int m = 0;
   };
   void collect_constraints(const OcpQp& qp);
@@ -47,6 +53,7 @@ class StructuredIpm final : public QpSolver {
   std::vector<Stage> stages_;
   // Residuals and steps per stage.
   std::vector<Eigen::VectorXd> rdx_, rdu_, rp_, dx_, du_, dpi_;
+  bool report_kkt_ = true;
   Eigen::VectorXd zero_x0_;  // the step of the given x_0
   int total_m_ = 0;
 };

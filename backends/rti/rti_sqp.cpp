@@ -125,11 +125,20 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
   gx_ = Eigen::VectorXd::Zero(nx_);
   gu_ = Eigen::VectorXd::Zero(nu_);
   active_u_.assign(idx(n_ + 1), Eigen::VectorXi::Zero(nu_));
-  active_other_.assign(idx(n_ + 1), 0);
+  active_x_.assign(idx(n_ + 1), Eigen::VectorXi::Zero(ndx_));
+  active_g_.resize(idx(n_ + 1));
+  // Path rows differ per stage (none at k = 0 by default): one capacity for all,
+  // so that shift() copies without reallocating; entries past path_rows_[k] are unused.
+  for (int k = 0; k <= n_; ++k) active_g_[idx(k)] = Eigen::VectorXi::Zero(max_rows);
   initialize_from_reference();
 }
 
 RtiSqp::~RtiSqp() = default;
+
+void RtiSqp::clear_active_set() {
+  for (auto* list : {&active_u_, &active_x_, &active_g_})
+    for (auto& a : *list) a.setZero();
+}
 
 void RtiSqp::initialize_from_reference() {
   for (int k = 0; k <= n_; ++k) {
@@ -147,8 +156,7 @@ void RtiSqp::initialize_from_reference() {
   }
   has_solution_ = false;
   prepared_ = false;
-  for (auto& a : active_u_) a.setZero();
-  std::fill(active_other_.begin(), active_other_.end(), 0);
+  clear_active_set();
 }
 
 void RtiSqp::initialize_from_bounds(const Eigen::VectorXd& x0) {
@@ -164,8 +172,7 @@ void RtiSqp::initialize_from_bounds(const Eigen::VectorXd& x0) {
   for (int k = 0; k < n_; ++k) rk4_.step(xs_.col(k), us_.col(k), ocp_.parameters(), ocp_.time_steps()[idx(k)], xs_.col(k + 1));
   has_solution_ = false;
   prepared_ = false;
-  for (auto& a : active_u_) a.setZero();
-  std::fill(active_other_.begin(), active_other_.end(), 0);
+  clear_active_set();
 }
 
 void RtiSqp::initialize(const core::Trajectory& guess) {
@@ -188,11 +195,14 @@ void RtiSqp::shift() {
   // The last input repeated, the last state simulated with it.
   rk4_.step(xs_.col(n_ - 1), us_.col(n_ - 1), ocp_.parameters(), ocp_.time_steps()[idx(n_ - 1)], phi_);
   if (phi_.allFinite()) xs_.col(n_) = phi_;
+  // The active set moves with the guess; the last input stage repeats its neighbour.
   for (int k = 0; k < n_; ++k) {
     active_u_[idx(k)] = active_u_[idx(k + 1)];
-    active_other_[idx(k)] = active_other_[idx(k + 1)];
+    active_x_[idx(k)] = active_x_[idx(k + 1)];
+    active_g_[idx(k)] = active_g_[idx(k + 1)];
   }
-  if (n_ >= 1) active_u_[idx(n_ - 1)] = active_u_[idx(n_ - 2 >= 0 ? n_ - 2 : 0)];
+  if (n_ >= 2) active_u_[idx(n_ - 1)] = active_u_[idx(n_ - 2)];
+  active_u_[idx(n_)].setZero();
   prepared_ = false;
 }
 
@@ -284,78 +294,78 @@ void RtiSqp::set_bounds() {
 }
 
 bool RtiSqp::factorize_predicted() {
-  for (int k = 0; k <= n_; ++k)
-    if (active_other_[idx(k)] != 0) return false;
+  riccati_.clear();
+  auto add = [&](int k, qp::RowKind kind, int i, int a, double lower, double upper) {
+    const double bound = a < 0 ? lower : upper;
+    if (a == 0 || !std::isfinite(bound)) return true;
+    return riccati_.add(k, {kind, i, bound});
+  };
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
-    riccati_.Q[s] = qp_.Q[s];
-    riccati_.S[s] = qp_.S[s];
-    riccati_.R[s] = qp_.R[s];
-    riccati_.q[s] = qp_.q[s];
-    riccati_.r[s] = qp_.r[s];
-    if (k < n_) riccati_.b[s] = qp_.b[s];
-    for (int i = 0; i < qp_.dims.nu[s]; ++i) {
-      const int a = active_u_[s][i];
-      const double bound = a < 0 ? qp_.lbu[s][i] : qp_.ubu[s][i];
-      const bool fix = a != 0 && std::isfinite(bound);
-      riccati_.fixed[s][i] = fix ? 1 : 0;
-      riccati_.ufix[s][i] = fix ? bound : 0.0;
+    for (int i = 0; i < qp_.dims.nu[s]; ++i)
+      if (!add(k, qp::RowKind::u, i, active_u_[s][i], qp_.lbu[s][i], qp_.ubu[s][i])) return false;
+    if (k > 0) {
+      for (int j = 0; j < ndx_; ++j)
+        if (!add(k, qp::RowKind::x, j, active_x_[s][j], qp_.lbx[s][j], qp_.ubx[s][j])) return false;
     }
+    for (int i = 0; i < path_rows_[s]; ++i)
+      if (!add(k, qp::RowKind::g, i, active_g_[s][i], qp_.lg[s][i], qp_.ug[s][i])) return false;
   }
-  if (!riccati_.factorize(qp_)) return false;
-  riccati_.backward_vectors(qp_);
-  return true;
+  return riccati_.factorize(qp_);
 }
 
 RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
-  // Primal feasibility of everything not fixed, dual feasibility of the fixed
-  // inputs.  With update, wrong input-bound guesses are corrected (primal-dual
-  // active set step) and the sweep goes on over every stage.
+  // Dual feasibility of the active rows (their multipliers), primal feasibility
+  // of everything else.  With update, wrong guesses are corrected (a primal-dual
+  // active-set step) over every stage; without, the first one ends the check.
   Verdict verdict = Verdict::confirmed;
+  auto wrong = [&](Eigen::VectorXi& active, int i, int value) {
+    verdict = Verdict::changed;
+    if (update) active[i] = value;
+    return !update;
+  };
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
-    const Eigen::VectorXd& x = sol_.x[s];
-    const Eigen::VectorXd& u = sol_.u[s];
-    sol_.lam_lbx[s].setZero();
-    sol_.lam_ubx[s].setZero();
-    sol_.lam_lg[s].setZero();
-    sol_.lam_ug[s].setZero();
-    sol_.lam_lbu[s].setZero();
-    sol_.lam_ubu[s].setZero();
-    if (k > 0) {
-      for (int j = 0; j < ndx_; ++j) {
-        if (x[j] < qp_.lbx[s][j] - kVerifyTolerance || x[j] > qp_.ubx[s][j] + kVerifyTolerance) return Verdict::needs_ipm;
+    for (auto* v : {&sol_.lam_lbx[s], &sol_.lam_ubx[s], &sol_.lam_lbu[s], &sol_.lam_ubu[s], &sol_.lam_lg[s],
+                    &sol_.lam_ug[s]})
+      v->setZero();
+    // Active rows: the multiplier sign (nu multiplies v - bound: lower needs nu <= 0).
+    for (int r = 0; r < riccati_.rows(k); ++r) {
+      const qp::ActiveRow& row = riccati_.row(k, r);
+      const double nu = riccati_.multiplier(k, r);
+      Eigen::VectorXi& active =
+          row.kind == qp::RowKind::u ? active_u_[s] : (row.kind == qp::RowKind::x ? active_x_[s] : active_g_[s]);
+      const bool lower = active[row.index] < 0;
+      const double lam = lower ? -nu : nu;
+      if (lam < -kVerifyTolerance) {
+        if (wrong(active, row.index, 0)) return verdict;
+        continue;
       }
+      Eigen::VectorXd& target = row.kind == qp::RowKind::u ? (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])
+                                : row.kind == qp::RowKind::x ? (lower ? sol_.lam_lbx[s] : sol_.lam_ubx[s])
+                                                             : (lower ? sol_.lam_lg[s] : sol_.lam_ug[s]);
+      target[row.index] = std::max(lam, 0.0);
     }
+    // Inactive rows: primal feasibility.
+    auto check = [&](Eigen::VectorXi& active, int i, double v, double lo, double hi) {
+      if (active[i] != 0) return false;
+      if (v < lo - kVerifyTolerance) return wrong(active, i, -1);
+      if (v > hi + kVerifyTolerance) return wrong(active, i, 1);
+      return false;
+    };
+    if (k > 0) {
+      for (int j = 0; j < ndx_; ++j)
+        if (check(active_x_[s], j, sol_.x[s][j], qp_.lbx[s][j], qp_.ubx[s][j])) return verdict;
+    }
+    for (int i = 0; i < qp_.dims.nu[s]; ++i)
+      if (check(active_u_[s], i, sol_.u[s][i], qp_.lbu[s][i], qp_.ubu[s][i])) return verdict;
     const int rows = path_rows_[s];
     if (rows > 0) {
       auto v = gc_.head(rows);
-      v.noalias() = qp_.C[s] * x;
-      if (qp_.dims.nu[s] > 0) v.noalias() += qp_.D[s] * u;
+      v.noalias() = qp_.C[s] * sol_.x[s];
+      if (qp_.dims.nu[s] > 0) v.noalias() += qp_.D[s] * sol_.u[s];
       for (int i = 0; i < rows; ++i)
-        if (v[i] > qp_.ug[s][i] + kVerifyTolerance || v[i] < qp_.lg[s][i] - kVerifyTolerance) return Verdict::needs_ipm;
-    }
-    if (k == n_) continue;
-    // Gradient of the Lagrangian w.r.t. u without bound terms.
-    gu_ = qp_.r[s];
-    gu_.noalias() += qp_.S[s] * x;
-    gu_.noalias() += qp_.R[s] * u;
-    gu_.noalias() += qp_.B[s].transpose() * sol_.pi[s];
-    for (int i = 0; i < nu_; ++i) {
-      if (riccati_.fixed[s][i] != 0) {
-        const bool lower = active_u_[s][i] < 0;
-        const double lam = lower ? gu_[i] : -gu_[i];
-        if (lam < -kVerifyTolerance) {
-          if (!update) return Verdict::changed;
-          verdict = Verdict::changed;
-          active_u_[s][i] = 0;
-        }
-        (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])[i] = std::max(lam, 0.0);
-      } else if (u[i] < qp_.lbu[s][i] - kVerifyTolerance || u[i] > qp_.ubu[s][i] + kVerifyTolerance) {
-        if (!update) return Verdict::changed;
-        verdict = Verdict::changed;
-        active_u_[s][i] = u[i] < qp_.lbu[s][i] ? -1 : 1;
-      }
+        if (check(active_g_[s], i, v[i], qp_.lg[s][i], qp_.ug[s][i])) return verdict;
     }
   }
   return verdict;
@@ -367,25 +377,28 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
   for (int it = 0; it < options_.max_active_set_iterations; ++it) {
     if (count != nullptr) ++*count;
     if (!factorize_predicted()) return false;
-    riccati_.forward(qp_, dx0, sol_.x, sol_.u, &sol_.pi);
-    const Verdict v = verify_fast_solution(true);
-    if (v == Verdict::confirmed) return true;
-    if (v == Verdict::needs_ipm) return false;
+    riccati_.forward(qp_, dx0, sol_);
+    if (verify_fast_solution(true) == Verdict::confirmed) return true;
   }
   return false;
 }
 
 void RtiSqp::record_active_set() {
+  auto mark = [](Eigen::VectorXi& active, const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub) {
+    active.setZero();
+    for (Eigen::Index i = 0; i < lam_lb.size(); ++i)
+      active[i] = lam_lb[i] > kActiveMultiplier ? -1 : (lam_ub[i] > kActiveMultiplier ? 1 : 0);
+  };
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
-    for (int i = 0; i < qp_.dims.nu[s]; ++i) {
-      active_u_[s][i] = sol_.lam_lbu[s][i] > kActiveMultiplier ? -1 : (sol_.lam_ubu[s][i] > kActiveMultiplier ? 1 : 0);
+    if (k < n_) {
+      mark(active_u_[s], sol_.lam_lbu[s], sol_.lam_ubu[s]);
+    } else {
+      active_u_[s].setZero();  // stage N has no input (kept sized nu so that shift() never reallocates)
     }
-    const bool other = (k > 0 && ((sol_.lam_lbx[s].array() > kActiveMultiplier).any() ||
-                                  (sol_.lam_ubx[s].array() > kActiveMultiplier).any())) ||
-                       (sol_.lam_lg[s].array() > kActiveMultiplier).any() ||
-                       (sol_.lam_ug[s].array() > kActiveMultiplier).any();
-    active_other_[s] = other ? 1 : 0;
+    mark(active_x_[s], sol_.lam_lbx[s], sol_.lam_ubx[s]);
+    mark(active_g_[s], sol_.lam_lg[s], sol_.lam_ug[s]);
+    if (k == 0) active_x_[s].setZero();
   }
 }
 
@@ -431,7 +444,8 @@ PrepareInfo RtiSqp::prepare() {
     fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
     info.fast_path = fast_ready_;
     info.factorization_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    for (const auto& a : active_u_) info.predicted_active += static_cast<int>((a.array() != 0).count());
+    for (auto* list : {&active_u_, &active_x_, &active_g_})
+      for (const auto& a : *list) info.predicted_active += static_cast<int>((a.array() != 0).count());
   }
   return info;
 }
@@ -465,7 +479,7 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   qp_.x0 = dx0_;
   bool solved = false;
   if (fast_ready_) {
-    riccati_.forward(qp_, dx0_, sol_.x, sol_.u, &sol_.pi);
+    riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = verify_fast_solution(false);
     if (v == Verdict::confirmed || (v == Verdict::changed && active_set_iterations(dx0_))) {
       solved = true;

@@ -24,7 +24,7 @@
 
 #include "backends/nlp_summary.hpp"
 #include "backends/qp/ocp_qp.hpp"
-#include "backends/qp/riccati.hpp"
+#include "backends/qp/active_set_riccati.hpp"
 #include "backends/rti/tangent_space.hpp"
 #include "core/ocp.hpp"
 #include "integrators/rk4.hpp"
@@ -128,7 +128,7 @@ class RtiSqp {
   bool linearize();
   void set_bounds();
   bool factorize_predicted();
-  enum class Verdict { confirmed, changed, needs_ipm };
+  enum class Verdict { confirmed, changed };
   Verdict verify_fast_solution(bool update);
   bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
   void record_active_set();
@@ -142,7 +142,7 @@ class RtiSqp {
   integrators::Rk4 rk4_;
   int n_, nx_, ndx_, nu_;
   std::unique_ptr<qp::QpSolver> qp_solver_;
-  qp::Riccati riccati_;
+  qp::ActiveSetRiccati riccati_;
   qp::OcpQp qp_;
   qp::OcpQpSolution sol_;
 
@@ -152,10 +152,10 @@ class RtiSqp {
   bool prepared_ = false;
   bool fast_ready_ = false;
   bool qp_ok_ = false;               // the last linearization was finite
-  // Predicted active set: per stage and input -1 (lower), 0, +1 (upper); other
-  // constraints (state bounds, path rows) active in the previous solution.
-  std::vector<Eigen::VectorXi> active_u_;
-  std::vector<char> active_other_;
+  // Predicted active set, per stage: -1 (lower bound active), 0, +1 (upper) for
+  // every input, tangent state component and path row.
+  std::vector<Eigen::VectorXi> active_u_, active_x_, active_g_;
+  void clear_active_set();
 
   // Linearization workspace.
   std::vector<std::unique_ptr<Term>> stage_terms_, terminal_terms_;

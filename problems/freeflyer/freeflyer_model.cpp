@@ -102,8 +102,8 @@ bool FreeFlyerModel::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& 
   // wdot = J^-1 (M - w x J w): d/dw = J^-1 ([J w]x - [w]x J).
   fx.block<3, 3>(10, 10) = ji * (skew(j * w) - skew(w) * j);
   fu.setZero();
-  fu.middleRows<3>(3) = rq * b.topRows<3>() / m;
-  fu.middleRows<3>(10) = ji * b.bottomRows<3>();
+  fu.middleRows<3>(3).noalias() = (rq / m) * b.topRows<3>();
+  fu.middleRows<3>(10).noalias() = ji * b.bottomRows<3>();
   return true;
 }
 

@@ -254,30 +254,19 @@ TEST(CondensedQp, OneSidedBounds) {
   }
 }
 
-// General rows with lg == ug.  Both solvers see them as two opposed
-// inequalities (no strict interior), so this checks both.
-TEST(CondensedQp, EqualityRows) {
+// General rows with lg == ug: both solvers reject them with a clear status
+// (a barrier has no interior there) instead of diverging.
+TEST(CondensedQp, EqualityRowsAreRejected) {
   testing::RandomQpOptions opt;
   opt.equality_fraction = 0.4;
-  for (unsigned seed = 40; seed < 44; ++seed) {
-    SCOPED_TRACE(seed);
-    const OcpQp qp = testing::random_feasible_qp(OcpQpDims::uniform(10, 6, 4, 2, 1), seed, opt);
-    CondensedQp condensed;
-    condensed.setup(qp.dims);
-    OcpQpSolution sol(qp.dims);
-    const QpStats st = condensed.solve(qp, sol);
-    EXPECT_EQ(st.status, StatusCode::success) << "condensed: " << describe(st);
-    EXPECT_LE(st.kkt.max(), 1e-8) << "condensed: " << describe(st);
-    StructuredIpm structured;
-    structured.setup(qp.dims);
-    OcpQpSolution ref(qp.dims);
-    const QpStats sr = structured.solve(qp, ref);
-    EXPECT_EQ(sr.status, StatusCode::success) << "structured: " << describe(sr);
-    EXPECT_LE(sr.kkt.max(), 1e-8) << "structured: " << describe(sr);
-    if (st.status == StatusCode::success && sr.status == StatusCode::success) {
-      EXPECT_LE(primal_difference(sol, ref), 1e-6);
-    }
-  }
+  const OcpQp qp = testing::random_feasible_qp(OcpQpDims::uniform(10, 6, 4, 2, 1), 40, opt);
+  CondensedQp condensed;
+  condensed.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  EXPECT_EQ(condensed.solve(qp, sol).status, StatusCode::invalid_input);
+  StructuredIpm structured;
+  structured.setup(qp.dims);
+  EXPECT_EQ(structured.solve(qp, sol).status, StatusCode::invalid_input);
 }
 
 TEST(CondensedQp, InactiveConstraintsGiveTheUnconstrainedMinimizer) {

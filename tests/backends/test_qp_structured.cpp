@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <random>
 
+#include "backends/qp/active_set_riccati.hpp"
 #include "backends/qp/riccati.hpp"
 #include "backends/qp/structured_ipm.hpp"
 #include "tests/support/allocation_counter.hpp"
@@ -83,6 +84,98 @@ Eigen::VectorXd dense_lq(const OcpQp& qp, const std::vector<std::pair<int, int>>
   }
   kkt.topRightCorner(nz, neq) = kkt.bottomLeftCorner(neq, nz).transpose();
   return kkt.fullPivLu().solve(rhs).head(nz);
+}
+
+/// Dense solution of the LQ problem with general equality rows (stage, kind, index, value).
+Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows) {
+  const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
+  const int nz = (n + 1) * nx + n * nu;
+  const int neq = nx + n * nx + static_cast<int>(rows.size());
+  auto xo = [&](int k) { return k * (nx + nu); };
+  auto uo = [&](int k) { return k * (nx + nu) + nx; };
+  Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(nz + neq, nz + neq);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nz + neq);
+  for (int k = 0; k <= n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    kkt.block(xo(k), xo(k), nx, nx) = qp.Q[s];
+    rhs.segment(xo(k), nx) = -qp.q[s];
+    if (k < n) {
+      kkt.block(uo(k), uo(k), nu, nu) = qp.R[s];
+      kkt.block(uo(k), xo(k), nu, nx) = qp.S[s];
+      kkt.block(xo(k), uo(k), nx, nu) = qp.S[s].transpose();
+      rhs.segment(uo(k), nu) = -qp.r[s];
+    }
+  }
+  int row = nz;
+  kkt.block(row, xo(0), nx, nx).setIdentity();
+  rhs.segment(row, nx) = qp.x0;
+  row += nx;
+  for (int k = 0; k < n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    kkt.block(row, xo(k), nx, nx) = qp.A[s];
+    kkt.block(row, uo(k), nx, nu) = qp.B[s];
+    kkt.block(row, xo(k + 1), nx, nx) = -Eigen::MatrixXd::Identity(nx, nx);
+    rhs.segment(row, nx) = -qp.b[s];
+    row += nx;
+  }
+  for (const auto& [k, r] : rows) {
+    const auto s = static_cast<std::size_t>(k);
+    if (r.kind == RowKind::x) kkt(row, xo(k) + r.index) = 1.0;
+    if (r.kind == RowKind::u) kkt(row, uo(k) + r.index) = 1.0;
+    if (r.kind == RowKind::g) {
+      kkt.block(row, xo(k), 1, nx) = qp.C[s].row(r.index);
+      if (k < n) kkt.block(row, uo(k), 1, nu) = qp.D[s].row(r.index);
+    }
+    rhs[row++] = r.value;
+  }
+  kkt.topRightCorner(nz, neq) = kkt.bottomLeftCorner(neq, nz).transpose();
+  return kkt.fullPivLu().solve(rhs);
+}
+
+TEST(ActiveSetRiccati, StateInputAndMixedRowsMatchDenseKkt) {
+  const int n = 7, nx = 5, nu = 3;
+  OcpQp qp = random_lq(n, nx, nu, 11);
+  // Two general rows per stage: one state-only, one mixed.
+  qp.dims.ng.assign(n + 1, 2);
+  for (int k = 0; k <= n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    qp.C[s] = Eigen::MatrixXd::Random(2, nx);
+    qp.D[s] = Eigen::MatrixXd::Zero(2, k < n ? nu : 0);
+    if (k < n) qp.D[s].row(1) = Eigen::RowVectorXd::Random(nu);
+    qp.lg[s] = Eigen::VectorXd::Constant(2, -kInf);
+    qp.ug[s] = Eigen::VectorXd::Constant(2, kInf);
+  }
+  const std::vector<std::pair<int, ActiveRow>> rows = {
+      {1, {RowKind::u, 0, 0.3}},  {2, {RowKind::x, 1, -0.2}}, {3, {RowKind::g, 0, 0.1}},
+      {4, {RowKind::g, 1, 0.05}}, {4, {RowKind::u, 2, -0.4}}, {7, {RowKind::x, 0, 0.5}},
+      {6, {RowKind::x, 3, 0.0}}};
+  ActiveSetRiccati as;
+  as.setup(qp.dims);
+  for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
+  ASSERT_TRUE(as.factorize(qp));
+  OcpQpSolution sol(qp.dims);
+  as.forward(qp, qp.x0, sol);
+  const Eigen::VectorXd z = dense_constrained(qp, rows);
+  const int nz = (n + 1) * nx + n * nu;
+  for (int k = 0; k <= n; ++k) {
+    EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu), nx)).norm(), 1e-9) << k;
+    if (k < n) {
+      EXPECT_LT((sol.u[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu) + nx, nu)).norm(), 1e-9) << k;
+      // Dynamics multipliers: the dense system's rows nx + k*nx (sign: pi multiplies A x + B u + b - x+).
+      EXPECT_LT((sol.pi[static_cast<std::size_t>(k)] - z.segment(nz + nx + k * nx, nx)).norm(), 1e-8) << k;
+    }
+  }
+  const int first_row = nz + nx + n * nx;
+  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const int k = rows[i].first;
+    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[first_row + static_cast<int>(i)], 1e-8) << i;
+  }
+  // Too many rows for the inputs: factorize reports it.
+  ActiveSetRiccati over;
+  over.setup(qp.dims);
+  for (int i = 0; i < 4; ++i) over.add(5, {RowKind::x, i, 0.0});
+  EXPECT_FALSE(over.factorize(qp));
 }
 
 TEST(Riccati, MatchesDenseKktSolve) {

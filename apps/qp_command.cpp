@@ -1,0 +1,95 @@
+// `ocplab qp`: replays a stage-wise QP dumped by the controller (qp_json.hpp).
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "apps/command_support.hpp"
+#include "apps/commands.hpp"
+#include "apps/qp_output.hpp"
+#include "apps/run_files.hpp"
+#include "backends/qp/condensed_qp.hpp"
+#include "backends/qp/qp_json.hpp"
+#include "backends/qp/structured_ipm.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+/// Condensing eliminates the states with the dynamics: it needs one nx for every
+/// stage and one nu for stages 0..N-1.  Names the first offending stage in the
+/// file's own terms.
+void require_uniform_dims(const qp::OcpQpDims& dims, const std::string& path) {
+  const int n = dims.horizon();
+  const auto at = [](int k) { return static_cast<std::size_t>(k); };
+  for (int k = 1; k <= n; ++k) {
+    if (dims.nx[at(k)] != dims.nx[0])
+      throw core::ValidationError(path + ": stages[" + std::to_string(k) + "].nx",
+                                  "the condensed solver needs the same nx at every stage (stage 0 has " +
+                                      std::to_string(dims.nx[0]) + ", stage " + std::to_string(k) + " has " +
+                                      std::to_string(dims.nx[at(k)]) + "); use --solver structured");
+  }
+  for (int k = 1; k < n; ++k) {
+    if (dims.nu[at(k)] != dims.nu[0])
+      throw core::ValidationError(path + ": stages[" + std::to_string(k) + "].nu",
+                                  "the condensed solver needs the same nu at stages 0..N-1 (stage 0 has " +
+                                      std::to_string(dims.nu[0]) + ", stage " + std::to_string(k) + " has " +
+                                      std::to_string(dims.nu[at(k)]) + "); use --solver structured");
+  }
+}
+
+}  // namespace
+
+void register_qp_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("qp", "Replay a stage-wise QP dumped by the controller (JSON) with a QP solver");
+  static std::string file;
+  static std::string solver_id = "structured";
+  static bool json = false;
+  static std::string out;
+  cmd->add_option("file", file, "QP file (format ocplab-ocp-qp, see backends/qp/qp_json.hpp)")
+      ->required()
+      ->type_name("FILE");
+  cmd->add_option("--solver", solver_id, "structured | condensed (default: structured)");
+  cmd->add_flag("--json", json, "Print JSON instead of one line of text");
+  cmd->add_option("--out", out, "Write the full solution (x, u, pi and multipliers per stage) as JSON to FILE")
+      ->type_name("FILE");
+  cmd->callback([] {
+    run_guarded([] {
+      std::unique_ptr<qp::QpSolver> solver;
+      if (solver_id == "structured") {
+        solver = std::make_unique<qp::StructuredIpm>();
+      } else if (solver_id == "condensed") {
+        solver = std::make_unique<qp::CondensedQp>();
+      } else {
+        throw core::ValidationError("--solver", "unknown solver '" + solver_id + "' (expected structured or condensed)");
+      }
+      // read_qp_json names the path (unreadable file, JSON syntax) or the field.
+      const qp::OcpQp problem = [] {
+        try {
+          return qp::read_qp_json(file);
+        } catch (const core::ValidationError& e) {
+          if (e.field() == file) throw;
+          throw core::ValidationError(file + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+        }
+      }();
+      if (solver_id == "condensed") require_uniform_dims(problem.dims, file);
+
+      QpReplay replay;
+      replay.solver = solver->name();
+      solver->setup(problem.dims);
+      replay.solution.resize(problem.dims);
+      const auto t0 = std::chrono::steady_clock::now();
+      replay.stats = solver->solve(problem, replay.solution);
+      replay.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+      // The result first, so a failure to write --out still shows it.
+      std::cout << (json ? qp_replay_json(replay).dump(2) : qp_replay_text(replay)) << "\n" << std::flush;
+      if (!out.empty()) write_file_atomically(out, qp_solution_json(replay).dump(2) + "\n");
+      const bool ok = replay.stats.status == core::StatusCode::success ||
+                      replay.stats.status == core::StatusCode::acceptable;
+      return ok ? 0 : 1;
+    });
+  });
+}
+
+}  // namespace ocplab::apps
