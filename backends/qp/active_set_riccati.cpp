@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <cmath>
 
 #include "backends/qp/dense_kernels.hpp"
 
@@ -9,7 +10,11 @@ namespace ocplab::qp {
 namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
-/// In-place Cholesky of the leading n x n block; false when not positive definite.
+constexpr double kRankThreshold = 1e-9;  // relative pivot size below which a stacked row is dependent
+constexpr double kNegligibleRow = 1e-12;  // a transformed null row this small is 0 = 0
+constexpr double kConditionTolerance = 1e-9;  // on the conditions of x_0
+
+/// In-place Cholesky of a; false when not positive definite.
 bool cholesky(Eigen::Ref<Eigen::MatrixXd> a) {
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(a);
   return llt.info() == Eigen::Success;
@@ -28,16 +33,33 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
   for (int k = 0; k <= n; ++k) {
     const int nx = dims.nx[idx(k)], nu = dims.nu[idx(k)], ng = dims.ng[idx(k)];
     const int nx1 = k < n ? dims.nx[idx(k + 1)] : 0;
+    const int ng1 = k < n ? dims.ng[idx(k + 1)] : 0;
     max_nu = std::max(max_nu, nu);
+    // State rows: the stage's own (nx + ng) and as many derived ones.
+    const int scap = 2 * (nx + ng);
+    // Stacked rows: own input rows (nu + ng) and the next stage's state rows.
+    const int cap = k < n ? nu + ng + 2 * (nx1 + ng1) : 0;
     Stage& s = st_[idx(k)];
-    s.mx = Eigen::MatrixXd::Zero(nu, nx);
-    s.mu = Eigen::MatrixXd::Zero(nu, nu);
-    s.m = Eigen::VectorXd::Zero(nu);
-    s.own_index.assign(idx(nu), -1);
-    s.next_index.assign(idx(nu), -1);
-    s.cs = Eigen::MatrixXd::Zero(nx + ng, nx);
-    s.gs = Eigen::VectorXd::Zero(nx + ng);
-    s.state_index.assign(idx(nx + ng), -1);
+    s.mx = Eigen::MatrixXd::Zero(cap, nx);
+    s.mu = Eigen::MatrixXd::Zero(cap, nu);
+    s.m = Eigen::VectorXd::Zero(cap);
+    s.own_index.assign(idx(cap), -1);
+    s.next_index.assign(idx(cap), -1);
+    s.cs = Eigen::MatrixXd::Zero(scap, nx);
+    s.gs = s.srnu = Eigen::VectorXd::Zero(scap);
+    s.state_index.assign(idx(scap), -1);
+    s.derived_t.assign(idx(scap), -1);
+    s.qr = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>(cap, nu);
+    s.qr.setThreshold(kRankThreshold);
+    s.aug = Eigen::MatrixXd::Zero(cap, nu + nx + 1);
+    s.qr2 = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>(cap, nx);
+    s.qr2.setThreshold(kRankThreshold);
+    s.aug2 = Eigen::MatrixXd::Zero(cap, nx + 1);
+    s.ws2 = Eigen::VectorXd::Zero(nx + 1);
+    s.nut2 = Eigen::VectorXd::Zero(cap);
+    s.nut = Eigen::VectorXd::Zero(cap);
+    s.ws = Eigen::VectorXd::Zero(nu + nx + 1);
+    s.ws1 = Eigen::VectorXd::Zero(1);
     s.P = Eigen::MatrixXd::Zero(nx, nx);
     s.p = Eigen::VectorXd::Zero(nx);
     s.K = Eigen::MatrixXd::Zero(nu, nx);
@@ -76,12 +98,14 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     Stage& s = st_[idx(k)];
     s.stacked = 0;
     s.state_rows = 0;
+    s.degenerate = false;
     const int nu = dims_.nu[idx(k)];
     for (int i = 0; i < count_[idx(k)]; ++i) {
       const ActiveRow& r = rows_[idx(k)][idx(i)];
-      const bool has_input = r.kind == RowKind::u || (r.kind == RowKind::g && nu > 0 && !qp.D[idx(k)].row(r.index).isZero(0.0));
+      const bool has_input =
+          r.kind == RowKind::u || (r.kind == RowKind::g && nu > 0 && !qp.D[idx(k)].row(r.index).isZero(0.0));
       if (has_input) {
-        if (s.stacked >= nu) return false;  // more input rows than inputs
+        if (s.stacked >= s.mu.rows()) return false;
         const int j = s.stacked++;
         if (r.kind == RowKind::u) {
           s.mx.row(j).setZero();
@@ -104,6 +128,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
         }
         s.gs[j] = r.value;
         s.state_index[idx(j)] = i;
+        s.derived_t[idx(j)] = -1;
       }
     }
   }
@@ -116,15 +141,16 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     const Eigen::MatrixXd& A = qp.A[idx(k)];
     const Eigen::MatrixXd& B = qp.B[idx(k)];
     const int nu = dims_.nu[idx(k)];
-    // The state rows of k+1 through the dynamics.
+    const int nx = dims_.nx[idx(k)];
+    // Every state row of k+1 through the dynamics.
     for (int j = 0; j < nx1.state_rows; ++j) {
-      if (s.stacked >= nu) return false;
+      if (s.stacked >= s.mu.rows()) return false;
       const int r = s.stacked++;
       s.mx.row(r).noalias() = nx1.cs.row(j) * A;
       s.mu.row(r).noalias() = nx1.cs.row(j) * B;
       s.m[r] = nx1.gs[j] - nx1.cs.row(j).dot(qp.b[idx(k)]);
       s.own_index[idx(r)] = -1;
-      s.next_index[idx(r)] = nx1.state_index[idx(j)];
+      s.next_index[idx(r)] = j;
     }
     // Q-function.
     s.PA.noalias() = nx1.P * A;
@@ -149,17 +175,61 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     s.kv = -s.hu;
     chol.solveInPlace(s.kv);
     chol.adjoint().solveInPlace(s.kv);
-    const int r = s.stacked;
-    if (r > 0) {
-      // W = Huu^-1 Mu^T, Sc = Mu W; nu = Sc^-1 ((Mu K + Mx) x + Mu k - m); u -= W nu.
+    // The rows eliminated here: all stacked ones, or the range part of a degenerate stack.
+    auto schur = [&](int r) {
       auto W = s.W.leftCols(r);
       W = s.mu.topRows(r).transpose();
       chol.solveInPlace(W);
       chol.adjoint().solveInPlace(W);
       auto Sc = s.Sc.topLeftCorner(r, r);
       Sc.noalias() = s.mu.topRows(r) * W;
-      if (!cholesky(Sc)) return false;  // the stacked rows are dependent
-      const auto schol = Sc.triangularView<Eigen::Lower>();
+      return cholesky(Sc);
+    };
+    int r = s.stacked;
+    if (r > 0 && (r > nu || !schur(r))) {
+      // Rank reduction: Q^T applied to [Mu Mx m]; the first rank rows keep an
+      // input part, the others are rows on x_k alone.
+      s.degenerate = true;
+      const Eigen::Index cap = s.aug.rows();
+      s.aug.setZero();
+      s.aug.topLeftCorner(r, nu) = s.mu.topRows(r);
+      s.aug.block(0, nu, r, nx) = s.mx.topRows(r);
+      s.aug.col(nu + nx).head(r) = s.m.head(r);
+      s.qr.compute(s.aug.leftCols(nu));
+      const int rank = static_cast<int>(s.qr.rank());
+      s.qr.householderQ().adjoint().applyThisOnTheLeft(s.aug, s.ws);
+      // The rows without input part may be dependent on x_k: a second QR keeps
+      // an independent set (dependent ones must read 0 = 0, else the active
+      // set contradicts itself).
+      const Eigen::Index rest = cap - rank;
+      s.aug2.setZero();
+      s.aug2.topRows(rest) = s.aug.bottomRightCorner(rest, nx + 1);
+      s.qr2.compute(s.aug2.leftCols(nx));
+      const int rank2 = static_cast<int>(s.qr2.rank());
+      s.qr2.householderQ().adjoint().applyThisOnTheLeft(s.aug2, s.ws2);
+      for (Eigen::Index t = rank2; t < cap; ++t)
+        if (std::abs(s.aug2(t, nx)) > kNegligibleRow * (1.0 + s.aug2.col(nx).lpNorm<Eigen::Infinity>())) return false;
+      for (int t = 0; t < rank2; ++t) {
+        // At k = 0 such a row is a condition on the given x_0 (checked by forward()).
+        if (s.state_rows >= s.cs.rows()) return false;
+        const int j = s.state_rows++;
+        s.cs.row(j) = s.aug2.row(t).head(nx);
+        s.gs[j] = s.aug2(t, nx);
+        s.state_index[idx(j)] = -1;
+        s.derived_t[idx(j)] = t;
+      }
+      s.rank = rank;
+      s.mu.topRows(rank) = s.aug.topLeftCorner(rank, nu);
+      s.mx.topRows(rank) = s.aug.block(0, nu, rank, nx);
+      s.m.head(rank) = s.aug.col(nu + nx).head(rank);
+      r = rank;
+      if (r > 0 && !schur(r)) return false;
+    }
+    s.eliminated = r;
+    if (r > 0) {
+      // nu = Sc^-1 ((Mu K + Mx) x + Mu k - m);  u -= W nu.
+      const auto schol = s.Sc.topLeftCorner(r, r).triangularView<Eigen::Lower>();
+      const auto W = s.W.leftCols(r);
       auto Nx = s.Nx.topRows(r);
       Nx = s.mx.topRows(r);
       Nx.noalias() += s.mu.topRows(r) * s.K;
@@ -173,16 +243,16 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.K.noalias() -= W * Nx;
       s.kv.noalias() -= W * nv;
     }
-    // V_k(x) = Q(x, K x + k):  P = Hxx + Hux^T K + K^T Hux + K^T Huu K.
+    // V_k(x) = Q(x, K x + k):  P = Hxx + Hux^T K + K^T (Hux + Huu K).
     if (s.P.size() > 0) {
       s.P = qp.Q[idx(k)];
       s.P.noalias() += A.transpose() * s.PA;
       s.T.noalias() = s.Huu * s.K;
-      s.T += s.Hux;  // Hux + Huu K
+      s.T += s.Hux;
       s.P.noalias() += s.Hux.transpose() * s.K;
       s.P.noalias() += s.K.transpose() * s.T;
       symmetrize(s.P);
-      // p = hx + K^T hu + Hux^T k + K^T Huu k = hx + Hux^T k + K^T (hu + Huu k)
+      // p = hx + Hux^T k + K^T (hu + Huu k)
       s.p = qp.q[idx(k)];
       s.p.noalias() += A.transpose() * s.t1;
       s.p.noalias() += s.Hux.transpose() * s.kv;
@@ -195,22 +265,54 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
   return true;
 }
 
-void ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, OcpQpSolution& sol) {
+bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, OcpQpSolution& sol) {
   const int n = dims_.horizon();
   for (auto& v : nu_) v.setZero();
   sol.x[0] = x0;
+  // Rows that reached x_0 (derived at stage 0): conditions the given x_0 must
+  // meet for this active set; their multipliers are free (x_0 has no
+  // stationarity condition), zero is chosen.
+  Stage& first = st_[0];
+  bool consistent = true;
+  for (int j = 0; j < first.state_rows; ++j) {
+    first.srnu[j] = 0.0;
+    const double residual = first.cs.row(j).dot(x0) - first.gs[j];
+    if (std::abs(residual) > kConditionTolerance * (1.0 + std::abs(first.gs[j]))) consistent = false;
+  }
   for (int k = 0; k < n; ++k) {
     const std::size_t s = idx(k);
     Stage& st = st_[s];
+    Stage& next = st_[s + 1];
     sol.u[s] = st.kv;
     sol.u[s].noalias() += st.K * sol.x[s];
     sol.x[s + 1] = qp.b[s];
     sol.x[s + 1].noalias() += qp.A[s] * sol.x[s];
     sol.x[s + 1].noalias() += qp.B[s] * sol.u[s];
+    if (st.stacked == 0) continue;
+    // Multipliers of the stacked rows: the eliminated ones from the law, the
+    // derived ones (rank reduction) from stage k-1, mapped back through Q.
+    Eigen::VectorXd& nut = st.nut;
+    nut.setZero();
+    for (int j = 0; j < st.eliminated; ++j) nut[j] = st.Nx.row(j).dot(sol.x[s]) + st.nv[j];
+    if (st.degenerate) {
+      // [nu_eliminated; Q2 [nu_derived; 0]] in the basis of the first QR, then Q.
+      Eigen::VectorXd& nut2 = st.nut2;
+      nut2.setZero();
+      for (int j = 0; j < st.state_rows; ++j)
+        if (st.derived_t[idx(j)] >= 0) nut2[st.derived_t[idx(j)]] = st.srnu[j];
+      st.qr2.householderQ().applyThisOnTheLeft(nut2, st.ws1);
+      const Eigen::Index rest = nut.size() - st.rank;
+      nut.tail(rest) = nut2.head(rest);
+      st.qr.householderQ().applyThisOnTheLeft(nut, st.ws1);
+    }
     for (int j = 0; j < st.stacked; ++j) {
-      const double v = st.Nx.row(j).dot(sol.x[s]) + st.nv[j];
+      const double v = nut[j];
       if (st.own_index[idx(j)] >= 0) nu_[s][st.own_index[idx(j)]] = v;
-      if (st.next_index[idx(j)] >= 0) nu_[s + 1][st.next_index[idx(j)]] = v;
+      const int sr = st.next_index[idx(j)];
+      if (sr >= 0) {
+        next.srnu[sr] = v;
+        if (next.state_index[idx(sr)] >= 0) nu_[s + 1][next.state_index[idx(sr)]] = v;
+      }
     }
   }
   for (int k = 0; k < n; ++k) {
@@ -218,8 +320,9 @@ void ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
     const Stage& next = st_[s + 1];
     sol.pi[s] = next.p;
     sol.pi[s].noalias() += next.P * sol.x[s + 1];
-    for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += nu_[s + 1][next.state_index[idx(j)]] * next.cs.row(j).transpose();
+    for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
   }
+  return consistent;
 }
 
 }  // namespace ocplab::qp

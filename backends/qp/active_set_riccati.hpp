@@ -5,14 +5,18 @@
 // state-only path constraints) are carried one stage back through the dynamics,
 //   C A_{k-1} x_{k-1} + C B_{k-1} u_{k-1} = beta - C b_{k-1},
 // and eliminated there together with that stage's own input rows: u = K x + k
-// is the minimizer over the null space of the stacked input rows (a QR of their
-// transpose).  When the stacked rows lose rank (more active constraints than
-// inputs can satisfy) factorize() returns false and the caller solves the QP
-// otherwise.  Everything depends on the QP and the active set only, not on
+// minimizes the stage's Q-function on the stacked rows (a Schur complement with
+// the input Hessian).  When the stacked rows outnumber the inputs or lose rank,
+// a column-pivoted QR of their input part splits them: the range part is
+// eliminated here, the rest (rows on x_k alone) is carried one stage further
+// back; rows that reach x_0 become conditions on it, checked by forward().
+// factorize() returns false only when the workspace is exceeded or a reduced
+// Hessian is not positive definite.  Everything depends on the QP and the active set only, not on
 // x_0: after factorize(), forward(x0) is one sweep of matrix-vector products,
 // and multipliers() recovers the equality multipliers from stationarity.
 // Nothing allocates after setup().
 #include <Eigen/Core>
+#include <Eigen/QR>
 #include <vector>
 
 #include "backends/qp/ocp_qp.hpp"
@@ -41,7 +45,9 @@ class ActiveSetRiccati {
   /// Backward recursion on qp with the active rows (matrices and vectors).
   bool factorize(const OcpQp& qp);
   /// x_0 = x0 and the sweep; pi_k = P_{k+1} x_{k+1} + p_{k+1} + (state rows at k+1)^T nu.
-  void forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, OcpQpSolution& sol);
+  /// False when x0 violates a condition that rows carried back to x_0 impose
+  /// (the active set does not fit this x0; the sweep is then not a solution).
+  bool forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, OcpQpSolution& sol);
   /// The multiplier nu of active row i of stage k after forward(): the Lagrangian
   /// term is nu (v - value), so a lower bound has lam_lb = -nu, an upper lam_ub = nu.
   [[nodiscard]] double multiplier(int k, int i) const {
@@ -51,18 +57,28 @@ class ActiveSetRiccati {
  private:
   struct Stage {
     // Stacked rows eliminated with this stage's inputs: own rows with an input
-    // part, then the state rows of stage k+1 carried back.  Mu u + Mx x = m.
-    Eigen::MatrixXd mx, mu;  // capacity nu x nx, nu x nu
+    // part, then every state row of stage k+1 carried back.  Mu u + Mx x = m.
+    Eigen::MatrixXd mx, mu;  // capacity x nx, capacity x nu
     Eigen::VectorXd m;
-    int stacked = 0;
+    int stacked = 0;              // rows stacked
+    int eliminated = 0;           // rows eliminated by the inputs (= stacked unless degenerate)
+    bool degenerate = false;      // the stacked rows were rank-reduced by a QR
     std::vector<int> own_index;   // stacked row -> active row of this stage (-1: from k+1)
-    std::vector<int> next_index;  // stacked row -> active row of stage k+1 (-1: own)
-    // State-only rows of this stage (carried to k-1): cs x = gs.
+    std::vector<int> next_index;  // stacked row -> state row of stage k+1 (-1: own)
+    // State-only rows of this stage, carried to k-1: cs x = gs.  Original active
+    // rows (state_index >= 0) and rows derived from a rank-deficient stack
+    // (state_index = -1, row derived_t of the second QR); srnu are their multipliers.
     Eigen::MatrixXd cs;
-    Eigen::VectorXd gs;
-    std::vector<int> state_index;
+    Eigen::VectorXd gs, srnu;
+    std::vector<int> state_index, derived_t;
     int state_rows = 0;
-    // Factorization: u = K x + k, stacked multipliers nu = Nx x + nv.
+    // Rank reduction of a degenerate stack: Q^T [Mu Mx m] with Mu P = Q R.
+    // Its input-free rows are reduced again on x_k: Q2^T [X m] with X P2 = Q2 R2.
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr, qr2;
+    Eigen::MatrixXd aug, aug2;
+    Eigen::VectorXd nut, nut2, ws, ws1, ws2;  // transformed multipliers (capacity), Householder workspaces
+    int rank = 0;                             // rank of the stacked input part
+    // Factorization: u = K x + k, eliminated-row multipliers nu = Nx x + nv.
     Eigen::MatrixXd P, K, Hux, Huu, L, PA, PB, W, Sc, Nx, T;
     Eigen::VectorXd p, kv, nv, hu, t1;
   };

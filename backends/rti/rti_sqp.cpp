@@ -377,7 +377,7 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
   for (int it = 0; it < options_.max_active_set_iterations; ++it) {
     if (count != nullptr) ++*count;
     if (!factorize_predicted()) return false;
-    riccati_.forward(qp_, dx0, sol_);
+    if (!riccati_.forward(qp_, dx0, sol_)) return false;  // the active set does not fit x_0
     if (verify_fast_solution(true) == Verdict::confirmed) return true;
   }
   return false;
@@ -479,9 +479,9 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   qp_.x0 = dx0_;
   bool solved = false;
   if (fast_ready_) {
-    riccati_.forward(qp_, dx0_, sol_);
-    const Verdict v = verify_fast_solution(false);
-    if (v == Verdict::confirmed || (v == Verdict::changed && active_set_iterations(dx0_))) {
+    const bool fits = riccati_.forward(qp_, dx0_, sol_);
+    const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
+    if (v == Verdict::confirmed || (fits && active_set_iterations(dx0_))) {
       solved = true;
       info.fast_path = true;
       info.kkt = qp::kkt_residuals(qp_, sol_).max();

@@ -171,11 +171,49 @@ TEST(ActiveSetRiccati, StateInputAndMixedRowsMatchDenseKkt) {
     const int k = rows[i].first;
     EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[first_row + static_cast<int>(i)], 1e-8) << i;
   }
-  // Too many rows for the inputs: factorize reports it.
+}
+
+TEST(ActiveSetRiccati, RowsBeyondTheInputsAreCarriedFurtherBack) {
+  const int n = 7, nx = 5, nu = 3;
+  const OcpQp qp = random_lq(n, nx, nu, 12);
+  // Four state rows at stage 5 and every input of stage 4 fixed: stage 4 cannot
+  // satisfy them, the rank-reduced remainder goes to stages 3, 2, ...
+  std::vector<std::pair<int, ActiveRow>> rows = {{5, {RowKind::x, 0, 0.1}},  {5, {RowKind::x, 1, -0.1}},
+                                                 {5, {RowKind::x, 2, 0.2}},  {5, {RowKind::x, 3, 0.0}},
+                                                 {4, {RowKind::u, 0, 0.05}}, {4, {RowKind::u, 2, -0.05}}};
+  ActiveSetRiccati as;
+  as.setup(qp.dims);
+  for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
+  ASSERT_TRUE(as.factorize(qp));
+  OcpQpSolution sol(qp.dims);
+  as.forward(qp, qp.x0, sol);
+  const Eigen::VectorXd z = dense_constrained(qp, rows);
+  const int nz = (n + 1) * nx + n * nu;
+  for (int k = 0; k <= n; ++k) {
+    EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu), nx)).norm(), 1e-8) << k;
+    if (k < n) {
+      EXPECT_LT((sol.pi[static_cast<std::size_t>(k)] - z.segment(nz + nx + k * nx, nx)).norm(), 1e-7) << k;
+    }
+  }
+  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const int k = rows[i].first;
+    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[nz + nx + n * nx + static_cast<int>(i)], 1e-7)
+        << i;
+  }
+  // x_1 fixed completely with three inputs at stage 0: two conditions on the
+  // given x_0, met by the x_0 that reaches x_1 = 0 with some u_0, not by others.
   ActiveSetRiccati over;
   over.setup(qp.dims);
-  for (int i = 0; i < 4; ++i) over.add(5, {RowKind::x, i, 0.0});
-  EXPECT_FALSE(over.factorize(qp));
+  for (int i = 0; i < nx; ++i) over.add(1, {RowKind::x, i, 0.0});
+  ASSERT_TRUE(over.factorize(qp));
+  EXPECT_FALSE(over.forward(qp, qp.x0, sol));
+  // x_0 with A x_0 + B u + b = 0 for u = (0.1, -0.2, 0.3): a least-squares solve.
+  const Eigen::Vector3d u(0.1, -0.2, 0.3);
+  const Eigen::VectorXd fit = qp.A[0].fullPivLu().solve(-(qp.B[0] * u + qp.b[0]));
+  ASSERT_TRUE(over.forward(qp, fit, sol));
+  EXPECT_LT(sol.x[1].lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LT((sol.u[0] - u).lpNorm<Eigen::Infinity>(), 1e-8);
 }
 
 TEST(Riccati, MatchesDenseKktSolve) {
