@@ -54,6 +54,10 @@ class Model : public VectorFunction {
     return false;
   }
   [[nodiscard]] virtual bool has_analytic_jacobian() const { return false; }
+  /// Structure of analytic_jacobian's fx: for every state row, the state columns
+  /// that may be nonzero for some x, u, p (a superset is fine; a test must prove
+  /// it covers every nonzero).  Empty (the default): dense.
+  [[nodiscard]] virtual std::vector<std::vector<int>> analytic_jacobian_pattern() const { return {}; }
 
   /// Start index of every unit-quaternion slice (from state_groups()).
   [[nodiscard]] std::vector<int> quaternion_offsets() const;

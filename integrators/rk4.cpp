@@ -36,9 +36,22 @@ Rk4::Rk4(const core::Model& model, const Rk4Options& options)
   var_.xi.resize(nx_);
   var_.xdot.resize(nx_);
   var_.acc.resize(nx_);
-  for (Eigen::MatrixXd* m : {&var_.s0, &var_.si, &var_.k, &var_.sacc}) m->resize(nx_, n);
+  for (RowMatrix* m : {&var_.s0, &var_.si, &var_.k, &var_.sacc}) m->resize(nx_, n);
   var_.fx.resize(nx_, nx_);
   var_.fu.resize(nx_, nu_);
+  var_.fx.setZero();
+  var_.fu.setZero();
+  const std::vector<std::vector<int>> pattern = use_variational_ ? model.analytic_jacobian_pattern() : std::vector<std::vector<int>>{};
+  if (static_cast<int>(pattern.size()) == nx_) {
+    var_.row_start.push_back(0);
+    for (const std::vector<int>& row : pattern) {
+      for (int c : row) {
+        if (c < 0 || c >= nx_) throw std::logic_error(model.name() + ": analytic_jacobian_pattern column out of range");
+        var_.cols.push_back(c);
+      }
+      var_.row_start.push_back(static_cast<int>(var_.cols.size()));
+    }
+  }
 }
 
 template <class S>
@@ -117,7 +130,19 @@ void Rk4::variational_step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eig
         w.si = w.s0 + (c[stage] * hs) * w.k;
       }
       model_.analytic_jacobian(w.xi, u, p, w.xdot, w.fx, w.fu);
-      w.k.noalias() = w.fx * w.si;
+      if (w.row_start.empty()) {
+        w.k.noalias() = w.fx * w.si;
+      } else {
+        // Row r of K: the rows of S that fx(r, .) touches.
+        for (int r = 0; r < nx_; ++r) {
+          auto kr = w.k.row(r);
+          kr.setZero();
+          for (int j = w.row_start[static_cast<std::size_t>(r)]; j < w.row_start[static_cast<std::size_t>(r) + 1]; ++j) {
+            const int c = w.cols[static_cast<std::size_t>(j)];
+            kr += w.fx(r, c) * w.si.row(c);
+          }
+        }
+      }
       w.k.rightCols(nu_) += w.fu;
       w.acc += weight[stage] * w.xdot;
       w.sacc += weight[stage] * w.k;

@@ -68,9 +68,14 @@ class Rk4 {
                         std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
                         Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
   // Workspace of the variational path (sized in the constructor).
+  // Sensitivities are row-major so that the model's sparse Jacobian rows
+  // combine whole rows of S.
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   struct Variational {
     Eigen::VectorXd x0, xi, xdot, acc;
-    Eigen::MatrixXd s0, si, k, sacc, fx, fu;
+    RowMatrix s0, si, k, sacc;
+    Eigen::MatrixXd fx, fu;
+    std::vector<int> row_start, cols;  // CSR pattern of fx (empty: dense)
   } var_;
   bool use_variational_ = false;
   /// The buffers of scalar type S, sized on first use (the second-order ones are

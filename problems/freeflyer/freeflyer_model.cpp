@@ -64,6 +64,16 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
 
 }  // namespace
 
+std::vector<std::vector<int>> FreeFlyerModel::analytic_jacobian_pattern() const {
+  // p' = v;  v' = R(q) F / m;  q' = q (x) [0, w] / 2;  w' = J^-1 (M - w x J w).
+  std::vector<std::vector<int>> rows(13);
+  for (int i = 0; i < 3; ++i) rows[static_cast<std::size_t>(i)] = {3 + i};
+  for (int i = 3; i < 6; ++i) rows[static_cast<std::size_t>(i)] = {6, 7, 8, 9};
+  for (int i = 6; i < 10; ++i) rows[static_cast<std::size_t>(i)] = {6, 7, 8, 9, 10, 11, 12};
+  for (int i = 10; i < 13; ++i) rows[static_cast<std::size_t>(i)] = {10, 11, 12};
+  return rows;
+}
+
 bool FreeFlyerModel::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
                                        const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p,
                                        Eigen::Ref<Eigen::VectorXd> xdot, Eigen::Ref<Eigen::MatrixXd> fx,

@@ -45,6 +45,7 @@ class FreeFlyerModel : public core::ModelBase<FreeFlyerModel> {
                          std::span<const double> p, Eigen::Ref<Eigen::VectorXd> xdot, Eigen::Ref<Eigen::MatrixXd> fx,
                          Eigen::Ref<Eigen::MatrixXd> fu) const override;
   [[nodiscard]] bool has_analytic_jacobian() const override { return true; }
+  [[nodiscard]] std::vector<std::vector<int>> analytic_jacobian_pattern() const override;
 
   /// The parameter vector of an assembly (throws if its input count differs from nu).
   [[nodiscard]] std::vector<double> parameters(const RigidAssembly& assembly) const;

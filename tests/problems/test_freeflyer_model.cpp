@@ -152,6 +152,8 @@ TEST(FreeFlyerModel, AnalyticJacobianEqualsAd) {
     const RigidAssembly a = configuration_by_name(name);
     const FreeFlyerModel model = FreeFlyerModel::for_assembly(a);
     const std::vector<double> p = model.parameters(a);
+    const std::vector<std::vector<int>> pattern = model.analytic_jacobian_pattern();
+    ASSERT_EQ(pattern.size(), 13u);
     for (int k = 0; k < 20; ++k) {
       Eigen::VectorXd x(13);
       for (int i = 0; i < 13; ++i) x[i] = n(rng);
@@ -164,6 +166,11 @@ TEST(FreeFlyerModel, AnalyticJacobianEqualsAd) {
       EXPECT_LT((f_ad - f_an).cwiseAbs().maxCoeff(), 1e-14) << name;
       EXPECT_LT((fx_ad - fx_an).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, fx_ad.cwiseAbs().maxCoeff())) << name;
       EXPECT_LT((fu_ad - fu_an).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, fu_ad.cwiseAbs().maxCoeff())) << name;
+      // The declared sparsity covers every nonzero of the AD Jacobian.
+      Eigen::MatrixXd outside = fx_ad;
+      for (std::size_t r = 0; r < pattern.size(); ++r)
+        for (int c : pattern[r]) outside(static_cast<Eigen::Index>(r), c) = 0.0;
+      EXPECT_EQ(outside.cwiseAbs().maxCoeff(), 0.0) << name;
     }
   }
 }
