@@ -27,6 +27,7 @@ set(OCPLAB_BACKENDS_SOURCES
   rti/tangent_space.cpp
   rti/rti_sqp.cpp
   rti/mpc_controller.cpp
+  rti/rti_ocp_solver.cpp
 )
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})

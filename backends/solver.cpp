@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "backends/ipopt/ipopt_ocp_solver.hpp"
+#include "backends/rti/rti_ocp_solver.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends {
@@ -39,10 +40,11 @@ OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, 
   return result;
 }
 
-std::vector<std::string> solver_ids() { return {"ipopt"}; }
+std::vector<std::string> solver_ids() { return {"ipopt", "rti"}; }
 
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config) {
   if (id == "ipopt") return std::make_unique<IpoptOcpSolver>(config);
+  if (id == "rti") return std::make_unique<RtiOcpSolver>(config);
   std::string known;
   for (const std::string& s : solver_ids()) known += (known.empty() ? "" : ", ") + s;
   throw core::ValidationError("backend", "unknown backend '" + id + "' (available: " + known + ")");

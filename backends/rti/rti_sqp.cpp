@@ -517,6 +517,17 @@ core::Trajectory RtiSqp::trajectory() const {
 
 double RtiSqp::cost() const { return ocp_.cost(xs_, us_); }
 
+double RtiSqp::max_defect() {
+  tangent_.minus(ocp_.initial_state(), xs_.col(0), dx0_);
+  double worst = dx0_.lpNorm<Eigen::Infinity>();
+  for (int k = 0; k < n_; ++k) {
+    rk4_.step(xs_.col(k), us_.col(k), ocp_.parameters(), ocp_.time_steps()[idx(k)], phi_);
+    tangent_.minus(phi_, xs_.col(k + 1), dx0_);
+    worst = std::max(worst, dx0_.lpNorm<Eigen::Infinity>());
+  }
+  return worst;
+}
+
 double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation) {
   // l1 exact penalty: cost + rho (|defects|_1 + |x_0 - x0|_1 + bound and path violations).
   double viol = 0.0;

@@ -122,6 +122,9 @@ class RtiSqp {
   [[nodiscard]] const RtiOptions& options() const { return options_; }
   /// Cost of the current guess (the OCP's objective).
   [[nodiscard]] double cost() const;
+  /// Largest continuity defect of the guess (inf-norm, tangent coordinates),
+  /// the initial-state mismatch included.
+  [[nodiscard]] double max_defect();
 
  private:
   struct Term;

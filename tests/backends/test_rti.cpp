@@ -59,6 +59,26 @@ TEST(RtiSqp, IteratedSqpConvergesToIpoptOptimum) {
   EXPECT_NEAR(ip.summary.cost, res.cost, 1e-6 * (1.0 + std::abs(res.cost)));
 }
 
+TEST(RtiSqp, RegisteredAsBackendRti) {
+  core::Ocp ocp = step_nmpc(20);
+  auto rti = make_solver("rti", {.options = {{"max_iter", "60"}}});
+  core::Trajectory guess;
+  guess.x = ocp.initial_state().replicate(1, 21);
+  guess.u = Eigen::MatrixXd::Zero(6, 20);
+  const OcpResult r = rti->solve(ocp, guess);
+  ASSERT_EQ(r.summary.status.code, core::StatusCode::success) << core::describe(r.summary.status);
+  EXPECT_LT(r.summary.c_max, 1e-8);
+  EXPECT_EQ(r.summary.backend, "rti");
+  // The planning problem has terminal equalities: unsupported, with the reason.
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  s.knots = 21;
+  const core::Ocp plan = problems::build_planning_ocp(s);
+  const OcpResult u = rti->solve(plan, problems::initial_guess(s, plan));
+  EXPECT_EQ(u.summary.status.code, core::StatusCode::invalid_input);
+  EXPECT_NE(u.summary.status.message.find("goal"), std::string::npos) << u.summary.status.message;
+  EXPECT_THROW(make_solver("rti", {.options = {{"qp_solver", "dense"}}}), core::ValidationError);
+}
+
 /// Runs RTI steps on the model itself (perfect prediction) from the step scenario's start.
 struct Loop {
   /// The waypoint step of Fig. 6.4: a set point 1 m along y from the start.

@@ -1,0 +1,28 @@
+#pragma once
+// The RTI-SQP iterated to convergence as an OCP backend ("rti"), so that the
+// converged answer of the online scheme can be compared with the offline
+// backends on the same problem (ocplab plan --backend rti).
+#include "backends/rti/rti_sqp.hpp"
+#include "backends/solver.hpp"
+
+namespace ocplab::backends {
+
+class RtiOcpSolver : public OcpSolver {
+ public:
+  /// Options (text): qp_solver (structured | condensed), max_iter (SQP
+  /// iterations, default 100), tol (step and violation, default 1e-9),
+  /// levenberg (>= 0), substeps (RK4 steps per interval), qp_tol, qp_max_iter.
+  explicit RtiOcpSolver(const SolverConfig& config);
+  [[nodiscard]] std::string id() const override { return "rti"; }
+  [[nodiscard]] Support supports(const core::Ocp& ocp) const override;
+  [[nodiscard]] const rti::RtiOptions& options() const { return options_; }
+
+ protected:
+  OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) override;
+
+ private:
+  rti::RtiOptions options_;
+  std::function<void(const IterationRecord&)> progress_;
+};
+
+}  // namespace ocplab::backends
