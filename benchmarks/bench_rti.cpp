@@ -140,8 +140,12 @@ void register_all() {
     }
     benchmark::RegisterBenchmark(("qp_structured/" + config).c_str(), qp_solve<qp::StructuredIpm>, config)
         ->ArgName("N")->Arg(10)->Arg(20)->Arg(40)->Arg(60)->Arg(100)->Arg(200)->Unit(benchmark::kMicrosecond);
-    benchmark::RegisterBenchmark(("qp_condensed/" + config).c_str(), qp_solve<qp::CondensedQp>, config)
-        ->ArgName("N")->Arg(10)->Arg(20)->Arg(40)->Arg(60)->Arg(100)->Arg(200)->Unit(benchmark::kMicrosecond);
+    // The condensed baseline's O(N^3): the formation's dense QP at N = 200 has
+    // 2400 variables and several thousand dense rows, minutes per solve.
+    auto* condensed =
+        benchmark::RegisterBenchmark(("qp_condensed/" + config).c_str(), qp_solve<qp::CondensedQp>, config)
+            ->ArgName("N")->Arg(10)->Arg(20)->Arg(40)->Arg(60)->Arg(100)->Unit(benchmark::kMicrosecond);
+    if (config == "single") condensed->Arg(200);
   }
 }
 
