@@ -12,6 +12,7 @@ std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
 constexpr double kRankThreshold = 1e-9;  // relative pivot size below which a stacked row is dependent
 constexpr double kNegligibleRow = 1e-12;  // a transformed null row this small is 0 = 0
+constexpr double kDependentRhs = 1e-8;    // a dependent row's right-hand side this small (relative) is consistent
 constexpr double kConditionTolerance = 1e-9;  // on the conditions of x_0
 
 /// In-place Cholesky of a; false when not positive definite.
@@ -208,7 +209,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       const int rank2 = static_cast<int>(s.qr2.rank());
       s.qr2.householderQ().adjoint().applyThisOnTheLeft(s.aug2, s.ws2);
       for (Eigen::Index t = rank2; t < cap; ++t)
-        if (std::abs(s.aug2(t, nx)) > kNegligibleRow * (1.0 + s.aug2.col(nx).lpNorm<Eigen::Infinity>())) return false;
+        if (std::abs(s.aug2(t, nx)) > kDependentRhs * (1.0 + s.aug2.col(nx).lpNorm<Eigen::Infinity>())) return false;
       for (int t = 0; t < rank2; ++t) {
         // At k = 0 such a row is a condition on the given x_0 (checked by forward()).
         if (s.state_rows >= s.cs.rows()) return false;

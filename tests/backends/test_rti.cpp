@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/qp/condensed_qp.hpp"
 #include "backends/qp/structured_ipm.hpp"
 #include "backends/rti/rti_sqp.hpp"
 #include "backends/solver.hpp"
@@ -136,6 +137,41 @@ TEST(RtiSqp, ClosedLoopOnTheModelConvergesAndFastFeedbackIsExact) {
   const Eigen::VectorXd ref = loop.ocp.state_reference(0);
   EXPECT_LT((loop.x.head<3>() - ref.head<3>()).norm(), 1e-3);
   EXPECT_GT(fast, 200);  // most steps: Riccati sweeps on the predicted active set
+}
+
+TEST(RtiSqp, QpSolversAgreeOnFreeFlyerQps) {
+  // QPs of the waypoint step as the controller meets them, for both configurations.
+  for (const char* name : {"step", "formation_transport"}) {
+    problems::Scenario s = problems::load_scenario(problems::resolve_scenario(name));
+    core::Ocp ocp = problems::build_nmpc_ocp(s);
+    Eigen::VectorXd ref = ocp.initial_state();
+    ref[1] += 1.0;
+    ocp.set_state_reference(ref);
+    RtiSqp rti(ocp);
+    rti.initialize_from_bounds(ocp.initial_state());
+    Eigen::VectorXd x = ocp.initial_state(), u(ocp.nu()), next(ocp.nx());
+    integrators::Rk4 rk4(ocp.model());
+    qp::StructuredIpm structured;
+    qp::CondensedQp condensed;
+    structured.setup(rti.qp().dims);
+    condensed.setup(rti.qp().dims);
+    qp::OcpQpSolution a(rti.qp().dims), b(rti.qp().dims);
+    for (int i = 0; i < 12; ++i) {
+      rti.prepare();
+      ASSERT_EQ(rti.feedback(x, u).status, core::StatusCode::success) << name << " " << i;
+      const qp::QpStats sa = structured.solve(rti.qp(), a);
+      const qp::QpStats sb = condensed.solve(rti.qp(), b);
+      ASSERT_EQ(sa.status, core::StatusCode::success) << name << " " << i;
+      ASSERT_EQ(sb.status, core::StatusCode::success) << name << " " << i;
+      EXPECT_LT(sa.kkt.max(), 1e-8) << name << " " << i;
+      EXPECT_LT(sb.kkt.max(), 1e-8) << name << " " << i;
+      EXPECT_NEAR(sa.objective, sb.objective, 1e-7 * (1.0 + std::abs(sa.objective))) << name << " " << i;
+      EXPECT_LT((a.u[0] - b.u[0]).lpNorm<Eigen::Infinity>(), 1e-5) << name << " " << i;
+      rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
+      x = next;
+      rti.shift();
+    }
+  }
 }
 
 // The structured path only: the condensed baseline's dense products go through
