@@ -48,6 +48,7 @@ bool RtiOptions::is_valid(std::string* error) const {
   if (!(armijo > 0.0 && armijo < 0.5)) return fail("armijo: must be in (0, 0.5)");
   if (max_line_search < 1) return fail("max_line_search: must be >= 1");
   if (max_active_set_iterations < 1) return fail("max_active_set_iterations: must be >= 1");
+  if (!(fast_path_kkt_tolerance > 0.0)) return fail("fast_path_kkt_tolerance: must be > 0");
   return true;
 }
 
@@ -482,10 +483,14 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     const bool fits = riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
     if (v == Verdict::confirmed || (fits && active_set_iterations(dx0_))) {
-      solved = true;
-      info.fast_path = true;
+      // Rounding in long chains of carried-back rows can cost accuracy: the
+      // sweep counts as the QP solution only if its KKT residual says so.
       info.kkt = qp::kkt_residuals(qp_, sol_).max();
-      info.objective = qp::objective(qp_, sol_);
+      if (info.kkt <= options_.fast_path_kkt_tolerance) {
+        solved = true;
+        info.fast_path = true;
+        info.objective = qp::objective(qp_, sol_);
+      }
     }
   }
   if (!solved) {

@@ -41,6 +41,8 @@ struct RtiOptions {
   /// Primal-dual active-set corrections of the input bounds (one Riccati
   /// recursion each) before falling back to the interior point method.
   int max_active_set_iterations = 4;
+  /// The sweep's KKT residual must be below this, else the interior point method solves the QP.
+  double fast_path_kkt_tolerance = 1e-8;
   double levenberg = 0.0;  // added to the diagonal of the Gauss-Newton Hessian (>= 0)
   // Iterating to convergence (solve()).
   int sqp_max_iterations = 100;

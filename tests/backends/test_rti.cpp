@@ -139,6 +139,40 @@ TEST(RtiSqp, ClosedLoopOnTheModelConvergesAndFastFeedbackIsExact) {
   EXPECT_GT(fast, 200);  // most steps: Riccati sweeps on the predicted active set
 }
 
+TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
+  // The one-obstacle experiment's NMPC towards its goal, started 0.3 m off the
+  // line through the sphere's center (a set point straight behind a sphere is a
+  // saddle for any local method); flown on the model.  The horizon is 4 s: with
+  // the thesis's 2 s (N = 20) and its input bounds the vehicle cannot stop within
+  // the horizon at 0.4 m/s, the QP becomes infeasible near the barrier (the hard
+  // constraint has no slack), and the controller falls back (tested above).
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("obstacle"));
+  s.initial_state[0] = 0.3;
+  s.controller.N = 40;
+  core::Ocp ocp = problems::build_nmpc_ocp(s);
+  RtiSqp rti(ocp);
+  Eigen::VectorXd x = ocp.initial_state(), u(ocp.nu()), next(ocp.nx());
+  rti.initialize_from_bounds(x);
+  integrators::Rk4 rk4(ocp.model());
+  double clearance = std::numeric_limits<double>::infinity();
+  int fast = 0;
+  const int steps = 400;
+  for (int i = 0; i < steps; ++i) {
+    rti.prepare();
+    const FeedbackInfo info = rti.feedback(x, u);
+    ASSERT_EQ(info.status, core::StatusCode::success) << i << ": " << info.message;
+    EXPECT_LT(info.kkt, 1e-8) << i;
+    fast += info.fast_path;
+    rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
+    x = next;
+    rti.shift();
+    clearance = std::min(clearance, ocp.min_obstacle_clearance(x));
+  }
+  EXPECT_GT(clearance, -1e-3);  // RTI linearizes the barrier: at most a millimetre inside
+  EXPECT_GT(x[1], 9.9);         // past the obstacle, at the goal
+  EXPECT_GT(fast, steps / 4);  // the barrier's row moves along the horizon every step near the sphere
+}
+
 TEST(RtiSqp, QpSolversAgreeOnFreeFlyerQps) {
   // QPs of the waypoint step as the controller meets them, for both configurations.
   for (const char* name : {"step", "formation_transport"}) {
