@@ -29,6 +29,33 @@ TrackingResidual::TrackingResidual(const Model& model, const std::vector<Residua
   }
 }
 
+bool TrackingResidual::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                         const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> data,
+                                         Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
+                                         Eigen::Ref<Eigen::MatrixXd> ju) const {
+  evaluate(x, u, data, out);
+  jx.setZero();
+  ju.setZero();
+  int row = 0;
+  for (const Block& b : blocks_) {
+    if (b.input) {
+      for (int i = 0; i < nu_; ++i) ju(row++, i) = 1.0;
+    } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+      // attitude_error_dtheta(q, qr) = M(qr) q.
+      const double w = data[static_cast<std::size_t>(b.offset)], a = data[static_cast<std::size_t>(b.offset + 1)],
+                   c = data[static_cast<std::size_t>(b.offset + 2)], d = data[static_cast<std::size_t>(b.offset + 3)];
+      const double m[3][4] = {{-a, w, d, -c}, {-c, -d, w, a}, {-d, c, -a, w}};
+      for (int i = 0; i < 3; ++i, ++row)
+        for (int k = 0; k < 4; ++k) jx(row, b.offset + k) = m[i][k];
+    } else if (b.kind == GroupKind::angle) {
+      jx(row++, b.offset) = 1.0;  // d/dx atan2(sin d, cos d) = 1 (off the wrap point)
+    } else {
+      for (int i = 0; i < b.size; ++i) jx(row++, b.offset + i) = 1.0;  // vector or raw quaternion components
+    }
+  }
+  return true;
+}
+
 Eigen::VectorXd TrackingResidual::weights() const {
   Eigen::VectorXd w(size_);
   int row = 0;

@@ -37,6 +37,11 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
   [[nodiscard]] int size() const override { return size_; }
   /// The diagonal weights matching the residual layout (segment weight repeated).
   [[nodiscard]] Eigen::VectorXd weights() const;
+  /// The residual is affine in (x, u) (Delta Theta is linear in q for a fixed
+  /// q_ref; the wrapped angle has slope 1): its Jacobian is written directly.
+  bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
+                         Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const override;
 
   template <class T>
   void eval(std::span<const T> x, std::span<const T> u, std::span<const double> ref, std::span<T> r) const {

@@ -19,6 +19,12 @@ void VectorFunction::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, const 
 void VectorFunction::jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                               std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
                               Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const {
+  if (!analytic_jacobian(x, u, data, out, jx, ju)) ad_jacobian(x, u, data, out, jx, ju);
+}
+
+void VectorFunction::ad_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                                 std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
+                                 Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const {
   const int n_x = nx();
   const int n_u = nu();
   const int n_out = size();

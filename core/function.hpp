@@ -66,9 +66,22 @@ class VectorFunction : public ComputeInterface<FunctionScalars> {
   /// out and its Jacobians jx = d out/dx (size x nx), ju = d out/du (size x nu).
   /// Allocates nothing: all duals live on the stack, so nx, nu and size are each
   /// limited to kMaxDimension.
+  /// Uses analytic_jacobian() when the function has one, else ad_jacobian().
   void jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                 std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
                 Eigen::Ref<Eigen::MatrixXd> ju) const;
+  /// The same by forward-mode AD, always (tests compare the two).
+  void ad_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                   std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
+                   Eigen::Ref<Eigen::MatrixXd> ju) const;
+  /// A hand-derived Jacobian as an optimization; false (the default) when there
+  /// is none.  An override must not allocate and needs a test proving it equal to AD.
+  virtual bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& /*x*/,
+                                 const Eigen::Ref<const Eigen::VectorXd>& /*u*/, std::span<const double> /*data*/,
+                                 Eigen::Ref<Eigen::VectorXd> /*out*/, Eigen::Ref<Eigen::MatrixXd> /*jx*/,
+                                 Eigen::Ref<Eigen::MatrixXd> /*ju*/) const {
+    return false;
+  }
 
   /// out, its Jacobians and the weighted Hessian h = sum_i lambda_i d2 out_i / dz2
   /// with z = [x; u] (n x n, n = nx + nu), by forward-over-forward AD.  Limited to

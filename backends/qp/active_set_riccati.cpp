@@ -244,23 +244,24 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.K.noalias() -= W * Nx;
       s.kv.noalias() -= W * nv;
     }
-    // V_k(x) = Q(x, K x + k):  P = Hxx + Hux^T K + K^T (Hux + Huu K).
+    // V_k(x) = Q(x, K x + k):  P = Hxx + Hux^T K + K^T (Hux + Huu K),
+    // p = hx + Hux^T k + K^T (hu + Huu k).  At the constrained minimizer
+    // Hux + Huu K = -Mu^T Nx and hu + Huu k = -Mu^T nv (zero without rows).
     if (s.P.size() > 0) {
       s.P = qp.Q[idx(k)];
       s.P.noalias() += A.transpose() * s.PA;
-      s.T.noalias() = s.Huu * s.K;
-      s.T += s.Hux;
       s.P.noalias() += s.Hux.transpose() * s.K;
-      s.P.noalias() += s.K.transpose() * s.T;
-      symmetrize(s.P);
-      // p = hx + Hux^T k + K^T (hu + Huu k)
       s.p = qp.q[idx(k)];
       s.p.noalias() += A.transpose() * s.t1;
       s.p.noalias() += s.Hux.transpose() * s.kv;
-      auto g = gu_.head(nu);
-      g = s.hu;
-      g.noalias() += s.Huu * s.kv;
-      s.p.noalias() += s.K.transpose() * g;
+      if (r > 0) {
+        s.T.noalias() = s.mu.topRows(r).transpose() * s.Nx.topRows(r);
+        s.P.noalias() -= s.K.transpose() * s.T;
+        auto g = gu_.head(nu);
+        g.noalias() = s.mu.topRows(r).transpose() * s.nv.head(r);
+        s.p.noalias() -= s.K.transpose() * g;
+      }
+      symmetrize(s.P);
     }
   }
   return true;

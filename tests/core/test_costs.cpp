@@ -1,0 +1,66 @@
+// Tracking residuals: the hand-written Jacobian equals the AD one for every
+// kind of segment (vector, quaternion raw and Delta Theta, wrapped angle, input).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/costs.hpp"
+#include "tests/support/test_models.hpp"
+
+namespace ocplab::core {
+namespace {
+
+/// A planar rigid body: x = [p (2), theta (angle), v (2)], u (2); only the groups matter.
+class PlanarBody : public ModelBase<PlanarBody> {
+ public:
+  std::string name() const override { return "planar_body"; }
+  int nx() const override { return 5; }
+  int nu() const override { return 2; }
+  int np() const override { return 0; }
+  std::vector<StateGroup> state_groups() const override {
+    return {{"p", 0, 2, GroupKind::vector}, {"theta", 2, 1, GroupKind::angle}, {"v", 3, 2, GroupKind::vector}};
+  }
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
+    xdot[0] = x[3];
+    xdot[1] = x[4];
+    xdot[2] = u[0] - u[1];
+    xdot[3] = u[0];
+    xdot[4] = u[1];
+  }
+};
+
+void expect_jacobians_equal(const Model& model, const std::vector<ResidualSegment>& segments, unsigned seed) {
+  const TrackingResidual r(model, segments);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n;
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd x(model.nx()), u(model.nu());
+    std::vector<double> data(static_cast<std::size_t>(model.nx() + model.nu()));
+    for (int i = 0; i < model.nx(); ++i) x[i] = n(rng);
+    for (int i = 0; i < model.nu(); ++i) u[i] = n(rng);
+    for (double& d : data) d = n(rng);
+    for (const int q : model.quaternion_offsets()) {
+      x.segment<4>(q).normalize();
+      Eigen::Map<Eigen::Vector4d>(data.data() + q).normalize();
+    }
+    Eigen::VectorXd out_a(r.size()), out_d(r.size());
+    Eigen::MatrixXd jx_a(r.size(), model.nx()), ju_a(r.size(), model.nu()), jx_d = jx_a, ju_d = ju_a;
+    ASSERT_TRUE(r.analytic_jacobian(x, u, data, out_a, jx_a, ju_a));
+    r.ad_jacobian(x, u, data, out_d, jx_d, ju_d);
+    EXPECT_LT((out_a - out_d).lpNorm<Eigen::Infinity>(), 1e-15);
+    EXPECT_LT((jx_a - jx_d).lpNorm<Eigen::Infinity>(), 1e-14);
+    EXPECT_LT((ju_a - ju_d).lpNorm<Eigen::Infinity>(), 1e-14);
+  }
+}
+
+TEST(TrackingResidual, AnalyticJacobianEqualsAd) {
+  const testing::TopModel top;
+  expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"w", 2.0}, {"s", 1.0}, {"u", 0.5}}, 1);
+  expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::raw}, {"u", 0.5}}, 2);
+  const PlanarBody planar;
+  expect_jacobians_equal(planar, {{"p", 1.0}, {"theta", 4.0}, {"v", 2.0}, {"u", 0.1}}, 3);
+}
+
+}  // namespace
+}  // namespace ocplab::core
