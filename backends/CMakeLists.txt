@@ -24,7 +24,6 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/stage_terms.cpp
   transcription/multiple_shooting.cpp
   transcription/collocation.cpp
-  rti/tangent_space.cpp
   rti/rti_sqp.cpp
   rti/mpc_controller.cpp
   rti/rti_ocp_solver.cpp

@@ -17,8 +17,7 @@ void Riccati::setup(const OcpQpDims& dims) {
   const int n = dims.horizon();
   const std::size_t stages = idx(n + 1);
   for (auto* v : {&Q, &S, &R, &P_, &K_, &Hux_, &Huu_, &L_, &PA_, &PB_}) v->resize(stages);
-  for (auto* v : {&q, &r, &b, &ufix, &p_, &k_}) v->resize(stages);
-  fixed.resize(stages);
+  for (auto* v : {&q, &r, &b, &p_, &k_}) v->resize(stages);
   int max_dim = 0;
   for (int k = 0; k <= n; ++k) {
     const int nx = dims.nx[idx(k)], nu = dims.nu[idx(k)];
@@ -27,11 +26,9 @@ void Riccati::setup(const OcpQpDims& dims) {
     Q[idx(k)] = Eigen::MatrixXd::Zero(nx, nx);
     S[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
     R[idx(k)] = Eigen::MatrixXd::Zero(nu, nu);
-    fixed[idx(k)] = Eigen::VectorXi::Zero(nu);
     q[idx(k)] = Eigen::VectorXd::Zero(nx);
     r[idx(k)] = Eigen::VectorXd::Zero(nu);
     b[idx(k)] = Eigen::VectorXd::Zero(nx1);
-    ufix[idx(k)] = Eigen::VectorXd::Zero(nu);
     P_[idx(k)] = Eigen::MatrixXd::Zero(nx, nx);
     p_[idx(k)] = Eigen::VectorXd::Zero(nx);
     K_[idx(k)] = Eigen::MatrixXd::Zero(nu, nx);
@@ -63,32 +60,16 @@ bool Riccati::factorize(const OcpQp& qp) {
     Huu.noalias() += B.transpose() * PB_[s];
     Hux = S[s];
     Hux.noalias() += B.transpose() * PA_[s];
-    // Reduced input Hessian: fixed inputs decouple (identity rows and columns).
     Eigen::MatrixXd& L = L_[s];
-    L = Huu;
     Eigen::MatrixXd& K = K_[s];
     K = -Hux;
-    const Eigen::VectorXi& fix = fixed[s];
-    for (Eigen::Index i = 0; i < fix.size(); ++i) {
-      if (fix[i] == 0) continue;
-      L.row(i).setZero();
-      L.col(i).setZero();
-      L(i, i) = 1.0;
-      K.row(i).setZero();
-    }
     // Rounding in the Schur complements (barrier weights far apart in scale) can
-    // make a positive definite reduced Hessian fail the Cholesky test: retry with
-    // a growing diagonal shift before giving up.
+    // make a positive definite input Hessian fail the Cholesky test: retry with a
+    // growing diagonal shift before giving up.
     bool factored = false;
     for (int attempt = 0; attempt < 5 && !factored; ++attempt) {
+      L = Huu;
       if (attempt > 0) {
-        L = Huu;
-        for (Eigen::Index i = 0; i < fix.size(); ++i) {
-          if (fix[i] == 0) continue;
-          L.row(i).setZero();
-          L.col(i).setZero();
-          L(i, i) = 1.0;
-        }
         const double shift = 1e-10 * std::pow(100.0, attempt - 1) * std::max(1.0, Huu.diagonal().cwiseAbs().maxCoeff());
         L.diagonal().array() += shift;
       }
@@ -100,7 +81,7 @@ bool Riccati::factorize(const OcpQp& qp) {
       L.triangularView<Eigen::Lower>().solveInPlace(K);
       L.triangularView<Eigen::Lower>().adjoint().solveInPlace(K);
     }
-    // P_k = Q + A^T P A + Hux^T K  (K is optimal in its free rows, zero in the fixed ones).
+    // P_k = Q + A^T P A + Hux^T K  (K is the minimizer's gain).
     Eigen::MatrixXd& P = P_[s];
     if (P.size() > 0) {
       P = Q[s];
@@ -122,23 +103,12 @@ void Riccati::backward_vectors(const OcpQp& qp) {
     auto t1 = t1_.head(nx1);
     t1 = p_[s + 1];
     t1.noalias() += P_[s + 1] * b[s];
-    // hu = r + B^T t1 + (coupling to fixed inputs); k = -Huu_F^{-1} hu_F, k_X = ufix.
+    // hu = r + B^T t1; k = -Huu^{-1} hu with the factor held in L_[s]'s lower triangle.
     auto hu = hu_.head(nu);
     hu = r[s];
     hu.noalias() += qp.B[s].transpose() * t1;
     Eigen::VectorXd& kk = k_[s];
-    const Eigen::VectorXi& fix = fixed[s];
     kk = -hu;
-    for (Eigen::Index i = 0; i < nu; ++i) {
-      if (fix[i] == 0) continue;
-      // Move the fixed input's coupling to the right-hand side of the free rows.
-      for (Eigen::Index j = 0; j < nu; ++j)
-        if (fix[j] == 0) kk[j] -= Huu_[s](j, i) * ufix[s][i];
-    }
-    for (Eigen::Index i = 0; i < nu; ++i)
-      if (fix[i] != 0) kk[i] = ufix[s][i];
-    // L_[s] holds the Cholesky factor in its lower triangle; solve in place.
-    // Fixed rows are identity rows of the factor, so their entries pass through unchanged.
     const Eigen::MatrixXd& factor = L_[s];
     factor.triangularView<Eigen::Lower>().solveInPlace(kk);
     factor.triangularView<Eigen::Lower>().adjoint().solveInPlace(kk);

@@ -3,12 +3,11 @@
 // of every structured QP step:
 //
 //   minimize  sum_k 1/2 [x;u]^T [Q S^T; S R] [x;u] + q^T x + r^T u
-//   subject to x_0 given,  x_{k+1} = A_k x_k + B_k u_k + b_k,
-//              u_k[i] = ufix_k[i] for the inputs marked fixed.
+//   subject to x_0 given,  x_{k+1} = A_k x_k + B_k u_k + b_k.
 //
 // The Hessian blocks (Q, S, R here, not the QP's: callers add barrier or
-// regularization terms) and the fixed-input pattern enter factorize(), which
-// costs O(N (nx + nu)^3); the gradients, defects and fixed values enter
+// regularization terms) enter factorize(), which
+// costs O(N (nx + nu)^3); the gradients and defects enter
 // backward_vectors(), O(N (nx + nu)^2); x_0 enters only forward(), a sweep of
 // matrix-vector products.  Nothing allocates after setup().
 #include <Eigen/Cholesky>
@@ -24,13 +23,11 @@ class Riccati {
   void setup(const OcpQpDims& dims);
   [[nodiscard]] const OcpQpDims& dims() const { return dims_; }
 
-  // Inputs of factorize(), sized by setup(): effective Hessian blocks and the
-  // fixed-input pattern (fixed[k][i] != 0: u_k[i] is fixed).
+  // Inputs of factorize(), sized by setup(): the effective Hessian blocks.
+  // (Active bounds as equalities: ActiveSetRiccati.)
   std::vector<Eigen::MatrixXd> Q, S, R;
-  std::vector<Eigen::VectorXi> fixed;
-  // Inputs of backward_vectors(): effective gradients, defects (k < N) and the
-  // values of the fixed inputs.
-  std::vector<Eigen::VectorXd> q, r, b, ufix;
+  // Inputs of backward_vectors(): effective gradients and defects (k < N).
+  std::vector<Eigen::VectorXd> q, r, b;
 
   /// Factorizes with qp's A and B.  False when a reduced input Hessian is not
   /// positive definite (the LQ problem has no unique minimizer).

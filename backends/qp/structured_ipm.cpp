@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/validation.hpp"
 
@@ -340,7 +338,6 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       }
     }
     stats.iterations = it;
-    if (std::getenv("OCPLAB_IPM_DEBUG")) std::fprintf(stderr, "it %d mu %g stat %g eq %g slack %g lam %g\n", it, mu, stat, eq, slack, lam_max);
     if (!std::isfinite(mu + stat + eq + slack)) {
       stats.status = core::StatusCode::nan_detected;
       stats.message = "non-finite iterate";

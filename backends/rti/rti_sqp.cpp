@@ -55,7 +55,7 @@ bool RtiOptions::is_valid(std::string* error) const {
 std::string RtiSqp::unsupported(const core::Ocp& ocp) {
   if (ocp.has_goal())
     return "terminal goal constraints are not supported by rti (the NMPC formulation uses terminal costs)";
-  const TangentSpace t(ocp.model());
+  const core::TangentSpace t(ocp.model());
   for (int i = 0; i < ocp.nx(); ++i) {
     if (t.is_quaternion_component(i) && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i])))
       return "bounds on quaternion component " + ocp.model().state_names()[idx(i)] + " are not supported by rti";
@@ -445,8 +445,12 @@ PrepareInfo RtiSqp::prepare() {
     fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
     info.fast_path = fast_ready_;
     info.factorization_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    for (auto* list : {&active_u_, &active_x_, &active_g_})
-      for (const auto& a : *list) info.predicted_active += static_cast<int>((a.array() != 0).count());
+    for (int k = 0; k <= n_; ++k) {
+      const std::size_t s = idx(k);
+      info.predicted_active += static_cast<int>((active_u_[s].head(qp_.dims.nu[s]).array() != 0).count() +
+                                                (active_x_[s].array() != 0).count() +
+                                                (active_g_[s].head(path_rows_[s]).array() != 0).count());
+    }
   }
   return info;
 }

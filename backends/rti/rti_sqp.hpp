@@ -25,7 +25,7 @@
 #include "backends/nlp_summary.hpp"
 #include "backends/qp/ocp_qp.hpp"
 #include "backends/qp/active_set_riccati.hpp"
-#include "backends/rti/tangent_space.hpp"
+#include "core/manifold.hpp"
 #include "core/ocp.hpp"
 #include "integrators/rk4.hpp"
 
@@ -143,7 +143,7 @@ class RtiSqp {
 
   const core::Ocp& ocp_;
   RtiOptions options_;
-  TangentSpace tangent_;
+  core::TangentSpace tangent_;
   integrators::Rk4 rk4_;
   int n_, nx_, ndx_, nu_;
   std::unique_ptr<qp::QpSolver> qp_solver_;

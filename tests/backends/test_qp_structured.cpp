@@ -44,48 +44,6 @@ OcpQp random_lq(int n, int nx, int nu, unsigned seed) {
   return qp;
 }
 
-/// Dense solution of the LQ problem with some inputs fixed: z = [x_0 u_0 ... x_N].
-Eigen::VectorXd dense_lq(const OcpQp& qp, const std::vector<std::pair<int, int>>& fixed_inputs,
-                         const std::vector<double>& fixed_values) {
-  const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
-  const int nz = (n + 1) * nx + n * nu;
-  const int neq = nx + n * nx + static_cast<int>(fixed_inputs.size());
-  auto xo = [&](int k) { return k * (nx + nu); };
-  auto uo = [&](int k) { return k * (nx + nu) + nx; };
-  Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(nz + neq, nz + neq);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nz + neq);
-  for (int k = 0; k <= n; ++k) {
-    const auto s = static_cast<std::size_t>(k);
-    kkt.block(xo(k), xo(k), nx, nx) = qp.Q[s];
-    rhs.segment(xo(k), nx) = -qp.q[s];
-    if (k < n) {
-      kkt.block(uo(k), uo(k), nu, nu) = qp.R[s];
-      kkt.block(uo(k), xo(k), nu, nx) = qp.S[s];
-      kkt.block(xo(k), uo(k), nx, nu) = qp.S[s].transpose();
-      rhs.segment(uo(k), nu) = -qp.r[s];
-    }
-  }
-  int row = nz;
-  kkt.block(row, xo(0), nx, nx).setIdentity();
-  rhs.segment(row, nx) = qp.x0;
-  row += nx;
-  for (int k = 0; k < n; ++k) {
-    const auto s = static_cast<std::size_t>(k);
-    kkt.block(row, xo(k), nx, nx) = qp.A[s];
-    kkt.block(row, uo(k), nx, nu) = qp.B[s];
-    kkt.block(row, xo(k + 1), nx, nx) = -Eigen::MatrixXd::Identity(nx, nx);
-    rhs.segment(row, nx) = -qp.b[s];
-    row += nx;
-  }
-  for (std::size_t i = 0; i < fixed_inputs.size(); ++i) {
-    kkt(row, uo(fixed_inputs[i].first) + fixed_inputs[i].second) = 1.0;
-    rhs[row] = fixed_values[i];
-    ++row;
-  }
-  kkt.topRightCorner(nz, neq) = kkt.bottomLeftCorner(neq, nz).transpose();
-  return kkt.fullPivLu().solve(rhs).head(nz);
-}
-
 /// Dense solution of the LQ problem with general equality rows (stage, kind, index, value).
 Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows) {
   const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
@@ -233,7 +191,7 @@ TEST(Riccati, MatchesDenseKktSolve) {
   ric.backward_vectors(qp);
   OcpQpSolution sol(qp.dims);
   ric.forward(qp, qp.x0, sol.x, sol.u, &sol.pi);
-  const Eigen::VectorXd z = dense_lq(qp, {}, {});
+  const Eigen::VectorXd z = dense_constrained(qp, {});
   for (int k = 0; k <= 8; ++k) {
     EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * 8, 5)).norm(), 1e-9) << k;
     if (k < 8) {
@@ -245,36 +203,6 @@ TEST(Riccati, MatchesDenseKktSolve) {
   Eigen::VectorXd u0(3);
   ric.first_input(qp.x0, u0);
   EXPECT_LT((u0 - sol.u[0]).norm(), 1e-12);
-}
-
-TEST(Riccati, FixedInputsMatchDenseEqualityConstrainedSolve) {
-  const OcpQp qp = random_lq(6, 4, 3, 2);
-  Riccati ric;
-  ric.setup(qp.dims);
-  for (int k = 0; k <= 6; ++k) {
-    const auto s = static_cast<std::size_t>(k);
-    ric.Q[s] = qp.Q[s];
-    ric.S[s] = qp.S[s];
-    ric.R[s] = qp.R[s];
-    ric.q[s] = qp.q[s];
-    ric.r[s] = qp.r[s];
-    if (k < 6) ric.b[s] = qp.b[s];
-  }
-  const std::vector<std::pair<int, int>> fixed = {{0, 1}, {2, 0}, {2, 2}, {5, 1}};
-  const std::vector<double> values = {0.7, -0.3, 1.2, 0.05};
-  for (std::size_t i = 0; i < fixed.size(); ++i) {
-    const auto s = static_cast<std::size_t>(fixed[i].first);
-    ric.fixed[s][fixed[i].second] = 1;
-    ric.ufix[s][fixed[i].second] = values[i];
-  }
-  ASSERT_TRUE(ric.factorize(qp));
-  ric.backward_vectors(qp);
-  OcpQpSolution sol(qp.dims);
-  ric.forward(qp, qp.x0, sol.x, sol.u, &sol.pi);
-  const Eigen::VectorXd z = dense_lq(qp, fixed, values);
-  for (int k = 0; k < 6; ++k)
-    EXPECT_LT((sol.u[static_cast<std::size_t>(k)] - z.segment(k * 7 + 4, 3)).norm(), 1e-9) << k;
-  EXPECT_DOUBLE_EQ(sol.u[2][0], -0.3);
 }
 
 TEST(StructuredIpm, UnconstrainedEqualsRiccati) {

@@ -23,7 +23,7 @@ core::Ocp step_nmpc(int horizon = 20) {
 
 TEST(TangentSpace, MatchesManifoldBasisAndInverts) {
   const core::Ocp ocp = step_nmpc();
-  const TangentSpace t(ocp.model());
+  const core::TangentSpace t(ocp.model());
   EXPECT_EQ(t.ndx(), 12);
   Eigen::VectorXd x = Eigen::VectorXd::Random(13);
   x.segment<4>(6).normalize();
