@@ -10,7 +10,7 @@ namespace {
 
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
-constexpr double kInitialSlack = 1.0;        // floor of the initial slacks
+constexpr double kInitialSlack = 1e-2;  // floor of the initial slacks (1 and 1e-1, 1e-3 need more iterations on the free-flyer QPs)
 constexpr double kDivergedMultiplier = 1e12;  // multipliers beyond this: dual unbounded, primal infeasible
 constexpr double kFractionToBoundary = 0.995;
 
