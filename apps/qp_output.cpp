@@ -1,5 +1,7 @@
 #include "apps/qp_output.hpp"
 
+#include "backends/qp/qp_json.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <string_view>
@@ -12,18 +14,8 @@ namespace {
 
 using nlohmann::json;
 
-/// JSON has no NaN or infinity: spelled as strings, like qp_json.hpp does.
-json number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
-json vector_json(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(number(v[i]));
-  return a;
-}
+using qp::number_json;
+using qp::vector_json;
 
 json stages_json(const std::vector<Eigen::VectorXd>& per_stage) {
   json a = json::array();
@@ -65,11 +57,11 @@ json qp_replay_json(const QpReplay& r) {
   j["status"] = std::string(core::to_string(s.status));
   j["message"] = s.message != nullptr ? s.message : "";
   j["iterations"] = s.iterations;
-  j["objective"] = number(s.objective);
-  j["kkt"] = {{"stationarity", number(s.kkt.stationarity)},
-              {"equality", number(s.kkt.equality)},
-              {"inequality", number(s.kkt.inequality)},
-              {"complementarity", number(s.kkt.complementarity)}};
+  j["objective"] = number_json(s.objective);
+  j["kkt"] = {{"stationarity", number_json(s.kkt.stationarity)},
+              {"equality", number_json(s.kkt.equality)},
+              {"inequality", number_json(s.kkt.inequality)},
+              {"complementarity", number_json(s.kkt.complementarity)}};
   j["u0"] = r.solution.u.empty() ? json::array() : vector_json(r.solution.u.front());
   j["solve_time_s"] = r.solve_time_s;
   return j;

@@ -23,23 +23,11 @@ std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
 // ---- writing ---------------------------------------------------------------
 
-json number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
-json vector_json(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(number(v[i]));
-  return a;
-}
-
 json matrix_json(const Eigen::MatrixXd& m) {
   json a = json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
     json row = json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(number(m(r, c)));
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(number_json(m(r, c)));
     a.push_back(std::move(row));
   }
   return a;
@@ -150,6 +138,18 @@ void reject_unknown_keys(const json& obj, std::initializer_list<const char*> kno
 }
 
 }  // namespace
+
+nlohmann::json number_json(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+nlohmann::json vector_json(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(number_json(v[i]));
+  return a;
+}
 
 json qp_to_json(const OcpQp& qp) {
   const int n = qp.horizon();

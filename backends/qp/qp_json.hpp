@@ -28,6 +28,10 @@
 namespace ocplab::qp {
 
 nlohmann::json qp_to_json(const OcpQp& qp);
+/// One number as the dump writes it: NaN and infinities as "nan", "inf", "-inf"
+/// (JSON has neither); and a vector of them.
+nlohmann::json number_json(double v);
+nlohmann::json vector_json(const Eigen::VectorXd& v);
 /// Throws core::ValidationError naming the offending field.
 OcpQp qp_from_json(const nlohmann::json& j);
 

@@ -90,6 +90,36 @@ Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<i
   return kkt.fullPivLu().solve(rhs);
 }
 
+/// Solves qp with the active rows by ActiveSetRiccati and compares primal
+/// (to tol), dynamics multipliers and row multipliers (to 10 tol) with the dense KKT solve.
+void expect_active_set_matches_dense(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows, double tol) {
+  const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
+  ActiveSetRiccati as;
+  as.setup(qp.dims);
+  for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
+  ASSERT_TRUE(as.factorize(qp));
+  OcpQpSolution sol(qp.dims);
+  as.forward(qp, qp.x0, sol);
+  const Eigen::VectorXd z = dense_constrained(qp, rows);
+  const int nz = (n + 1) * nx + n * nu;
+  for (int k = 0; k <= n; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    EXPECT_LT((sol.x[s] - z.segment(k * (nx + nu), nx)).norm(), tol) << k;
+    if (k < n) {
+      EXPECT_LT((sol.u[s] - z.segment(k * (nx + nu) + nx, nu)).norm(), tol) << k;
+      // Dynamics multipliers: the dense system's rows nx + k*nx (sign: pi multiplies A x + B u + b - x+).
+      EXPECT_LT((sol.pi[s] - z.segment(nz + nx + k * nx, nx)).norm(), 10 * tol) << k;
+    }
+  }
+  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const int k = rows[i].first;
+    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[nz + nx + n * nx + static_cast<int>(i)],
+                10 * tol)
+        << i;
+  }
+}
+
 TEST(ActiveSetRiccati, StateInputAndMixedRowsMatchDenseKkt) {
   const int n = 7, nx = 5, nu = 3;
   OcpQp qp = random_lq(n, nx, nu, 11);
@@ -107,64 +137,25 @@ TEST(ActiveSetRiccati, StateInputAndMixedRowsMatchDenseKkt) {
       {1, {RowKind::u, 0, 0.3}},  {2, {RowKind::x, 1, -0.2}}, {3, {RowKind::g, 0, 0.1}},
       {4, {RowKind::g, 1, 0.05}}, {4, {RowKind::u, 2, -0.4}}, {7, {RowKind::x, 0, 0.5}},
       {6, {RowKind::x, 3, 0.0}}};
-  ActiveSetRiccati as;
-  as.setup(qp.dims);
-  for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
-  ASSERT_TRUE(as.factorize(qp));
-  OcpQpSolution sol(qp.dims);
-  as.forward(qp, qp.x0, sol);
-  const Eigen::VectorXd z = dense_constrained(qp, rows);
-  const int nz = (n + 1) * nx + n * nu;
-  for (int k = 0; k <= n; ++k) {
-    EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu), nx)).norm(), 1e-9) << k;
-    if (k < n) {
-      EXPECT_LT((sol.u[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu) + nx, nu)).norm(), 1e-9) << k;
-      // Dynamics multipliers: the dense system's rows nx + k*nx (sign: pi multiplies A x + B u + b - x+).
-      EXPECT_LT((sol.pi[static_cast<std::size_t>(k)] - z.segment(nz + nx + k * nx, nx)).norm(), 1e-8) << k;
-    }
-  }
-  const int first_row = nz + nx + n * nx;
-  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const int k = rows[i].first;
-    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[first_row + static_cast<int>(i)], 1e-8) << i;
-  }
+  expect_active_set_matches_dense(qp, rows, 1e-9);
 }
 
 TEST(ActiveSetRiccati, RowsBeyondTheInputsAreCarriedFurtherBack) {
-  const int n = 7, nx = 5, nu = 3;
-  const OcpQp qp = random_lq(n, nx, nu, 12);
+  const int nx = 5;
+  const OcpQp qp = random_lq(7, nx, 3, 12);
   // Four state rows at stage 5 and every input of stage 4 fixed: stage 4 cannot
   // satisfy them, the rank-reduced remainder goes to stages 3, 2, ...
   std::vector<std::pair<int, ActiveRow>> rows = {{5, {RowKind::x, 0, 0.1}},  {5, {RowKind::x, 1, -0.1}},
                                                  {5, {RowKind::x, 2, 0.2}},  {5, {RowKind::x, 3, 0.0}},
                                                  {4, {RowKind::u, 0, 0.05}}, {4, {RowKind::u, 2, -0.05}}};
-  ActiveSetRiccati as;
-  as.setup(qp.dims);
-  for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
-  ASSERT_TRUE(as.factorize(qp));
-  OcpQpSolution sol(qp.dims);
-  as.forward(qp, qp.x0, sol);
-  const Eigen::VectorXd z = dense_constrained(qp, rows);
-  const int nz = (n + 1) * nx + n * nu;
-  for (int k = 0; k <= n; ++k) {
-    EXPECT_LT((sol.x[static_cast<std::size_t>(k)] - z.segment(k * (nx + nu), nx)).norm(), 1e-8) << k;
-    if (k < n) {
-      EXPECT_LT((sol.pi[static_cast<std::size_t>(k)] - z.segment(nz + nx + k * nx, nx)).norm(), 1e-7) << k;
-    }
-  }
-  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const int k = rows[i].first;
-    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[nz + nx + n * nx + static_cast<int>(i)], 1e-7)
-        << i;
-  }
+  expect_active_set_matches_dense(qp, rows, 1e-8);
   // x_1 fixed completely with three inputs at stage 0: two conditions on the
   // given x_0, met by the x_0 that reaches x_1 = 0 with some u_0, not by others.
   ActiveSetRiccati over;
   over.setup(qp.dims);
   for (int i = 0; i < nx; ++i) over.add(1, {RowKind::x, i, 0.0});
   ASSERT_TRUE(over.factorize(qp));
+  OcpQpSolution sol(qp.dims);
   EXPECT_FALSE(over.forward(qp, qp.x0, sol));
   // x_0 with A x_0 + B u + b = 0 for u = (0.1, -0.2, 0.3): a least-squares solve.
   const Eigen::Vector3d u(0.1, -0.2, 0.3);
