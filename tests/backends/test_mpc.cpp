@@ -63,6 +63,38 @@ TEST(MpcController, WaypointStepOnTheCvodePlantConverges) {
   EXPECT_LT(att_max_late, 0.01);
 }
 
+TEST(MpcController, FormationWaypointStepOnTheCvodePlantConverges) {
+  // The joint formation model (12 inputs) flown on the plant's rigid cluster
+  // of two vehicles and the payload; the set point 1 m along y, inside the
+  // scenario's bounds (it starts on p_x <= 0).
+  const problems::Scenario s = scenario("formation_transport");
+  MpcController mpc(problems::build_nmpc_ocp(s));
+  const Eigen::VectorXd x0 = s.initial_state;
+  Eigen::VectorXd ref = x0;
+  ref[1] += 1.0;
+  mpc.set_setpoint(ref);
+  sim::Plant plant = sim::Plant::from_assembly(fr::configuration_by_name("formation"), x0);
+  ASSERT_EQ(plant.num_inputs(), 12);
+  mpc.initialize(x0);
+  Eigen::VectorXd u(mpc.nu());
+  const double ts = s.controller.ts;
+  int optimal = 0;
+  for (int i = 0; i < 250; ++i) {
+    const double t = i * ts;
+    mpc.prepare(t);
+    const MpcStep& st = mpc.feedback(t, plant.cluster_state(0), u);
+    ASSERT_TRUE(u.allFinite()) << i;
+    optimal += st.source == ControlSource::optimal;
+    plant.set_commands(to_rpm(u));
+    ASSERT_TRUE(plant.advance(ts).ok());
+    mpc.shift();
+  }
+  EXPECT_EQ(optimal, 250);
+  const Eigen::VectorXd x = plant.cluster_state(0);
+  EXPECT_LT((x.head<3>() - ref.head<3>()).norm(), 0.02);
+  EXPECT_LT(x.segment<3>(3).norm(), 0.01);
+}
+
 TEST(MpcController, SamplesThePlanAtTheStageTimes) {
   const problems::Scenario s = scenario("step");
   MpcController mpc(problems::build_nmpc_ocp(s));
