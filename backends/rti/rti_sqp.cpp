@@ -118,8 +118,6 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
   hux_ = Eigen::MatrixXd::Zero(nu_, nx_);
   huu_ = Eigen::MatrixXd::Zero(nu_, nu_);
   tmp_nx_ndx_ = Eigen::MatrixXd::Zero(nx_, ndx_);
-  tmp_ndx_nx_ = Eigen::MatrixXd::Zero(ndx_, nx_);
-  hxx_t_ = Eigen::MatrixXd::Zero(nu_, ndx_);
   jcx_ = Eigen::MatrixXd::Zero(max_rows, nx_);
   jcu_ = Eigen::MatrixXd::Zero(max_rows, nu_);
   gc_ = Eigen::VectorXd::Zero(max_rows);
@@ -161,6 +159,8 @@ void RtiSqp::initialize_from_reference() {
 }
 
 void RtiSqp::initialize_from_bounds(const Eigen::VectorXd& x0) {
+  if (x0.size() != nx_ || !x0.allFinite())
+    throw core::ValidationError("rti.x0", "expected " + std::to_string(nx_) + " finite entries");
   // ACADO: the mean of two finite bounds, the one finite bound, or zero; states by simulation.
   const Eigen::VectorXd& lo = ocp_.input_lower();
   const Eigen::VectorXd& hi = ocp_.input_upper();
@@ -571,6 +571,8 @@ double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, doubl
 }
 
 SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
+  if (x0.size() != nx_ || !x0.allFinite())
+    throw core::ValidationError("rti.x0", "expected " + std::to_string(nx_) + " finite entries");
   SqpResult res;
   const auto start = std::chrono::steady_clock::now();
   double rho = 1.0;

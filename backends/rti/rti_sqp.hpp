@@ -166,9 +166,8 @@ class RtiSqp {
   std::vector<std::unique_ptr<Term>> stage_terms_, terminal_terms_;
   std::vector<int> path_rows_;  // path-constraint rows per stage
   Eigen::VectorXd phi_, zero_u_, dx0_, xtmp_;
-  Eigen::MatrixXd fx_, fu_, tmp_nx_ndx_, hxx_, hux_, huu_, hxx_t_, jcx_, jcu_;
+  Eigen::MatrixXd fx_, fu_, tmp_nx_ndx_, hxx_, hux_, huu_, jcx_, jcu_;
   Eigen::VectorXd gx_, gu_, gc_;
-  Eigen::MatrixXd tmp_ndx_nx_;
 };
 
 }  // namespace ocplab::backends::rti
