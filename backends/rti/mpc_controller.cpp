@@ -22,6 +22,7 @@ void MpcController::rebuild() {
   rti_ = std::make_unique<RtiSqp>(*ocp_, options_.rti);
   xr_ = Eigen::VectorXd::Zero(ocp_->nx());
   ur_ = Eigen::VectorXd::Zero(ocp_->nu());
+  quaternions_ = ocp_->model().quaternion_offsets();
   hint_ = 0;
 }
 
@@ -60,7 +61,8 @@ void MpcController::set_problem(core::Ocp ocp) {
 }
 
 void MpcController::sample_reference(double t) {
-  // Per stage: the plan at t + t_k, linear between knots (quaternions renormalized).
+  // Per stage: the plan's state at t + t_k, linear between knots (quaternions
+  // the short way, renormalized), and its input held over the interval.
   const std::vector<double>& pt = plan_.t;
   const auto m = pt.size();
   for (int k = 0; k <= ocp_->horizon(); ++k) {
@@ -73,7 +75,7 @@ void MpcController::sample_reference(double t) {
     const auto ci = static_cast<Eigen::Index>(i);
     xr_ = plan_.x.col(ci);
     if (inside) xr_ += a * (plan_.x.col(ci + 1) - plan_.x.col(ci));
-    for (const int q : ocp_->model().quaternion_offsets()) {
+    for (const int q : quaternions_) {
       // The shorter way between the two knots' quaternions.
       if (inside && plan_.x.col(ci).segment<4>(q).dot(plan_.x.col(ci + 1).segment<4>(q)) < 0.0)
         xr_.segment<4>(q) = plan_.x.col(ci).segment<4>(q) - a * (plan_.x.col(ci + 1).segment<4>(q) + plan_.x.col(ci).segment<4>(q));
@@ -82,9 +84,8 @@ void MpcController::sample_reference(double t) {
     ocp_->set_state_reference(k, xr_);
     if (k < ocp_->horizon()) {
       if (plan_.u.cols() > 0) {
-        const Eigen::Index cu = std::min<Eigen::Index>(ci, plan_.u.cols() - 1);
-        ur_ = plan_.u.col(cu);
-        if (inside && cu + 1 < plan_.u.cols()) ur_ += a * (plan_.u.col(cu + 1) - plan_.u.col(cu));
+        // Inputs as planned: held over each interval (zero-order hold), not interpolated.
+        ur_ = plan_.u.col(std::min<Eigen::Index>(ci, plan_.u.cols() - 1));
       } else {
         ur_.setZero();
       }

@@ -6,9 +6,9 @@
 //   feedback(t, x) -> u the time-critical part, timed;
 //   shift()             the guess one sample ahead.
 //
-// References come from a plan (a core::Trajectory sampled at t + t_k, linear in
-// time, quaternions normalized, held after the plan's end: Sec. 5.6) or a set
-// point.  A model switch by parameters (single -> payload: same dimensions)
+// References come from a plan (a core::Trajectory: states sampled at t + t_k,
+// linear in time, quaternions normalized; inputs held over each interval as
+// planned; the end held: Sec. 5.6) or a set point.  A model switch by parameters (single -> payload: same dimensions)
 // changes nothing else; a dimension change (6 -> 12 inputs) rebuilds the solver
 // once through set_problem(), outside the time-critical path.  Every step's
 // statistics are kept in last_step(); any step's QP can be written to JSON.
@@ -86,6 +86,7 @@ class MpcController {
   core::Trajectory plan_;
   bool has_plan_ = false;
   std::size_t hint_ = 0;
+  std::vector<int> quaternions_;  // the model's quaternion offsets (cached: prepare() must not allocate)
   Eigen::VectorXd xr_, ur_;
   PrepareInfo prep_;
   double prep_time_ = 0.0;

@@ -108,11 +108,21 @@ TEST(MpcController, SamplesThePlanAtTheStageTimes) {
     plan.x(1, i) = 0.1 * i;  // y = 0.2 t
     plan.x(6, i) = 1.0;
   }
+  for (int i = 0; i < m - 1; ++i) plan.u(0, i) = i;  // input i over [0.5 i, 0.5 (i + 1))
   mpc.set_reference(plan);
-  mpc.prepare(0.3);
+  mpc.initialize(plan.x.col(0));
+  mpc.prepare(0.0);
+  {
+    testing::AllocationScope scope;
+    mpc.prepare(0.3);
+    EXPECT_EQ(scope.count(), 0);
+  }
   for (int k = 0; k <= mpc.ocp().horizon(); ++k) {
     const double t = std::min(0.3 + mpc.ocp().time_at(k), 5.0);
     EXPECT_NEAR(mpc.ocp().state_reference(k)[1], 0.2 * t, 1e-12) << k;
+    if (k < mpc.ocp().horizon()) {
+      EXPECT_EQ(mpc.ocp().input_reference(k)[0], std::min(std::floor(t / 0.5 + 1e-12), 9.0)) << k;
+    }
   }
 }
 
