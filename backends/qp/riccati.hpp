@@ -40,9 +40,6 @@ class Riccati {
   /// u_0 = K_0 x0 + k_0 alone (the feedback control).
   void first_input(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) const;
 
-  [[nodiscard]] const Eigen::MatrixXd& gain(int k) const { return K_[static_cast<std::size_t>(k)]; }
-  [[nodiscard]] const Eigen::MatrixXd& cost_to_go(int k) const { return P_[static_cast<std::size_t>(k)]; }
-
  private:
   OcpQpDims dims_;
   std::vector<Eigen::MatrixXd> P_, K_, Hux_, Huu_, L_, PA_, PB_;
