@@ -7,8 +7,11 @@ add_library(ocplab_apps
   plan_command.cpp
   qp_output.cpp
   qp_command.cpp
+  plan_cache.cpp
+  run_output.cpp
+  run_command.cpp
 )
-target_link_libraries(ocplab_apps PUBLIC ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)

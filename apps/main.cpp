@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   ocplab::apps::register_verify_plant_command(app);
   ocplab::apps::register_plan_command(app);
   ocplab::apps::register_qp_command(app);
+  ocplab::apps::register_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

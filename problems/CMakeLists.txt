@@ -21,6 +21,7 @@ add_library(ocplab_problems
   io/yaml_reader.cpp
   model_family.cpp
   scenario.cpp
+  scenario_yaml.cpp
   ${OCPLAB_MODEL_FAMILY_FILES}
   ${CMAKE_CURRENT_BINARY_DIR}/model_families.cpp
 )

@@ -22,7 +22,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kUnitTolerance = 1e-9;
 
 const std::vector<std::string> kTopLevelKeys = {"name", "description", "model",     "horizon",    "initial", "goal",
-                                                "cost", "bounds",      "obstacles", "controller", "planner"};
+                                                "cost", "bounds",      "obstacles", "controller", "planner",
+                                                "simulation"};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -184,9 +185,17 @@ Eigen::VectorXd read_bound_side(const YamlReader& r, const std::string& key, int
   return c->is_scalar() ? Eigen::VectorXd::Constant(n, c->as_double()) : c->as_vector(n);
 }
 
-void read_bounds(const YamlReader& b, Scenario& s, const ModelFamily& family) {
+ScenarioBounds unbounded(const core::Model& model) {
+  ScenarioBounds b;
+  b.state_lower = Eigen::VectorXd::Constant(model.nx(), -kInf);
+  b.state_upper = Eigen::VectorXd::Constant(model.nx(), kInf);
+  b.input_lower = Eigen::VectorXd::Constant(model.nu(), -kInf);
+  b.input_upper = Eigen::VectorXd::Constant(model.nu(), kInf);
+  return b;
+}
+
+void read_bounds(const YamlReader& b, Scenario& s, const ModelFamily& family, ScenarioBounds& bounds) {
   const core::Model& model = *s.model.model;
-  ScenarioBounds& bounds = s.bounds;
   if (!b.is_map()) b.fail("must be a map of state groups and u");
   const std::vector<std::string> state_names = model.state_names();
   const std::vector<std::string> input_names = model.input_names();
@@ -259,8 +268,18 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
   }
 }
 
-void read_controller(const YamlReader& c, Scenario::Controller& ctl) {
-  require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN"});
+void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
+  Scenario::Controller& ctl = s.controller;
+  require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN", "bounds", "obstacles", "qp_solver",
+                         "formation"});
+  if (const auto b = c.optional("bounds")) {
+    ctl.bounds = unbounded(*s.model.model);
+    s.locations["controller.bounds"] = b->where();
+    read_bounds(*b, s, family, ctl.bounds);
+  }
+  ctl.obstacles = c.get_bool("obstacles", ctl.obstacles);
+  if (const auto q = c.optional("qp_solver")) ctl.qp_solver = q->as_enum({"structured", "condensed"});
+  if (const auto f = c.optional("formation")) ctl.formation = f->as_enum({"distributed", "central"});
   ctl.N = optional_int(c, "N", ctl.N, 1);
   ctl.ts = optional_value(c, "ts", ctl.ts, positive);
   ctl.W_p = optional_value(c, "W_p", ctl.W_p, nonnegative);
@@ -282,6 +301,93 @@ void read_planner(const YamlReader& p, Scenario::Planner& planner) {
       if (!v.is_scalar()) v.fail("must be a single value (the backend parses it)");
       planner.options.emplace_back(key, v.as_string());
     }
+  }
+}
+
+void read_simulation(const YamlReader& r, Scenario& s) {
+  require_known_keys(r, {"duration", "reference", "waypoints", "delay", "delay_s", "noise", "seed", "plant", "then",
+                         "grasp"});
+  Scenario::Simulation& sim = s.simulation;
+  const core::Model& model = *s.model.model;
+  s.locations["simulation"] = r.where();
+  sim.duration = optional_value(r, "duration", 0.0, nonnegative);
+  if (const auto ref = r.optional("reference")) {
+    sim.reference = ref->as_enum({"plan", "setpoint"}) == "plan" ? Scenario::Simulation::Reference::plan
+                                                                 : Scenario::Simulation::Reference::setpoint;
+  }
+  if (const auto w = r.optional("waypoints")) {
+    if (sim.reference != Scenario::Simulation::Reference::setpoint) {
+      w->fail("waypoints need simulation.reference: setpoint");
+    }
+    if (!w->is_sequence() || w->size() == 0) w->fail("must be a non-empty list of {t, <state groups>}");
+    Eigen::VectorXd previous = s.initial_state;
+    double last_t = -kInf;
+    for (std::size_t i = 0; i < w->size(); ++i) {
+      const YamlReader wp = (*w)[i];
+      if (!wp.is_map()) wp.fail("must be a map with t and state groups");
+      Scenario::Simulation::Waypoint point;
+      point.t = nonnegative(wp["t"]);
+      if (!(point.t > last_t)) wp["t"].fail("waypoint times must increase");
+      last_t = point.t;
+      point.state = previous;
+      for (const std::string& key : wp.keys()) {
+        if (key == "t") continue;
+        const YamlReader v = wp[key];
+        const core::StateGroup g = require_group(model, v, key, false);
+        point.state.segment(g.offset, g.size) = read_group_value(v, g);
+      }
+      wp.reject_unknown_keys();
+      previous = point.state;
+      sim.waypoints.push_back(std::move(point));
+    }
+  }
+  if (const auto d = r.optional("delay")) {
+    const std::string mode = d->as_enum({"measured", "constant", "zero"});
+    sim.delay = mode == "measured"   ? Scenario::Simulation::Delay::measured
+                : mode == "constant" ? Scenario::Simulation::Delay::constant
+                                     : Scenario::Simulation::Delay::zero;
+  }
+  if (const auto ds = r.optional("delay_s")) {
+    if (sim.delay != Scenario::Simulation::Delay::constant) ds->fail("only with simulation.delay: constant");
+    sim.delay_s = nonnegative(*ds);
+    if (!(sim.delay_s < s.controller.ts)) {
+      ds->fail("must be shorter than controller.ts (" + core::format_number(s.controller.ts) + " s)");
+    }
+  } else if (sim.delay == Scenario::Simulation::Delay::constant) {
+    r.fail("simulation.delay: constant needs delay_s");
+  }
+  if (const auto n = r.optional("noise")) {
+    require_known_keys(*n, {"p", "v", "theta", "w"});
+    sim.noise_p = optional_value(*n, "p", 0.0, nonnegative);
+    sim.noise_v = optional_value(*n, "v", 0.0, nonnegative);
+    sim.noise_theta = optional_value(*n, "theta", 0.0, nonnegative);
+    sim.noise_w = optional_value(*n, "w", 0.0, nonnegative);
+  }
+  if (const auto seed = r.optional("seed")) {
+    const int v = seed->as_int();
+    if (v < 0) seed->fail("must be non-negative");
+    sim.seed = static_cast<unsigned long long>(v);
+  }
+  if (const auto p = r.optional("plant")) {
+    require_known_keys(*p, {"configuration", "drag", "motor_lag"});
+    if (const auto c = p->optional("configuration")) {
+      sim.plant_configuration = c->as_enum({"single", "payload", "formation", "pair"});
+    }
+    sim.drag = p->get_bool("drag", sim.drag);
+    sim.motor_lag = p->get_bool("motor_lag", sim.motor_lag);
+    s.locations["simulation.plant"] = p->where();
+  }
+  if (const auto t = r.optional("then")) {
+    sim.then = t->as_string();
+    if (sim.then.empty()) t->fail("must name a scenario file or a shipped scenario");
+    s.locations["simulation.then"] = t->where();
+  }
+  if (const auto g = r.optional("grasp")) {
+    if (sim.then.empty()) g->fail("a grasp needs simulation.then (the phase after it)");
+    require_known_keys(*g, {"tolerance_p", "tolerance_v", "timeout"});
+    sim.grasp_tolerance_p = optional_value(*g, "tolerance_p", sim.grasp_tolerance_p, positive);
+    sim.grasp_tolerance_v = optional_value(*g, "tolerance_v", sim.grasp_tolerance_v, positive);
+    sim.grasp_timeout = optional_value(*g, "timeout", sim.grasp_timeout, positive);
   }
 }
 
@@ -317,6 +423,7 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
   const ModelFamily& family = model_family(s.model_family, family_key ? family_key->where() : m.where());
   s.model = family.build(m);
   m.reject_unknown_keys();
+  s.model_yaml = m.dump();
   s.locations["model"] = m.where();
   const core::Model& model = *s.model.model;
 
@@ -343,20 +450,19 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
   s.locations["cost"] = cost.where();
   read_cost(cost, s);
 
-  s.bounds.state_lower = Eigen::VectorXd::Constant(model.nx(), -kInf);
-  s.bounds.state_upper = Eigen::VectorXd::Constant(model.nx(), kInf);
-  s.bounds.input_lower = Eigen::VectorXd::Constant(model.nu(), -kInf);
-  s.bounds.input_upper = Eigen::VectorXd::Constant(model.nu(), kInf);
+  s.bounds = unbounded(model);
   if (const auto b = root.optional("bounds")) {
     s.locations["bounds"] = b->where();
-    read_bounds(*b, s, family);
+    read_bounds(*b, s, family, s.bounds);
   }
   if (const auto o = root.optional("obstacles")) {
     s.locations["obstacles"] = o->where();
     read_obstacles(*o, s);
   }
-  if (const auto c = root.optional("controller")) read_controller(*c, s.controller);
+  s.controller.bounds = s.bounds;
+  if (const auto c = root.optional("controller")) read_controller(*c, s, family);
   if (const auto p = root.optional("planner")) read_planner(*p, s.planner);
+  if (const auto sim = root.optional("simulation")) read_simulation(*sim, s);
 
   check_initial_in_bounds(s);
   (void)build_planning_ocp(s);  // the OCP's own checks (obstacles, goal in bounds), located
@@ -518,9 +624,13 @@ core::Ocp build_nmpc_ocp(const Scenario& s) {
     if (s.goal_mask[i]) reference[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
   ocp.set_state_reference(reference);
   core::add_nmpc_cost(ocp, c.W_p, c.W_theta, c.W_u, c.W_pN, c.W_thetaN);
-  ocp.set_state_bounds(s.bounds.state_lower, s.bounds.state_upper);
-  ocp.set_input_bounds(s.bounds.input_lower, s.bounds.input_upper);
-  for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+  // Scenarios built in code may leave controller.bounds empty: the scenario's bounds then.
+  const ScenarioBounds& b = c.bounds.state_lower.size() == ocp.nx() ? c.bounds : s.bounds;
+  ocp.set_state_bounds(b.state_lower, b.state_upper);
+  ocp.set_input_bounds(b.input_lower, b.input_upper);
+  if (c.obstacles) {
+    for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+  }
   ocp.validate();
   return ocp;
 }

@@ -47,6 +47,7 @@ struct Scenario {
   std::string file;         // the path it was loaded from ("" when loaded from a string)
   std::string model_family = "freeflyer";
   ModelSetup model;
+  std::string model_yaml;  // the model section as read (for scenario_yaml); "" when built in code
   int knots = 1001;  // horizon.knots: N + 1 knots = N intervals (Table 6.2)
   double dt = 0.1;   // horizon.dt [s] (Table 6.2)
   Eigen::VectorXd initial_state;
@@ -65,7 +66,43 @@ struct Scenario {
     double W_u = 1.0;
     double W_pN = 20.0;      // default W_p
     double W_thetaN = 20.0;  // default W_theta
+    /// The NMPC's own box bounds (controller.bounds); absent: the scenario's bounds.
+    /// Sec. 6.3.1: a controller that tracks a feasible plan drops the plan's bounds.
+    ScenarioBounds bounds;
+    bool obstacles = true;                   // impose the obstacles in the NMPC (hard constraints)
+    std::string qp_solver = "structured";    // structured | condensed
+    std::string formation = "distributed";   // distributed (one NMPC per vehicle) | central
   } controller;
+
+  /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.
+  struct Simulation {
+    enum class Reference { plan, setpoint };
+    enum class Delay { measured, constant, zero };
+    struct Waypoint {
+      double t = 0.0;           // from this time on [s]
+      Eigen::VectorXd state;    // nx: the set point (groups not given: the previous set point)
+    };
+    double duration = 0.0;      // [s]; 0 = the plan's duration (knots - 1) dt
+    Reference reference = Reference::plan;
+    std::vector<Waypoint> waypoints;  // reference setpoint; empty = the goal (else the initial state)
+    Delay delay = Delay::measured;
+    double delay_s = 0.0;       // for Delay::constant, < controller.ts
+    /// Standard deviations of the measurement noise (per component): p [m], v [m/s],
+    /// theta [rad] (a rotation vector applied to q), w [rad/s].
+    double noise_p = 0.0, noise_v = 0.0, noise_theta = 0.0, noise_w = 0.0;
+    unsigned long long seed = 1;
+    /// The simulated system (freeflyer family): its configuration ("" = the model's),
+    /// rotor drag and motor lag of the plant.
+    std::string plant_configuration;
+    bool drag = true;
+    bool motor_lag = true;
+    /// A second phase (the formation's transport after its approach, Sec. 6.6): a
+    /// scenario file or shipped name, entered when the grasp succeeds.
+    std::string then;
+    double grasp_tolerance_p = 0.05;  // every vehicle within this of its pickup position [m]
+    double grasp_tolerance_v = 0.05;  // and slower than this relative to it [m/s]
+    double grasp_timeout = 30.0;      // [s] after the approach plan's end: no grasp = failure
+  } simulation;
 
   /// How to plan offline.
   struct Planner {
@@ -87,6 +124,12 @@ struct Scenario {
 Scenario load_scenario(const std::string& path);
 /// The same from text; `name` stands in for the file in messages and is the default name.
 Scenario load_scenario_from_string(const std::string& yaml, const std::string& name);
+
+/// The resolved scenario as YAML that load_scenario_from_string reads back to the
+/// same values (every default written out; inputs in the model's units; the model
+/// section as it was read).  Throws ValidationError("model") for a scenario built
+/// in code without model_yaml.
+std::string scenario_yaml(const Scenario& scenario);
 
 /// The offline problem: horizon knots - 1 intervals of dt, the initial state, the
 /// cost with its reference, the bounds, terminal equality on the goal's groups and

@@ -45,6 +45,8 @@ YamlReader YamlReader::from_file(const std::string& path) {
 
 std::string YamlReader::child_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
+std::string YamlReader::dump() const { return YAML::Dump(node_); }
+
 std::string YamlReader::where() const {
   std::string w = *file_;
   if (line_ > 0) w += ":" + std::to_string(line_);

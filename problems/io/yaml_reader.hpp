@@ -58,6 +58,9 @@ class YamlReader {
   [[nodiscard]] bool get_bool(const std::string& key, bool fallback) const;
   [[nodiscard]] std::string get_string(const std::string& key, const std::string& fallback) const;
 
+  /// This node as YAML text (flow style where the file used it).
+  [[nodiscard]] std::string dump() const;
+
   /// Throws for the first key of this map that no accessor asked for.
   void reject_unknown_keys() const;
   /// Throws ValidationError "<file>:<line>: <path>: <message>" located at this node.

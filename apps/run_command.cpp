@@ -1,0 +1,98 @@
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+#include "apps/command_support.hpp"
+#include "apps/commands.hpp"
+#include "apps/plan_cache.hpp"
+#include "apps/run_files.hpp"
+#include "apps/run_output.hpp"
+#include "problems/scenario.hpp"
+#include "sim/experiment.hpp"
+
+namespace ocplab::apps {
+
+namespace {
+constexpr const char* kDefaultScenario = "obstacle";  // the one-obstacle experiment (Sec. 6.5.1)
+}
+
+void register_run_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "run", "Closed-loop experiment of a scenario: plans (cached), flies the NMPC on the plant, writes DIR/steps.csv, "
+             "DIR/summary.json and DIR/run.yaml");
+  static std::string scenario_arg;
+  static std::string out;
+  static std::string cache = "results/.plan_cache";
+  static bool no_cache = false;
+  cmd->add_option("scenario", scenario_arg,
+                  std::string("Scenario file or shipped name (default: ") + kDefaultScenario + ")");
+  cmd->add_option("--out", out, "Output directory (default: results/run_<scenario>)");
+  cmd->add_option("--plan-cache", cache, "Directory of cached plans (default: results/.plan_cache)");
+  cmd->add_flag("--no-cache", no_cache, "Solve the plans again (the cache entries are refreshed)");
+  cmd->callback([] {
+    run_guarded([] {
+      const std::string name = scenario_arg.empty() ? kDefaultScenario : scenario_arg;
+      const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
+      const std::string dir = out.empty() ? "results/run_" + scenario.name : out;
+      const bool tty = ::isatty(STDOUT_FILENO) != 0;
+      PlanCacheOptions cache_options;
+      cache_options.directory = cache;
+      cache_options.use_cache = !no_cache;
+      cache_options.progress = tty;
+      nlohmann::json plans = nlohmann::json::array();
+      const sim::PlanProvider planner = [&](const problems::Scenario& s) {
+        bool hit = false;
+        std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
+        std::fflush(stdout);
+        backends::OcpResult r = cached_plan(s, cache_options, &hit);
+        std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
+                    std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
+                    r.summary.solve_time_s);
+        plans.push_back({{"scenario", s.name},
+                         {"key", plan_key(s)},
+                         {"backend", s.planner.backend},
+                         {"status", std::string(core::to_string(r.summary.status.code))},
+                         {"cached", hit},
+                         {"iterations", r.summary.iterations},
+                         {"cost", r.summary.cost},
+                         {"c_max", r.summary.c_max},
+                         {"solve_time_s", r.summary.solve_time_s}});
+        return r;
+      };
+      sim::ExperimentOptions options;
+      if (tty) {
+        options.progress = [](double t, double t_end, const sim::LoopRecord& last) {
+          std::printf("\r  t %7.2f / %.2f s  e_p %.4f m  e_att %.4f  fd %6.1f us  %-10s", t, t_end, last.e_p,
+                      last.e_att, 1e6 * last.step.feedback_s, backends::rti::to_string(last.step.source));
+          std::fflush(stdout);
+        };
+      }
+      make_directory(dir);
+      // No result file of an earlier run survives into this one.
+      for (const char* f : {"steps.csv", "steps_partial.csv", "summary.json", "run.yaml"}) {
+        std::filesystem::remove(dir + "/" + f);
+      }
+      write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
+      std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
+      std::fflush(stdout);
+      const sim::ExperimentResult result = sim::run_experiment(scenario, planner, options);
+      if (tty) std::printf("\n");
+      const bool ok = result.status.ok();
+      write_file_atomically(dir + (ok ? "/steps.csv" : "/steps_partial.csv"), steps_csv(scenario, result));
+      const nlohmann::json summary = summary_json(scenario, result, plans);
+      write_file_atomically(dir + "/summary.json", summary.dump(2) + "\n");
+      const sim::ExperimentSummary& s = result.summary;
+      std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
+                  "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",
+                  std::string(core::to_string(result.status.code)).c_str(), s.steps,
+                  summary["simulated_s"].is_number() ? summary["simulated_s"].get<double>() : 0.0, result.wall_time_s,
+                  s.e_p.rms, s.e_p.max, s.e_att.rms, s.e_att.max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
+                  s.min_obstacle_clearance_m, s.non_optimal_steps);
+      if (!ok) std::printf("message: %s\n", result.status.message.c_str());
+      std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(), ok ? "steps.csv" : "steps_partial.csv");
+      return ok ? 0 : 1;
+    });
+  });
+}
+
+}  // namespace ocplab::apps

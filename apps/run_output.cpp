@@ -1,0 +1,117 @@
+#include "apps/run_output.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "problems/freeflyer/vehicle.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json stats_json(const sim::Stats& s) {
+  return {{"mean", number(s.mean)}, {"p50", number(s.p50)}, {"p99", number(s.p99)}, {"max", number(s.max)}};
+}
+
+nlohmann::json vec3(const Eigen::Vector3d& v) { return {number(v[0]), number(v[1]), number(v[2])}; }
+
+}  // namespace
+
+std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& r) {
+  const std::vector<std::string> names = scenario.model.model->state_names();
+  Eigen::Index m = 0;
+  for (const sim::LoopRecord& rec : r.records) m = std::max(m, rec.u.size());
+  std::string out = "t,phase,controller";
+  for (const std::string& n : names) out += "," + n;
+  for (const std::string& n : names) out += ",ref_" + n;
+  out += ",e_p,e_v,e_att,e_w";
+  for (Eigen::Index i = 0; i < m; ++i) out += ",u" + std::to_string(i + 1);
+  for (Eigen::Index i = 0; i < m; ++i) out += ",rpm" + std::to_string(i + 1);
+  out += ",delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,active_set_iterations,fast_path,status,source\n";
+  const double lambda = problems::freeflyer::space_cobot().lambda_rpm;
+  char buf[48];
+  auto add = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.10g", v);
+    out += buf;
+  };
+  for (std::size_t k = 0; k < r.records.size(); ++k) {
+    const sim::LoopRecord& rec = r.records[k];
+    const sim::PhaseInfo& ph = r.phases[static_cast<std::size_t>(r.record_phase[k])];
+    std::snprintf(buf, sizeof buf, "%.6f,%d,", rec.t, r.record_phase[k]);
+    out += buf;
+    out += ph.controllers[static_cast<std::size_t>(rec.controller)];
+    for (Eigen::Index i = 0; i < rec.x.size(); ++i) add(rec.x[i]);
+    for (Eigen::Index i = 0; i < rec.x_ref.size(); ++i) add(rec.x_ref[i]);
+    add(rec.e_p);
+    add(rec.e_v);
+    add(rec.e_att);
+    add(rec.e_w);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (i < rec.u.size()) add(rec.u[i]);
+      else out += ",";
+    }
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (i < rec.u.size()) add(problems::freeflyer::force_to_rpm(rec.u[i], lambda));
+      else out += ",";
+    }
+    add(rec.delay_s);
+    add(rec.step.feedback_s);
+    add(rec.step.preparation_s);
+    add(rec.step.kkt);
+    add(rec.step.objective);
+    out += "," + std::to_string(rec.step.qp_iterations) + "," + std::to_string(rec.step.active_set_iterations) + "," +
+           (rec.step.fast_path ? "1" : "0") + "," + std::string(core::to_string(rec.step.status)) + "," +
+           backends::rti::to_string(rec.step.source) + "\n";
+  }
+  return out;
+}
+
+nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& r,
+                            const nlohmann::json& plans) {
+  const sim::ExperimentSummary& s = r.summary;
+  nlohmann::json j;
+  j["status"] = std::string(core::to_string(r.status.code));
+  j["message"] = r.status.message;
+  j["scenario"] = scenario.name;
+  j["scenario_file"] = scenario.file;
+  j["steps"] = s.steps;
+  j["simulated_s"] = number(r.records.empty() ? 0.0 : r.records.back().t + scenario.controller.ts);
+  j["wall_time_s"] = r.wall_time_s;
+  j["planning_time_s"] = r.planning_time_s;
+  j["tracking"] = {{"p_rms", number(s.e_p.rms)},     {"p_max", number(s.e_p.max)},   {"v_rms", number(s.e_v.rms)},
+                   {"v_max", number(s.e_v.max)},     {"att_rms", number(s.e_att.rms)}, {"att_max", number(s.e_att.max)},
+                   {"w_rms", number(s.e_w.rms)},     {"w_max", number(s.e_w.max)}};
+  j["feedback_delay_s"] = stats_json(s.delay);
+  j["feedback_time_s"] = stats_json(s.feedback);
+  j["preparation_s"] = stats_json(s.preparation);
+  j["min_obstacle_clearance_m"] = number(s.min_obstacle_clearance_m);
+  j["energy"] = number(s.energy);
+  j["energy_unit"] = "N^2 s";
+  j["non_optimal_steps"] = s.non_optimal_steps;
+  j["overruns"] = s.overruns;
+  j["max_qp_iterations"] = s.max_qp_iterations;
+  nlohmann::json phases = nlohmann::json::array();
+  for (const sim::PhaseInfo& p : r.phases) {
+    phases.push_back({{"scenario", p.scenario},
+                      {"t_start", p.t_start},
+                      {"t_end", p.t_end},
+                      {"plan_status", p.plan_status},
+                      {"controllers", p.controllers}});
+  }
+  j["phases"] = phases;
+  if (r.grasp.t >= 0.0) {
+    j["grasp"] = {{"t", r.grasp.t},
+                  {"linear_momentum_before", vec3(r.grasp.linear_momentum_before)},
+                  {"linear_momentum_after", vec3(r.grasp.linear_momentum_after)},
+                  {"angular_momentum_before", vec3(r.grasp.angular_momentum_before)},
+                  {"angular_momentum_after", vec3(r.grasp.angular_momentum_after)},
+                  {"model_switches", r.grasp.model_switches}};
+  } else {
+    j["grasp"] = nullptr;
+  }
+  j["plans"] = plans;
+  return j;
+}
+
+}  // namespace ocplab::apps

@@ -1,0 +1,27 @@
+#pragma once
+// The files of `ocplab run`: steps.csv (one row per controller and tick) and
+// summary.json (status and the figures of the run).  docs/experiments.md lists
+// every column and key.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "problems/scenario.hpp"
+#include "sim/experiment.hpp"
+
+namespace ocplab::apps {
+
+/// Header: t, phase, controller, the true state (state names), the reference
+/// (ref_<name>), e_p, e_v, e_att, e_w, the applied inputs u1..um [N] and
+/// rpm1..rpmm, delay_s, feedback_s, preparation_s, kkt, objective,
+/// qp_iterations, active_set_iterations, fast_path, status, source.
+std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& result);
+
+/// "status", "message", "scenario", "steps", "simulated_s", "wall_time_s",
+/// "tracking" {p_rms, p_max, v_rms, v_max, att_rms, att_max, w_rms, w_max},
+/// "feedback_delay_s" {mean, p50, p99, max}, "feedback_time_s", "preparation_s",
+/// "min_obstacle_clearance_m" (null without obstacles), "energy" (N^2 s),
+/// "non_optimal_steps", "overruns", "max_qp_iterations", "phases", "grasp" (or null), "plans".
+nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& result,
+                            const nlohmann::json& plans);
+
+}  // namespace ocplab::apps

@@ -1,0 +1,132 @@
+#pragma once
+// The closed loop (DESIGN.md "Closed loop"): NMPC controllers flying the CVODE
+// plant at a fixed control period ts.  Every tick t_k = k ts
+//
+//   1. measures each controller's state from the plant (ground truth, plus
+//      optional Gaussian noise),
+//   2. runs each controller's feedback (MpcController::feedback, timed),
+//   3. advances the plant by the feedback delay with the previous commands held,
+//      applies the new commands, and advances the rest of the period: the
+//      thesis's "double source of error" (Sec. 6.6.2).  The delay is the measured
+//      wall time of the feedback (default), a constant, or zero;
+//   4. shifts and prepares each controller for the next tick (not on the clock:
+//      the preparation runs while the plant flies, as in the RTI scheme).
+//
+// A controller measures one plant body: the CoM state of the body's cluster
+// (its model is that cluster, e.g. the payload configuration) or the body's own
+// CoM state (a single-vehicle model, also when the plant carries an unmodelled
+// payload).  It drives one or more plant vehicles with a contiguous slice of
+// its inputs (forces [N], converted to rpm by the vehicle's lambda_rpm): a
+// distributed formation controller solves for 12 inputs and applies its own 6.
+//
+// Inputs are checked when bound (errors name the field); step() never throws
+// for a numerical failure: a plant integration failure comes back as a Status
+// and leaves the plant where it was.
+#include <Eigen/Core>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "backends/rti/mpc_controller.hpp"
+#include "core/status.hpp"
+#include "sim/plant.hpp"
+
+namespace ocplab::sim {
+
+enum class DelayMode { measured, constant, zero };
+const char* to_string(DelayMode mode);
+
+/// Standard deviations of the measurement noise, per component.
+struct MeasurementNoise {
+  double p = 0.0;      // [m]
+  double v = 0.0;      // [m/s]
+  double theta = 0.0;  // [rad], a rotation vector composed with q (body side)
+  double w = 0.0;      // [rad/s]
+  [[nodiscard]] bool any() const { return p > 0.0 || v > 0.0 || theta > 0.0 || w > 0.0; }
+};
+
+struct ClosedLoopOptions {
+  double ts = 0.1;  // control period [s]
+  DelayMode delay = DelayMode::measured;
+  double delay_s = 0.0;  // DelayMode::constant, in [0, ts)
+  MeasurementNoise noise{};
+  unsigned long long seed = 1;
+  /// Throws core::ValidationError naming the field.
+  void validate() const;
+};
+
+/// A controller of the loop (the MpcController is owned elsewhere).
+struct LoopController {
+  std::string name;
+  backends::rti::MpcController* mpc = nullptr;
+  std::string measured_body;        // the plant body it measures
+  bool measure_cluster = true;      // its cluster's CoM state, else the body's own
+  std::vector<std::string> driven;  // plant vehicles it commands
+  int input_offset = 0;             // its first applied input (driven vehicles' rotors follow)
+};
+
+/// One controller at one tick.
+struct LoopRecord {
+  double t = 0.0;
+  int controller = 0;
+  Eigen::VectorXd x;      // true state of the measured point (the model's nx)
+  Eigen::VectorXd x_ref;  // the reference at t (the NMPC's stage 0)
+  Eigen::VectorXd u;      // the applied slice of its inputs [N] (clamped by the plant if beyond its limits)
+  double delay_s = 0.0;   // from t until the new command took effect
+  bool overrun = false;   // the measured feedback took longer than ts (command applied at t + ts)
+  backends::rti::MpcStep step;
+  double e_p = 0.0, e_v = 0.0, e_att = 0.0, e_w = 0.0;  // eqs. 6.8-6.11 (att = ||Delta Theta||)
+};
+
+class ClosedLoop {
+ public:
+  ClosedLoop(Plant& plant, const ClosedLoopOptions& options);
+
+  /// Binds the controllers (checks bodies, vehicles and input slices against the
+  /// plant) and prepares them at the current plant time.  With `initialize`
+  /// each controller's guess is built from its measured state (first phase);
+  /// without, the controllers keep their guesses (e.g. after a model switch
+  /// that already re-initialized them).
+  void bind(std::vector<LoopController> controllers, bool initialize = true);
+
+  /// One control period.  Appends one record per controller.
+  core::Status step();
+  /// Ticks until the plant time reaches t_end (within ts/2) or a tick fails.
+  core::Status run_until(double t_end);
+
+  [[nodiscard]] double time() const { return plant_.time(); }
+  [[nodiscard]] const std::vector<LoopRecord>& records() const { return records_; }
+  [[nodiscard]] const std::vector<LoopController>& controllers() const { return controllers_; }
+  [[nodiscard]] const ClosedLoopOptions& options() const { return options_; }
+  [[nodiscard]] int ticks() const { return ticks_; }
+
+  /// The (noise-free) state a controller measures now.
+  [[nodiscard]] Eigen::VectorXd measure(const LoopController& c) const;
+
+ private:
+  struct Binding {
+    std::vector<double> lambda_rpm;  // per driven vehicle
+    std::vector<int> rotors;         // per driven vehicle
+    Eigen::VectorXd u;               // the controller's full input vector
+    std::vector<double> rpm;         // scratch
+  };
+  void apply(std::size_t c);
+  void add_noise(Eigen::VectorXd& x);
+
+  Plant& plant_;
+  ClosedLoopOptions options_;
+  std::vector<LoopController> controllers_;
+  std::vector<Binding> bindings_;
+  std::vector<LoopRecord> records_;
+  std::mt19937_64 rng_;
+  int ticks_ = 0;
+};
+
+/// Tracking errors of eqs. 6.8-6.11 between a free-flyer state and its reference
+/// ([p v q w] layout): ||dp||, ||dv||, ||Delta Theta|| (eq. 5.32), ||dw||.
+struct TrackingError {
+  double p = 0.0, v = 0.0, att = 0.0, w = 0.0;
+};
+TrackingError tracking_error(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& ref);
+
+}  // namespace ocplab::sim

@@ -1,0 +1,92 @@
+#pragma once
+// A thesis experiment from a scenario file (docs/experiments.md): the plant, the
+// NMPC controllers and their references built from the scenario's model,
+// controller and simulation sections, flown by the ClosedLoop, summarized.
+//
+//   model single/payload/formation, plant the same: one rigid cluster; one
+//       controller (a formation: one per vehicle, each solving the joint 12-input
+//       model and applying its own 6, or one central controller);
+//   model single, plant payload: the unmodelled payload (Fig. 6.14): the
+//       controller measures the vehicle's own CoM and does not know the payload;
+//   model pair (formation approach, Sec. 6.6.1): two free vehicles, each with
+//       the single-vehicle NMPC tracking the pair plan moved by its own offset;
+//       with simulation.then the payload waits at the pickup pose, is grasped
+//       when both vehicles arrive (all three bodies attached: momentum kept) and
+//       the experiment continues with the `then` scenario (transport: the
+//       formation model, Sec. 6.6.2) from where the grasp happened.
+//
+// Plans come from a PlanProvider (the run command caches them); a failed plan,
+// an integration failure or a non-finite state ends the experiment with that
+// status, never an exception.
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/solver.hpp"
+#include "problems/scenario.hpp"
+#include "sim/closed_loop.hpp"
+
+namespace ocplab::sim {
+
+/// Plans a scenario's offline problem (returns the solver's result).
+using PlanProvider = std::function<backends::OcpResult(const problems::Scenario&)>;
+
+struct PhaseInfo {
+  std::string scenario;     // its name
+  double t_start = 0.0, t_end = 0.0;
+  std::string plan_status;  // "" for set-point references
+  std::vector<std::string> controllers;
+};
+
+struct GraspEvent {
+  double t = -1.0;  // < 0: no grasp
+  Eigen::Vector3d linear_momentum_before = Eigen::Vector3d::Zero(), linear_momentum_after = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_momentum_before = Eigen::Vector3d::Zero(), angular_momentum_after = Eigen::Vector3d::Zero();
+  int model_switches = 0;  // controllers re-built for the new model
+};
+
+struct Stats {
+  double mean = 0.0, p50 = 0.0, p99 = 0.0, max = 0.0, rms = 0.0;
+};
+Stats stats_of(std::vector<double> values);
+
+struct ExperimentSummary {
+  int steps = 0;                      // ticks
+  double simulated_s = 0.0;
+  Stats e_p, e_v, e_att, e_w;         // over every controller and tick
+  Stats delay;                        // feedback delay applied [s]
+  Stats feedback;                     // measured feedback wall time [s]
+  Stats preparation;                  // [s]
+  double min_obstacle_clearance_m = 0.0;  // +inf without obstacles
+  double energy = 0.0;                // integral of sum_i f_i^2 dt over every applied input [N^2 s]
+  int non_optimal_steps = 0;          // records whose control source was not the QP solution
+  int overruns = 0;
+  int max_qp_iterations = 0;
+};
+
+struct ExperimentResult {
+  core::Status status;  // success, or why the run stopped
+  std::vector<PhaseInfo> phases;
+  std::vector<LoopRecord> records;
+  std::vector<int> record_phase;  // the phase of each record (its controller: phases[...].controllers[record.controller])
+  GraspEvent grasp;
+  ExperimentSummary summary;
+  double wall_time_s = 0.0;      // the closed loop's wall time (planning excluded)
+  double planning_time_s = 0.0;  // spent in the PlanProvider
+};
+
+struct ExperimentOptions {
+  /// Called after every tick (progress display); may be empty.
+  std::function<void(double t, double t_end, const LoopRecord& last)> progress{};
+};
+
+/// Runs the experiment of `scenario` (validated: errors name the field).
+ExperimentResult run_experiment(const problems::Scenario& scenario, const PlanProvider& planner,
+                                const ExperimentOptions& options = {});
+
+/// The `then` scenario of a phase, resolved next to the scenario's own file.
+problems::Scenario load_next_phase(const problems::Scenario& scenario);
+
+}  // namespace ocplab::sim
