@@ -20,9 +20,15 @@ using problems::Scenario;
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+/// "<file>:<line>: <field>" where the scenario recorded it, else its closest parent followed by the field.
+std::string field_of(const Scenario& s, const std::string& field) {
+  const std::string w = s.where(field);
+  return w.ends_with(field) ? w : w + ": " + field;
+}
+
 std::string configuration_of(const Scenario& s) {
   if (s.model_family != "freeflyer" || !s.model.properties.contains("configuration")) {
-    throw core::ValidationError(s.where("model"), "the closed loop's plant flies the freeflyer family only (model " +
+    throw core::ValidationError(field_of(s, "model"), "the closed loop's plant flies the freeflyer family only (model " +
                                                       s.model_family + ")");
   }
   return s.model.properties["configuration"].get<std::string>();
@@ -206,6 +212,17 @@ void make_controllers(Phase& ph, const Plant& plant) {
                             config == "formation" ? vehicles : std::vector<std::string>{vehicles.front()}, 0});
 }
 
+/// Where the formation grasps its payload: the approach's goal, at rest.
+Eigen::VectorXd pickup_pose(const Scenario& s) {
+  Eigen::VectorXd pickup = s.initial_state;
+  for (std::size_t i = 0; i < s.goal_mask.size(); ++i) {
+    if (s.goal_mask[i]) pickup[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
+  }
+  pickup.segment<3>(3).setZero();
+  pickup.segment<3>(10).setZero();
+  return pickup;
+}
+
 /// The plant of the first phase, its measured point at the scenario's initial state.
 Plant make_plant(const Scenario& s, const std::string& config, const std::string& plant_config) {
   const PlantOptions options;
@@ -226,12 +243,7 @@ Plant make_plant(const Scenario& s, const std::string& config, const std::string
       Eigen::Vector3d vehicles_mid = Eigen::Vector3d::Zero();
       for (const fr::VehicleMount& v : f.vehicles) vehicles_mid += f.bodies[static_cast<std::size_t>(f.vehicle_index(v.name))].position;
       vehicles_mid /= static_cast<double>(f.vehicles.size());
-      Eigen::VectorXd pickup = x0;
-      for (std::size_t i = 0; i < s.goal_mask.size(); ++i) {
-        if (s.goal_mask[i]) pickup[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
-      }
-      pickup.segment<3>(3).setZero();
-      pickup.segment<3>(10).setZero();
+      const Eigen::VectorXd pickup = pickup_pose(s);
       for (const fr::Body& b : f.bodies) {
         if (b.vehicle) continue;
         PlantBody pb;
@@ -268,19 +280,15 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& scenarios) {
   for (std::size_t i = 0; i < r.records.size();) {
     // One tick: the records of the same time and phase.
     std::size_t j = i;
-    Eigen::Vector3d point = Eigen::Vector3d::Zero();
-    while (j < r.records.size() && r.records[j].t == r.records[i].t && r.record_phase[j] == r.record_phase[i]) {
-      point += r.records[j].x.head<3>();
-      ++j;
-    }
-    point /= static_cast<double>(j - i);
+    while (j < r.records.size() && r.records[j].t == r.records[i].t && r.record_phase[j] == r.record_phase[i]) ++j;
     const Scenario& s = scenarios[static_cast<std::size_t>(r.record_phase[i])];
-    for (const core::SphereObstacle& o : s.obstacles) {
-      sm.min_obstacle_clearance_m =
-          std::min(sm.min_obstacle_clearance_m, (point - o.center).norm() - o.barrier_radius());
-    }
     for (std::size_t k = i; k < j; ++k) {
       const LoopRecord& rec = r.records[k];
+      // Each measured body against the barriers of its own model's clearance radius.
+      for (const core::SphereObstacle& o : s.obstacles) {
+        sm.min_obstacle_clearance_m =
+            std::min(sm.min_obstacle_clearance_m, (rec.x.head<3>() - o.center).norm() - o.barrier_radius());
+      }
       ep.push_back(rec.e_p);
       ev.push_back(rec.e_v);
       ea.push_back(rec.e_att);
@@ -341,7 +349,7 @@ problems::Scenario load_next_phase(const problems::Scenario& s) {
   try {
     return problems::load_scenario(problems::resolve_scenario(name));
   } catch (const core::ValidationError& e) {
-    throw core::ValidationError(s.where("simulation.then"), e.what());
+    throw core::ValidationError(field_of(s, "simulation.then"), e.what());
   }
 }
 
@@ -356,19 +364,19 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
       scenario.simulation.plant_configuration.empty() ? config : scenario.simulation.plant_configuration;
   const bool same = config == plant_config;
   if (!(same || (config == "single" && plant_config == "payload"))) {
-    throw core::ValidationError(scenario.where("simulation.plant"),
+    throw core::ValidationError(field_of(scenario, "simulation.plant"),
                                 "plant configuration " + plant_config + " with model " + config +
                                     " is not supported (the same configuration, or model single with plant payload)");
   }
   if (!scenario.simulation.then.empty() && config != "pair") {
-    throw core::ValidationError(scenario.where("simulation.then"),
+    throw core::ValidationError(field_of(scenario, "simulation.then"),
                                 "a second phase follows the formation's approach (model configuration pair) only");
   }
   std::optional<Scenario> next;
   if (!scenario.simulation.then.empty()) {
     next = load_next_phase(scenario);
     if (configuration_of(*next) != "formation") {
-      throw core::ValidationError(scenario.where("simulation.then"),
+      throw core::ValidationError(field_of(scenario, "simulation.then"),
                                   "the phase after the grasp must fly model configuration formation");
     }
   }
@@ -390,7 +398,9 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
       ph.reference = phase_reference(ph.scenario, planner, ph.t_start, d, info, st, result.planning_time_s);
     }
     info.t_start = ph.t_start;
-    scenarios.push_back(ph.scenario);
+    // The clearance of a phase is measured on what its controllers measure: in the
+    // approach each vehicle inside its own sphere (r_clear of a single vehicle).
+    scenarios.push_back(ph.configuration == "pair" ? with_configuration(ph.scenario, "single") : ph.scenario);
     if (!st.ok()) {
       info.t_end = ph.t_start;
       result.phases.push_back(info);
@@ -412,10 +422,10 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
     };
     auto grasp_ready = [&] {
       if (plant.time() + 0.5 * loop.options().ts < ph.t_end) return false;
-      const Eigen::Index last = ph.reference.x.cols() - 1;
+      const Eigen::VectorXd pickup = pickup_pose(ph.scenario);
       for (const LoopController& c : ph.controllers) {
         const Eigen::Vector3d o = pair_offset(fr::pair_configuration(), c.measured_body);
-        const Eigen::VectorXd target = moved_state(ph.reference.x.col(last), o);
+        const Eigen::VectorXd target = moved_state(pickup, o);
         const Eigen::VectorXd x = loop.measure(c);
         if ((x.head<3>() - target.head<3>()).norm() > ph.scenario.simulation.grasp_tolerance_p) return false;
         if ((x.segment<3>(3) - target.segment<3>(3)).norm() > ph.scenario.simulation.grasp_tolerance_v) return false;

@@ -34,6 +34,11 @@ controller:            # Sec. 6.6.1: each vehicle runs the single-vehicle NMPC o
   W_u: 1
   W_pN: 20
   W_thetaN: 20
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Sec. 6.6.1: two free vehicles, each tracking the pair plan at its own offset
+  reference: plan
+  delay: measured

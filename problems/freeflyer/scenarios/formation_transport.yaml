@@ -34,6 +34,11 @@ controller:
   W_u: 0.1
   W_pN: 500
   W_thetaN: 500
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Sec. 6.6.2: one NMPC per vehicle on the joint model, each applying its own 6 inputs
+  reference: plan
+  delay: measured

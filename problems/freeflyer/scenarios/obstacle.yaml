@@ -32,6 +32,11 @@ controller:
   W_u: 1
   W_pN: 20
   W_thetaN: 20
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Table 6.5 / Figs. 6.22-6.27 (the default of `ocplab run`)
+  reference: plan
+  delay: measured

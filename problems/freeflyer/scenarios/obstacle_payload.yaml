@@ -31,6 +31,11 @@ controller:            # Sec. 6.5.2 keeps the NMPC weights of Sec. 6.3.2
   W_u: 1
   W_pN: 20
   W_thetaN: 20
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Table 6.6
+  reference: plan
+  delay: measured

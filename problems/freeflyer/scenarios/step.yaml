@@ -28,6 +28,11 @@ controller:            # Sec. 6.3.2
   W_u: 1
   W_pN: 20
   W_thetaN: 20
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Table 6.3 / Figs. 6.10-6.13: track the plan on the plant
+  reference: plan
+  delay: measured

@@ -29,6 +29,11 @@ controller:
   W_u: 1
   W_pN: 50
   W_thetaN: 50
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Table 6.4 / Figs. 6.16-6.18
+  reference: plan
+  delay: measured

@@ -33,6 +33,11 @@ controller:
   W_u: 1
   W_pN: 200
   W_thetaN: 200
+  bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
+  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
 planner:
   backend: ipopt
   transcription: multiple_shooting
+simulation:            # Table 6.7 / Figs. 6.36-6.40
+  reference: plan
+  delay: measured

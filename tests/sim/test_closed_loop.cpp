@@ -1,0 +1,309 @@
+// The closed loop and the experiments: every configuration flies, the delay
+// modes do what they say (a zero-delay run is the offline simulation of its own
+// controls), the grasp keeps momentum and switches the model once, failures end
+// with a status, bad settings are rejected with the field named.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/validation.hpp"
+#include "problems/freeflyer/configurations.hpp"
+#include "problems/freeflyer/vehicle.hpp"
+#include "problems/scenario.hpp"
+#include "sim/closed_loop.hpp"
+#include "sim/experiment.hpp"
+
+namespace ocplab::sim {
+namespace {
+
+namespace fr = problems::freeflyer;
+using problems::Scenario;
+
+Scenario shipped(const std::string& name) { return problems::load_scenario(problems::resolve_scenario(name)); }
+
+/// A set-point experiment of `duration` seconds with a 0.3 m step along y.
+Scenario setpoint_run(const std::string& name, double duration) {
+  Scenario s = shipped(name);
+  s.simulation.reference = Scenario::Simulation::Reference::setpoint;
+  s.simulation.duration = duration;
+  Scenario::Simulation::Waypoint w;
+  w.t = 0.0;
+  w.state = s.initial_state;
+  w.state[1] += 0.3;
+  s.simulation.waypoints = {w};
+  return s;
+}
+
+/// A plan that holds the scenario's initial state for `seconds`.
+backends::OcpResult hold_plan(const Scenario& s, double seconds) {
+  backends::OcpResult r;
+  const int knots = static_cast<int>(std::lround(seconds / s.dt)) + 1;
+  r.trajectory.x = s.initial_state.replicate(1, knots);
+  r.trajectory.u = Eigen::MatrixXd::Zero(s.model.model->nu(), knots - 1);
+  for (int k = 0; k < knots; ++k) r.trajectory.t.push_back(k * s.dt);
+  return r;
+}
+
+void expect_healthy(const ExperimentResult& r, double p_max) {
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  ASSERT_FALSE(r.records.empty());
+  for (const LoopRecord& rec : r.records) {
+    ASSERT_TRUE(rec.x.allFinite());
+    ASSERT_TRUE(rec.u.allFinite());
+  }
+  EXPECT_EQ(r.summary.non_optimal_steps, 0);
+  // The last tick is close to the set point.
+  EXPECT_LT(r.records.back().e_p, p_max);
+}
+
+TEST(Experiment, EveryConfigurationFliesASetPointStep) {
+  struct Case {
+    std::string scenario;
+    std::size_t controllers;
+    double p_max;  // final error after 6 s
+  };
+  for (const Case& c : {Case{"step", 1, 0.05}, Case{"step_payload", 1, 0.05}, Case{"unmodelled_payload", 1, 0.1},
+                        Case{"formation_transport", 2, 0.05}}) {
+    SCOPED_TRACE(c.scenario);
+    const ExperimentResult r = run_experiment(setpoint_run(c.scenario, 6.0), {});
+    expect_healthy(r, c.p_max);
+    ASSERT_EQ(r.phases.size(), 1u);
+    EXPECT_EQ(r.phases[0].controllers.size(), c.controllers);
+    EXPECT_EQ(r.summary.steps, 60);
+    EXPECT_EQ(r.records.size(), 60 * c.controllers);
+  }
+}
+
+TEST(Experiment, CentralFormationControllerDrivesBothVehicles) {
+  Scenario s = setpoint_run("formation_transport", 6.0);
+  s.controller.formation = "central";
+  const ExperimentResult r = run_experiment(s, {});
+  expect_healthy(r, 0.05);
+  ASSERT_EQ(r.phases[0].controllers.size(), 1u);
+  EXPECT_EQ(r.records.front().u.size(), 12);
+}
+
+TEST(Experiment, DistributedFormationControllersAgreeOnTheSharedState) {
+  const ExperimentResult r = run_experiment(setpoint_run("formation_transport", 3.0), {});
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  for (std::size_t k = 0; k + 1 < r.records.size(); k += 2) {
+    // Both measure the one rigid cluster; each applies its own 6 inputs.
+    EXPECT_EQ((r.records[k].x - r.records[k + 1].x).norm(), 0.0);
+    EXPECT_EQ(r.records[k].u.size(), 6);
+  }
+}
+
+TEST(Experiment, TracksAPlanGivenByTheProvider) {
+  Scenario s = shipped("step");
+  const ExperimentResult r = run_experiment(s, [](const Scenario& sc) { return hold_plan(sc, 3.0); });
+  expect_healthy(r, 0.01);
+  EXPECT_EQ(r.summary.steps, 30);
+  EXPECT_EQ(r.phases[0].plan_status, "success");
+}
+
+TEST(Experiment, FormationApproachGraspAndTransport) {
+  // The approach holds the start, which is also the pickup pose, for 2 s; then the
+  // payload is grasped and the transport phase flies the joint model.
+  Scenario s = shipped("formation_payload");
+  for (int i = 0; i < 3; ++i) s.goal_state[i] = s.initial_state[i];
+  const auto planner = [](const Scenario& sc) {
+    Scenario held = sc;
+    if (sc.name == "formation_transport") held.initial_state.head<3>() << 0.0, 0.0, 5.0;
+    return hold_plan(held, 2.0);
+  };
+  const ExperimentResult r = run_experiment(s, planner);
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  ASSERT_EQ(r.phases.size(), 2u);
+  EXPECT_EQ(r.phases[0].controllers.size(), 2u);
+  EXPECT_EQ(r.phases[1].controllers.size(), 2u);
+  EXPECT_EQ(r.phases[1].scenario, "formation_transport");
+  // Grasped once, when the approach plan had ended, and the model switched once per controller.
+  EXPECT_GE(r.grasp.t, 2.0 - 1e-9);
+  EXPECT_EQ(r.grasp.model_switches, 2);
+  EXPECT_NEAR(r.phases[1].t_start, r.grasp.t, 1e-12);
+  const double scale_l = std::max(1e-6, r.grasp.linear_momentum_before.norm());
+  const double scale_h = std::max(1e-6, r.grasp.angular_momentum_before.norm());
+  EXPECT_LE((r.grasp.linear_momentum_after - r.grasp.linear_momentum_before).norm(), 1e-9 * scale_l + 1e-12);
+  EXPECT_LE((r.grasp.angular_momentum_after - r.grasp.angular_momentum_before).norm(), 1e-9 * scale_h + 1e-12);
+  // Before the grasp each vehicle flies the single model (6 inputs) of its own
+  // CoM; after it, both measure the formation's common CoM.
+  std::size_t before = 0, after = 0;
+  for (std::size_t k = 0; k < r.records.size(); ++k) {
+    (r.record_phase[k] == 0 ? before : after) += 1;
+    if (r.record_phase[k] == 0) {
+      EXPECT_GT((r.records[k].x.head<3>() - s.initial_state.head<3>()).norm(), 0.3);
+    }
+  }
+  EXPECT_GT(before, 0u);
+  EXPECT_GT(after, 0u);
+  for (const LoopRecord& rec : r.records) ASSERT_TRUE(rec.x.allFinite());
+  EXPECT_LT(r.records.back().e_p, 0.1);
+}
+
+TEST(Experiment, AFailedPlanEndsWithItsStatusAndNoSteps) {
+  const auto failing = [](const Scenario&) {
+    backends::OcpResult r;
+    r.summary.status.code = core::StatusCode::max_iterations;
+    r.summary.status.message = "iteration limit";
+    return r;
+  };
+  const ExperimentResult r = run_experiment(shipped("step"), failing);
+  EXPECT_EQ(r.status.code, core::StatusCode::max_iterations);
+  EXPECT_NE(r.status.message.find("plan of step failed"), std::string::npos) << r.status.message;
+  EXPECT_TRUE(r.records.empty());
+  EXPECT_EQ(r.summary.steps, 0);
+}
+
+TEST(Experiment, AnUnreachablePickupEndsWithNoProgress) {
+  Scenario s = shipped("formation_payload");
+  s.simulation.grasp_timeout = 0.5;
+  // The plan holds the start, 8 m from the pickup: the vehicles never get there.
+  const ExperimentResult r = run_experiment(s, [](const Scenario& sc) { return hold_plan(sc, 1.0); });
+  EXPECT_EQ(r.status.code, core::StatusCode::no_progress);
+  EXPECT_NE(r.status.message.find("pickup"), std::string::npos);
+  EXPECT_LT(r.grasp.t, 0.0);
+  ASSERT_EQ(r.phases.size(), 1u);
+  EXPECT_NEAR(r.phases[0].t_end, 1.5, 1e-6);
+}
+
+TEST(Experiment, UnsupportedPlantAndModelPairIsRejectedWithTheField) {
+  Scenario s = shipped("step");
+  s.simulation.plant_configuration = "formation";
+  try {
+    (void)run_experiment(s, {});
+    FAIL() << "expected a ValidationError";
+  } catch (const core::ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.plant"), std::string::npos) << e.what();
+  }
+}
+
+// --- the loop itself -------------------------------------------------------------
+
+struct Loop {
+  Scenario s = setpoint_run("step", 2.0);
+  Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(s.initial_state));
+  backends::rti::MpcController mpc{problems::build_nmpc_ocp(s)};
+  explicit Loop(const ClosedLoopOptions& o) : loop(plant, o) {
+    Eigen::VectorXd target = s.initial_state;
+    target[1] += 0.3;
+    mpc.set_setpoint(target);
+    loop.bind({{"cobot1", &mpc, "cobot1", true, {"cobot1"}, 0}});
+  }
+  ClosedLoop loop;
+};
+
+std::vector<double> rpm_of(const Eigen::VectorXd& u) {
+  std::vector<double> rpm;
+  for (Eigen::Index i = 0; i < u.size(); ++i) rpm.push_back(fr::force_to_rpm(u[i], fr::space_cobot().lambda_rpm));
+  return rpm;
+}
+
+/// Replays the loop's controls on a fresh plant, each applied `delay` after its
+/// tick, and returns the largest difference to the states the loop measured.
+double replay_difference(const Loop& l, double delay) {
+  Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(l.s.initial_state));
+  const double ts = l.loop.options().ts;
+  double worst = 0.0;
+  const std::vector<LoopRecord>& recs = l.loop.records();
+  for (std::size_t k = 0; k < recs.size(); ++k) {
+    worst = std::max(worst, (Eigen::VectorXd(plant.cluster_state(0)) - recs[k].x).cwiseAbs().maxCoeff());
+    if (delay > 0.0) {
+      EXPECT_TRUE(plant.advance(delay).ok());
+    }
+    plant.set_commands(rpm_of(recs[k].u));
+    EXPECT_TRUE(plant.advance(ts - delay).ok());
+  }
+  return worst;
+}
+
+TEST(ClosedLoop, ZeroDelayRunIsTheOfflineSimulationOfItsControls) {
+  ClosedLoopOptions o;
+  o.delay = DelayMode::zero;
+  Loop l(o);
+  ASSERT_TRUE(l.loop.run_until(2.0).ok());
+  ASSERT_EQ(l.loop.records().size(), 20u);
+  for (const LoopRecord& r : l.loop.records()) EXPECT_EQ(r.delay_s, 0.0);
+  EXPECT_LE(replay_difference(l, 0.0), 1e-12);
+  // The loop moved: the replay is not trivially equal.
+  EXPECT_GT((l.loop.records().back().x - l.loop.records().front().x).norm(), 0.01);
+}
+
+TEST(ClosedLoop, ConstantDelayHoldsThePreviousControlUntilItPasses) {
+  ClosedLoopOptions o;
+  o.delay = DelayMode::constant;
+  o.delay_s = 0.03;
+  Loop l(o);
+  ASSERT_TRUE(l.loop.run_until(2.0).ok());
+  for (const LoopRecord& r : l.loop.records()) EXPECT_EQ(r.delay_s, 0.03);
+  EXPECT_LE(replay_difference(l, 0.03), 1e-12);
+  // Applying the same controls without the delay flies elsewhere.
+  EXPECT_GT(replay_difference(l, 0.0), 1e-6);
+}
+
+TEST(ClosedLoop, MeasuredDelayIsTheFeedbackWallTime) {
+  Loop l(ClosedLoopOptions{});
+  ASSERT_TRUE(l.loop.run_until(1.0).ok());
+  for (const LoopRecord& r : l.loop.records()) {
+    EXPECT_EQ(r.delay_s, r.step.feedback_s);
+    EXPECT_GT(r.delay_s, 0.0);
+  }
+}
+
+TEST(ClosedLoop, NoiseIsSeededAndOnlyInTheMeasurement) {
+  ClosedLoopOptions o;
+  o.delay = DelayMode::zero;
+  o.noise = {0.01, 0.01, 0.01, 0.01};
+  Loop a(o), b(o);
+  o.seed = 7;
+  Loop c(o);
+  for (Loop* l : {&a, &b, &c}) ASSERT_TRUE(l->loop.run_until(1.0).ok());
+  double same = 0.0, different = 0.0;
+  for (std::size_t k = 0; k < a.loop.records().size(); ++k) {
+    same = std::max(same, (a.loop.records()[k].u - b.loop.records()[k].u).norm());
+    different = std::max(different, (a.loop.records()[k].u - c.loop.records()[k].u).norm());
+  }
+  EXPECT_EQ(same, 0.0);
+  EXPECT_GT(different, 0.0);
+  // Records hold the true state: a zero-delay replay of the noisy loop still matches.
+  EXPECT_LE(replay_difference(a, 0.0), 1e-12);
+}
+
+TEST(ClosedLoop, BadBindingsAndOptionsNameTheField) {
+  ClosedLoopOptions o;
+  o.delay = DelayMode::constant;
+  o.delay_s = 0.2;
+  Scenario s = shipped("step");
+  Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(s.initial_state));
+  try {
+    ClosedLoop loop(plant, o);
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "delay_s");
+  }
+  ClosedLoop loop(plant, ClosedLoopOptions{});
+  backends::rti::MpcController mpc{problems::build_nmpc_ocp(s)};
+  try {
+    loop.bind({{"c", &mpc, "nobody", true, {"cobot1"}, 0}});
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "controllers[0].measured_body");
+  }
+  try {
+    loop.bind({{"c", &mpc, "cobot1", true, {"cobot1"}, 3}});
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "controllers[0].input_offset");
+  }
+}
+
+TEST(Summary, StatisticsOfKnownValues) {
+  const Stats s = stats_of({1.0, 2.0, 3.0, 4.0});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.max, 4.0);
+  EXPECT_DOUBLE_EQ(s.p50, 2.0);
+  EXPECT_DOUBLE_EQ(s.p99, 4.0);
+  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(7.5));
+}
+
+}  // namespace
+}  // namespace ocplab::sim
