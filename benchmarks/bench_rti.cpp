@@ -43,6 +43,7 @@ Snapshot& snapshot(const std::string& config, int horizon) {
   Snapshot& s = it->second;
   if (!fresh) return s;
   ocplab::problems::Scenario sc = ocplab::problems::load_scenario(ocplab::problems::resolve_scenario(scenario_of(config)));
+  sc.controller.bounds = sc.bounds;  // the QP with the plan's hard bounds, as measured in docs/benchmarks.md
   sc.controller.N = horizon;
   s.ocp = std::make_unique<ocplab::core::Ocp>(ocplab::problems::build_nmpc_ocp(sc));
   Eigen::VectorXd ref = s.ocp->initial_state();

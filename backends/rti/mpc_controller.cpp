@@ -63,14 +63,18 @@ void MpcController::set_problem(core::Ocp ocp) {
 void MpcController::sample_reference(double t) {
   // Per stage: the plan's state at t + t_k, linear between knots (quaternions
   // the short way, renormalized), and its input held over the interval.
+  // A sample within kKnotTolerance of a knot is at that knot: clock sums (t + d +
+  // (ts - d)) and plan times read from text differ from the knots by rounding, and
+  // the held input must not jump to the neighbouring interval because of it.
+  constexpr double kKnotTolerance = 1e-9;  // [s]
   const std::vector<double>& pt = plan_.t;
   const auto m = pt.size();
   for (int k = 0; k <= ocp_->horizon(); ++k) {
     const double tk = t + ocp_->time_at(k);
-    while (hint_ + 1 < m && pt[hint_ + 1] <= tk) ++hint_;
-    while (hint_ > 0 && pt[hint_] > tk) --hint_;
+    while (hint_ + 1 < m && pt[hint_ + 1] <= tk + kKnotTolerance) ++hint_;
+    while (hint_ > 0 && pt[hint_] > tk + kKnotTolerance) --hint_;
     const std::size_t i = hint_;
-    const bool inside = i + 1 < m && tk > pt[i];
+    const bool inside = i + 1 < m && tk > pt[i] + kKnotTolerance;
     const double a = inside ? std::clamp((tk - pt[i]) / (pt[i + 1] - pt[i]), 0.0, 1.0) : 0.0;
     const auto ci = static_cast<Eigen::Index>(i);
     xr_ = plan_.x.col(ci);

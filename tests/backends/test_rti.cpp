@@ -15,8 +15,16 @@
 namespace ocplab::backends::rti {
 namespace {
 
+/// A shipped scenario whose NMPC keeps the plan's hard bounds (state and input): these
+/// tests exercise the QP's bound handling, the experiments drop them (docs/experiments.md).
+problems::Scenario with_plan_bounds(const std::string& name) {
+  problems::Scenario s = problems::load_scenario(problems::resolve_scenario(name));
+  s.controller.bounds = s.bounds;
+  return s;
+}
+
 core::Ocp step_nmpc(int horizon = 20) {
-  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  problems::Scenario s = with_plan_bounds("step");
   s.controller.N = horizon;
   return problems::build_nmpc_ocp(s);
 }
@@ -71,7 +79,7 @@ TEST(RtiSqp, RegisteredAsBackendRti) {
   EXPECT_LT(r.summary.c_max, 1e-8);
   EXPECT_EQ(r.summary.backend, "rti");
   // The planning problem has terminal equalities: unsupported, with the reason.
-  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  problems::Scenario s = with_plan_bounds("step");
   s.knots = 21;
   const core::Ocp plan = problems::build_planning_ocp(s);
   const OcpResult u = rti->solve(plan, problems::initial_guess(s, plan));
@@ -146,7 +154,7 @@ TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
   // the thesis's 2 s (N = 20) and its input bounds the vehicle cannot stop within
   // the horizon at 0.4 m/s, the QP becomes infeasible near the barrier (the hard
   // constraint has no slack), and the controller falls back (tested above).
-  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("obstacle"));
+  problems::Scenario s = with_plan_bounds("obstacle");
   s.initial_state[0] = 0.3;
   s.controller.N = 40;
   core::Ocp ocp = problems::build_nmpc_ocp(s);
@@ -176,7 +184,7 @@ TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
 TEST(RtiSqp, QpSolversAgreeOnFreeFlyerQps) {
   // QPs of the waypoint step as the controller meets them, for both configurations.
   for (const char* name : {"step", "formation_transport"}) {
-    problems::Scenario s = problems::load_scenario(problems::resolve_scenario(name));
+    problems::Scenario s = with_plan_bounds(name);
     core::Ocp ocp = problems::build_nmpc_ocp(s);
     Eigen::VectorXd ref = ocp.initial_state();
     ref[1] += 1.0;
@@ -248,7 +256,7 @@ TEST(RtiSqp, NanStateGivesFallbackAndTheNextStepSucceeds) {
 }
 
 TEST(RtiSqp, InfeasibleQpGivesFallbackAndRecovers) {
-  problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  problems::Scenario s = with_plan_bounds("step");
   core::Ocp ocp = problems::build_nmpc_ocp(s);
   RtiSqp rti(ocp);
   rti.initialize_from_bounds(ocp.initial_state());

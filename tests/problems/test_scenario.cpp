@@ -45,11 +45,78 @@ double weight_of(const std::vector<core::ResidualSegment>& segments, const std::
   return -1.0;
 }
 
-TEST(Scenario, ShippedListIsTheEightThesisFiles) {
+TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   std::vector<std::string> names;
   for (const Expected& e : kShipped) names.push_back(e.name);
+  // Experiments whose offline problem repeats one above (docs/experiments.md).
+  for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   std::sort(names.begin(), names.end());
   EXPECT_EQ(shipped_scenarios(), names);
+}
+
+TEST(Scenario, ClosedLoopExperimentsSayHowTheyFly) {
+  const Scenario w = load_scenario(resolve_scenario("waypoint_step"));
+  EXPECT_EQ(w.simulation.reference, Scenario::Simulation::Reference::setpoint);
+  ASSERT_EQ(w.simulation.waypoints.size(), 1u);
+  EXPECT_EQ(w.simulation.waypoints[0].state.head<3>(), Eigen::Vector3d(0, 1, 5));
+  EXPECT_DOUBLE_EQ(w.controller.W_thetaN, 10000.0);
+  const Scenario u = load_scenario(resolve_scenario("unmodelled_payload"));
+  EXPECT_EQ(u.model.properties["configuration"], "single");
+  EXPECT_EQ(u.simulation.plant_configuration, "payload");
+  const Scenario f = load_scenario(resolve_scenario("formation_payload"));
+  EXPECT_EQ(f.simulation.then, "formation_transport");
+  EXPECT_DOUBLE_EQ(f.simulation.grasp_tolerance_p, 0.05);
+  // Every experiment keeps only the motors' limit in its NMPC (Sec. 6.3.1), obstacles on.
+  for (const std::string& name : shipped_scenarios()) {
+    if (name == "step_unconstrained") continue;
+    SCOPED_TRACE(name);
+    const Scenario s = load_scenario(resolve_scenario(name));
+    EXPECT_TRUE(s.controller.bounds.state_upper.array().isInf().all());
+    EXPECT_NEAR(s.controller.bounds.input_upper.maxCoeff(), 0.94284, 1e-4);  // 10000 rpm in N
+    EXPECT_TRUE(s.controller.obstacles);
+    EXPECT_EQ(s.simulation.delay, Scenario::Simulation::Delay::measured);
+  }
+}
+
+TEST(Scenario, ResolvedYamlReadsBackToTheSameScenario) {
+  for (const std::string& name : shipped_scenarios()) {
+    SCOPED_TRACE(name);
+    const Scenario a = load_scenario(resolve_scenario(name));
+    const Scenario b = load_scenario_from_string(scenario_yaml(a), name + ".yaml");
+    EXPECT_EQ(b.name, a.name);
+    EXPECT_EQ(b.knots, a.knots);
+    EXPECT_EQ(b.dt, a.dt);
+    EXPECT_EQ(b.initial_state, a.initial_state);
+    EXPECT_EQ(b.goal_mask, a.goal_mask);
+    EXPECT_EQ(b.goal_state, a.goal_state);
+    EXPECT_EQ(b.cost.reference, a.cost.reference);
+    ASSERT_EQ(b.cost.stage.size(), a.cost.stage.size());
+    for (std::size_t i = 0; i < a.cost.stage.size(); ++i) EXPECT_EQ(b.cost.stage[i].weight, a.cost.stage[i].weight);
+    ASSERT_EQ(b.cost.terminal.size(), a.cost.terminal.size());
+    for (std::size_t i = 0; i < a.cost.terminal.size(); ++i) {
+      EXPECT_EQ(b.cost.terminal[i].weight, a.cost.terminal[i].weight);
+    }
+    EXPECT_EQ(b.bounds.state_lower, a.bounds.state_lower);
+    EXPECT_EQ(b.bounds.state_upper, a.bounds.state_upper);
+    EXPECT_EQ(b.bounds.input_lower, a.bounds.input_lower);
+    EXPECT_EQ(b.bounds.input_upper, a.bounds.input_upper);
+    EXPECT_EQ(b.controller.bounds.input_upper, a.controller.bounds.input_upper);
+    EXPECT_EQ(b.controller.bounds.state_upper, a.controller.bounds.state_upper);
+    ASSERT_EQ(b.obstacles.size(), a.obstacles.size());
+    for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+      EXPECT_EQ(b.obstacles[i].center, a.obstacles[i].center);
+      EXPECT_EQ(b.obstacles[i].barrier_radius(), a.obstacles[i].barrier_radius());
+    }
+    EXPECT_EQ(b.controller.W_p, a.controller.W_p);
+    EXPECT_EQ(b.controller.W_u, a.controller.W_u);
+    EXPECT_EQ(b.model.parameters, a.model.parameters);
+    EXPECT_EQ(b.simulation.reference, a.simulation.reference);
+    EXPECT_EQ(b.simulation.waypoints.size(), a.simulation.waypoints.size());
+    EXPECT_EQ(b.simulation.plant_configuration, a.simulation.plant_configuration);
+    EXPECT_EQ(b.simulation.then, a.simulation.then);
+    // And once more: the text is a fixed point.
+    EXPECT_EQ(scenario_yaml(b), scenario_yaml(a));
+  }
 }
 
 TEST(Scenario, EveryShippedScenarioLoadsAndBuildsItsOcp) {
@@ -316,6 +383,33 @@ TEST(Scenario, MalformedFilesNameTheField) {
       {"start outside the bounds", "p: [0, 0, 5], q", "p: [0, 0, 8], q",
        "bad.yaml:6: initial.p: component pz = 8 is outside the bounds [3, 7] of bounds.p"},
       {"YAML syntax", "name: base", "name: [base", "bad.yaml:"},
+      {"unknown simulation key", "name: base", "name: base\nsimulation: {duraton: 3}",
+       "bad.yaml:2: simulation.duraton: unknown key"},
+      {"unknown delay mode", "name: base", "name: base\nsimulation: {delay: random}",
+       "bad.yaml:2: simulation.delay: unknown value 'random' (expected one of: measured, constant, zero)"},
+      {"constant delay without its value", "name: base", "name: base\nsimulation: {delay: constant}",
+       "bad.yaml:2: simulation: simulation.delay: constant needs delay_s"},
+      {"delay_s without constant", "name: base", "name: base\nsimulation: {delay_s: 0.01}",
+       "bad.yaml:2: simulation.delay_s: only with simulation.delay: constant"},
+      {"delay as long as ts", "name: base", "name: base\nsimulation: {delay: constant, delay_s: 0.1}",
+       "bad.yaml:2: simulation.delay_s: must be shorter than controller.ts (0.1 s)"},
+      {"negative noise", "name: base", "name: base\nsimulation: {noise: {p: -1}}",
+       "bad.yaml:2: simulation.noise.p: must be non-negative (got -1)"},
+      {"waypoints with a plan reference", "name: base", "name: base\nsimulation: {waypoints: [{t: 0, p: [0, 1, 5]}]}",
+       "bad.yaml:2: simulation.waypoints: waypoints need simulation.reference: setpoint"},
+      {"waypoint times", "name: base",
+       "name: base\nsimulation: {reference: setpoint, waypoints: [{t: 2, p: [0, 1, 5]}, {t: 1, p: [0, 2, 5]}]}",
+       "bad.yaml:2: simulation.waypoints[1].t: waypoint times must increase"},
+      {"waypoint group", "name: base", "name: base\nsimulation: {reference: setpoint, waypoints: [{t: 0, pos: [0, 1, 5]}]}",
+       "bad.yaml:2: simulation.waypoints[0].pos: unknown state group 'pos'"},
+      {"unknown plant configuration", "name: base", "name: base\nsimulation: {plant: {configuration: blimp}}",
+       "bad.yaml:2: simulation.plant.configuration: unknown value 'blimp'"},
+      {"grasp without then", "name: base", "name: base\nsimulation: {grasp: {tolerance_p: 0.1}}",
+       "bad.yaml:2: simulation.grasp: a grasp needs simulation.then"},
+      {"controller QP solver", "name: base", "name: base\ncontroller: {qp_solver: osqp}",
+       "bad.yaml:2: controller.qp_solver: unknown value 'osqp' (expected one of: structured, condensed)"},
+      {"controller bounds group", "name: base", "name: base\ncontroller: {bounds: {x: [0, 1]}}",
+       "bad.yaml:2: controller.bounds.x: unknown state group 'x'"},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.what);
@@ -359,8 +453,9 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     ADD_FAILURE() << "resolved";
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "scenario: no file or shipped scenario 'stpe' (shipped: formation_approach, formation_transport, "
-              "obstacle, obstacle_payload, step, step_payload, step_unconstrained, two_obstacles)");
+              "scenario: no file or shipped scenario 'stpe' (shipped: formation_approach, formation_payload, "
+              "formation_transport, obstacle, obstacle_payload, step, step_payload, step_unconstrained, "
+              "two_obstacles, unmodelled_payload, waypoint_step)");
   }
 }
 

@@ -1,0 +1,171 @@
+// `ocplab run` end to end: the files of a run, the plan cache, a failed run, bad input.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include "apps/plan_cache.hpp"
+#include "problems/scenario.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code;
+  std::string output;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
+  const int status = pipe ? pclose(pipe) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+/// A 4 s single-vehicle step of 0.2 m (fast to plan), with extra simulation and planner text.
+std::string write_scenario(const std::string& name, const std::string& extra, const std::string& planner_options = "") {
+  const std::string path = ::testing::TempDir() + "/" + name + ".yaml";
+  std::ofstream f(path);
+  f << "name: " << name << "\nmodel: {family: freeflyer, configuration: single}\nhorizon: {knots: 41, dt: 0.1}\n"
+    << "initial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.2, 5], v: [0, 0, 0], q: [1, 0, 0, 0], w: [0, 0, 0]}\n"
+    << "cost: {weights: {p: 10, v: 10, q: 400, w: 400, u: 100}}\n"
+    << "bounds: {u: {lower: -4000, upper: 4000, unit: rpm}}\n"
+    << "controller: {bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}}\n"
+    << "planner: {backend: ipopt, options: {" << planner_options << "}}\n"
+    << extra;
+  return path;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::vector<std::string> lines_of(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+TEST(RunCommand, WritesStepsSummaryAndTheResolvedScenario) {
+  const std::string dir = ::testing::TempDir() + "/run_ok", cache = ::testing::TempDir() + "/run_cache";
+  fs::remove_all(cache);
+  const std::string path = write_scenario("tiny_run", "simulation: {delay: zero}\n");
+  const CliRun r = run("run " + path + " --out " + dir + " --plan-cache " + cache);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("cached"), std::string::npos) << r.output;
+  const nlohmann::json j = read_json(dir + "/summary.json");
+  EXPECT_EQ(j["status"], "success");
+  EXPECT_EQ(j["steps"], 40);
+  for (const char* key : {"p_rms", "p_max", "v_rms", "att_rms", "att_max", "w_rms"}) {
+    ASSERT_TRUE(j["tracking"].contains(key)) << key;
+    EXPECT_LT(j["tracking"][key].get<double>(), 0.05) << key;
+  }
+  for (const char* key : {"mean", "p50", "p99", "max"}) EXPECT_EQ(j["feedback_delay_s"][key], 0.0) << key;
+  EXPECT_TRUE(j["min_obstacle_clearance_m"].is_null());
+  EXPECT_GT(j["energy"].get<double>(), 0.0);
+  EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+  const std::vector<std::string> steps = lines_of(dir + "/steps.csv");
+  ASSERT_EQ(steps.size(), 41u);  // header + one row per tick
+  EXPECT_EQ(steps[0].rfind("t,phase,controller,px,", 0), 0u) << steps[0];
+  EXPECT_NE(steps[0].find(",rpm6,delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,"), std::string::npos);
+  EXPECT_NE(steps[1].find(",cobot1,"), std::string::npos);
+  EXPECT_NE(steps[1].find(",success,optimal"), std::string::npos) << steps[1];
+  // run.yaml is a scenario: running it again takes the plan from the cache and flies the same (zero delay).
+  const CliRun again = run("run " + dir + "/run.yaml --out " + dir + "2 --plan-cache " + cache);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("cached success"), std::string::npos) << again.output;
+  EXPECT_EQ(lines_of(dir + "2/steps.csv")[40].substr(0, 200), steps[40].substr(0, 200));
+}
+
+TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
+  const std::string dir = ::testing::TempDir() + "/run_fail", cache = ::testing::TempDir() + "/run_cache_fail";
+  fs::remove_all(cache);
+  // A successful run first, so that stale files exist.
+  ASSERT_EQ(run("run " + write_scenario("tiny_ok", "") + " --out " + dir + " --plan-cache " + cache).exit_code, 0);
+  ASSERT_TRUE(fs::exists(dir + "/steps.csv"));
+  const CliRun r = run("run " + write_scenario("tiny_fail", "", "max_iter: 2, hessian_approximation: exact") +
+                       " --out " + dir + " --plan-cache " + cache);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const nlohmann::json j = read_json(dir + "/summary.json");
+  EXPECT_EQ(j["status"], "max_iterations");
+  EXPECT_NE(j["message"].get<std::string>().find("plan of tiny_fail failed"), std::string::npos);
+  EXPECT_EQ(j["steps"], 0);
+  EXPECT_FALSE(fs::exists(dir + "/steps.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/steps_partial.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/run.yaml"));
+  for (const auto& entry : fs::directory_iterator(cache)) {
+    EXPECT_EQ(entry.path().filename().string().rfind("tiny_ok-", 0), 0u) << entry.path();
+  }
+}
+
+TEST(RunCommand, BadScenarioIsRejectedWithTheFieldNamed) {
+  const CliRun r = run("run " + write_scenario("tiny_bad", "simulation: {delay: sometimes}\n") + " --out " +
+                       ::testing::TempDir() + "/run_bad");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("simulation.delay: unknown value 'sometimes'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(::testing::TempDir() + "/run_bad/summary.json"));
+  const CliRun missing = run("run no_such_scenario");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.output.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos);
+}
+
+TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
+  using ocplab::problems::Scenario;
+  const Scenario base = ocplab::problems::load_scenario(write_scenario("key_base", ""));
+  const std::string key = ocplab::apps::plan_key(base);
+  EXPECT_EQ(key.size(), 16u);
+  Scenario other = base;
+  other.controller.W_p = 99.0;
+  other.simulation.delay = Scenario::Simulation::Delay::zero;
+  EXPECT_EQ(ocplab::apps::plan_key(other), key);
+  for (int change = 0; change < 5; ++change) {
+    Scenario s = base;
+    switch (change) {
+      case 0: s.initial_state[0] += 1e-9; break;
+      case 1: s.cost.stage[0].weight += 1.0; break;
+      case 2: s.bounds.input_upper[0] *= 0.5; break;
+      case 3: s.planner.options.emplace_back("tol", "1e-9"); break;
+      case 4: s.dt = 0.05; break;
+    }
+    EXPECT_NE(ocplab::apps::plan_key(s), key) << change;
+  }
+}
+
+TEST(PlanCache, PlanCsvReadsBackAndBadFilesNameTheLine) {
+  const std::string dir = ::testing::TempDir() + "/plan_read";
+  ASSERT_EQ(run("plan " + write_scenario("tiny_plan", "") + " --out " + dir).exit_code, 0);
+  const ocplab::problems::Scenario s = ocplab::problems::load_scenario(::testing::TempDir() + "/tiny_plan.yaml");
+  const ocplab::core::Trajectory t = ocplab::apps::read_plan_csv(dir + "/plan.csv", *s.model.model);
+  EXPECT_EQ(t.x.cols(), 41);
+  EXPECT_EQ(t.u.cols(), 40);
+  EXPECT_NEAR(t.x(1, 40), 0.2, 1e-6);  // the goal
+  EXPECT_EQ(t.t.back(), 4.0);
+  // A damaged row.
+  std::vector<std::string> lines = lines_of(dir + "/plan.csv");
+  lines[3] = lines[3].substr(0, lines[3].size() / 2) + ",x";
+  std::ofstream(dir + "/bad.csv") << [&] {
+    std::string all;
+    for (const std::string& l : lines) all += l + "\n";
+    return all;
+  }();
+  try {
+    (void)ocplab::apps::read_plan_csv(dir + "/bad.csv", *s.model.model);
+    FAIL();
+  } catch (const ocplab::core::ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:4"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
