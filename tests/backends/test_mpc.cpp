@@ -126,6 +126,29 @@ TEST(MpcController, SamplesThePlanAtTheStageTimes) {
   }
 }
 
+TEST(MpcController, ASampleRoundedNextToAKnotHoldsThatKnotsInput) {
+  // Clock sums (0.1 + 0.2 = 0.30000000000000004) and plan times read from text land
+  // a rounding error before or after a knot: the held input is the knot's either way.
+  const problems::Scenario s = scenario("step");
+  MpcController mpc(problems::build_nmpc_ocp(s));
+  core::Trajectory plan;
+  const int m = 6;
+  plan.x = Eigen::MatrixXd::Zero(13, m);
+  plan.x.row(6).setOnes();
+  plan.u = Eigen::MatrixXd::Zero(6, m - 1);
+  for (int i = 0; i < m; ++i) plan.t.push_back(0.1 * i);
+  for (int i = 0; i < m - 1; ++i) plan.u(0, i) = i;
+  mpc.set_reference(plan);
+  mpc.initialize(plan.x.col(0));
+  for (const double t : {0.3, 0.1 + 0.2, 0.3 - 1e-13, 0.3 + 1e-13}) {
+    mpc.prepare(t);
+    EXPECT_EQ(mpc.ocp().input_reference(0)[0], 3.0) << t;
+    EXPECT_EQ(mpc.ocp().input_reference(1)[0], 4.0) << t;
+  }
+  mpc.prepare(0.3 - 1e-6);  // clearly before the knot: the previous interval
+  EXPECT_EQ(mpc.ocp().input_reference(0)[0], 2.0);
+}
+
 TEST(MpcController, ParameterSwitchKeepsTheWorkspace) {
   const problems::Scenario single = scenario("step");
   const problems::Scenario payload = scenario("step_payload");
