@@ -271,7 +271,11 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
   require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN", "bounds", "obstacles", "qp_solver",
-                         "formation"});
+                         "formation", "deadline_s"});
+  if (const auto d = c.optional("deadline_s")) {
+    ctl.deadline_s = nonnegative(*d);
+    if (!(ctl.deadline_s < optional_value(c, "ts", ctl.ts, positive))) d->fail("must be shorter than controller.ts");
+  }
   if (const auto b = c.optional("bounds")) {
     ctl.bounds = unbounded(*s.model.model);
     s.locations["controller.bounds"] = b->where();

@@ -72,6 +72,7 @@ struct Scenario {
     bool obstacles = true;                   // impose the obstacles in the NMPC (hard constraints)
     std::string qp_solver = "structured";    // structured | condensed
     std::string formation = "distributed";   // distributed (one NMPC per vehicle) | central
+    double deadline_s = 0.0;                 // feedback deadline [s] (0 = none): late -> shifted previous
   } controller;
 
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.

@@ -123,7 +123,7 @@ std::string scenario_yaml(const Scenario& s) {
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
   e << YAML::Key << "obstacles" << YAML::Value << c.obstacles;
   e << YAML::Key << "qp_solver" << YAML::Value << c.qp_solver << YAML::Key << "formation" << YAML::Value
-    << c.formation;
+    << c.formation << YAML::Key << "deadline_s" << YAML::Value << number(c.deadline_s);
   e << YAML::EndMap;
   e << YAML::Key << "planner" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "backend" << YAML::Value << s.planner.backend << YAML::Key << "transcription" << YAML::Value

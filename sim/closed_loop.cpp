@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "core/attitude_error.hpp"
@@ -20,10 +21,35 @@ const char* to_string(DelayMode mode) {
   return "?";
 }
 
+const char* to_string(Fault::Kind kind) {
+  switch (kind) {
+    case Fault::Kind::nan_measurement: return "nan_measurement";
+    case Fault::Kind::rotor_stuck: return "rotor_stuck";
+    case Fault::Kind::qp_failure: return "qp_failure";
+    case Fault::Kind::deadline_overrun: return "deadline_overrun";
+    case Fault::Kind::integrator_failure: return "integrator_failure";
+  }
+  return "?";
+}
+
 void ClosedLoopOptions::validate() const {
   if (!(ts > 0.0) || !std::isfinite(ts)) throw core::ValidationError("ts", "must be positive and finite");
   if (delay == DelayMode::constant && !(delay_s >= 0.0 && delay_s < ts)) {
     throw core::ValidationError("delay_s", "must lie in [0, ts) (got " + core::format_number(delay_s) + ")");
+  }
+  if (!(deadline_s >= 0.0 && deadline_s < ts)) {
+    throw core::ValidationError("deadline_s", "must lie in [0, ts) (got " + core::format_number(deadline_s) + ")");
+  }
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    const Fault& f = faults[i];
+    const std::string field = "faults[" + std::to_string(i) + "]";
+    if (!(f.t_end > f.t_start) || !std::isfinite(f.t_start) || !std::isfinite(f.t_end)) {
+      throw core::ValidationError(field, "needs t_start < t_end (finite)");
+    }
+    if (!(f.stall_s >= 0.0) || !std::isfinite(f.stall_s)) throw core::ValidationError(field + ".stall_s", "must be >= 0");
+    if (f.kind == Fault::Kind::rotor_stuck && (f.vehicle.empty() || f.rotor < 0)) {
+      throw core::ValidationError(field, "a stuck rotor needs a vehicle and a rotor index >= 0");
+    }
   }
   for (const auto& [name, v] : {std::pair{"noise.p", noise.p}, std::pair{"noise.v", noise.v},
                                 std::pair{"noise.theta", noise.theta}, std::pair{"noise.w", noise.w}}) {
@@ -114,7 +140,7 @@ void ClosedLoop::bind(std::vector<LoopController> controllers, bool initialize) 
   }
 }
 
-void ClosedLoop::apply(std::size_t c) {
+void ClosedLoop::apply(std::size_t c, double t) {
   const LoopController& lc = controllers_[c];
   Binding& b = bindings_[c];
   int offset = lc.input_offset;
@@ -123,9 +149,29 @@ void ClosedLoop::apply(std::size_t c) {
     for (int i = 0; i < n; ++i) {
       b.rpm[static_cast<std::size_t>(i)] = fr::force_to_rpm(b.u[offset + i], b.lambda_rpm[v]);
     }
+    for (const Fault& f : options_.faults) {
+      if (f.kind == Fault::Kind::rotor_stuck && f.active(t) && f.vehicle == lc.driven[v] && f.rotor < n) {
+        b.rpm[static_cast<std::size_t>(f.rotor)] = 0.0;
+      }
+    }
     plant_.set_commands(lc.driven[v], std::span<const double>(b.rpm.data(), static_cast<std::size_t>(n)));
     offset += n;
   }
+}
+
+core::Status ClosedLoop::advance(double dt, bool fail_first, int& retries) {
+  core::Status s = fail_first ? core::Status{core::StatusCode::integrator_failure, core::NanOrigin::none, 0,
+                                             "injected integrator failure"}
+                              : plant_.advance(dt);
+  if (s.ok()) return s;
+  // The plant is back where it was: integrate the interval again in four restarted
+  // sub-steps (a step-size or Newton failure rarely survives the restarts).
+  ++retries;
+  for (int i = 0; i < 4; ++i) {
+    s = plant_.advance(0.25 * dt);
+    if (!s.ok()) return s;
+  }
+  return s;
 }
 
 core::Status ClosedLoop::step() {
@@ -144,15 +190,33 @@ core::Status ClosedLoop::step() {
     Eigen::VectorXd measured = r.x;
     add_noise(measured);
     Binding& b = bindings_[c];
+    double stall = 0.0;
+    for (const Fault& f : options_.faults) {
+      if (!f.active(t) || (f.controller >= 0 && f.controller != static_cast<int>(c))) continue;
+      if (f.kind == Fault::Kind::integrator_failure) continue;  // marked below, when it happened
+      if (f.kind == Fault::Kind::rotor_stuck) {
+        if (std::find(lc.driven.begin(), lc.driven.end(), f.vehicle) != lc.driven.end()) r.fault = to_string(f.kind);
+        continue;
+      }
+      r.fault = to_string(f.kind);
+      if (f.kind == Fault::Kind::nan_measurement) measured[0] = std::numeric_limits<double>::quiet_NaN();
+      if (f.kind == Fault::Kind::qp_failure) lc.mpc->inject_fault({true, 0.0});
+      if (f.kind == Fault::Kind::deadline_overrun) {
+        stall = f.stall_s;
+        lc.mpc->inject_fault({false, stall});
+      }
+    }
     r.step = lc.mpc->feedback(t, measured, b.u);
     const std::span<const double> ref = lc.mpc->ocp().stage_data(0);
     r.x_ref = Eigen::Map<const Eigen::VectorXd>(ref.data(), lc.mpc->nx());
-    double delay = 0.0;
+    double delay = stall;
     switch (options_.delay) {
-      case DelayMode::measured: delay = r.step.feedback_s; break;
-      case DelayMode::constant: delay = options_.delay_s; break;
-      case DelayMode::zero: delay = 0.0; break;
+      case DelayMode::measured: delay += r.step.feedback_s; break;
+      case DelayMode::constant: delay += options_.delay_s; break;
+      case DelayMode::zero: break;
     }
+    // Past the deadline the controller gave up and issued its fallback then.
+    if (options_.deadline_s > 0.0) delay = std::min(delay, options_.deadline_s);
     if (!(delay < ts)) {
       r.overrun = true;
       delay = ts;
@@ -171,26 +235,38 @@ core::Status ClosedLoop::step() {
   }
   // The plant flies the previous commands until each controller's delay has passed.
   std::sort(order.begin(), order.end());
+  bool fail_first = false;
+  for (const Fault& f : options_.faults) fail_first = fail_first || (f.kind == Fault::Kind::integrator_failure && f.active(t));
+  int retries = 0;
   double now = 0.0;
+  auto fly = [&](double until) {
+    const core::Status s = advance(until - now, fail_first, retries);
+    fail_first = false;
+    now = until;
+    return s;
+  };
   for (const auto& [delay, c] : order) {
     if (delay >= ts) continue;  // overrun: the command takes effect at the next tick
     if (delay > now) {
-      const core::Status s = plant_.advance(delay - now);
+      const core::Status s = fly(delay);
       if (!s.ok()) {
         records_.resize(first);
         return s;
       }
-      now = delay;
     }
-    apply(c);
+    apply(c, t);
   }
-  const core::Status s = plant_.advance(ts - now);
+  const core::Status s = fly(ts);
   if (!s.ok()) {
     records_.resize(first);
     return s;
   }
   for (const auto& [delay, c] : order) {
-    if (delay >= ts) apply(c);
+    if (delay >= ts) apply(c, t);
+  }
+  for (std::size_t k = first; k < records_.size(); ++k) {
+    records_[k].integrator_retries = retries;
+    if (retries > 0 && records_[k].fault[0] == '\0') records_[k].fault = to_string(Fault::Kind::integrator_failure);
   }
   ++ticks_;
   for (LoopController& lc : controllers_) {

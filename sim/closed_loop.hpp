@@ -45,12 +45,37 @@ struct MeasurementNoise {
   [[nodiscard]] bool any() const { return p > 0.0 || v > 0.0 || theta > 0.0 || w > 0.0; }
 };
 
+/// A fault injected into the loop while ticks t_start <= t < t_end (issue 8):
+///   nan_measurement     the controller's measurement has a NaN (p_x);
+///   rotor_stuck         a rotor of a plant vehicle gets command 0;
+///   qp_failure          the controller's QP solve fails;
+///   deadline_overrun    the controller's computer stalls for stall_s before its
+///                       feedback completes (with a deadline: timeout, shifted previous;
+///                       without: the command arrives late, possibly after the tick);
+///   integrator_failure  the plant integration of the tick's first interval fails
+///                       (the loop retries it in four restarted sub-steps).
+struct Fault {
+  enum class Kind { nan_measurement, rotor_stuck, qp_failure, deadline_overrun, integrator_failure };
+  Kind kind = Kind::nan_measurement;
+  double t_start = 0.0, t_end = 0.0;
+  int controller = -1;  // the controller affected (-1: every one)
+  std::string vehicle;  // rotor_stuck
+  int rotor = 0;        // rotor_stuck, 0-based
+  double stall_s = 0.0;  // deadline_overrun
+  [[nodiscard]] bool active(double t) const { return t + 1e-9 >= t_start && t + 1e-9 < t_end; }
+};
+const char* to_string(Fault::Kind kind);
+
 struct ClosedLoopOptions {
   double ts = 0.1;  // control period [s]
   DelayMode delay = DelayMode::measured;
   double delay_s = 0.0;  // DelayMode::constant, in [0, ts)
+  /// The controllers' feedback deadline [s] (0 = none; as RtiOptions::feedback_deadline_s):
+  /// a step whose (stalled) feedback passes it issues its fallback command at the deadline.
+  double deadline_s = 0.0;
   MeasurementNoise noise{};
   unsigned long long seed = 1;
+  std::vector<Fault> faults{};
   /// Throws core::ValidationError naming the field.
   void validate() const;
 };
@@ -76,6 +101,8 @@ struct LoopRecord {
   bool overrun = false;   // the measured feedback took longer than ts (command applied at t + ts)
   backends::rti::MpcStep step;
   double e_p = 0.0, e_v = 0.0, e_att = 0.0, e_w = 0.0;  // eqs. 6.8-6.11 (att = ||Delta Theta||)
+  const char* fault = "";  // the fault active for this controller at this tick ("" = none)
+  int integrator_retries = 0;  // plant intervals of this tick integrated again after a failure
 };
 
 class ClosedLoop {
@@ -110,8 +137,9 @@ class ClosedLoop {
     Eigen::VectorXd u;               // the controller's full input vector
     std::vector<double> rpm;         // scratch
   };
-  void apply(std::size_t c);
+  void apply(std::size_t c, double t);
   void add_noise(Eigen::VectorXd& x);
+  core::Status advance(double dt, bool fail_first, int& retries);
 
   Plant& plant_;
   ClosedLoopOptions options_;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <optional>
 
+#include "core/quaternion.hpp"
 #include "core/validation.hpp"
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/model_family.hpp"
@@ -122,12 +123,15 @@ double phase_duration(const Scenario& s, const core::Trajectory& ref, double t0)
 backends::rti::MpcOptions mpc_options(const Scenario& s) {
   backends::rti::MpcOptions o;
   o.rti.qp_solver = s.controller.qp_solver;
+  o.rti.feedback_deadline_s = s.controller.deadline_s;
   return o;
 }
 
-ClosedLoopOptions loop_options(const Scenario& s) {
+ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   ClosedLoopOptions o;
   o.ts = s.controller.ts;
+  o.deadline_s = s.controller.deadline_s;
+  o.faults = pert.faults;
   using D = Scenario::Simulation::Delay;
   o.delay = s.simulation.delay == D::measured   ? DelayMode::measured
             : s.simulation.delay == D::constant ? DelayMode::constant
@@ -135,6 +139,8 @@ ClosedLoopOptions loop_options(const Scenario& s) {
   o.delay_s = s.simulation.delay_s;
   o.noise = {s.simulation.noise_p, s.simulation.noise_v, s.simulation.noise_theta, s.simulation.noise_w};
   o.seed = s.simulation.seed;
+  if (pert.noise) o.noise = *pert.noise;
+  if (pert.seed) o.seed = *pert.seed;
   return o;
 }
 
@@ -223,10 +229,34 @@ Eigen::VectorXd pickup_pose(const Scenario& s) {
   return pickup;
 }
 
-/// The plant of the first phase, its measured point at the scenario's initial state.
-Plant make_plant(const Scenario& s, const std::string& config, const std::string& plant_config) {
+/// Payload bodies (not vehicles) with mass and inertia scaled.
+void scale_payloads(std::vector<fr::Body>& bodies, double scale) {
+  for (fr::Body& b : bodies) {
+    if (b.vehicle) continue;
+    b.mass *= scale;
+    b.inertia *= scale;
+  }
+}
+
+/// The state moved by a 12-vector error [dp, dv, dtheta, dw].
+Eigen::VectorXd perturbed(const Eigen::VectorXd& x, const Eigen::VectorXd& e) {
+  if (e.size() == 0) return x;
+  Eigen::VectorXd y = x;
+  y.segment<3>(0) += e.segment<3>(0);
+  y.segment<3>(3) += e.segment<3>(3);
+  const core::Quat<double> q = core::quat_normalized(
+      core::quat_plus(core::Quat<double>{x[6], x[7], x[8], x[9]}, core::Vec3<double>{e[6], e[7], e[8]}));
+  for (int i = 0; i < 4; ++i) y[6 + i] = q[static_cast<std::size_t>(i)];
+  y.segment<3>(10) += e.segment<3>(9);
+  return y;
+}
+
+/// The plant of the first phase, its measured point at the scenario's initial state
+/// (moved by the perturbation's initial error).
+Plant make_plant(const Scenario& s, const std::string& config, const std::string& plant_config,
+                 const Perturbation& pert) {
   const PlantOptions options;
-  const Eigen::VectorXd& x0 = s.initial_state;
+  const Eigen::VectorXd x0 = perturbed(s.initial_state, pert.initial_error);
   if (config == "pair") {
     // Two free vehicles at their offsets; with a next phase, the formation's payload
     // waiting at the pickup pose (the approach's goal) where the formation holds it.
@@ -244,7 +274,9 @@ Plant make_plant(const Scenario& s, const std::string& config, const std::string
       for (const fr::VehicleMount& v : f.vehicles) vehicles_mid += f.bodies[static_cast<std::size_t>(f.vehicle_index(v.name))].position;
       vehicles_mid /= static_cast<double>(f.vehicles.size());
       const Eigen::VectorXd pickup = pickup_pose(s);
-      for (const fr::Body& b : f.bodies) {
+      std::vector<fr::Body> payloads = f.bodies;
+      scale_payloads(payloads, pert.payload_scale);
+      for (const fr::Body& b : payloads) {
         if (b.vehicle) continue;
         PlantBody pb;
         pb.body = b;
@@ -262,7 +294,12 @@ Plant make_plant(const Scenario& s, const std::string& config, const std::string
     }
     return Plant::from_bodies(std::move(bodies), options);
   }
-  const fr::RigidAssembly a = fr::configuration_by_name(plant_config);
+  fr::RigidAssembly a = fr::configuration_by_name(plant_config);
+  if (pert.payload_scale != 1.0) {
+    std::vector<fr::Body> bodies = a.bodies;
+    scale_payloads(bodies, pert.payload_scale);
+    a = fr::compose(bodies);
+  }
   State13 x = State13(x0);
   if (config != plant_config) {
     // The unmodelled payload: place the cluster so that the vehicle is at x0.
@@ -380,7 +417,17 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
                                   "the phase after the grasp must fly model configuration formation");
     }
   }
-  Plant plant = make_plant(scenario, config, plant_config);
+  const Perturbation& pert = options.perturbation;
+  if (pert.initial_error.size() != 0 && pert.initial_error.size() != 12) {
+    throw core::ValidationError("perturbation.initial_error", "expected 12 entries (dp, dv, dtheta, dw)");
+  }
+  if (!(pert.payload_scale > 0.0) || !std::isfinite(pert.payload_scale)) {
+    throw core::ValidationError("perturbation.payload_scale", "must be positive and finite");
+  }
+  Plant plant = make_plant(scenario, config, plant_config, pert);
+  if (pert.force.squaredNorm() > 0.0 || pert.torque.squaredNorm() > 0.0) {
+    plant.set_disturbance(plant.vehicle_names().front(), pert.force, pert.torque);
+  }
   auto finish = [&]() -> ExperimentResult {
     summarize(result, scenarios);
     result.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count() - result.planning_time_s;
@@ -410,7 +457,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
     ph.t_end = ph.t_start + phase_duration(ph.scenario, ph.reference, ph.t_start);
     make_controllers(ph, plant);
     for (const LoopController& c : ph.controllers) info.controllers.push_back(c.name);
-    ClosedLoop loop(plant, loop_options(ph.scenario));
+    ClosedLoop loop(plant, loop_options(ph.scenario, options.perturbation));
     loop.bind(ph.controllers, initialize);
     const double deadline = until_grasp ? ph.t_end + ph.scenario.simulation.grasp_timeout : ph.t_end;
     const std::size_t first = result.records.size();

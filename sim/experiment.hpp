@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,9 +78,21 @@ struct ExperimentResult {
   double planning_time_s = 0.0;  // spent in the PlanProvider
 };
 
+/// Departures of the simulated world from the scenario (`ocplab montecarlo`).
+struct Perturbation {
+  Eigen::VectorXd initial_error;     // 12: dp, dv, dtheta (body rotation vector), dw of the plant's start; empty = none
+  double payload_scale = 1.0;        // mass and inertia of every payload body of the plant
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // constant disturbance on the first vehicle [N], world axes
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world axes
+  std::optional<MeasurementNoise> noise;             // replaces the scenario's noise
+  std::optional<unsigned long long> seed;            // replaces the scenario's seed
+  std::vector<Fault> faults;
+};
+
 struct ExperimentOptions {
   /// Called after every tick (progress display); may be empty.
   std::function<void(double t, double t_end, const LoopRecord& last)> progress{};
+  Perturbation perturbation{};
 };
 
 /// Runs the experiment of `scenario` (validated: errors name the field).

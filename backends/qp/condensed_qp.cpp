@@ -283,6 +283,7 @@ QpStats CondensedQp::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start)
   condense(qp);
   build_rows(qp);
   if (warm_start) warm_start_dense(sol);
+  inner_.set_deadline(deadline_);
   const QpStats inner = inner_.solve(dense_, dense_sol_, warm_start);
   expand(qp, sol);
   stats.status = inner.status;

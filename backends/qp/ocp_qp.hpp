@@ -13,6 +13,7 @@
 // bounds (+-inf) mean "unbounded"; lower = upper is an equality.  Every matrix is
 // sized by the constructor (or resize()); solvers never allocate.
 #include <Eigen/Core>
+#include <chrono>
 #include <limits>
 #include <string>
 #include <vector>
@@ -94,7 +95,7 @@ struct QpSolverOptions {
 /// What a QP solve returns (no strings: solvers do not allocate).
 struct QpStats {
   core::StatusCode status = core::StatusCode::success;  // success | max_iterations | qp_infeasible |
-                                                       // qp_numerical_failure | nan_detected
+                                                       // qp_numerical_failure | nan_detected | timeout
   int iterations = 0;
   double objective = 0.0;
   KktResiduals kkt;
@@ -105,12 +106,21 @@ struct QpStats {
 /// solve() does not allocate when dims are those of setup().
 class QpSolver {
  public:
+  using Clock = std::chrono::steady_clock;
   virtual ~QpSolver() = default;
   [[nodiscard]] virtual const char* name() const = 0;
   virtual void setup(const OcpQpDims& dims) = 0;
   /// Solves qp into sol (sized by the caller to qp.dims).  With warm_start, sol
-  /// holds a guess (used by solvers that can).
+  /// holds a guess (used by solvers that can).  A solve still running at the
+  /// deadline stops with status timeout.
   virtual QpStats solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start = false) = 0;
+  /// Solves from now on stop at `deadline` (Clock::time_point::max(): never, the default).
+  void set_deadline(Clock::time_point deadline) { deadline_ = deadline; }
+  [[nodiscard]] Clock::time_point deadline() const { return deadline_; }
+
+ protected:
+  [[nodiscard]] bool past_deadline() const { return deadline_ != Clock::time_point::max() && Clock::now() >= deadline_; }
+  Clock::time_point deadline_ = Clock::time_point::max();
 };
 
 }  // namespace ocplab::qp

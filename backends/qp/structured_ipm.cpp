@@ -353,6 +353,11 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       stats.message = "multipliers diverge: the constraints are inconsistent";
       break;
     }
+    if (past_deadline()) {
+      stats.status = core::StatusCode::timeout;
+      stats.message = "deadline reached";
+      break;
+    }
     if (it >= options_.max_iterations) {
       if (eq > std::sqrt(tol) || slack > std::sqrt(tol)) {
         stats.status = core::StatusCode::qp_infeasible;

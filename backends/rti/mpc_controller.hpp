@@ -68,6 +68,9 @@ class MpcController {
   /// The guess for the first step, from x0 and the references.
   void initialize(const Eigen::VectorXd& x0);
 
+  /// Faults for the next feedback only (fault injection, rti_sqp.hpp).
+  void inject_fault(const InjectedFault& fault) { rti_->inject_fault(fault); }
+
   PrepareInfo prepare(double t);
   const MpcStep& feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
   void shift();

@@ -43,6 +43,8 @@ bool RtiOptions::is_valid(std::string* error) const {
   if (!qp.is_valid(&sub)) return fail("qp." + sub);
   if (!rk4.is_valid(&sub)) return fail("rk4." + sub);
   if (!(levenberg >= 0.0) || !std::isfinite(levenberg)) return fail("levenberg: must be >= 0 and finite");
+  if (!(feedback_deadline_s >= 0.0) || !std::isfinite(feedback_deadline_s))
+    return fail("feedback_deadline_s: must be >= 0 and finite");
   if (sqp_max_iterations < 1) return fail("sqp_max_iterations: must be >= 1");
   if (!(sqp_tolerance > 0.0)) return fail("sqp_tolerance: must be > 0");
   if (!(armijo > 0.0 && armijo < 0.5)) return fail("armijo: must be in (0, 0.5)");
@@ -456,6 +458,15 @@ PrepareInfo RtiSqp::prepare() {
 }
 
 FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) {
+  using Clock = std::chrono::steady_clock;
+  const InjectedFault fault = fault_;
+  fault_ = {};
+  // An injected stall has already used up part of the time budget.
+  const auto start = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(fault.stall_s));
+  const bool has_deadline = options_.feedback_deadline_s > 0.0;
+  const auto deadline = has_deadline ? start + std::chrono::duration_cast<Clock::duration>(
+                                                   std::chrono::duration<double>(options_.feedback_deadline_s))
+                                     : Clock::time_point::max();
   FeedbackInfo info;
   auto fall_back = [&](core::StatusCode code, core::NanOrigin origin, const char* message) {
     info.status = code;
@@ -480,10 +491,13 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   if (!prepared_) return fall_back(core::StatusCode::internal_error, core::NanOrigin::none, "feedback() before prepare()");
   prepared_ = false;
   if (!qp_ok_) return fall_back(core::StatusCode::nan_detected, core::NanOrigin::model, "the preparation failed");
+  if (fault.qp_failure) {
+    return fall_back(core::StatusCode::qp_numerical_failure, core::NanOrigin::none, "injected QP failure");
+  }
   tangent_.minus(x0, xs_.col(0), dx0_);
   qp_.x0 = dx0_;
   bool solved = false;
-  if (fast_ready_) {
+  if (fast_ready_ && !(has_deadline && Clock::now() >= deadline)) {
     const bool fits = riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
     if (v == Verdict::confirmed || (fits && active_set_iterations(dx0_))) {
@@ -498,6 +512,10 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     }
   }
   if (!solved) {
+    if (has_deadline && Clock::now() >= deadline) {
+      return fall_back(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline reached before the QP solve");
+    }
+    qp_solver_->set_deadline(deadline);
     const qp::QpStats st = qp_solver_->solve(qp_, sol_);
     info.qp_iterations = st.iterations;
     info.kkt = st.kkt.max();
@@ -506,6 +524,9 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
       return fall_back(st.status, st.status == core::StatusCode::nan_detected ? core::NanOrigin::qp : core::NanOrigin::none,
                        st.message);
     }
+  }
+  if (has_deadline && Clock::now() > deadline) {
+    return fall_back(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline exceeded");
   }
   apply_step(1.0);
   record_active_set();
@@ -586,6 +607,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
     }
     set_bounds();
     tangent_.minus(x0, xs_.col(0), qp_.x0);
+    qp_solver_->set_deadline(qp::QpSolver::Clock::time_point::max());  // iterating has no deadline
     const qp::QpStats st = qp_solver_->solve(qp_, sol_);
     if (st.status != core::StatusCode::success) {
       res.status = st.status;

@@ -44,6 +44,10 @@ struct RtiOptions {
   /// The sweep's KKT residual must be below this, else the interior point method solves the QP.
   double fast_path_kkt_tolerance = 1e-8;
   double levenberg = 0.0;  // added to the diagonal of the Gauss-Newton Hessian (>= 0)
+  /// Feedback deadline [s] (0 = none): a feedback that would end later applies the
+  /// shifted previous solution instead (status timeout, source shifted_previous);
+  /// the interior point fallback is stopped at the deadline.
+  double feedback_deadline_s = 0.0;
   // Iterating to convergence (solve()).
   int sqp_max_iterations = 100;
   double sqp_tolerance = 1e-9;  // on the step (inf-norm) and the constraint violation
@@ -78,6 +82,14 @@ struct FeedbackInfo {
   const char* message = "";
 };
 
+/// Faults injected into the next feedback only (the fault-injection tests and
+/// `ocplab montecarlo`): the QP solve fails, or the computer stalls for stall_s
+/// before the feedback completes (counted against the deadline).
+struct InjectedFault {
+  bool qp_failure = false;
+  double stall_s = 0.0;
+};
+
 struct SqpResult {
   core::StatusCode status = core::StatusCode::success;
   int iterations = 0;
@@ -110,6 +122,8 @@ class RtiSqp {
   PrepareInfo prepare();
   /// u0 (nu) receives the control; it is usable whatever the status.
   FeedbackInfo feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
+  /// Applies to the next feedback() only.
+  void inject_fault(const InjectedFault& fault) { fault_ = fault; }
 
   /// Iterates to convergence from the current guess with x_0 fixed to x0.
   SqpResult solve(const Eigen::VectorXd& x0);
@@ -147,6 +161,7 @@ class RtiSqp {
   integrators::Rk4 rk4_;
   int n_, nx_, ndx_, nu_;
   std::unique_ptr<qp::QpSolver> qp_solver_;
+  InjectedFault fault_{};
   qp::ActiveSetRiccati riccati_;
   qp::OcpQp qp_;
   qp::OcpQpSolution sol_;

@@ -231,6 +231,25 @@ TEST(StructuredIpm, BoxBoundedInputsSatisfyKkt) {
   EXPECT_EQ(again.status, core::StatusCode::success);
 }
 
+TEST(StructuredIpm, StopsAtItsDeadline) {
+  OcpQp qp = random_lq(12, 4, 2, 4);
+  for (int k = 0; k < 12; ++k) {
+    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
+    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
+    qp.r[static_cast<std::size_t>(k)] *= 10.0;
+  }
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution sol(qp.dims);
+  ipm.set_deadline(QpSolver::Clock::now());  // already passed
+  const QpStats late = ipm.solve(qp, sol);
+  EXPECT_EQ(late.status, core::StatusCode::timeout);
+  EXPECT_EQ(late.iterations, 0);
+  EXPECT_TRUE(sol.u[0].allFinite());
+  ipm.set_deadline(QpSolver::Clock::now() + std::chrono::seconds(10));
+  EXPECT_EQ(ipm.solve(qp, sol).status, core::StatusCode::success);
+}
+
 TEST(StructuredIpm, ContradictoryBoundsAreInfeasible) {
   OcpQp qp = random_lq(5, 3, 2, 5);
   for (int k = 0; k < 5; ++k) {

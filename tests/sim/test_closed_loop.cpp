@@ -182,8 +182,9 @@ TEST(Experiment, UnsupportedPlantAndModelPairIsRejectedWithTheField) {
 struct Loop {
   Scenario s = setpoint_run("step", 2.0);
   Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(s.initial_state));
-  backends::rti::MpcController mpc{problems::build_nmpc_ocp(s)};
-  explicit Loop(const ClosedLoopOptions& o) : loop(plant, o) {
+  backends::rti::MpcController mpc;
+  explicit Loop(const ClosedLoopOptions& o, const backends::rti::MpcOptions& mo = {})
+      : mpc(problems::build_nmpc_ocp(s), mo), loop(plant, o) {
     Eigen::VectorXd target = s.initial_state;
     target[1] += 0.3;
     mpc.set_setpoint(target);
@@ -293,6 +294,162 @@ TEST(ClosedLoop, BadBindingsAndOptionsNameTheField) {
     FAIL();
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(e.field(), "controllers[0].input_offset");
+  }
+}
+
+// --- injected faults (issue 8) -----------------------------------------------------
+
+Fault fault(Fault::Kind kind, double t0, double t1) {
+  Fault f;
+  f.kind = kind;
+  f.t_start = t0;
+  f.t_end = t1;
+  return f;
+}
+
+struct FaultRun {
+  std::vector<LoopRecord> records;
+  core::Status status;
+};
+
+FaultRun fly_with(const std::vector<Fault>& faults, double deadline = 0.0) {
+  ClosedLoopOptions o;
+  o.delay = DelayMode::zero;
+  o.deadline_s = deadline;
+  o.faults = faults;
+  // The controller's own deadline; the loop's copy times the fallback command.
+  backends::rti::MpcOptions mo;
+  mo.rti.feedback_deadline_s = deadline;
+  Loop l(o, mo);
+  FaultRun r;
+  r.status = l.loop.run_until(3.0);
+  r.records = l.loop.records();
+  return r;
+}
+
+/// Ticks after the fault window until the controller is back on its QP solution.
+int recovery_ticks(const std::vector<LoopRecord>& recs, double t_end) {
+  for (std::size_t k = 0; k < recs.size(); ++k) {
+    if (recs[k].t + 1e-9 < t_end) continue;
+    if (recs[k].step.source == backends::rti::ControlSource::optimal) {
+      int n = 0;
+      for (std::size_t j = 0; j < k; ++j) n += recs[j].t + 1e-9 >= t_end;
+      return n;
+    }
+  }
+  return -1;
+}
+
+void expect_in_window(const FaultRun& r, double t0, double t1, core::StatusCode status,
+                      backends::rti::ControlSource source, const char* fault) {
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  int inside = 0;
+  for (const LoopRecord& rec : r.records) {
+    ASSERT_TRUE(rec.u.allFinite()) << rec.t;  // never a silent NaN
+    const bool in = rec.t + 1e-9 >= t0 && rec.t + 1e-9 < t1;
+    if (!in) continue;
+    ++inside;
+    EXPECT_EQ(rec.step.status, status) << rec.t;
+    EXPECT_EQ(rec.step.source, source) << rec.t;
+    EXPECT_STREQ(rec.fault, fault);
+  }
+  EXPECT_EQ(inside, 3);
+  EXPECT_LE(recovery_ticks(r.records, t1), 1);
+  EXPECT_LT(r.records.back().e_p, 0.1);
+}
+
+TEST(Faults, NanMeasurementFallsBackToTheShiftedSolution) {
+  const FaultRun r = fly_with({fault(Fault::Kind::nan_measurement, 0.5, 0.8)});
+  expect_in_window(r, 0.5, 0.8, core::StatusCode::nan_detected, backends::rti::ControlSource::shifted_previous,
+                   "nan_measurement");
+  for (const LoopRecord& rec : r.records) {
+    if (rec.t + 1e-9 >= 0.5 && rec.t + 1e-9 < 0.8) {
+      EXPECT_EQ(rec.step.nan_origin, core::NanOrigin::input);
+    }
+  }
+}
+
+TEST(Faults, FailingQpFallsBackToTheShiftedSolution) {
+  const FaultRun r = fly_with({fault(Fault::Kind::qp_failure, 0.5, 0.8)});
+  expect_in_window(r, 0.5, 0.8, core::StatusCode::qp_numerical_failure,
+                   backends::rti::ControlSource::shifted_previous, "qp_failure");
+}
+
+TEST(Faults, StallPastTheDeadlineTimesOutAtTheDeadline) {
+  Fault f = fault(Fault::Kind::deadline_overrun, 0.5, 0.8);
+  f.stall_s = 0.05;
+  const FaultRun r = fly_with({f}, 0.02);
+  expect_in_window(r, 0.5, 0.8, core::StatusCode::timeout, backends::rti::ControlSource::shifted_previous,
+                   "deadline_overrun");
+  for (const LoopRecord& rec : r.records) {
+    if (rec.t + 1e-9 >= 0.5 && rec.t + 1e-9 < 0.8) {
+      EXPECT_EQ(rec.delay_s, 0.02);  // the fallback command is issued at the deadline
+    }
+  }
+}
+
+TEST(Faults, StallWithoutADeadlineDelaysTheCommandPastTheTick) {
+  Fault f = fault(Fault::Kind::deadline_overrun, 0.5, 0.8);
+  f.stall_s = 0.15;
+  const FaultRun r = fly_with({f});
+  ASSERT_TRUE(r.status.ok());
+  int overruns = 0;
+  for (const LoopRecord& rec : r.records) {
+    if (rec.t + 1e-9 >= 0.5 && rec.t + 1e-9 < 0.8) {
+      EXPECT_TRUE(rec.overrun);
+      EXPECT_EQ(rec.delay_s, 0.1);
+      EXPECT_EQ(rec.step.source, backends::rti::ControlSource::optimal);
+      ++overruns;
+    } else {
+      EXPECT_FALSE(rec.overrun);
+    }
+  }
+  EXPECT_EQ(overruns, 3);
+  EXPECT_LT(r.records.back().e_p, 0.1);
+}
+
+TEST(Faults, StuckRotorIsFlownThroughAndChangesTheFlight) {
+  Fault f = fault(Fault::Kind::rotor_stuck, 0.5, 1.5);
+  f.vehicle = "cobot1";
+  f.rotor = 0;
+  const FaultRun r = fly_with({f});
+  const FaultRun clean = fly_with({});
+  ASSERT_TRUE(r.status.ok());
+  int marked = 0;
+  for (const LoopRecord& rec : r.records) marked += std::string(rec.fault) == "rotor_stuck";
+  EXPECT_EQ(marked, 10);
+  // The controller keeps solving (every step optimal) and the flight differs from the clean one.
+  for (const LoopRecord& rec : r.records) EXPECT_EQ(rec.step.source, backends::rti::ControlSource::optimal);
+  EXPECT_GT((r.records[15].x - clean.records[15].x).norm(), 1e-6);
+  EXPECT_LT(r.records.back().e_p, 0.1);
+}
+
+TEST(Faults, IntegratorFailureIsRetriedInRestartedSubsteps) {
+  const FaultRun r = fly_with({fault(Fault::Kind::integrator_failure, 0.5, 0.8)});
+  const FaultRun clean = fly_with({});
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  int retried = 0;
+  for (const LoopRecord& rec : r.records) {
+    retried += rec.integrator_retries;
+    if (rec.integrator_retries > 0) {
+      EXPECT_STREQ(rec.fault, "integrator_failure");
+    }
+  }
+  EXPECT_EQ(retried, 3);
+  // The retried intervals fly the same motion to within the integrator's tolerance.
+  EXPECT_LT((r.records.back().x - clean.records.back().x).norm(), 1e-5);
+}
+
+TEST(Faults, BadFaultsNameTheField) {
+  ClosedLoopOptions o;
+  o.faults = {fault(Fault::Kind::qp_failure, 1.0, 0.5)};
+  EXPECT_THROW(o.validate(), core::ValidationError);
+  o.faults = {fault(Fault::Kind::rotor_stuck, 0.0, 1.0)};
+  try {
+    o.validate();
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "faults[0]");
   }
 }
 
