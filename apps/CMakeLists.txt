@@ -10,6 +10,8 @@ add_library(ocplab_apps
   plan_cache.cpp
   run_output.cpp
   run_command.cpp
+  montecarlo.cpp
+  montecarlo_command.cpp
 )
 target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)

@@ -10,6 +10,7 @@ void register_verify_plant_command(CLI::App& app);
 void register_plan_command(CLI::App& app);
 void register_qp_command(CLI::App& app);
 void register_run_command(CLI::App& app);
+void register_montecarlo_command(CLI::App& app);
 /// Exit code of the subcommand that ran (0 success, 1 runtime failure, 2 bad input).
 int last_exit_code();
 

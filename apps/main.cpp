@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   ocplab::apps::register_plan_command(app);
   ocplab::apps::register_qp_command(app);
   ocplab::apps::register_run_command(app);
+  ocplab::apps::register_montecarlo_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

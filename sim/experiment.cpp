@@ -127,6 +127,17 @@ backends::rti::MpcOptions mpc_options(const Scenario& s) {
   return o;
 }
 
+/// A phase's scenario with the perturbation's overrides of its controller.
+Scenario phase_scenario(Scenario s, const Perturbation& pert) {
+  if (pert.deadline_s) {
+    if (!(*pert.deadline_s >= 0.0 && *pert.deadline_s < s.controller.ts)) {
+      throw core::ValidationError("perturbation.deadline_s", "must lie in [0, controller.ts)");
+    }
+    s.controller.deadline_s = *pert.deadline_s;
+  }
+  return s;
+}
+
 ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   ClosedLoopOptions o;
   o.ts = s.controller.ts;
@@ -512,7 +523,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
   };
 
   Phase first;
-  first.scenario = scenario;
+  first.scenario = phase_scenario(scenario, pert);
   first.configuration = config;
   first.t_start = 0.0;
   if (!fly(first, true, next.has_value())) return finish();
@@ -530,7 +541,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
     g.linear_momentum_after = plant.linear_momentum();
     g.angular_momentum_after = plant.angular_momentum();
     Phase second;
-    second.scenario = *next;
+    second.scenario = phase_scenario(*next, pert);
     second.configuration = "formation";
     second.t_start = plant.time();
     // The transport's plan is the offline one from its file (Sec. 6.6: two problems);

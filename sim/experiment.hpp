@@ -86,6 +86,7 @@ struct Perturbation {
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world axes
   std::optional<MeasurementNoise> noise;             // replaces the scenario's noise
   std::optional<unsigned long long> seed;            // replaces the scenario's seed
+  std::optional<double> deadline_s;                  // replaces every phase's controller.deadline_s
   std::vector<Fault> faults;
 };
 

@@ -1,0 +1,341 @@
+#include "apps/montecarlo.hpp"
+
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include "core/validation.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+double duration_of(const problems::Scenario& s) {
+  return s.simulation.duration > 0.0 ? s.simulation.duration : (s.knots - 1) * s.dt;
+}
+
+nlohmann::json quantiles(std::vector<double> v) {
+  if (v.empty()) return {{"count", 0}, {"median", nullptr}, {"p99", nullptr}, {"max", nullptr}};
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) {
+    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+    return v[std::min(v.size() - 1, k)];
+  };
+  return {{"count", v.size()}, {"median", at(0.5)}, {"p99", at(0.99)}, {"max", v.back()}};
+}
+
+nlohmann::json run_json(const MonteCarloRun& r) {
+  return {{"index", r.index},
+          {"status", r.status},
+          {"message", r.message},
+          {"fault", r.fault},
+          {"steps", r.steps},
+          {"fallback_steps", r.fallback_steps},
+          {"recovery_steps", r.recovery_steps},
+          {"recovered", r.recovered},
+          {"silent_nan", r.silent_nan},
+          {"p_rms", std::isfinite(r.p_rms) ? nlohmann::json(r.p_rms) : nlohmann::json(nullptr)},
+          {"p_max", std::isfinite(r.p_max) ? nlohmann::json(r.p_max) : nlohmann::json(nullptr)},
+          {"att_max", std::isfinite(r.att_max) ? nlohmann::json(r.att_max) : nlohmann::json(nullptr)},
+          {"clearance", std::isfinite(r.clearance) ? nlohmann::json(r.clearance) : nlohmann::json(nullptr)},
+          {"wall_time_s", r.wall_time_s}};
+}
+
+MonteCarloRun run_from_json(const nlohmann::json& j) {
+  MonteCarloRun r;
+  const auto num = [&](const char* key) {
+    return j.at(key).is_number() ? j.at(key).get<double>() : std::numeric_limits<double>::quiet_NaN();
+  };
+  r.index = j.at("index").get<int>();
+  r.status = j.at("status").get<std::string>();
+  r.message = j.at("message").get<std::string>();
+  r.fault = j.at("fault").get<std::string>();
+  r.steps = j.at("steps").get<int>();
+  r.fallback_steps = j.at("fallback_steps").get<int>();
+  r.recovery_steps = j.at("recovery_steps").get<int>();
+  r.recovered = j.at("recovered").get<bool>();
+  r.silent_nan = j.at("silent_nan").get<int>();
+  r.p_rms = num("p_rms");
+  r.p_max = num("p_max");
+  r.att_max = num("att_max");
+  r.clearance = j.at("clearance").is_number() ? j.at("clearance").get<double>() : std::numeric_limits<double>::infinity();
+  r.wall_time_s = j.at("wall_time_s").get<double>();
+  return r;
+}
+
+}  // namespace
+
+sim::Perturbation draw_perturbation(const problems::Scenario& s, unsigned long long seed, int index,
+                                    double deadline_s, double fault_probability) {
+  std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                         static_cast<std::uint32_t>(index)};
+  std::mt19937_64 rng(sequence);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  sim::Perturbation p;
+  p.initial_error.resize(12);
+  const double sigma[4] = {0.05, 0.02, 0.02, 0.01};
+  for (int i = 0; i < 12; ++i) p.initial_error[i] = sigma[i / 3] * normal(rng);
+  p.payload_scale = 0.7 + 0.6 * uniform(rng);
+  for (int i = 0; i < 3; ++i) p.force[i] = 0.03 * normal(rng);
+  for (int i = 0; i < 3; ++i) p.torque[i] = 0.003 * normal(rng);
+  p.noise = sim::MeasurementNoise{1e-3, 1e-3, 1e-3, 1e-3};
+  p.seed = seed * 1000003ULL + static_cast<unsigned long long>(index);
+  p.deadline_s = deadline_s;
+  if (uniform(rng) < fault_probability) {
+    const double d = duration_of(s);
+    sim::Fault f;
+    f.kind = static_cast<sim::Fault::Kind>(std::min(4, static_cast<int>(5.0 * uniform(rng))));
+    f.t_start = std::round((0.1 + 0.6 * uniform(rng)) * d / s.controller.ts) * s.controller.ts;
+    const double length = f.kind == sim::Fault::Kind::rotor_stuck ? 0.5 + 2.5 * uniform(rng) : 0.3 + 1.7 * uniform(rng);
+    f.t_end = f.t_start + std::max(s.controller.ts, std::round(length / s.controller.ts) * s.controller.ts);
+    f.vehicle = "cobot1";
+    f.rotor = std::min(5, static_cast<int>(6.0 * uniform(rng)));
+    f.stall_s = 2.0 * deadline_s;
+    p.faults.push_back(f);
+  }
+  return p;
+}
+
+MonteCarloRun summarize_run(int index, const sim::Perturbation& pert, const sim::ExperimentResult& r,
+                            double recovery_error_m) {
+  MonteCarloRun out;
+  out.index = index;
+  out.status = std::string(core::to_string(r.status.code));
+  out.message = r.status.message;
+  out.steps = r.summary.steps;
+  out.p_rms = r.summary.e_p.rms;
+  out.p_max = r.summary.e_p.max;
+  out.att_max = r.summary.e_att.max;
+  out.clearance = r.summary.min_obstacle_clearance_m;
+  out.wall_time_s = r.wall_time_s;
+  for (const sim::LoopRecord& rec : r.records) {
+    if (rec.step.source != backends::rti::ControlSource::optimal) ++out.fallback_steps;
+    if (!rec.u.allFinite() || !rec.x.allFinite()) ++out.silent_nan;
+  }
+  if (r.status.ok() && !(std::isfinite(out.p_rms) && std::isfinite(out.p_max) && std::isfinite(out.att_max))) {
+    ++out.silent_nan;  // a successful run must not report NaN figures
+  }
+  if (!pert.faults.empty()) {
+    const sim::Fault& f = pert.faults.front();
+    out.fault = sim::to_string(f.kind);
+    // Recovered: every controller back on its QP solution with e_p below the
+    // threshold (recovery_error_m, or 1.5x the error of the 2 s before the fault).
+    double before = 0.0;
+    for (const sim::LoopRecord& rec : r.records) {
+      if (rec.t >= f.t_start - 2.0 && rec.t + 1e-9 < f.t_start) before = std::max(before, rec.e_p);
+    }
+    const double threshold = std::max(recovery_error_m, 1.5 * before);
+    out.recovered = false;
+    int ticks = 0;
+    for (std::size_t i = 0; i < r.records.size();) {
+      std::size_t j = i;
+      bool good = true;
+      while (j < r.records.size() && r.records[j].t == r.records[i].t) {
+        good = good && r.records[j].step.source == backends::rti::ControlSource::optimal &&
+               r.records[j].e_p <= threshold;
+        ++j;
+      }
+      if (r.records[i].t + 1e-9 >= f.t_end) {
+        if (good) {
+          out.recovered = true;
+          out.recovery_steps = ticks;
+          break;
+        }
+        ++ticks;
+      }
+      i = j;
+    }
+    // A fault that the run did not live to see the end of does not count either way.
+    if (!out.recovered && (r.records.empty() || r.records.back().t + 1e-9 < f.t_end)) out.recovered = true;
+  }
+  return out;
+}
+
+nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+                               const MonteCarloOptions& o, std::vector<MonteCarloRun>* runs_out) {
+  if (o.runs < 1) throw core::ValidationError("runs", "must be >= 1");
+  if (o.jobs < 1) throw core::ValidationError("jobs", "must be >= 1");
+  if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
+    throw core::ValidationError("fault_probability", "must lie in [0, 1]");
+  }
+  const double deadline = o.deadline_s > 0.0                    ? o.deadline_s
+                          : scenario.controller.deadline_s > 0.0 ? scenario.controller.deadline_s
+                                                                 : 0.25 * scenario.controller.ts;
+  if (!(deadline < scenario.controller.ts)) throw core::ValidationError("deadline", "must be shorter than controller.ts");
+  // Plans are solved (or read) once, here, before any fork.
+  std::map<std::string, backends::OcpResult> plans;
+  const auto remember = [&](const problems::Scenario& s) {
+    if (s.simulation.reference == problems::Scenario::Simulation::Reference::plan) plans.emplace(s.name, planner(s));
+  };
+  remember(scenario);
+  if (!scenario.simulation.then.empty()) remember(sim::load_next_phase(scenario));
+  const sim::PlanProvider cached = [&](const problems::Scenario& s) {
+    const auto it = plans.find(s.name);
+    return it != plans.end() ? it->second : planner(s);
+  };
+
+  std::vector<MonteCarloRun> runs(static_cast<std::size_t>(o.runs));
+  struct Child {
+    pid_t pid;
+    int fd;
+    int index;
+  };
+  std::vector<Child> children;
+  int next = 0, done = 0;
+  const auto launch = [&](int index) {
+    int fds[2];
+    if (::pipe(fds) != 0) throw std::runtime_error("montecarlo: pipe() failed");
+    std::fflush(stdout);
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error("montecarlo: fork() failed");
+    if (pid == 0) {
+      ::close(fds[0]);
+      MonteCarloRun r;
+      try {
+        const sim::Perturbation pert =
+            draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);
+        sim::ExperimentOptions eo;
+        eo.perturbation = pert;
+        const sim::ExperimentResult res = sim::run_experiment(scenario, cached, eo);
+        r = summarize_run(index, pert, res, o.recovery_error_m);
+      } catch (const std::exception& e) {
+        r.index = index;
+        r.status = "exception";
+        r.message = e.what();
+      }
+      const std::string line = run_json(r).dump() + "\n";
+      std::size_t off = 0;
+      while (off < line.size()) {
+        const ssize_t n = ::write(fds[1], line.data() + off, line.size() - off);
+        if (n <= 0) ::_exit(3);
+        off += static_cast<std::size_t>(n);
+      }
+      ::close(fds[1]);
+      ::_exit(0);
+    }
+    ::close(fds[1]);
+    children.push_back({pid, fds[0], index});
+  };
+  const auto reap = [&] {
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) throw std::runtime_error("montecarlo: waitpid() failed");
+    const auto it = std::find_if(children.begin(), children.end(), [&](const Child& c) { return c.pid == pid; });
+    if (it == children.end()) return;
+    std::string text;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(it->fd, buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+    ::close(it->fd);
+    MonteCarloRun r;
+    r.index = it->index;
+    bool parsed = false;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+      try {
+        r = run_from_json(nlohmann::json::parse(text));
+        parsed = true;
+      } catch (const std::exception&) {
+        parsed = false;
+      }
+    }
+    if (!parsed) {
+      r.status = "crash";
+      r.message = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                      : "exit code " + std::to_string(WEXITSTATUS(status)) + ", no result";
+    }
+    runs[static_cast<std::size_t>(it->index)] = r;
+    children.erase(it);
+    ++done;
+    if (o.progress) o.progress(done, o.runs);
+  };
+  while (next < o.runs || !children.empty()) {
+    while (next < o.runs && static_cast<int>(children.size()) < o.jobs) launch(next++);
+    reap();
+  }
+
+  nlohmann::json j;
+  j["scenario"] = scenario.name;
+  j["runs"] = o.runs;
+  j["seed"] = o.seed;
+  j["deadline_s"] = deadline;
+  j["fault_probability"] = o.fault_probability;
+  std::map<std::string, int> status_counts;
+  std::map<std::string, std::vector<const MonteCarloRun*>> by_fault;
+  std::vector<double> fallback, recovery, p_rms, p_max, att_max, clearance, wall;
+  int crashes = 0, silent = 0, not_recovered = 0;
+  nlohmann::json crashed = nlohmann::json::array();
+  for (const MonteCarloRun& r : runs) {
+    ++status_counts[r.status];
+    if (r.status == "crash") {
+      ++crashes;
+      crashed.push_back({{"index", r.index}, {"message", r.message}});
+    }
+    silent += r.silent_nan;
+    fallback.push_back(r.fallback_steps);
+    if (!r.fault.empty()) {
+      by_fault[r.fault].push_back(&r);
+      if (r.recovery_steps >= 0) recovery.push_back(r.recovery_steps);
+      if (!r.recovered) ++not_recovered;
+    }
+    if (std::isfinite(r.p_rms)) p_rms.push_back(r.p_rms);
+    if (std::isfinite(r.p_max)) p_max.push_back(r.p_max);
+    if (std::isfinite(r.att_max)) att_max.push_back(r.att_max);
+    if (std::isfinite(r.clearance)) clearance.push_back(r.clearance);
+    wall.push_back(r.wall_time_s);
+  }
+  j["status_counts"] = status_counts;
+  j["crashes"] = crashes;
+  j["crashed_runs"] = crashed;
+  j["silent_nan"] = silent;
+  j["fallback_steps"] = quantiles(fallback);
+  nlohmann::json rec = quantiles(recovery);
+  rec["not_recovered"] = not_recovered;
+  j["recovery_steps"] = rec;
+  j["tracking"] = {{"p_rms", quantiles(p_rms)}, {"p_max", quantiles(p_max)}, {"att_max", quantiles(att_max)}};
+  nlohmann::json cl = quantiles(clearance);
+  cl["min"] = clearance.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::min_element(clearance.begin(), clearance.end()));
+  cl["penetrations"] = std::count_if(clearance.begin(), clearance.end(), [](double c) { return c < 0.0; });
+  j["min_obstacle_clearance_m"] = cl;
+  j["wall_time_s"] = quantiles(wall);
+  nlohmann::json faults = nlohmann::json::object();
+  for (const auto& [kind, list] : by_fault) {
+    std::vector<double> rs;
+    std::map<std::string, int> sc;
+    int unrec = 0;
+    for (const MonteCarloRun* r : list) {
+      if (r->recovery_steps >= 0) rs.push_back(r->recovery_steps);
+      if (!r->recovered) ++unrec;
+      ++sc[r->status];
+    }
+    faults[kind] = {{"runs", list.size()}, {"recovery_steps", quantiles(rs)}, {"not_recovered", unrec},
+                    {"status_counts", sc}};
+  }
+  j["faults"] = faults;
+  if (runs_out) *runs_out = std::move(runs);
+  return j;
+}
+
+std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs) {
+  std::string out =
+      "run,status,fault,steps,fallback_steps,recovery_steps,recovered,silent_nan,p_rms,p_max,att_max,clearance,"
+      "wall_time_s,message\n";
+  char buf[256];
+  for (const MonteCarloRun& r : runs) {
+    std::string msg = r.message;
+    std::replace(msg.begin(), msg.end(), ',', ';');
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    std::snprintf(buf, sizeof buf, "%d,%s,%s,%d,%d,%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.4f,", r.index, r.status.c_str(),
+                  r.fault.c_str(), r.steps, r.fallback_steps, r.recovery_steps, r.recovered ? 1 : 0, r.silent_nan,
+                  r.p_rms, r.p_max, r.att_max, r.clearance, r.wall_time_s);
+    out += buf + msg + "\n";
+  }
+  return out;
+}
+
+}  // namespace ocplab::apps

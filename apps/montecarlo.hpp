@@ -1,0 +1,69 @@
+#pragma once
+// `ocplab montecarlo`: seeded closed-loop runs of one scenario under random
+// perturbations and injected faults, each in its own process so that a crash is
+// counted rather than fatal (docs/reliability.md).
+//
+// Run i draws, from a generator seeded by (seed, i):
+//   - an initial-state error: dp ~ N(0, 5 cm), dv ~ N(0, 2 cm/s), dtheta ~ N(0, 0.02 rad),
+//     dw ~ N(0, 0.01 rad/s) per component;
+//   - a payload mass and inertia scale ~ U(0.7, 1.3) (plants with payload bodies);
+//   - a constant disturbance force ~ N(0, 0.03 N) and torque ~ N(0, 0.003 N m) per axis
+//     on the first vehicle;
+//   - measurement noise 1 mm, 1 mm/s, 1 mrad, 1 mrad/s;
+//   - with probability `fault_probability`, one fault of a uniformly drawn kind, starting
+//     uniformly in [10 %, 70 %] of the run for 0.3-2 s (a stuck rotor up to 3 s; a stall
+//     of twice the deadline).
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "problems/scenario.hpp"
+#include "sim/experiment.hpp"
+
+namespace ocplab::apps {
+
+struct MonteCarloOptions {
+  int runs = 100;
+  unsigned long long seed = 1;
+  int jobs = 1;
+  double deadline_s = 0.0;  // the controllers' feedback deadline; 0: the scenario's, else ts / 4
+  double fault_probability = 0.5;
+  double recovery_error_m = 0.05;  // recovered: back on the QP solution and e_p below this
+  /// Called in the parent after each finished run (progress display); may be empty.
+  std::function<void(int done, int total)> progress{};
+};
+
+/// The perturbation of run `index` (deterministic in seed and index).
+sim::Perturbation draw_perturbation(const problems::Scenario& scenario, unsigned long long seed, int index,
+                                    double deadline_s, double fault_probability);
+
+/// One run's figures (what a child process reports).
+struct MonteCarloRun {
+  int index = 0;
+  std::string status;        // the run's status, or "crash"
+  std::string message;
+  std::string fault;         // the injected fault's kind, "" for none
+  int steps = 0;
+  int fallback_steps = 0;    // records whose control did not come from the QP solution
+  int recovery_steps = -1;   // ticks from the fault's end to recovery (-1: no fault, or never)
+  bool recovered = true;     // false: a fault whose run never recovered
+  int silent_nan = 0;        // records with a non-finite control or state marked usable
+  double p_rms = 0.0, p_max = 0.0, att_max = 0.0, clearance = 0.0;
+  double wall_time_s = 0.0;
+};
+
+/// The figures of one finished experiment.
+MonteCarloRun summarize_run(int index, const sim::Perturbation& perturbation, const sim::ExperimentResult& result,
+                            double recovery_error_m);
+
+/// Runs every run (forked, `jobs` at a time) and returns the summary JSON
+/// ("runs", "status_counts", "fallback_steps", "recovery_steps" {median, p99, count,
+/// not_recovered}, "tracking", "crashes", "silent_nan", "faults"); `runs_out`
+/// receives the per-run figures.
+nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+                               const MonteCarloOptions& options, std::vector<MonteCarloRun>* runs_out = nullptr);
+
+/// runs.csv: one row per run.
+std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs);
+
+}  // namespace ocplab::apps
