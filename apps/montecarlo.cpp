@@ -198,6 +198,7 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
     if (pid == 0) {
       ::close(fds[0]);
       MonteCarloRun r;
+      if (o.child_hook) o.child_hook(index);
       try {
         const sim::Perturbation pert =
             draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);

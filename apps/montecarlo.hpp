@@ -13,6 +13,7 @@
 //   - with probability `fault_probability`, one fault of a uniformly drawn kind, starting
 //     uniformly in [10 %, 70 %] of the run for 0.3-2 s (a stuck rotor up to 3 s; a stall
 //     of twice the deadline).
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -31,6 +32,8 @@ struct MonteCarloOptions {
   double recovery_error_m = 0.05;  // recovered: back on the QP solution and e_p below this
   /// Called in the parent after each finished run (progress display); may be empty.
   std::function<void(int done, int total)> progress{};
+  /// Called in the child process before its run (tests use it to crash a run); may be empty.
+  std::function<void(int index)> child_hook{};
 };
 
 /// The perturbation of run `index` (deterministic in seed and index).

@@ -1,0 +1,131 @@
+// ocplab montecarlo: deterministic draws, crash isolation, the figures of a run.
+#include <gtest/gtest.h>
+
+#include <csignal>
+
+#include "apps/montecarlo.hpp"
+#include "problems/scenario.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+using problems::Scenario;
+
+/// The shipped step as a 3 s set-point run (no plan needed).
+Scenario short_step() {
+  Scenario s = problems::load_scenario(problems::resolve_scenario("step"));
+  s.simulation.reference = Scenario::Simulation::Reference::setpoint;
+  s.simulation.duration = 3.0;
+  return s;
+}
+
+TEST(MonteCarlo, DrawsAreDeterministicPerSeedAndRun) {
+  const Scenario s = short_step();
+  const sim::Perturbation a = draw_perturbation(s, 7, 3, 0.025, 1.0);
+  const sim::Perturbation b = draw_perturbation(s, 7, 3, 0.025, 1.0);
+  const sim::Perturbation c = draw_perturbation(s, 7, 4, 0.025, 1.0);
+  EXPECT_EQ(a.initial_error, b.initial_error);
+  EXPECT_EQ(a.force, b.force);
+  EXPECT_NE(a.initial_error, c.initial_error);
+  ASSERT_EQ(a.faults.size(), 1u);
+  EXPECT_EQ(a.faults[0].kind, b.faults[0].kind);
+  EXPECT_EQ(a.faults[0].t_start, b.faults[0].t_start);
+  // Within the documented ranges.
+  int kinds[5] = {0, 0, 0, 0, 0};
+  for (int i = 0; i < 400; ++i) {
+    const sim::Perturbation p = draw_perturbation(s, 1, i, 0.025, 0.5);
+    EXPECT_GE(p.payload_scale, 0.7);
+    EXPECT_LE(p.payload_scale, 1.3);
+    for (const sim::Fault& f : p.faults) {
+      ++kinds[static_cast<int>(f.kind)];
+      EXPECT_GE(f.t_start, 0.1 * 3.0 - 1e-9);
+      EXPECT_LE(f.t_start, 0.7 * 3.0 + 0.1);
+      EXPECT_GT(f.t_end, f.t_start);
+      EXPECT_EQ(f.stall_s, 0.05);
+    }
+  }
+  int faulted = 0;
+  for (int k : kinds) {
+    EXPECT_GT(k, 10);  // every kind drawn
+    faulted += k;
+  }
+  EXPECT_GT(faulted, 140);  // about half of 400
+  EXPECT_LT(faulted, 260);
+}
+
+TEST(MonteCarlo, EveryRunEndsWithAStatusAndACrashIsCountedNotFatal) {
+  MonteCarloOptions o;
+  o.runs = 4;
+  o.jobs = 2;
+  o.fault_probability = 1.0;
+  o.child_hook = [](int index) {
+    if (index == 2) std::raise(SIGSEGV);
+  };
+  std::vector<MonteCarloRun> runs;
+  const nlohmann::json j = run_monte_carlo(short_step(), {}, o, &runs);
+  ASSERT_EQ(runs.size(), 4u);
+  EXPECT_EQ(j["runs"], 4);
+  EXPECT_EQ(j["crashes"], 1);
+  EXPECT_EQ(j["crashed_runs"][0]["index"], 2);
+  EXPECT_NE(j["crashed_runs"][0]["message"].get<std::string>().find("signal 11"), std::string::npos);
+  EXPECT_EQ(j["silent_nan"], 0);
+  for (const MonteCarloRun& r : runs) {
+    EXPECT_EQ(r.index, &r - runs.data());
+    EXPECT_FALSE(r.status.empty());
+    if (r.index == 2) continue;
+    EXPECT_EQ(r.steps, 30) << r.status << " " << r.message;
+    EXPECT_FALSE(r.fault.empty());
+  }
+  for (const char* key : {"status_counts", "fallback_steps", "recovery_steps", "tracking", "faults"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+}
+
+TEST(MonteCarlo, SummaryOfARunCountsFallbacksRecoveryAndNan) {
+  sim::ExperimentResult r;
+  r.status = core::Status::Success();
+  for (int k = 0; k < 10; ++k) {
+    sim::LoopRecord rec;
+    rec.t = 0.1 * k;
+    rec.x = Eigen::VectorXd::Zero(13);
+    rec.u = Eigen::VectorXd::Zero(6);
+    rec.e_p = k >= 3 && k < 6 ? 0.2 : 0.01;  // the fault throws it off, it comes back at k = 6
+    if (k >= 3 && k < 5) rec.step.source = backends::rti::ControlSource::shifted_previous;
+    r.records.push_back(rec);
+  }
+  r.summary.e_p.rms = 0.1;
+  sim::Perturbation p;
+  sim::Fault f;
+  f.kind = sim::Fault::Kind::qp_failure;
+  f.t_start = 0.3;
+  f.t_end = 0.5;
+  p.faults = {f};
+  const MonteCarloRun m = summarize_run(0, p, r, 0.05);
+  EXPECT_EQ(m.fallback_steps, 2);
+  EXPECT_EQ(m.fault, "qp_failure");
+  EXPECT_TRUE(m.recovered);
+  EXPECT_EQ(m.recovery_steps, 1);  // k = 5 is still off, k = 6 is back
+  EXPECT_EQ(m.silent_nan, 0);
+  r.records[7].u[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(summarize_run(0, p, r, 0.05).silent_nan, 1);
+  for (auto& rec : r.records) {
+    if (rec.t > 0.25) rec.e_p = 1.0;  // never back below 1.5x the error before the fault
+  }
+  const MonteCarloRun never = summarize_run(0, p, r, 0.05);
+  EXPECT_FALSE(never.recovered);
+  EXPECT_EQ(never.recovery_steps, -1);
+}
+
+TEST(MonteCarlo, BadOptionsNameTheField) {
+  MonteCarloOptions o;
+  o.runs = 0;
+  try {
+    (void)run_monte_carlo(short_step(), {}, o);
+    FAIL();
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "runs");
+  }
+}
+
+}  // namespace
+}  // namespace ocplab::apps
