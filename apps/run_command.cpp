@@ -1,5 +1,6 @@
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <unistd.h>
 
 #include "apps/command_support.hpp"
@@ -24,11 +25,14 @@ void register_run_command(CLI::App& app) {
   static std::string out;
   static std::string cache = "results/.plan_cache";
   static bool no_cache = false;
+  static std::string plan_file;
   cmd->add_option("scenario", scenario_arg,
                   std::string("Scenario file or shipped name (default: ") + kDefaultScenario + ")");
   cmd->add_option("--out", out, "Output directory (default: results/run_<scenario>)");
   cmd->add_option("--plan-cache", cache, "Directory of cached plans (default: results/.plan_cache)");
   cmd->add_flag("--no-cache", no_cache, "Solve the plans again (the cache entries are refreshed)");
+  cmd->add_option("--plan", plan_file,
+                  "Track this plan.csv (e.g. from `ocplab plan`, any backend) instead of planning the first phase");
   cmd->callback([] {
     run_guarded([] {
       const std::string name = scenario_arg.empty() ? kDefaultScenario : scenario_arg;
@@ -39,12 +43,26 @@ void register_run_command(CLI::App& app) {
       cache_options.directory = cache;
       cache_options.use_cache = !no_cache;
       cache_options.progress = tty;
+      // A given plan is read (and checked against the model) before anything is written.
+      std::optional<backends::OcpResult> given;
+      if (!plan_file.empty()) {
+        given.emplace();
+        given->trajectory = read_plan_csv(plan_file, *scenario.model.model);
+        given->summary.backend = "file";
+      }
       nlohmann::json plans = nlohmann::json::array();
       const sim::PlanProvider planner = [&](const problems::Scenario& s) {
         bool hit = false;
+        backends::OcpResult r;
+        if (given && s.name == scenario.name) {
+          std::printf("plan %s: %s (%ld knots)\n", s.name.c_str(), plan_file.c_str(),
+                      static_cast<long>(given->trajectory.x.cols()));
+          plans.push_back({{"scenario", s.name}, {"file", plan_file}, {"status", "success"}, {"cached", false}});
+          return *given;
+        }
         std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
         std::fflush(stdout);
-        backends::OcpResult r = cached_plan(s, cache_options, &hit);
+        r = cached_plan(s, cache_options, &hit);
         std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
                     std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
                     r.summary.solve_time_s);

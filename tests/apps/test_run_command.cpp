@@ -121,6 +121,26 @@ TEST(RunCommand, BadScenarioIsRejectedWithTheFieldNamed) {
   EXPECT_NE(missing.output.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos);
 }
 
+TEST(RunCommand, TracksAGivenPlanFileAndRejectsAMismatchedOne) {
+  const std::string plan_dir = ::testing::TempDir() + "/given_plan";
+  const std::string path = write_scenario("tiny_given", "simulation: {delay: zero}\n");
+  ASSERT_EQ(run("plan " + path + " --out " + plan_dir).exit_code, 0);
+  const std::string dir = ::testing::TempDir() + "/run_given";
+  const CliRun r = run("run " + path + " --plan " + plan_dir + "/plan.csv --out " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = read_json(dir + "/summary.json");
+  EXPECT_EQ(j["plans"][0]["file"], plan_dir + "/plan.csv");
+  EXPECT_LT(j["tracking"]["p_max"].get<double>(), 0.05);
+  // A formation plan does not fit the single-vehicle model: bad input, nothing written.
+  std::ofstream(plan_dir + "/wrong.csv") << "t,px\n0,0\n";
+  const std::string bad_dir = ::testing::TempDir() + "/run_given_bad";
+  fs::remove_all(bad_dir);
+  const CliRun bad = run("run " + path + " --plan " + plan_dir + "/wrong.csv --out " + bad_dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("wrong.csv:1"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(bad_dir));
+}
+
 TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
   using ocplab::problems::Scenario;
   const Scenario base = ocplab::problems::load_scenario(write_scenario("key_base", ""));
