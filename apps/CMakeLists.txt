@@ -12,9 +12,12 @@ add_library(ocplab_apps
   run_command.cpp
   montecarlo.cpp
   montecarlo_command.cpp
+  report_command.cpp
 )
 target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)
 target_link_libraries(ocplab PRIVATE ocplab_apps ocplab_warnings)
+# The report command runs reports/ocplab_report.py from the source tree.
+target_compile_definitions(ocplab_apps PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   ocplab::apps::register_qp_command(app);
   ocplab::apps::register_run_command(app);
   ocplab::apps::register_montecarlo_command(app);
+  ocplab::apps::register_report_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

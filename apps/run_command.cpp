@@ -87,7 +87,7 @@ void register_run_command(CLI::App& app) {
       }
       make_directory(dir);
       // No result file of an earlier run survives into this one.
-      for (const char* f : {"steps.csv", "steps_partial.csv", "summary.json", "run.yaml"}) {
+      for (const char* f : {"steps.csv", "steps_partial.csv", "predictions.csv", "summary.json", "run.yaml"}) {
         std::filesystem::remove(dir + "/" + f);
       }
       write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
@@ -97,6 +97,7 @@ void register_run_command(CLI::App& app) {
       if (tty) std::printf("\n");
       const bool ok = result.status.ok();
       write_file_atomically(dir + (ok ? "/steps.csv" : "/steps_partial.csv"), steps_csv(scenario, result));
+      if (ok) write_file_atomically(dir + "/predictions.csv", predictions_csv(scenario, result));
       const nlohmann::json summary = summary_json(scenario, result, plans);
       write_file_atomically(dir + "/summary.json", summary.dump(2) + "\n");
       const sim::ExperimentSummary& s = result.summary;
@@ -107,7 +108,8 @@ void register_run_command(CLI::App& app) {
                   s.e_p.rms, s.e_p.max, s.e_att.rms, s.e_att.max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
                   s.min_obstacle_clearance_m, s.non_optimal_steps);
       if (!ok) std::printf("message: %s\n", result.status.message.c_str());
-      std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(), ok ? "steps.csv" : "steps_partial.csv");
+      std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),
+                  ok ? "steps.csv, predictions.csv" : "steps_partial.csv");
       return ok ? 0 : 1;
     });
   });

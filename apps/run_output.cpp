@@ -67,6 +67,23 @@ std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentR
   return out;
 }
 
+std::string predictions_csv(const problems::Scenario& scenario, const sim::ExperimentResult& r) {
+  std::string out = "t,phase,controller,stage,t_stage,px,py,pz\n";
+  char buf[160];
+  for (std::size_t k = 0; k < r.records.size(); ++k) {
+    const sim::LoopRecord& rec = r.records[k];
+    const std::string& name =
+        r.phases[static_cast<std::size_t>(r.record_phase[k])].controllers[static_cast<std::size_t>(rec.controller)];
+    for (Eigen::Index i = 0; i < rec.prediction.cols(); ++i) {
+      std::snprintf(buf, sizeof buf, "%.6f,%d,%s,%ld,%.6f,%.9g,%.9g,%.9g\n", rec.t, r.record_phase[k], name.c_str(),
+                    static_cast<long>(i), rec.t + static_cast<double>(i) * scenario.controller.ts, rec.prediction(0, i),
+                    rec.prediction(1, i), rec.prediction(2, i));
+      out += buf;
+    }
+  }
+  return out;
+}
+
 nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& r,
                             const nlohmann::json& plans) {
   const sim::ExperimentSummary& s = r.summary;
@@ -111,6 +128,29 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
     j["grasp"] = nullptr;
   }
   j["plans"] = plans;
+  // What the report draws around the flight: obstacles, the corridor, the input bounds.
+  nlohmann::json obstacles = nlohmann::json::array();
+  for (const core::SphereObstacle& o : scenario.obstacles) {
+    obstacles.push_back({{"center", vec3(o.center)}, {"radius", o.radius}, {"barrier_radius", o.barrier_radius()}});
+  }
+  const auto rpm = [](double f) {
+    return std::isfinite(f) ? nlohmann::json(problems::freeflyer::force_to_rpm(f, problems::freeflyer::space_cobot().lambda_rpm))
+                            : nlohmann::json(nullptr);
+  };
+  const Eigen::Index p = 0;  // the free-flyer's position group
+  nlohmann::json lower = nlohmann::json::array(), upper = nlohmann::json::array();
+  for (Eigen::Index i = p; i < p + 3 && i < scenario.bounds.state_lower.size(); ++i) {
+    lower.push_back(number(scenario.bounds.state_lower[i]));
+    upper.push_back(number(scenario.bounds.state_upper[i]));
+  }
+  const auto& cb = scenario.controller.bounds.input_lower.size() > 0 ? scenario.controller.bounds : scenario.bounds;
+  j["scene"] = {{"obstacles", obstacles},
+                {"position_lower", lower},
+                {"position_upper", upper},
+                {"plan_input_rpm", {rpm(scenario.bounds.input_lower.minCoeff()), rpm(scenario.bounds.input_upper.maxCoeff())}},
+                {"controller_input_rpm", {rpm(cb.input_lower.minCoeff()), rpm(cb.input_upper.maxCoeff())}},
+                {"ts", scenario.controller.ts},
+                {"N", scenario.controller.N}};
   return j;
 }
 

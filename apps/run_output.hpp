@@ -16,6 +16,10 @@ namespace ocplab::apps {
 /// qp_iterations, active_set_iterations, fast_path, status, source.
 std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& result);
 
+/// predictions.csv: t, phase, controller, stage, t_stage, px, py, pz of every
+/// controller's predicted positions after each feedback (Fig. 6.6).
+std::string predictions_csv(const problems::Scenario& scenario, const sim::ExperimentResult& result);
+
 /// "status", "message", "scenario", "steps", "simulated_s", "wall_time_s",
 /// "tracking" {p_rms, p_max, v_rms, v_max, att_rms, att_max, w_rms, w_max},
 /// "feedback_delay_s" {mean, p50, p99, max}, "feedback_time_s", "preparation_s",

@@ -14,9 +14,13 @@ echo
 echo "=== ocplab run (default scenario: obstacle) ==="
 status=0
 "$build/bin/ocplab" run --out "$out" || status=$?
+if [ "$status" -eq 0 ]; then
+  echo
+  echo "=== ocplab report ==="
+  "$build/bin/ocplab" report "$out" || status=$?
+fi
 echo
 echo "Results: $out/summary.json (status, tracking errors, feedback delay, obstacle clearance, energy),"
-echo "         $out/steps.csv (one row per control step), $out/run.yaml (the resolved scenario)."
-echo "Report:  the figures come with \`ocplab report\` (not built yet, see the open issues); steps.csv has every"
-echo "         column they need."
+echo "         $out/steps.csv (one row per control step), $out/predictions.csv, $out/run.yaml (the resolved scenario)."
+echo "Report:  $out/report/index.html (figures as PNG and PDF)."
 exit $status

@@ -207,6 +207,7 @@ core::Status ClosedLoop::step() {
       }
     }
     r.step = lc.mpc->feedback(t, measured, b.u);
+    r.prediction = lc.mpc->solver().states().topRows<3>();
     const std::span<const double> ref = lc.mpc->ocp().stage_data(0);
     r.x_ref = Eigen::Map<const Eigen::VectorXd>(ref.data(), lc.mpc->nx());
     double delay = stall;

@@ -101,6 +101,7 @@ struct LoopRecord {
   bool overrun = false;   // the measured feedback took longer than ts (command applied at t + ts)
   backends::rti::MpcStep step;
   double e_p = 0.0, e_v = 0.0, e_att = 0.0, e_w = 0.0;  // eqs. 6.8-6.11 (att = ||Delta Theta||)
+  Eigen::Matrix3Xd prediction;  // the predicted positions p_0..p_N of the NMPC solution after this feedback
   const char* fault = "";  // the fault active for this controller at this tick ("" = none)
   int integrator_retries = 0;  // plant intervals of this tick integrated again after a failure
 };

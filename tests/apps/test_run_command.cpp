@@ -141,6 +141,52 @@ TEST(RunCommand, TracksAGivenPlanFileAndRejectsAMismatchedOne) {
   EXPECT_FALSE(fs::exists(bad_dir));
 }
 
+bool is_png(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char sig[8] = {};
+  in.read(sig, 8);
+  return in && std::string(sig + 1, 3) == "PNG" && fs::file_size(path) > 5000;
+}
+
+TEST(ReportCommand, RunAndPlanDirectoriesGetEveryFigure) {
+  const std::string dir = ::testing::TempDir() + "/report_run", plan_dir = ::testing::TempDir() + "/report_plan";
+  const std::string path = write_scenario("tiny_report", "simulation: {delay: measured}\n");
+  ASSERT_EQ(run("run " + path + " --out " + dir + " --plan-cache " + ::testing::TempDir() + "/report_cache").exit_code, 0);
+  const CliRun r = run("report " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir + "/report/index.html");
+  std::stringstream page;
+  page << in.rdbuf();
+  for (const char* stem : {"tracking_errors", "states", "solver", "feedback_delay", "controls", "trajectory_3d",
+                           "predictions"}) {
+    SCOPED_TRACE(stem);
+    EXPECT_NE(page.str().find(std::string("src=\"") + stem + ".png\""), std::string::npos);
+    EXPECT_TRUE(is_png(dir + "/report/" + stem + ".png"));
+    EXPECT_GT(fs::file_size(dir + "/report/" + stem + ".pdf"), 1000u);
+  }
+  EXPECT_NE(page.str().find("feedback_delay_s.mean"), std::string::npos);
+  ASSERT_EQ(run("plan " + path + " --out " + plan_dir).exit_code, 0);
+  ASSERT_EQ(run("report " + plan_dir).exit_code, 0);
+  EXPECT_TRUE(is_png(plan_dir + "/report/plan_states.png"));
+  EXPECT_TRUE(is_png(plan_dir + "/report/plan_controls.png"));
+}
+
+TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
+  const CliRun none = run("report " + ::testing::TempDir());
+  EXPECT_EQ(none.exit_code, 2) << none.output;
+  EXPECT_NE(none.output.find("neither a run directory"), std::string::npos) << none.output;
+  const std::string cmd = std::string("OCPLAB_PYTHON=/nonexistent/python ") + OCPLAB_CLI + " report " +
+                          ::testing::TempDir() + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
+  const int status = pipe ? pclose(pipe) : -1;
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_NE(out.find("report needs Python 3 with matplotlib"), std::string::npos) << out;
+  EXPECT_NE(out.find("tried: /nonexistent/python"), std::string::npos) << out;
+}
+
 TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
   using ocplab::problems::Scenario;
   const Scenario base = ocplab::problems::load_scenario(write_scenario("key_base", ""));

@@ -1,0 +1,325 @@
+#!/usr/bin/env python3
+"""ocplab report: figures and an index.html for a run directory or a plan directory.
+
+Usage: ocplab_report.py DIR
+
+A run directory (`ocplab run`) has steps.csv, summary.json and predictions.csv; a
+plan directory (`ocplab plan`) has plan.csv and plan.json.  The figures go to
+DIR/report/ as PNG and PDF, with DIR/report/index.html showing them.  Exit code 2
+for a directory that is neither (the message names the missing file).
+"""
+import csv
+import html
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+class ReportError(Exception):
+    pass
+
+
+def read_csv(path):
+    if not os.path.isfile(path):
+        raise ReportError(f"{path}: no such file")
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        raise ReportError(f"{path}: no data rows")
+    header = rows[0]
+    columns = {name: [] for name in header}
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise ReportError(f"{path}:{line}: expected {len(header)} values, got {len(row)}")
+        for name, value in zip(header, row):
+            columns[name].append(value)
+    return header, columns
+
+
+def floats(values):
+    out = []
+    for v in values:
+        try:
+            out.append(float(v))
+        except ValueError:
+            out.append(math.nan)
+    return np.array(out)
+
+
+def euler_deg(qw, qx, qy, qz):
+    """Roll, pitch, yaw [deg] (z-y-x) of unit quaternions [w x y z]."""
+    roll = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+    pitch = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1, 1))
+    yaw = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    return np.degrees(roll), np.degrees(pitch), np.degrees(yaw)
+
+
+class Figures:
+    def __init__(self, out):
+        self.out = out
+        self.items = []  # (stem, caption)
+
+    def save(self, fig, stem, caption):
+        fig.tight_layout()
+        fig.savefig(os.path.join(self.out, stem + ".png"), dpi=110)
+        fig.savefig(os.path.join(self.out, stem + ".pdf"))
+        plt.close(fig)
+        self.items.append((stem, caption))
+
+
+def by_controller(cols):
+    names = cols["controller"]
+    groups = {}
+    for i, n in enumerate(names):
+        groups.setdefault(n, []).append(i)
+    return {n: np.array(ix) for n, ix in groups.items()}
+
+
+def sphere(ax, center, radius, **kw):
+    u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
+    ax.plot_wireframe(center[0] + radius * np.cos(u) * np.sin(v), center[1] + radius * np.sin(u) * np.sin(v),
+                      center[2] + radius * np.cos(v), **kw)
+
+
+def box(ax, lo, hi):
+    if lo is None or hi is None or any(v is None for v in lo + hi):
+        return
+    xs, ys, zs = [lo[0], hi[0]], [lo[1], hi[1]], [lo[2], hi[2]]
+    for x in xs:
+        for y in ys:
+            ax.plot([x, x], [y, y], zs, color="0.6", lw=0.6)
+        for z in zs:
+            ax.plot([x, x], ys, [z, z], color="0.6", lw=0.6)
+    for y in ys:
+        for z in zs:
+            ax.plot(xs, [y, y], [z, z], color="0.6", lw=0.6)
+
+
+def run_report(d, figs):
+    header, cols = read_csv(os.path.join(d, "steps.csv"))
+    summary_path = os.path.join(d, "summary.json")
+    if not os.path.isfile(summary_path):
+        raise ReportError(f"{summary_path}: no such file")
+    with open(summary_path) as f:
+        summary = json.load(f)
+    scene = summary.get("scene", {})
+    t = floats(cols["t"])
+    groups = by_controller(cols)
+
+    # Tracking errors (eqs. 6.8-6.11).
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for ax, key, label in zip(axes.flat, ["e_p", "e_v", "e_att", "e_w"],
+                              ["‖p_ref − p‖ [m]", "‖v_ref − v‖ [m/s]", "‖ΔΘ‖ [−]", "‖ω_ref − ω‖ [rad/s]"]):
+        for name, ix in groups.items():
+            ax.plot(t[ix], floats(cols[key])[ix], lw=0.8, label=name)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    figs.save(fig, "tracking_errors", "Tracking errors over time (eqs. 6.8–6.11), per controller.")
+
+    # States against the reference.
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    first = next(iter(groups.values()))
+    tt = t[first]
+    for comp, style in zip(["x", "y", "z"], ["C0", "C1", "C2"]):
+        axes[0].plot(tt, floats(cols["p" + comp])[first], style, lw=1, label="p" + comp)
+        axes[0].plot(tt, floats(cols["ref_p" + comp])[first], style, lw=0.8, ls="--")
+        axes[2].plot(tt, floats(cols["v" + comp])[first], style, lw=1, label="v" + comp)
+        axes[2].plot(tt, floats(cols["ref_v" + comp])[first], style, lw=0.8, ls="--")
+        axes[3].plot(tt, floats(cols["w" + comp])[first], style, lw=1, label="ω" + comp)
+        axes[3].plot(tt, floats(cols["ref_w" + comp])[first], style, lw=0.8, ls="--")
+    q = [floats(cols[c])[first] for c in ["qw", "qx", "qy", "qz"]]
+    qr = [floats(cols["ref_" + c])[first] for c in ["qw", "qx", "qy", "qz"]]
+    for (a, ar, name, style) in zip(euler_deg(*q), euler_deg(*qr), ["roll", "pitch", "yaw"], ["C0", "C1", "C2"]):
+        axes[1].plot(tt, a, style, lw=1, label=name)
+        axes[1].plot(tt, ar, style, lw=0.8, ls="--")
+    for ax, label in zip(axes, ["p [m]", "attitude [deg]", "v [m/s]", "ω [rad/s]"]):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    figs.save(fig, "states", f"Flown states (solid) against the reference (dashed), controller {next(iter(groups))}.")
+
+    # KKT and objective.
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    for name, ix in groups.items():
+        axes[0].semilogy(t[ix], np.maximum(floats(cols["kkt"])[ix], 1e-16), lw=0.8, label=name)
+        axes[1].semilogy(t[ix], np.maximum(floats(cols["objective"])[ix], 1e-16), lw=0.8, label=name)
+    axes[0].set_ylabel("QP KKT residual")
+    axes[1].set_ylabel("QP objective")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    figs.save(fig, "solver", "KKT residual and objective of each step's QP (Figs. 6.5, 6.13).")
+
+    # Feedback delay histogram.
+    delay = floats(cols["delay_s"]) * 1e6
+    fig, ax = plt.subplots(figsize=(8, 4))
+    positive = delay[delay > 0]
+    if positive.size:
+        bins = np.logspace(math.log10(max(positive.min(), 1e-3)), math.log10(positive.max() * 1.01), 40)
+        ax.hist(positive, bins=bins, color="C0")
+        ax.set_xscale("log")
+    else:
+        ax.text(0.5, 0.5, "zero delay (simulation.delay: zero)", ha="center", transform=ax.transAxes)
+    fd = summary.get("feedback_delay_s", {})
+    ax.set_xlabel("feedback delay [µs]")
+    ax.set_ylabel("steps")
+    if fd.get("mean") is not None:
+        ax.set_title(f"mean {fd['mean'] * 1e6:.1f} µs, p99 {fd['p99'] * 1e6:.1f} µs, max {fd['max'] * 1e6:.1f} µs")
+    figs.save(fig, "feedback_delay", "Distribution of the feedback delay fd (Figs. 6.12, 6.24, 6.49).")
+
+    # Controls in rpm with their bounds.
+    rpm_cols = [c for c in header if c.startswith("rpm")]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(10, 3.2 * len(groups)), sharex=True, squeeze=False)
+    for ax, (name, ix) in zip(axes[:, 0], groups.items()):
+        for c in rpm_cols:
+            ax.step(t[ix], floats(cols[c])[ix], where="post", lw=0.7, label=c)
+        for key, style in [("controller_input_rpm", "k--"), ("plan_input_rpm", "r:")]:
+            b = scene.get(key)
+            if b and all(v is not None for v in b):
+                ax.axhline(b[0], color=style[0], ls=style[1:], lw=0.8)
+                ax.axhline(b[1], color=style[0], ls=style[1:], lw=0.8, label=key.replace("_input_rpm", " bound"))
+        ax.set_ylabel(f"{name} [rpm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=4)
+    axes[-1, 0].set_xlabel("t [s]")
+    figs.save(fig, "controls", "Rotor commands in rpm with the controller's and the plan's bounds (Figs. 6.8, 6.26, 6.48).")
+
+    # 3-D trajectory, corridor and obstacles.
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d")
+    for name, ix in groups.items():
+        ax.plot(floats(cols["px"])[ix], floats(cols["py"])[ix], floats(cols["pz"])[ix], lw=1.2, label=f"flown {name}")
+    ax.plot(floats(cols["ref_px"])[first], floats(cols["ref_py"])[first], floats(cols["ref_pz"])[first], "k--", lw=0.8,
+            label="planned")
+    for o in scene.get("obstacles", []):
+        sphere(ax, o["center"], o["radius"], color="C3", lw=0.4)
+        sphere(ax, o["center"], o["barrier_radius"], color="0.7", lw=0.2)
+    box(ax, scene.get("position_lower"), scene.get("position_upper"))
+    # Equal scales on the three axes, so that spheres look like spheres.
+    limits = np.array([ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d()])
+    ax.set_box_aspect(limits[:, 1] - limits[:, 0])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(fontsize=8)
+    figs.save(fig, "trajectory_3d", "Flown against planned positions, the corridor (bounds) and the obstacles with their "
+                                     "safety barriers (Figs. 6.27, 6.40, 6.50).")
+
+    # Prediction horizons (Fig. 6.6).
+    pred_path = os.path.join(d, "predictions.csv")
+    if os.path.isfile(pred_path):
+        _, pc = read_csv(pred_path)
+        controller0 = next(iter(groups))
+        sel = np.array([i for i, n in enumerate(pc["controller"]) if n == controller0])
+        pt, ts, py = floats(pc["t"])[sel], floats(pc["t_stage"])[sel], floats(pc["py"])[sel]
+        ticks = np.unique(pt)
+        chosen = ticks[np.linspace(0, len(ticks) - 1, min(10, len(ticks))).astype(int)]
+        fig, ax = plt.subplots(figsize=(10, 4))
+        ax.plot(tt, floats(cols["py"])[first], "k", lw=1.2, label="flown p_y")
+        ax.plot(tt, floats(cols["ref_py"])[first], "k--", lw=0.8, label="reference p_y")
+        for c in chosen:
+            m = pt == c
+            ax.plot(ts[m], py[m], lw=1, marker=".", ms=3)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("p_y [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        figs.save(fig, "predictions", f"Prediction horizons of p_y at {len(chosen)} times (Fig. 6.6), controller {controller0}.")
+    return summary
+
+
+def plan_report(d, figs):
+    header, cols = read_csv(os.path.join(d, "plan.csv"))
+    summary = {}
+    if os.path.isfile(os.path.join(d, "plan.json")):
+        with open(os.path.join(d, "plan.json")) as f:
+            summary = json.load(f)
+    t = floats(cols["t"])
+    states = [c for c in header[1:] if not c.startswith("f") and not c.startswith("u")]
+    inputs = [c for c in header[1:] if c not in states]
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    groups = [("p", "p [m]"), ("q", "q [−]"), ("v", "v [m/s]"), ("w", "ω [rad/s]")]
+    for ax, (prefix, label) in zip(axes, groups):
+        for c in states:
+            if c.startswith(prefix):
+                ax.plot(t, floats(cols[c]), lw=1, label=c)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=4)
+    axes[-1].set_xlabel("t [s]")
+    figs.save(fig, "plan_states", "The plan's states (Figs. 6.9, 6.15, 6.21).")
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for c in inputs:
+        ax.step(t, floats(cols[c]), where="post", lw=0.7, label=c)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("input [N]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=6)
+    figs.save(fig, "plan_controls", "The plan's inputs, held over each interval.")
+    return summary
+
+
+def write_index(d, out, figs, summary, kind):
+    rows = []
+    for key in ["status", "message", "scenario", "steps", "simulated_s", "wall_time_s", "backend", "iterations", "cost",
+                "c_max", "solve_time_s", "min_obstacle_clearance_m", "energy", "non_optimal_steps"]:
+        if key in summary:
+            rows.append(f"<tr><th>{html.escape(key)}</th><td>{html.escape(str(summary[key]))}</td></tr>")
+    for group in ["tracking", "feedback_delay_s"]:
+        if isinstance(summary.get(group), dict):
+            for k, v in summary[group].items():
+                rows.append(f"<tr><th>{html.escape(group)}.{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>")
+    body = [f"<h1>ocplab {kind} report: {html.escape(os.path.basename(os.path.abspath(d)))}</h1>",
+            "<table>" + "".join(rows) + "</table>"]
+    for stem, caption in figs.items:
+        body.append(f'<figure><img src="{stem}.png" alt="{stem}"><figcaption>{html.escape(caption)} '
+                    f'(<a href="{stem}.pdf">PDF</a>)</figcaption></figure>')
+    page = ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>ocplab report</title><style>"
+            "body{font-family:sans-serif;max-width:1100px;margin:auto}img{max-width:100%}"
+            "th{text-align:left;padding-right:1em}figure{margin:2em 0}</style></head><body>"
+            + "\n".join(body) + "</body></html>\n")
+    tmp = os.path.join(out, "index.html.tmp")
+    with open(tmp, "w") as f:
+        f.write(page)
+    os.replace(tmp, os.path.join(out, "index.html"))
+
+
+def main(argv):
+    if len(argv) != 2:
+        print("usage: ocplab_report.py DIR", file=sys.stderr)
+        return 2
+    d = argv[1]
+    try:
+        if not os.path.isdir(d):
+            raise ReportError(f"{d}: not a directory")
+        out = os.path.join(d, "report")
+        os.makedirs(out, exist_ok=True)
+        figs = Figures(out)
+        if os.path.isfile(os.path.join(d, "steps.csv")):
+            summary, kind = run_report(d, figs), "run"
+        elif os.path.isfile(os.path.join(d, "plan.csv")):
+            summary, kind = plan_report(d, figs), "plan"
+        else:
+            raise ReportError(f"{d}: neither a run directory (steps.csv) nor a plan directory (plan.csv)")
+        write_index(d, out, figs, summary, kind)
+    except ReportError as e:
+        print(f"ocplab report: error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {os.path.join(d, 'report', 'index.html')} ({len(figs.items)} figures, PNG and PDF)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
