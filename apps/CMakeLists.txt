@@ -10,6 +10,7 @@ add_library(ocplab_apps
   plan_cache.cpp
   run_output.cpp
   run_command.cpp
+  process_pool.cpp
   montecarlo.cpp
   montecarlo_command.cpp
   report_command.cpp

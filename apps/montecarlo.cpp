@@ -1,9 +1,5 @@
 #include "apps/montecarlo.hpp"
 
-#include <sys/types.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <csignal>
@@ -11,6 +7,7 @@
 #include <map>
 #include <random>
 
+#include "apps/process_pool.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::apps {
@@ -182,64 +179,29 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
   };
 
   std::vector<MonteCarloRun> runs(static_cast<std::size_t>(o.runs));
-  struct Child {
-    pid_t pid;
-    int fd;
-    int index;
-  };
-  std::vector<Child> children;
-  int next = 0, done = 0;
-  const auto launch = [&](int index) {
-    int fds[2];
-    if (::pipe(fds) != 0) throw std::runtime_error("montecarlo: pipe() failed");
-    std::fflush(stdout);
-    const pid_t pid = ::fork();
-    if (pid < 0) throw std::runtime_error("montecarlo: fork() failed");
-    if (pid == 0) {
-      ::close(fds[0]);
-      MonteCarloRun r;
-      if (o.child_hook) o.child_hook(index);
-      try {
-        const sim::Perturbation pert =
-            draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);
-        sim::ExperimentOptions eo;
-        eo.perturbation = pert;
-        const sim::ExperimentResult res = sim::run_experiment(scenario, cached, eo);
-        r = summarize_run(index, pert, res, o.recovery_error_m);
-      } catch (const std::exception& e) {
-        r.index = index;
-        r.status = "exception";
-        r.message = e.what();
-      }
-      const std::string line = run_json(r).dump() + "\n";
-      std::size_t off = 0;
-      while (off < line.size()) {
-        const ssize_t n = ::write(fds[1], line.data() + off, line.size() - off);
-        if (n <= 0) ::_exit(3);
-        off += static_cast<std::size_t>(n);
-      }
-      ::close(fds[1]);
-      ::_exit(0);
-    }
-    ::close(fds[1]);
-    children.push_back({pid, fds[0], index});
-  };
-  const auto reap = [&] {
-    int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
-    if (pid < 0) throw std::runtime_error("montecarlo: waitpid() failed");
-    const auto it = std::find_if(children.begin(), children.end(), [&](const Child& c) { return c.pid == pid; });
-    if (it == children.end()) return;
-    std::string text;
-    char buf[4096];
-    for (ssize_t n; (n = ::read(it->fd, buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
-    ::close(it->fd);
+  int done = 0;
+  const auto work = [&](int index) {
+    if (o.child_hook) o.child_hook(index);
     MonteCarloRun r;
-    r.index = it->index;
+    try {
+      const sim::Perturbation pert = draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);
+      sim::ExperimentOptions eo;
+      eo.perturbation = pert;
+      r = summarize_run(index, pert, sim::run_experiment(scenario, cached, eo), o.recovery_error_m);
+    } catch (const std::exception& e) {
+      r.index = index;
+      r.status = "exception";
+      r.message = e.what();
+    }
+    return run_json(r).dump() + "\n";
+  };
+  run_forked(o.runs, o.jobs, work, [&](const ChildResult& c) {
+    MonteCarloRun r;
+    r.index = c.index;
     bool parsed = false;
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    if (!c.crashed) {
       try {
-        r = run_from_json(nlohmann::json::parse(text));
+        r = run_from_json(nlohmann::json::parse(c.output));
         parsed = true;
       } catch (const std::exception&) {
         parsed = false;
@@ -247,18 +209,12 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
     }
     if (!parsed) {
       r.status = "crash";
-      r.message = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                      : "exit code " + std::to_string(WEXITSTATUS(status)) + ", no result";
+      r.message = c.crashed ? c.message : "unreadable result";
     }
-    runs[static_cast<std::size_t>(it->index)] = r;
-    children.erase(it);
+    runs[static_cast<std::size_t>(c.index)] = r;
     ++done;
     if (o.progress) o.progress(done, o.runs);
-  };
-  while (next < o.runs || !children.empty()) {
-    while (next < o.runs && static_cast<int>(children.size()) < o.jobs) launch(next++);
-    reap();
-  }
+  });
 
   nlohmann::json j;
   j["scenario"] = scenario.name;
