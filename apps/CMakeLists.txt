@@ -14,6 +14,8 @@ add_library(ocplab_apps
   montecarlo.cpp
   montecarlo_command.cpp
   report_command.cpp
+  sweep.cpp
+  sweep_command.cpp
 )
 target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)

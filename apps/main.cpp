@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   ocplab::apps::register_run_command(app);
   ocplab::apps::register_montecarlo_command(app);
   ocplab::apps::register_report_command(app);
+  ocplab::apps::register_sweep_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

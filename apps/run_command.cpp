@@ -87,19 +87,14 @@ void register_run_command(CLI::App& app) {
       }
       make_directory(dir);
       // No result file of an earlier run survives into this one.
-      for (const char* f : {"steps.csv", "steps_partial.csv", "predictions.csv", "summary.json", "run.yaml"}) {
-        std::filesystem::remove(dir + "/" + f);
-      }
+      clear_run_directory(dir);
       write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
       std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
       std::fflush(stdout);
       const sim::ExperimentResult result = sim::run_experiment(scenario, planner, options);
       if (tty) std::printf("\n");
       const bool ok = result.status.ok();
-      write_file_atomically(dir + (ok ? "/steps.csv" : "/steps_partial.csv"), steps_csv(scenario, result));
-      if (ok) write_file_atomically(dir + "/predictions.csv", predictions_csv(scenario, result));
-      const nlohmann::json summary = summary_json(scenario, result, plans);
-      write_file_atomically(dir + "/summary.json", summary.dump(2) + "\n");
+      const nlohmann::json summary = write_run_directory(dir, scenario, result, plans);
       const sim::ExperimentSummary& s = result.summary;
       std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
                   "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+
+#include "apps/run_files.hpp"
 
 #include "problems/freeflyer/vehicle.hpp"
 
@@ -152,6 +155,22 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
                 {"ts", scenario.controller.ts},
                 {"N", scenario.controller.N}};
   return j;
+}
+
+void clear_run_directory(const std::string& dir) {
+  for (const char* f : {"steps.csv", "steps_partial.csv", "predictions.csv", "summary.json", "run.yaml"}) {
+    std::filesystem::remove(dir + "/" + f);
+  }
+}
+
+nlohmann::json write_run_directory(const std::string& dir, const problems::Scenario& scenario,
+                                   const sim::ExperimentResult& result, const nlohmann::json& plans) {
+  const bool ok = result.status.ok();
+  write_file_atomically(dir + (ok ? "/steps.csv" : "/steps_partial.csv"), steps_csv(scenario, result));
+  if (ok) write_file_atomically(dir + "/predictions.csv", predictions_csv(scenario, result));
+  nlohmann::json summary = summary_json(scenario, result, plans);
+  write_file_atomically(dir + "/summary.json", summary.dump(2) + "\n");
+  return summary;
 }
 
 }  // namespace ocplab::apps

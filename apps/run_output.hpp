@@ -28,4 +28,12 @@ std::string predictions_csv(const problems::Scenario& scenario, const sim::Exper
 nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& result,
                             const nlohmann::json& plans);
 
+/// Removes the result files of an earlier run from dir (so none outlives this run).
+void clear_run_directory(const std::string& dir);
+/// Writes a finished run: steps.csv and predictions.csv when it succeeded
+/// (steps_partial.csv when not), summary.json; run.yaml is written by the caller
+/// before the run.  Returns the summary.
+nlohmann::json write_run_directory(const std::string& dir, const problems::Scenario& scenario,
+                                   const sim::ExperimentResult& result, const nlohmann::json& plans);
+
 }  // namespace ocplab::apps

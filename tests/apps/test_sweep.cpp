@@ -1,0 +1,144 @@
+// ocplab sweep: grid expansion, overrides through the strict loader, shards and their merge.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sys/wait.h>
+
+#include "apps/sweep.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+problems::Scenario step() { return problems::load_scenario(problems::resolve_scenario("step")); }
+
+std::string field_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const core::ValidationError& e) {
+    return e.field();
+  }
+  return "(no error)";
+}
+
+TEST(Sweep, GridIsTheCartesianProductLastAxisFastest) {
+  const std::vector<SweepAxis> axes = parse_sets({"controller.N=10,20,40", "simulation.delay=zero,measured"});
+  ASSERT_EQ(axes.size(), 2u);
+  EXPECT_EQ(axes[0].values, (std::vector<std::string>{"10", "20", "40"}));
+  const std::vector<Overrides> grid = expand_grid(axes);
+  ASSERT_EQ(grid.size(), 6u);
+  EXPECT_EQ(grid[0], (Overrides{{"controller.N", "10"}, {"simulation.delay", "zero"}}));
+  EXPECT_EQ(grid[1], (Overrides{{"controller.N", "10"}, {"simulation.delay", "measured"}}));
+  EXPECT_EQ(grid[5], (Overrides{{"controller.N", "40"}, {"simulation.delay", "measured"}}));
+  std::set<Overrides> distinct(grid.begin(), grid.end());
+  EXPECT_EQ(distinct.size(), 6u);
+  // Lists stay whole.
+  EXPECT_EQ(parse_sets({"initial.p=[0,0,5],[0,1,5]"})[0].values, (std::vector<std::string>{"[0,0,5]", "[0,1,5]"}));
+}
+
+TEST(Sweep, ShardsPartitionTheGrid) {
+  for (int m = 1; m <= 4; ++m) {
+    std::vector<int> count(11, 0);
+    for (int k = 1; k <= m; ++k) {
+      EXPECT_EQ(parse_shard(std::to_string(k) + "/" + std::to_string(m)), std::make_pair(k, m));
+      for (int i = 0; i < 11; ++i) count[static_cast<std::size_t>(i)] += i % m == k - 1;
+    }
+    for (int c : count) EXPECT_EQ(c, 1);  // every point exactly once
+  }
+  for (const char* bad : {"0/2", "3/2", "1", "a/b", "1/2x"}) EXPECT_EQ(field_of([&] { (void)parse_shard(bad); }), "--shard") << bad;
+}
+
+TEST(Sweep, OverridesGoThroughTheStrictLoader) {
+  const problems::Scenario s = apply_overrides(step(), {{"controller.N", "40"}, {"controller.W_p", "7"}});
+  EXPECT_EQ(s.controller.N, 40);
+  EXPECT_EQ(s.controller.W_p, 7.0);
+  EXPECT_EQ(s.controller.W_pN, 20.0);  // step.yaml gives W_pN itself
+  // A file that leaves W_pN to its default: it follows the overridden W_p.
+  const std::string path = ::testing::TempDir() + "/follow.yaml";
+  std::ofstream(path) << "model: {family: freeflyer, configuration: single}\ninitial: {p: [0, 0, 5]}\n"
+                         "cost: {weights: {p: 1}}\ncontroller: {W_p: 3}\n";
+  const problems::Scenario f = apply_overrides(problems::load_scenario(path), {{"controller.W_p", "9"}});
+  EXPECT_EQ(f.controller.W_p, 9.0);
+  EXPECT_EQ(f.controller.W_pN, 9.0);
+  EXPECT_EQ(s.file, step().file);
+  EXPECT_EQ(field_of([] { (void)apply_overrides(step(), {{"controller.Nn", "4"}}); }), "--set controller.Nn");
+  EXPECT_EQ(field_of([] { (void)apply_overrides(step(), {{"controller.N", "0"}}); }), "--set controller.N");
+  EXPECT_EQ(field_of([] { (void)apply_overrides(step(), {{"nosuch.key", "1"}}); }), "--set nosuch.key");
+  EXPECT_EQ(field_of([] { (void)apply_overrides(step(), {{"controller.N.x", "1"}}); }), "--set controller.N.x");
+  EXPECT_EQ(field_of([] { (void)parse_sets({"controller.N"}); }), "--set");
+  EXPECT_EQ(field_of([] { (void)parse_sets({"a=1", "a=2"}); }), "--set a");
+}
+
+struct CliRun {
+  int exit_code;
+  std::string output;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
+  const int status = pipe ? pclose(pipe) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::vector<std::string> lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
+  const std::string root = ::testing::TempDir() + "/sweep_cli";
+  fs::remove_all(root);
+  const std::string scenario = root + "/tiny.yaml";
+  fs::create_directories(root);
+  std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
+                             "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\n"
+                             "cost: {weights: {p: 1, u: 1}}\n"
+                             "simulation: {reference: setpoint, duration: 1, delay: zero}\n";
+  const std::string set = " --set controller.N=5,10,20 --set controller.W_p=1,20 ";
+  for (int k = 1; k <= 2; ++k) {
+    const CliRun r = run("sweep " + scenario + set + "--shard " + std::to_string(k) + "/2 --jobs 2 --out " + root +
+                         "/shard" + std::to_string(k));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  EXPECT_EQ(lines(root + "/shard1/sweep.csv").size(), 1u + 3u);  // points 0, 2, 4
+  EXPECT_EQ(lines(root + "/shard2/sweep.csv").size(), 1u + 3u);  // points 1, 3, 5
+  EXPECT_TRUE(fs::exists(root + "/shard1/point_4/summary.json"));
+  EXPECT_FALSE(fs::exists(root + "/shard1/point_1"));
+  const CliRun m = run("sweep-merge " + root + "/shard1 " + root + "/shard2 --out " + root + "/all");
+  ASSERT_EQ(m.exit_code, 0) << m.output;
+  const std::vector<std::string> all = lines(root + "/all/sweep.csv");
+  ASSERT_EQ(all.size(), 7u);
+  EXPECT_EQ(all[0].rfind("index,controller.N,controller.W_p,status,", 0), 0u) << all[0];
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(all[static_cast<std::size_t>(i) + 1].rfind(std::to_string(i) + ",", 0), 0u) << all[i + 1];
+    EXPECT_NE(all[static_cast<std::size_t>(i) + 1].find(",success,"), std::string::npos) << all[i + 1];
+  }
+  EXPECT_NE(all[6].find("20,20,success"), std::string::npos);  // the last point: N 20, W_p 20
+  // One shard alone, or a shard twice, is not the whole grid.
+  const CliRun half = run("sweep-merge " + root + "/shard1 --out " + root + "/half");
+  EXPECT_EQ(half.exit_code, 2);
+  EXPECT_NE(half.output.find("3 of 6 points missing (1, 3, 5)"), std::string::npos) << half.output;
+  const CliRun twice = run("sweep-merge " + root + "/shard1 " + root + "/shard1 " + root + "/shard2 --out " + root + "/x");
+  EXPECT_EQ(twice.exit_code, 2);
+  EXPECT_NE(twice.output.find("was also run in"), std::string::npos) << twice.output;
+  // A bad key is rejected before anything runs, with the key named.
+  const CliRun bad = run("sweep " + scenario + " --set controller.NN=1 --out " + root + "/bad");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--set controller.NN"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(root + "/bad"));
+}
+
+}  // namespace
+}  // namespace ocplab::apps
