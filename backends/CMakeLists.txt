@@ -35,3 +35,8 @@ target_link_libraries(ocplab_backends
   PRIVATE PkgConfig::IPOPT ocplab_warnings)
 # Ipopt's headers are third-party: SYSTEM, so our warning flags do not apply to them.
 target_include_directories(ocplab_backends SYSTEM PRIVATE ${IPOPT_INCLUDE_DIRS})
+
+# NLopt: derivative-free minimization for closed-loop tuning.
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+add_library(ocplab_nlopt STATIC nlopt/derivative_free.cpp)
+target_link_libraries(ocplab_nlopt PUBLIC ocplab_core PRIVATE PkgConfig::NLOPT ocplab_warnings)
