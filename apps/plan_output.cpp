@@ -43,6 +43,8 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
   j["backend"] = s.backend;
   j["transcription"] = r.transcription;
   j["iterations"] = s.iterations;
+  if (s.outer_iterations >= 0) j["al_outer_iterations"] = s.outer_iterations;
+  if (s.projection_iterations >= 0) j["projection_iterations"] = s.projection_iterations;
   j["cost"] = number(s.cost);
   j["c_max"] = number(s.c_max);
   j["kkt"] = number(s.kkt);

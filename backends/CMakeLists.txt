@@ -27,6 +27,9 @@ set(OCPLAB_BACKENDS_SOURCES
   rti/rti_sqp.cpp
   rti/mpc_controller.cpp
   rti/rti_ocp_solver.cpp
+  altro/altro_solver.cpp
+  altro/projection.cpp
+  altro/altro_ocp_solver.cpp
 )
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})
@@ -35,3 +38,9 @@ target_link_libraries(ocplab_backends
   PRIVATE PkgConfig::IPOPT ocplab_warnings)
 # Ipopt's headers are third-party: SYSTEM, so our warning flags do not apply to them.
 target_include_directories(ocplab_backends SYSTEM PRIVATE ${IPOPT_INCLUDE_DIRS})
+
+# ALTRO's projection: SuiteSparse CHOLMOD (Debian libsuitesparse-dev).
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+target_include_directories(ocplab_backends SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(ocplab_backends PRIVATE ${CHOLMOD_LIBRARY})

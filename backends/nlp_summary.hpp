@@ -44,6 +44,9 @@ struct NlpSummary {
   double derivative_time_s = 0.0;     // wall time inside gradient(), jacobian(), hessian()
   int function_evaluations = 0;       // calls of objective() + constraints()
   int derivative_evaluations = 0;     // calls of gradient() + jacobian() + hessian()
+  /// Augmented-Lagrangian outer iterations and projection steps (altro; -1 for other backends).
+  int outer_iterations = -1;
+  int projection_iterations = -1;
   /// Errors found by the backend's own derivative checker; -1 when it did not run.
   int derivative_test_errors = -1;
   std::string derivative_test_output;  // the checker's report (flagged entries only)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 
+#include "backends/altro/altro_ocp_solver.hpp"
 #include "backends/ipopt/ipopt_ocp_solver.hpp"
 #include "backends/rti/rti_ocp_solver.hpp"
 #include "core/validation.hpp"
@@ -40,11 +41,12 @@ OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, 
   return result;
 }
 
-std::vector<std::string> solver_ids() { return {"ipopt", "rti"}; }
+std::vector<std::string> solver_ids() { return {"ipopt", "rti", "altro"}; }
 
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config) {
   if (id == "ipopt") return std::make_unique<IpoptOcpSolver>(config);
   if (id == "rti") return std::make_unique<RtiOcpSolver>(config);
+  if (id == "altro") return std::make_unique<AltroOcpSolver>(config);
   std::string known;
   for (const std::string& s : solver_ids()) known += (known.empty() ? "" : ", ") + s;
   throw core::ValidationError("backend", "unknown backend '" + id + "' (available: " + known + ")");

@@ -56,7 +56,7 @@ class OcpSolver {
   virtual OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) = 0;
 };
 
-/// Creates a backend: "ipopt" or "rti" (the RTI-SQP iterated to convergence).  Throws
+/// Creates a backend: "ipopt", "rti" (the RTI-SQP iterated to convergence) or "altro".  Throws
 /// core::ValidationError naming "backend" or the offending option.
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config = {});
 std::vector<std::string> solver_ids();

@@ -1,0 +1,240 @@
+#pragma once
+// ALTRO (Howell, Jackson, Manchester 2019; thesis Sec. 4.3): augmented-Lagrangian
+// iLQR with an infeasible start and an active-set projection, on the same
+// core::Ocp and RK4 discretization as the multiple-shooting transcription.
+//
+//   outer loop (AL):   lambda <- Pi(lambda + mu c), mu <- min(phi mu, mu_max)   (eqs. 4.61-4.62)
+//   inner loop (iLQR): backward pass (Riccati recursion of the Gauss-Newton
+//                      expansion of the augmented Lagrangian, eq. 4.58, with
+//                      control regularization rho), forward rollout with a
+//                      backtracking line search on the expected-improvement ratio
+//   infeasible start:  x_{k+1} = Phi(x_k, u_k) (+) s_k with slack inputs s_k,
+//                      cost 1/2 s^T R_s s and constraints s_k = 0 (eqs. 4.63-4.65);
+//                      once the slacks are small they are dropped by a closed-loop rollout
+//   projection:        Newton steps onto the active constraints and the dynamics
+//                      (Sec. 4.3.4) with a sparse Cholesky factorization (CHOLMOD)
+//
+// Everything lives in the tangent space of the state manifold (core::TangentSpace):
+// the expansions, gains and value function use ndx = nx - #quaternions error states
+// (12 for the free-flyer), and updates are x (+) dx.
+//
+// Constraints of stage k (c <= 0 for inequalities, c = 0 for equalities):
+//   "box" rows on a single variable: input bounds (k < N), state bounds on
+//   vector components (k >= 1), goal components of vector groups (k = N,
+//   equalities), slacks (k < N, equalities, infeasible phase only);
+//   "general" rows with dense Jacobians: path constraints (obstacles), the
+//   goal's quaternion rows Delta Theta(q_N, q_goal) = 0 (as the transcriptions).
+// The AL term per row is Powell-Hestenes-Rockafellar's: equality lambda c + mu/2 c^2,
+// inequality (max(0, lambda + mu c)^2 - lambda^2) / (2 mu), whose multiplier update
+// is exactly eq. 4.61 and whose active rows are those of eq. 4.59.
+#include <Eigen/Core>
+#include <Eigen/Cholesky>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/nlp_summary.hpp"
+#include "backends/transcription/stage_terms.hpp"
+#include "core/manifold.hpp"
+#include "core/ocp.hpp"
+#include "integrators/rk4.hpp"
+
+namespace ocplab::backends::altro {
+
+struct AltroOptions {
+  // Table 6.2 of the thesis: iLQR iterations 500, AL iterations 40, C_tol 1e-5, D_tol 1e-4.
+  int max_iterations_inner = 500;    // iLQR iterations per AL iteration
+  int max_iterations_outer = 40;     // AL iterations
+  int max_iterations_total = 2000;   // iLQR iterations over the whole solve
+  double constraint_tolerance = 1e-5;  // c_max of the returned trajectory (defects included)
+  double cost_tolerance = 1e-4;        // |J_prev - J| that ends an iLQR solve (absolute)
+  /// Relative |J_prev - J| / max(1, |J|) that ends the iLQR solves of the early AL
+  /// iterations, while c_max is still above projection_switch.
+  double cost_tolerance_intermediate = 1e-6;
+  double gradient_tolerance = 1e-6;    // mean over k of max_i |d_k,i| / (|u_k,i| + 1)
+  double penalty_initial = 1.0;        // mu_0
+  double penalty_scaling = 10.0;       // phi (the thesis used 2)
+  double penalty_max = 1e8;
+  bool projection = true;              // active-set projection after the AL stage
+  /// The AL stage hands over to the projection once c_max is below this.
+  double projection_switch = 1e-4;
+  int max_projection_iterations = 10;
+  bool infeasible_start = true;        // start from the guess's states with slack inputs
+  double slack_weight = 1e-2;          // R_s = slack_weight I
+  /// The infeasible phase ends (slacks dropped) once every slack is below this.
+  double slack_tolerance = 1e-3;
+  // Regularization of the backward pass (rho added to Q_uu) and its update rule.
+  double regularization_min = 1e-8;
+  double regularization_max = 1e8;
+  double regularization_scaling = 1.6;
+  int max_line_search = 20;
+  double line_search_lower = 1e-8;     // accepted ratio of actual to expected improvement
+  double line_search_upper = 10.0;
+  double max_time_s = 0.0;             // wall-time limit (0 = none)
+  bool verbose = false;                // one line per iLQR iteration on stdout
+  integrators::Rk4Options rk4{};
+  [[nodiscard]] bool is_valid(std::string* error) const;
+};
+
+struct AltroResult {
+  core::StatusCode status = core::StatusCode::success;
+  std::string message;
+  int outer_iterations = 0;       // AL iterations (both phases)
+  int ilqr_iterations = 0;        // backward + forward passes (both phases)
+  int infeasible_iterations = 0;  // of which with slack inputs
+  int projection_iterations = 0;  // Newton steps of the projection
+  double cost = 0.0;              // the OCP's objective at the returned trajectory
+  double c_max = 0.0;             // constraints and dynamics defects
+  double penalty = 0.0;           // final mu
+  double gradient = 0.0;          // last iLQR gradient measure
+  double time_ilqr_s = 0.0, time_projection_s = 0.0;
+  std::vector<IterationRecord> log;
+};
+
+/// The per-stage Gauss-Newton expansion of the augmented Lagrangian over
+/// z = [dx (ndx); w (nw)] (w = input, then slacks in the infeasible phase) and
+/// the tangent-space dynamics dx_{k+1} = A dx_k + B w_k.
+struct StageExpansion {
+  Eigen::MatrixXd hzz;  // (ndx + nw) square
+  Eigen::VectorXd gz;   // ndx + nw
+  Eigen::MatrixXd a, b;  // ndx x ndx, ndx x nw (k < N)
+};
+
+class ActiveSetProjection;
+
+class AltroSolver {
+ public:
+  /// The OCP must outlive the solver.  Throws core::ValidationError for bad
+  /// options or an unsupported problem.
+  AltroSolver(const core::Ocp& ocp, const AltroOptions& options = {});
+  ~AltroSolver();
+  AltroSolver(const AltroSolver&) = delete;
+  AltroSolver& operator=(const AltroSolver&) = delete;
+
+  /// Why ALTRO cannot solve this OCP ("" when it can).
+  static std::string unsupported(const core::Ocp& ocp);
+
+  /// Sets the starting point: with options.infeasible_start the guess's states
+  /// (x_0 replaced by the initial state) and inputs plus the slacks that make
+  /// them consistent; otherwise the guess's inputs rolled out from x_0.
+  /// Multipliers are reset to zero and the penalty to penalty_initial.
+  void initialize(const core::Trajectory& guess);
+  /// Starts from a previous solution's inputs (rolled out, no slacks) and multipliers.
+  void initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers);
+
+  AltroResult solve();
+
+  // The iterate.
+  [[nodiscard]] const Eigen::MatrixXd& states() const { return x_; }  // nx x (N+1)
+  [[nodiscard]] Eigen::MatrixXd inputs() const { return w_.topRows(nu_); }
+  [[nodiscard]] core::Trajectory trajectory() const;
+  [[nodiscard]] bool infeasible_phase() const { return ns_ > 0; }
+  /// All multipliers, stage by stage (box rows then general rows), slacks excluded.
+  [[nodiscard]] std::vector<double> multipliers() const;
+  [[nodiscard]] int multiplier_count() const;
+
+  // Pieces of the algorithm, public for tests.
+  [[nodiscard]] double penalty() const { return mu_; }
+  void set_penalty(double mu) { mu_ = mu; }
+  /// Augmented Lagrangian of the current iterate (also refreshes the constraint values).
+  double augmented_lagrangian();
+  /// The augmented Lagrangian's stage-k term at (x, w) (w: nw entries; k = N ignores w).
+  double stage_lagrangian(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w);
+  /// Expansions and dynamics Jacobians at the current iterate (all stages).
+  bool expand();
+  [[nodiscard]] const StageExpansion& expansion(int k) const { return stages_[static_cast<std::size_t>(k)].e; }
+  /// One Riccati recursion with regularization rho; false if Q_uu is not positive definite.
+  bool backward_pass(double rho);
+  /// Expected change of the AL for step length alpha from the last backward pass.
+  [[nodiscard]] double expected_change(double alpha) const { return alpha * dv1_ + alpha * alpha * dv2_; }
+  /// Rolls out the feedback law with step alpha into the trial iterate; returns its
+  /// AL (inf when the rollout is not finite).
+  double rollout(double alpha);
+  void accept_trial();
+  /// lambda <- Pi(lambda + mu c) for every row at the current iterate (eq. 4.61).
+  void update_multipliers();
+  /// Largest violation of the stage constraints (slack rows included); dynamics are
+  /// exact along a rollout.
+  double constraint_violation();
+  /// Largest dynamics defect |Phi(x_k, u_k) (-) x_{k+1}| (tangent, inf-norm), x_0 included.
+  double max_defect();
+  [[nodiscard]] int nz() const { return ndx_ + nw_; }
+  [[nodiscard]] int nw() const { return nw_; }
+  [[nodiscard]] int ndx() const { return ndx_; }
+  [[nodiscard]] const core::TangentSpace& tangent() const { return tangent_; }
+  [[nodiscard]] const AltroOptions& options() const { return options_; }
+  /// Multipliers of stage k: box rows then general rows (for tests).
+  [[nodiscard]] Eigen::VectorXd stage_multipliers(int k) const;
+  /// Drops the slacks by a closed-loop rollout with the last gains (ends the infeasible phase).
+  bool drop_slacks();
+
+ private:
+  friend class ActiveSetProjection;
+  struct Box {
+    int var = 0;       // index into [x (nx); w (nw)]
+    int z = 0;         // index into z = [dx; w]
+    double bound = 0.0;
+    double sign = 1.0; // c = sign (v - bound)
+    bool equality = false;
+  };
+  struct CostTerm {
+    const core::CostTerm* cost = nullptr;
+    Eigen::VectorXd r;
+    Eigen::MatrixXd jx, ju, jxt;  // ambient and tangent state Jacobians
+  };
+  struct Stage {
+    StageExpansion e;
+    Eigen::MatrixXd k;         // nw x ndx gains
+    Eigen::VectorXd d;         // nw feedforward
+    Eigen::VectorXd lam_box, lam_gen;
+    Eigen::VectorXd c_box, c_gen;  // constraint values at the current iterate
+    Eigen::MatrixXd jac_gen;   // general rows' Jacobian over z (rows x nz)
+  };
+
+  void build_constraint_lists();
+  [[nodiscard]] const std::vector<Box>& boxes(int k) const;
+  [[nodiscard]] int general_rows(int k) const { return gen_rows_[static_cast<std::size_t>(k)]; }
+  /// Values (and, with jac, Jacobians over z) of stage k's general rows at (x, w).
+  void general_constraints(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
+                           Eigen::Ref<Eigen::VectorXd> c, Eigen::MatrixXd* jac);
+  [[nodiscard]] bool general_equality(int k, int row) const;
+  [[nodiscard]] double stage_cost(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                  const Eigen::Ref<const Eigen::VectorXd>& w);
+  /// Gauss-Newton cost Hessian and gradient of stage k over z (slack cost included).
+  void cost_expansion(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
+                      Eigen::Ref<Eigen::MatrixXd> h, Eigen::Ref<Eigen::VectorXd> g);
+  /// x_next = Phi(x, u) (+) s.
+  void dynamics(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
+                Eigen::Ref<Eigen::VectorXd> x_next);
+  void set_slack_mode(bool on);
+  void refresh_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w);
+  double ilqr(double cost_tolerance, bool relative, AltroResult& result, double& gradient, bool& failed);
+  [[nodiscard]] double gradient_measure() const;
+  [[nodiscard]] bool out_of_time() const;
+  void record(AltroResult& result, double objective, double violation, double gradient, int trials, double alpha);
+
+  const core::Ocp& ocp_;
+  AltroOptions options_;
+  core::TangentSpace tangent_;
+  integrators::Rk4 rk4_;
+  transcription::StageTerms terms_;  // the goal's quaternion rows, as the transcriptions have them
+  int n_, nx_, ndx_, nu_, ns_ = 0, nw_;
+  double mu_ = 1.0;
+  Eigen::MatrixXd x_, w_, x_trial_, w_trial_;  // nx x (N+1), nw x N (column N of w unused zeros)
+  std::vector<Stage> stages_;
+  std::vector<Box> boxes_first_, boxes_mid_, boxes_last_;
+  std::vector<int> gen_rows_;
+  std::vector<CostTerm> stage_terms_, terminal_terms_;
+  double dv1_ = 0.0, dv2_ = 0.0;
+  // Workspace.
+  Eigen::VectorXd phi_, dx_, zero_w_, xw_, vx_, qx_, qu_, tmp_w_;
+  Eigen::MatrixXd fx_, fu_, tmp_x_, vxx_, qxx_, quu_, qux_, btv_, atv_, quu_reg_, jgx_, jgu_;
+  Eigen::VectorXd gbuf_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  std::chrono::steady_clock::time_point start_{};
+  std::unique_ptr<ActiveSetProjection> projection_;
+};
+
+}  // namespace ocplab::backends::altro

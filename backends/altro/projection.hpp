@@ -1,0 +1,45 @@
+#pragma once
+// The active-set projection of ALTRO (thesis Sec. 4.3.4): from the AL-iLQR
+// solution, Newton steps onto the manifold of the active constraints and the
+// dynamics,
+//
+//   minimize 1/2 dy^T H dy   subject to   D dy = -d(y),
+//
+// with y = [u_0, dx_1, u_1, ..., dx_N] (tangent states, x_0 fixed), d = the
+// continuity defects Phi(x_k, u_k) (-) x_{k+1} and the active rows (equalities,
+// violated inequalities and inequalities with a positive multiplier, held at 0),
+// D their Jacobian, and H the diagonal of the Gauss-Newton cost Hessian (floored,
+// so that the metric is positive definite).  dy = -H^-1 D^T nu with
+// (D H^-1 D^T + beta I) nu = d: the matrix M = D H^-1/2 is sparse (N ndx dynamics
+// rows, a handful of nonzeros each) and CHOLMOD factorizes M M^T + beta I.
+// Each step is backtracked on the full c_max (defects and every constraint).
+#include <memory>
+#include <string>
+
+namespace ocplab::backends::altro {
+
+class AltroSolver;
+
+struct ProjectionResult {
+  bool ok = false;
+  int iterations = 0;   // Newton steps (each one factorization)
+  double c_max = 0.0;   // at the end
+  std::string message;
+};
+
+class ActiveSetProjection {
+ public:
+  explicit ActiveSetProjection(AltroSolver& solver);
+  ~ActiveSetProjection();
+  ActiveSetProjection(const ActiveSetProjection&) = delete;
+  ActiveSetProjection& operator=(const ActiveSetProjection&) = delete;
+
+  /// Projects the solver's iterate until c_max <= tolerance or max_iterations steps.
+  ProjectionResult project(double tolerance, int max_iterations);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ocplab::backends::altro
