@@ -312,7 +312,7 @@ double AltroSolver::stage_lagrangian(int k, const Eigen::Ref<const Eigen::Vector
     const double v = b.var < nx_ ? x[b.var] : w[b.var - nx_];
     const double c = b.sign * (v - b.bound);
     s.c_box[static_cast<Eigen::Index>(i)] = c;
-    j += al_term(c, s.lam_box[static_cast<Eigen::Index>(i)], mu_, b.equality).value;
+    j += al_term(c, s.lam_box[static_cast<Eigen::Index>(i)], penalty_of(b), b.equality).value;
   }
   const int rows = general_rows(k);
   if (rows > 0) {
@@ -347,10 +347,10 @@ bool AltroSolver::expand() {
       const double c = b.sign * (v - b.bound);
       const auto ii = static_cast<Eigen::Index>(i);
       s.c_box[ii] = c;
-      const AlTerm t = al_term(c, s.lam_box[ii], mu_, b.equality);
+      const AlTerm t = al_term(c, s.lam_box[ii], penalty_of(b), b.equality);
       if (!t.active) continue;
       s.e.gz[b.z] += t.coefficient * b.sign;
-      s.e.hzz(b.z, b.z) += mu_;
+      s.e.hzz(b.z, b.z) += penalty_of(b);
     }
     const int rows = general_rows(k);
     if (rows > 0) {
@@ -451,7 +451,7 @@ void AltroSolver::update_multipliers() {
     const std::vector<Box>& list = boxes(k);
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      const double t = s.lam_box[ii] + mu_ * s.c_box[ii];
+      const double t = s.lam_box[ii] + penalty_of(list[i]) * s.c_box[ii];
       s.lam_box[ii] = list[i].equality ? t : std::max(0.0, t);
     }
     for (int i = 0; i < general_rows(k); ++i) {
@@ -527,7 +527,7 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
     s.lam_gen.setZero();
   }
   set_slack_mode(options_.infeasible_start);
-  mu_ = options_.penalty_initial;
+  mu_ = mu_slack_ = options_.penalty_initial;
   w_.setZero();
   w_.topLeftCorner(nu_, n_) = guess.u.leftCols(n_);
   if (ns_ > 0) {
@@ -698,11 +698,14 @@ AltroResult AltroSolver::solve() {
     finish(core::StatusCode::nan_detected, "the starting trajectory is not finite");
     return result;
   }
-  const double target = options_.projection ? std::max(options_.projection_switch, options_.constraint_tolerance)
+  double target = options_.projection ? std::max(options_.projection_switch, options_.constraint_tolerance)
                                             : options_.constraint_tolerance;
   double c = kInf, gradient = 0.0;
   bool failed = false, converged = false, penalty_limit = false;
-  for (int outer = 0; outer < options_.max_iterations_outer; ++outer) {
+  std::string projection_note;
+  Eigen::MatrixXd x_backup, w_backup;
+  for (int pass = 0; pass < 2; ++pass) {
+  while (result.outer_iterations < options_.max_iterations_outer) {
     ++result.outer_iterations;
     const bool slack = ns_ > 0;
     const bool tight = !slack && c <= 10.0 * target;
@@ -729,26 +732,43 @@ AltroResult AltroSolver::solve() {
       break;
     }
     if (result.ilqr_iterations >= options_.max_iterations_total || out_of_time()) break;
-    if (mu_ >= options_.penalty_max) {
+    if ((slack ? mu_slack_ : mu_) >= options_.penalty_max) {
       penalty_limit = true;
       break;
     }
     update_multipliers();
-    mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
-  }
-  const auto t_ilqr = std::chrono::steady_clock::now();
-  result.time_ilqr_s = std::chrono::duration<double>(t_ilqr - start_).count();
-  if (!failed && converged && options_.projection) {
-    if (!projection_) projection_ = std::make_unique<ActiveSetProjection>(*this);
-    const ProjectionResult p = projection_->project(options_.constraint_tolerance, options_.max_projection_iterations);
-    result.projection_iterations = p.iterations;
-    if (!p.ok) {
-      failed = true;
-      result.status = core::StatusCode::no_progress;
-      result.message = "projection: " + p.message;
+    if (slack) {
+      // The infeasible phase raises the slacks' penalty only: the constraints' own
+      // penalty schedule starts when the dynamics hold.
+      mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
+    } else {
+      mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
     }
   }
-  result.time_projection_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ilqr).count();
+  if (failed || !converged || !options_.projection || pass > 0) break;
+  const auto t_projection = std::chrono::steady_clock::now();
+  if (!projection_) projection_ = std::make_unique<ActiveSetProjection>(*this);
+  x_backup = x_;
+  w_backup = w_;
+  const ProjectionResult p = projection_->project(options_.constraint_tolerance, options_.max_projection_iterations);
+  result.projection_iterations += p.iterations;
+  result.time_projection_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_projection).count();
+  if (p.ok) break;
+  // The projection could not reach the tolerance (a degenerate active set): back
+  // to the AL iterate, whose outer loop continues to constraint_tolerance.
+  projection_note = "; projection failed (" + p.message + "), AL continued";
+  x_ = x_backup;
+  w_ = w_backup;
+  refresh_constraints(x_, w_);
+  target = options_.constraint_tolerance;
+  converged = false;
+  if (mu_ < options_.penalty_max) {
+    update_multipliers();
+    mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+  }
+  }
+  result.time_ilqr_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() - result.time_projection_s;
   refresh_constraints(x_, w_);
   const double defect = max_defect();
   result.c_max = std::max(constraint_violation(), defect);
@@ -766,7 +786,7 @@ AltroResult AltroSolver::solve() {
     result.message = "the slack inputs of the infeasible start did not vanish (largest above slack_tolerance)";
   } else if (converged && result.c_max <= options_.constraint_tolerance) {
     result.status = core::StatusCode::success;
-    result.message = "c_max " + core::format_number(result.c_max) + " <= constraint_tolerance";
+    result.message = "c_max " + core::format_number(result.c_max) + " <= constraint_tolerance" + projection_note;
   } else if (penalty_limit) {
     result.status = core::StatusCode::locally_infeasible;
     result.message = "penalty limit " + core::format_number(options_.penalty_max) + " reached with c_max " +

@@ -64,7 +64,7 @@ struct AltroOptions {
   bool infeasible_start = true;        // start from the guess's states with slack inputs
   double slack_weight = 1e-2;          // R_s = slack_weight I
   /// The infeasible phase ends (slacks dropped) once every slack is below this.
-  double slack_tolerance = 1e-3;
+  double slack_tolerance = 1e-2;
   // Regularization of the backward pass (rho added to Q_uu) and its update rule.
   double regularization_min = 1e-8;
   double regularization_max = 1e8;
@@ -221,7 +221,8 @@ class AltroSolver {
   integrators::Rk4 rk4_;
   transcription::StageTerms terms_;  // the goal's quaternion rows, as the transcriptions have them
   int n_, nx_, ndx_, nu_, ns_ = 0, nw_;
-  double mu_ = 1.0;
+  double mu_ = 1.0, mu_slack_ = 1.0;  // penalties of the constraints and of the slack rows
+  [[nodiscard]] double penalty_of(const Box& b) const { return b.var >= nx_ + nu_ ? mu_slack_ : mu_; }
   Eigen::MatrixXd x_, w_, x_trial_, w_trial_;  // nx x (N+1), nw x N (column N of w unused zeros)
   std::vector<Stage> stages_;
   std::vector<Box> boxes_first_, boxes_mid_, boxes_last_;

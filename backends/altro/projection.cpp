@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <vector>
+#include <cstdio>
+#include <cstdlib>
 
 #include "backends/altro/altro_solver.hpp"
 #include "core/validation.hpp"
@@ -74,6 +76,27 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     for (const double v : m.metric) hmax = std::max(hmax, v);
     const double floor = std::max(kMetricFloor * hmax, 1e-12);
     for (double& v : m.metric) v = 1.0 / std::sqrt(std::max(v, floor));  // H^-1/2
+    // Active bounds and goal components fix their variable at the bound: the
+    // column leaves the system (metric 0) instead of adding a row, so that a state
+    // bound reached by a chain of saturated inputs gives an empty row rather than
+    // a linearly dependent one.
+    for (int k = 0; k <= n; ++k) {
+      AltroSolver::Stage& st = s.stages_[idx(k)];
+      const auto& list = s.boxes(k);
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const auto& bx = list[i];
+        const auto ii = static_cast<Eigen::Index>(i);
+        if (!(bx.equality || st.c_box[ii] > 0.0 || st.lam_box[ii] > 0.0)) continue;
+        const int col = bx.z < ndx ? offset_x(k) + bx.z : offset_u(k) + (bx.z - ndx);
+        m.metric[idx(col)] = 0.0;
+        if (bx.var < nx) {
+          s.x_(bx.var, k) = bx.bound;
+        } else {
+          s.w_(bx.var - nx, k) = bx.bound;
+        }
+      }
+    }
+    s.refresh_constraints(s.x_, s.w_);
     // Rows: dynamics A dx_k + B du_k - dx_{k+1} = -b_k, then the active constraint rows.
     m.ti.clear();
     m.tj.clear();
@@ -81,7 +104,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     m.rhs.clear();
     int row = 0;
     auto add = [&](int r, int col, double v) {
-      if (v == 0.0) return;
+      if (v == 0.0 || m.metric[idx(col)] == 0.0) return;
       m.ti.push_back(r);
       m.tj.push_back(col);
       m.tx.push_back(v * m.metric[idx(col)]);
@@ -106,17 +129,6 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     }
     for (int k = 0; k <= n; ++k) {
       AltroSolver::Stage& st = s.stages_[idx(k)];
-      const auto& list = s.boxes(k);
-      for (std::size_t i = 0; i < list.size(); ++i) {
-        const auto& bx = list[i];
-        const auto ii = static_cast<Eigen::Index>(i);
-        const double ci = st.c_box[ii];
-        if (!(bx.equality || ci > 0.0 || st.lam_box[ii] > 0.0)) continue;
-        const int col = bx.z < ndx ? offset_x(k) + bx.z : offset_u(k) + (bx.z - ndx);
-        add(row, col, bx.sign);
-        m.rhs.push_back(ci);
-        ++row;
-      }
       const int rows = s.general_rows(k);
       if (rows == 0) continue;
       s.general_constraints(k, s.x_.col(k), s.w_.col(k), st.c_gen, &st.jac_gen);
@@ -144,7 +156,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     cholmod_sparse* mat = cholmod_triplet_to_sparse(t, m.tx.size(), cc);
     cholmod_free_triplet(&t, cc);
     cholmod_factor* l = mat ? cholmod_analyze(mat, cc) : nullptr;
-    double beta[2] = {kBeta, 0.0};
+    double beta[2] = {std::getenv("ALTRO_BETA") ? std::atof(std::getenv("ALTRO_BETA")) : kBeta, 0.0};
     bool factored = l != nullptr && cholmod_factorize_p(mat, beta, nullptr, 0, l, cc) != 0 &&
                     cc->status == CHOLMOD_OK;
     cholmod_dense* nu_vec = nullptr;
@@ -172,6 +184,13 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
       out.message = "the sparse factorization of the active constraints failed";
       return out;
     }
+    if (std::getenv("ALTRO_DEBUG")) {
+      Eigen::VectorXd lin = Eigen::Map<const Eigen::VectorXd>(m.rhs.data(), row);
+      for (std::size_t e = 0; e < m.tx.size(); ++e) lin[m.ti[e]] += m.tx[e] / m.metric[idx(m.tj[e])] * step[m.tj[e]];
+      std::fprintf(stderr, "c after clamping %g\n", std::max(s.constraint_violation(), s.max_defect()));
+      Eigen::Index at = 0;
+      std::fprintf(stderr, "linear residual %g at row %ld (rhs %g), |step| %g\n", lin.cwiseAbs().maxCoeff(&at), static_cast<long>(at), m.rhs[idx(static_cast<int>(at))], step.cwiseAbs().maxCoeff());
+    }
     // Backtracking on c_max.
     const Eigen::MatrixXd x_old = s.x_, w_old = s.w_;
     double alpha = 1.0;
@@ -183,6 +202,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
       }
       for (int k = 0; k < n; ++k) s.w_.col(k).head(nu) = w_old.col(k).head(nu) + alpha * step.segment(offset_u(k), nu);
       const double c_new = c_max();
+      if (std::getenv("ALTRO_DEBUG")) std::fprintf(stderr, "proj it %d rows %d alpha %g c %g -> %g (defect %g)\n", it, row, alpha, c, c_new, s.max_defect());
       if (std::isfinite(c_new) && c_new < c) {
         c = c_new;
         improved = true;
