@@ -76,10 +76,11 @@ Support AltroOcpSolver::supports(const core::Ocp& ocp) const {
 OcpResult AltroOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
   altro::AltroSolver solver(ocp, options_);
   const bool warm_fits = warm != nullptr && warm->summary.backend == "altro" &&
-                         static_cast<int>(warm->nlp.lambda.size()) == solver.multiplier_count() &&
+                         static_cast<int>(warm->nlp.lambda.size()) == solver.multiplier_count() + 1 &&
                          warm->trajectory.x.cols() == ocp.horizon() + 1 && warm->trajectory.u.rows() == ocp.nu();
   if (warm_fits) {
-    solver.initialize_warm(warm->trajectory, warm->nlp.lambda);
+    const std::span<const double> lambda(warm->nlp.lambda);
+    solver.initialize_warm(warm->trajectory, lambda.first(lambda.size() - 1), lambda.back());
   } else {
     solver.initialize(guess);
   }
@@ -102,6 +103,7 @@ OcpResult AltroOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   }
   out.trajectory = solver.trajectory();
   out.nlp.lambda = solver.multipliers();
+  out.nlp.lambda.push_back(r.penalty);
   return out;
 }
 

@@ -22,7 +22,8 @@ class AltroOcpSolver : public OcpSolver {
 
  protected:
   /// A warm start uses the previous result's inputs (rolled out from x_0, no
-  /// slacks) and multipliers (OcpResult::nlp.lambda) when it came from altro and fits.
+  /// slacks), multipliers and penalty when it came from altro and fits: an altro
+  /// result's nlp.lambda holds AltroSolver::multipliers() followed by the final penalty.
   OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) override;
 
  private:

@@ -549,7 +549,8 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
   w_trial_ = w_;
 }
 
-void AltroSolver::initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers) {
+void AltroSolver::initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers,
+                                  double penalty) {
   const bool infeasible = options_.infeasible_start;
   options_.infeasible_start = false;
   initialize(previous);
@@ -561,6 +562,7 @@ void AltroSolver::initialize_warm(const core::Trajectory& previous, std::span<co
     for (Eigen::Index r = 0; r < s.lam_box.size(); ++r) s.lam_box[r] = multipliers[i++];
     for (Eigen::Index r = 0; r < s.lam_gen.size(); ++r) s.lam_gen[r] = multipliers[i++];
   }
+  if (std::isfinite(penalty) && penalty > 0.0) mu_ = std::min(penalty, options_.penalty_max);
 }
 
 int AltroSolver::multiplier_count() const {

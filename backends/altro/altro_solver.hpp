@@ -121,14 +121,15 @@ class AltroSolver {
   /// them consistent; otherwise the guess's inputs rolled out from x_0.
   /// Multipliers are reset to zero and the penalty to penalty_initial.
   void initialize(const core::Trajectory& guess);
-  /// Starts from a previous solution's inputs (rolled out, no slacks) and multipliers.
-  void initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers);
+  /// Starts from a previous solution's inputs (rolled out, no slacks), multipliers
+  /// (multipliers() of that solve) and penalty.
+  void initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers, double penalty);
 
   AltroResult solve();
 
   // The iterate.
   [[nodiscard]] const Eigen::MatrixXd& states() const { return x_; }  // nx x (N+1)
-  [[nodiscard]] Eigen::MatrixXd inputs() const { return w_.topRows(nu_); }
+  [[nodiscard]] Eigen::MatrixXd inputs() const { return w_.topLeftCorner(nu_, n_); }  // nu x N
   [[nodiscard]] core::Trajectory trajectory() const;
   [[nodiscard]] bool infeasible_phase() const { return ns_ > 0; }
   /// All multipliers, stage by stage (box rows then general rows), slacks excluded.
@@ -160,6 +161,9 @@ class AltroSolver {
   double constraint_violation();
   /// Largest dynamics defect |Phi(x_k, u_k) (-) x_{k+1}| (tangent, inf-norm), x_0 included.
   double max_defect();
+  /// x_next = Phi_k(x, u) (+) s, w = [u; s] (the discrete dynamics of the current phase).
+  void dynamics(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
+                Eigen::Ref<Eigen::VectorXd> x_next);
   [[nodiscard]] int nz() const { return ndx_ + nw_; }
   [[nodiscard]] int nw() const { return nw_; }
   [[nodiscard]] int ndx() const { return ndx_; }
@@ -206,8 +210,6 @@ class AltroSolver {
   void cost_expansion(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
                       Eigen::Ref<Eigen::MatrixXd> h, Eigen::Ref<Eigen::VectorXd> g);
   /// x_next = Phi(x, u) (+) s.
-  void dynamics(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
-                Eigen::Ref<Eigen::VectorXd> x_next);
   void set_slack_mode(bool on);
   void refresh_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w);
   double ilqr(double cost_tolerance, bool relative, AltroResult& result, double& gradient, bool& failed);
