@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 
 #include "backends/altro/projection.hpp"
@@ -14,6 +15,9 @@ namespace {
 
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// The projection is tried from AL iterates with c_max up to this (a Newton method
+/// needs a nearby feasible point).
+constexpr double kProjectionReach = 1e-2;
 
 /// The PHR augmented-Lagrangian term of one row and its multiplier-like
 /// coefficient lambda + mu c (0 for an inactive inequality).
@@ -689,31 +693,15 @@ double AltroSolver::ilqr(double tolerance, bool relative, AltroResult& result, d
   return j;
 }
 
-AltroResult AltroSolver::solve() {
-  start_ = std::chrono::steady_clock::now();
-  AltroResult result;
-  auto finish = [&](core::StatusCode code, const std::string& message) {
-    result.status = code;
-    result.message = message;
-  };
-  if (!x_.allFinite() || !w_.allFinite()) {
-    finish(core::StatusCode::nan_detected, "the starting trajectory is not finite");
-    return result;
-  }
-  double target = options_.projection ? std::max(options_.projection_switch, options_.constraint_tolerance)
-                                            : options_.constraint_tolerance;
-  double c = kInf, gradient = 0.0;
-  bool failed = false, converged = false, penalty_limit = false;
-  std::string projection_note;
-  Eigen::MatrixXd x_backup, w_backup;
-  for (int pass = 0; pass < 2; ++pass) {
+AltroSolver::AlEnd AltroSolver::run_al(double target, AltroResult& result, double& c, double& gradient) {
+  bool failed = false;
   while (result.outer_iterations < options_.max_iterations_outer) {
     ++result.outer_iterations;
     const bool slack = ns_ > 0;
     const bool tight = !slack && c <= 10.0 * target;
     ilqr(tight ? options_.cost_tolerance : options_.cost_tolerance_intermediate, !tight, result, gradient, failed);
     if (slack) ++result.infeasible_iterations;
-    if (failed) break;
+    if (failed) return AlEnd::failed;
     refresh_constraints(x_, w_);
     c = constraint_violation();
     if (slack) {
@@ -721,59 +709,77 @@ AltroResult AltroSolver::solve() {
       for (int k = 0; k < n_; ++k) smax = std::max(smax, w_.col(k).tail(ns_).cwiseAbs().maxCoeff());
       if (smax <= options_.slack_tolerance) {
         if (!drop_slacks()) {
-          failed = true;
-          finish(core::StatusCode::nan_detected, "the rollout that drops the slacks is not finite");
-          break;
+          result.status = core::StatusCode::nan_detected;
+          result.message = "the rollout that drops the slacks is not finite";
+          return AlEnd::failed;
         }
         refresh_constraints(x_, w_);
         c = constraint_violation();
-        continue;  // same multipliers and penalty, now without slacks
+        continue;  // same multipliers and penalties, now without slacks
       }
     } else if (c <= target) {
-      converged = true;
-      break;
+      return AlEnd::converged;
     }
-    if (result.ilqr_iterations >= options_.max_iterations_total || out_of_time()) break;
-    if ((slack ? mu_slack_ : mu_) >= options_.penalty_max) {
-      penalty_limit = true;
-      break;
-    }
+    if (result.ilqr_iterations >= options_.max_iterations_total || out_of_time()) return AlEnd::iterations;
+    if ((slack ? mu_slack_ : mu_) >= options_.penalty_max) return AlEnd::penalty_limit;
     update_multipliers();
-    if (slack) {
-      // The infeasible phase raises the slacks' penalty only: the constraints' own
-      // penalty schedule starts when the dynamics hold.
-      mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
-    } else {
-      mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
-    }
+    // The infeasible phase raises the slacks' penalty and the constraints' alike
+    // (the guess's side of an obstacle must survive until the slacks vanish).
+    if (slack) mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
+    mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
   }
-  if (failed || !converged || !options_.projection || pass > 0) break;
-  const auto t_projection = std::chrono::steady_clock::now();
+  return AlEnd::iterations;
+}
+
+bool AltroSolver::try_projection(AltroResult& result, std::string& note) {
+  const auto t0 = std::chrono::steady_clock::now();
   if (!projection_) projection_ = std::make_unique<ActiveSetProjection>(*this);
-  x_backup = x_;
-  w_backup = w_;
+  const Eigen::MatrixXd x_backup = x_, w_backup = w_;
   const ProjectionResult p = projection_->project(options_.constraint_tolerance, options_.max_projection_iterations);
   result.projection_iterations += p.iterations;
-  result.time_projection_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_projection).count();
-  if (p.ok) break;
-  // The projection could not reach the tolerance (a degenerate active set): back
-  // to the AL iterate, whose outer loop continues to constraint_tolerance.
-  projection_note = "; projection failed (" + p.message + "), AL continued";
+  result.time_projection_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (p.ok) return true;
+  // A degenerate active set: back to the AL iterate.
+  note += "; projection failed (" + p.message + ")";
   x_ = x_backup;
   w_ = w_backup;
   refresh_constraints(x_, w_);
-  target = options_.constraint_tolerance;
-  converged = false;
-  if (mu_ < options_.penalty_max) {
-    update_multipliers();
-    mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+  return false;
+}
+
+AltroResult AltroSolver::solve() {
+  start_ = std::chrono::steady_clock::now();
+  AltroResult result;
+  if (!x_.allFinite() || !w_.allFinite()) {
+    result.status = core::StatusCode::nan_detected;
+    result.message = "the starting trajectory is not finite";
+    return result;
   }
+  // Projection on: the AL stage runs to projection_switch, then the projection
+  // polishes to constraint_tolerance.  If the projection fails, the AL continues to
+  // constraint_tolerance; when the AL ends at a limit, the projection gets a last try.
+  const double tol = options_.constraint_tolerance;
+  const bool project = options_.projection;
+  double c = kInf, gradient = 0.0;
+  std::string note;
+  AlEnd end = run_al(project ? std::max(options_.projection_switch, tol) : tol, result, c, gradient);
+  bool projected = false;
+  if (end != AlEnd::failed && project && ns_ == 0 && c > tol && c <= kProjectionReach) {
+    projected = try_projection(result, note);
+    if (!projected && end == AlEnd::converged) {
+      note += ", AL continued";
+      if (mu_ < options_.penalty_max) {
+        update_multipliers();
+        mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+      }
+      end = run_al(tol, result, c, gradient);
+      if (end != AlEnd::failed && c > tol && c <= kProjectionReach) projected = try_projection(result, note);
+    }
   }
   result.time_ilqr_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() - result.time_projection_s;
   refresh_constraints(x_, w_);
-  const double defect = max_defect();
-  result.c_max = std::max(constraint_violation(), defect);
+  result.c_max = std::max(constraint_violation(), max_defect());
   result.cost = ocp_.cost(x_, w_.topLeftCorner(nu_, n_));
   result.penalty = mu_;
   result.gradient = gradient;
@@ -782,25 +788,24 @@ AltroResult AltroSolver::solve() {
     result.message = "non-finite cost or constraint values";
     return result;
   }
-  if (failed) return result;
+  if (end == AlEnd::failed) return result;
+  const std::string where = " with c_max " + core::format_number(result.c_max) + note;
   if (ns_ > 0) {
     result.status = core::StatusCode::locally_infeasible;
-    result.message = "the slack inputs of the infeasible start did not vanish (largest above slack_tolerance)";
-  } else if (converged && result.c_max <= options_.constraint_tolerance) {
+    result.message = "the slack inputs of the infeasible start did not vanish" + where;
+  } else if (result.c_max <= tol && (projected || end == AlEnd::converged)) {
     result.status = core::StatusCode::success;
-    result.message = "c_max " + core::format_number(result.c_max) + " <= constraint_tolerance" + projection_note;
-  } else if (penalty_limit) {
+    result.message = "c_max " + core::format_number(result.c_max) + " <= constraint_tolerance" + note;
+  } else if (end == AlEnd::penalty_limit) {
     result.status = core::StatusCode::locally_infeasible;
-    result.message = "penalty limit " + core::format_number(options_.penalty_max) + " reached with c_max " +
-                     core::format_number(result.c_max) + " (constraints cannot be met)";
+    result.message = "penalty limit " + core::format_number(options_.penalty_max) + " reached" + where;
   } else if (out_of_time()) {
     result.status = core::StatusCode::timeout;
-    result.message = "max_time_s reached with c_max " + core::format_number(result.c_max);
+    result.message = "max_time_s reached" + where;
   } else {
     result.status = core::StatusCode::max_iterations;
     result.message = "iteration limit reached (" + std::to_string(result.outer_iterations) + " AL, " +
-                     std::to_string(result.ilqr_iterations) + " iLQR) with c_max " +
-                     core::format_number(result.c_max);
+                     std::to_string(result.ilqr_iterations) + " iLQR)" + where;
   }
   return result;
 }

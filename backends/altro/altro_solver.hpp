@@ -59,7 +59,7 @@ struct AltroOptions {
   double penalty_max = 1e8;
   bool projection = true;              // active-set projection after the AL stage
   /// The AL stage hands over to the projection once c_max is below this.
-  double projection_switch = 1e-4;
+  double projection_switch = 1e-3;
   int max_projection_iterations = 10;
   bool infeasible_start = true;        // start from the guess's states with slack inputs
   double slack_weight = 1e-2;          // R_s = slack_weight I
@@ -212,6 +212,11 @@ class AltroSolver {
   /// x_next = Phi(x, u) (+) s.
   void set_slack_mode(bool on);
   void refresh_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w);
+  enum class AlEnd { converged, penalty_limit, iterations, failed };
+  /// AL outer iterations until c_max <= target (or a limit); c and gradient are updated.
+  AlEnd run_al(double target, AltroResult& result, double& c, double& gradient);
+  /// The projection; on failure the iterate is restored and note says why.
+  bool try_projection(AltroResult& result, std::string& note);
   double ilqr(double cost_tolerance, bool relative, AltroResult& result, double& gradient, bool& failed);
   [[nodiscard]] double gradient_measure() const;
   [[nodiscard]] bool out_of_time() const;

@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "backends/altro/altro_solver.hpp"
 #include "core/validation.hpp"
@@ -14,7 +14,8 @@
 namespace ocplab::backends::altro {
 namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
-constexpr double kBeta = 1e-10;           // diagonal shift of M M^T (rank-deficient active sets)
+constexpr double kBeta = 1e-10;    // diagonal shift of M M^T (rank-deficient active sets)
+constexpr double kMaxBeta = 1e-3;  // largest shift tried
 constexpr double kMetricFloor = 1e-6;     // H >= floor * max diag(H)
 constexpr int kMaxBacktracks = 8;
 }  // namespace
@@ -34,6 +35,53 @@ struct ActiveSetProjection::Impl {
 ActiveSetProjection::ActiveSetProjection(AltroSolver& solver) : impl_(std::make_unique<Impl>(solver)) {}
 ActiveSetProjection::~ActiveSetProjection() = default;
 
+namespace {
+
+/// Solves (M M^T + beta I) nu = rhs and returns dy = -H^-1/2 M^T nu (metric = H^-1/2
+/// per column); false if CHOLMOD fails.
+bool solve_normal_equations(cholmod_common* cc, int rows, int cols, const std::vector<int>& ti,
+                            const std::vector<int>& tj, const std::vector<double>& tx, const std::vector<double>& rhs,
+                            const std::vector<double>& metric, double beta_value, Eigen::VectorXd& step) {
+  cholmod_triplet* t = cholmod_allocate_triplet(static_cast<std::size_t>(rows), static_cast<std::size_t>(cols),
+                                                tx.size(), 0, CHOLMOD_REAL, cc);
+  if (t == nullptr) return false;
+  std::copy(ti.begin(), ti.end(), static_cast<int*>(t->i));
+  std::copy(tj.begin(), tj.end(), static_cast<int*>(t->j));
+  std::copy(tx.begin(), tx.end(), static_cast<double*>(t->x));
+  t->nnz = tx.size();
+  cholmod_sparse* mat = cholmod_triplet_to_sparse(t, tx.size(), cc);
+  cholmod_free_triplet(&t, cc);
+  cholmod_factor* l = mat ? cholmod_analyze(mat, cc) : nullptr;  // orders M M^T
+  double beta[2] = {beta_value, 0.0};
+  bool ok = l != nullptr && cholmod_factorize_p(mat, beta, nullptr, 0, l, cc) != 0 && cc->status == CHOLMOD_OK;
+  cholmod_dense* nu = nullptr;
+  cholmod_dense* dy = nullptr;
+  if (ok) {
+    cholmod_dense* r =
+        cholmod_allocate_dense(static_cast<std::size_t>(rows), 1, static_cast<std::size_t>(rows), CHOLMOD_REAL, cc);
+    ok = r != nullptr;
+    if (ok) {
+      std::copy(rhs.begin(), rhs.end(), static_cast<double*>(r->x));
+      nu = cholmod_solve(CHOLMOD_A, l, r, cc);
+      cholmod_free_dense(&r, cc);
+      dy = cholmod_zeros(static_cast<std::size_t>(cols), 1, CHOLMOD_REAL, cc);
+      double one[2] = {1.0, 0.0}, zero[2] = {0.0, 0.0};
+      ok = nu != nullptr && dy != nullptr && cholmod_sdmult(mat, 1, one, zero, nu, dy, cc) != 0;
+    }
+  }
+  if (ok) {
+    const double* v = static_cast<const double*>(dy->x);
+    for (int i = 0; i < cols; ++i) step[i] = -v[i] * metric[idx(i)];
+  }
+  cholmod_free_dense(&nu, cc);
+  cholmod_free_dense(&dy, cc);
+  cholmod_free_factor(&l, cc);
+  cholmod_free_sparse(&mat, cc);
+  return ok && step.allFinite();
+}
+
+}  // namespace
+
 ProjectionResult ActiveSetProjection::project(double tolerance, int max_iterations) {
   AltroSolver& s = impl_->solver;
   Impl& m = *impl_;
@@ -47,7 +95,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
   const int ny = n * block;
   auto offset_u = [&](int k) { return k * block; };
   auto offset_x = [&](int k) { return k * block - ndx; };  // k >= 1
-  Eigen::VectorXd phi(nx), defect(ndx), dx(ndx);
+  Eigen::VectorXd phi(nx), defect(ndx), dx(ndx), step(ny);
   Eigen::MatrixXd fx(nx, nx), fu(nx, nu), tmp(nx, ndx), a(ndx, ndx), b(ndx, nu);
   Eigen::MatrixXd h(ndx + nu, ndx + nu);
   Eigen::VectorXd g(ndx + nu);
@@ -55,7 +103,33 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     s.refresh_constraints(s.x_, s.w_);
     return std::max(s.constraint_violation(), s.max_defect());
   };
+  // The active set only grows during a projection (violated rows join it), so that
+  // a step that violates an inactive row cannot make the iteration cycle.
+  std::vector<std::vector<char>> box_active(idx(n + 1)), gen_active(idx(n + 1));
+  for (int k = 0; k <= n; ++k) {
+    box_active[idx(k)].assign(s.boxes(k).size(), 0);
+    gen_active[idx(k)].assign(idx(s.general_rows(k)), 0);
+  }
+  // Marks the inactive rows violated at the current point active; returns how many.
+  auto activate_violated = [&]() {
+    int added = 0;
+    for (int k = 0; k <= n; ++k) {
+      const AltroSolver::Stage& st = s.stages_[idx(k)];
+      for (std::size_t i = 0; i < s.boxes(k).size(); ++i) {
+        if (box_active[idx(k)][i] || st.c_box[static_cast<Eigen::Index>(i)] < 0.0) continue;
+        box_active[idx(k)][i] = 1;
+        ++added;
+      }
+      for (int i = 0; i < s.general_rows(k); ++i) {
+        if (gen_active[idx(k)][idx(i)] || st.c_gen[i] <= 0.0) continue;
+        gen_active[idx(k)][idx(i)] = 1;
+        ++added;
+      }
+    }
+    return added;
+  };
   double c = c_max();
+  double beta = kBeta;
   for (int it = 0; it < max_iterations; ++it) {
     out.c_max = c;
     if (c <= tolerance) {
@@ -85,8 +159,9 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
       const auto& list = s.boxes(k);
       for (std::size_t i = 0; i < list.size(); ++i) {
         const auto& bx = list[i];
-        const auto ii = static_cast<Eigen::Index>(i);
-        if (!(bx.equality || st.c_box[ii] > 0.0 || st.lam_box[ii] > 0.0)) continue;
+        char& active = box_active[idx(k)][i];
+        active = active || bx.equality || st.c_box[static_cast<Eigen::Index>(i)] >= 0.0;
+        if (!active) continue;
         const int col = bx.z < ndx ? offset_x(k) + bx.z : offset_u(k) + (bx.z - ndx);
         m.metric[idx(col)] = 0.0;
         if (bx.var < nx) {
@@ -97,7 +172,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
       }
     }
     s.refresh_constraints(s.x_, s.w_);
-    // Rows: dynamics A dx_k + B du_k - dx_{k+1} = -b_k, then the active constraint rows.
+    // Rows: dynamics A dx_k + B du_k - dx_{k+1} = -b_k, then the active general rows.
     m.ti.clear();
     m.tj.clear();
     m.tx.clear();
@@ -133,7 +208,9 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
       if (rows == 0) continue;
       s.general_constraints(k, s.x_.col(k), s.w_.col(k), st.c_gen, &st.jac_gen);
       for (int i = 0; i < rows; ++i) {
-        if (!(s.general_equality(k, i) || st.c_gen[i] > 0.0 || st.lam_gen[i] > 0.0)) continue;
+        char& active = gen_active[idx(k)][idx(i)];
+        active = active || s.general_equality(k, i) || st.c_gen[i] > 0.0;
+        if (!active) continue;
         for (int j = 0; j < ndx; ++j) add(row, offset_x(k) + j, st.jac_gen(i, j));
         if (k < n)
           for (int j = 0; j < nu; ++j) add(row, offset_u(k) + j, st.jac_gen(i, ndx + j));
@@ -141,75 +218,57 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
         ++row;
       }
     }
-    // CHOLMOD: M (row x ny), L L^T = M M^T + beta I.
-    cholmod_common* cc = &m.common;
-    cholmod_triplet* t = cholmod_allocate_triplet(static_cast<std::size_t>(row), static_cast<std::size_t>(ny),
-                                                  m.tx.size(), 0, CHOLMOD_REAL, cc);
-    if (t == nullptr) {
-      out.message = "CHOLMOD could not allocate the triplet matrix";
-      return out;
-    }
-    std::copy(m.ti.begin(), m.ti.end(), static_cast<int*>(t->i));
-    std::copy(m.tj.begin(), m.tj.end(), static_cast<int*>(t->j));
-    std::copy(m.tx.begin(), m.tx.end(), static_cast<double*>(t->x));
-    t->nnz = m.tx.size();
-    cholmod_sparse* mat = cholmod_triplet_to_sparse(t, m.tx.size(), cc);
-    cholmod_free_triplet(&t, cc);
-    cholmod_factor* l = mat ? cholmod_analyze(mat, cc) : nullptr;
-    double beta[2] = {std::getenv("ALTRO_BETA") ? std::atof(std::getenv("ALTRO_BETA")) : kBeta, 0.0};
-    bool factored = l != nullptr && cholmod_factorize_p(mat, beta, nullptr, 0, l, cc) != 0 &&
-                    cc->status == CHOLMOD_OK;
-    cholmod_dense* nu_vec = nullptr;
-    cholmod_dense* dy = nullptr;
-    if (factored) {
-      cholmod_dense* r = cholmod_allocate_dense(static_cast<std::size_t>(row), 1, static_cast<std::size_t>(row),
-                                                CHOLMOD_REAL, cc);
-      std::copy(m.rhs.begin(), m.rhs.end(), static_cast<double*>(r->x));
-      nu_vec = cholmod_solve(CHOLMOD_A, l, r, cc);
-      cholmod_free_dense(&r, cc);
-      dy = cholmod_zeros(static_cast<std::size_t>(ny), 1, CHOLMOD_REAL, cc);
-      double one[2] = {1.0, 0.0}, zero[2] = {0.0, 0.0};
-      factored = nu_vec != nullptr && dy != nullptr && cholmod_sdmult(mat, 1, one, zero, nu_vec, dy, cc) != 0;
-    }
-    Eigen::VectorXd step = Eigen::VectorXd::Zero(ny);
-    if (factored) {
-      const double* v = static_cast<const double*>(dy->x);
-      for (int i = 0; i < ny; ++i) step[i] = -v[i] * m.metric[idx(i)];  // dy = -H^-1/2 M^T nu
-    }
-    cholmod_free_dense(&nu_vec, cc);
-    cholmod_free_dense(&dy, cc);
-    cholmod_free_factor(&l, cc);
-    cholmod_free_sparse(&mat, cc);
-    if (!factored || !step.allFinite()) {
-      out.message = "the sparse factorization of the active constraints failed";
-      return out;
-    }
-    if (std::getenv("ALTRO_DEBUG")) {
-      Eigen::VectorXd lin = Eigen::Map<const Eigen::VectorXd>(m.rhs.data(), row);
-      for (std::size_t e = 0; e < m.tx.size(); ++e) lin[m.ti[e]] += m.tx[e] / m.metric[idx(m.tj[e])] * step[m.tj[e]];
-      std::fprintf(stderr, "c after clamping %g\n", std::max(s.constraint_violation(), s.max_defect()));
-      Eigen::Index at = 0;
-      std::fprintf(stderr, "linear residual %g at row %ld (rhs %g), |step| %g\n", lin.cwiseAbs().maxCoeff(&at), static_cast<long>(at), m.rhs[idx(static_cast<int>(at))], step.cwiseAbs().maxCoeff());
-    }
-    // Backtracking on c_max.
+    // Newton step with backtracking on c_max; a step that does not help is retried
+    // with a larger diagonal shift (Levenberg-Marquardt on the active constraints),
+    // which tames nearly dependent rows.
     const Eigen::MatrixXd x_old = s.x_, w_old = s.w_;
-    double alpha = 1.0;
-    bool improved = false;
-    for (int trial = 0; trial < kMaxBacktracks; ++trial, alpha *= 0.5) {
-      for (int k = 1; k <= n; ++k) {
-        dx = alpha * step.segment(offset_x(k), ndx);
-        s.tangent_.plus(x_old.col(k), dx, s.x_.col(k));
+    bool improved = false, grew = false;
+    for (; beta <= kMaxBeta && !improved; beta *= 100.0) {
+      if (!solve_normal_equations(&m.common, row, ny, m.ti, m.tj, m.tx, m.rhs, m.metric, beta, step)) {
+        out.message = "the sparse factorization of the active constraints failed";
+        s.x_ = x_old;
+        s.w_ = w_old;
+        s.refresh_constraints(s.x_, s.w_);
+        return out;
       }
-      for (int k = 0; k < n; ++k) s.w_.col(k).head(nu) = w_old.col(k).head(nu) + alpha * step.segment(offset_u(k), nu);
-      const double c_new = c_max();
-      if (std::getenv("ALTRO_DEBUG")) std::fprintf(stderr, "proj it %d rows %d alpha %g c %g -> %g (defect %g)\n", it, row, alpha, c, c_new, s.max_defect());
-      if (std::isfinite(c_new) && c_new < c) {
-        c = c_new;
-        improved = true;
-        break;
+      double alpha = 1.0;
+      for (int trial = 0; trial < kMaxBacktracks; ++trial, alpha *= 0.5) {
+        for (int k = 1; k <= n; ++k) {
+          dx = alpha * step.segment(offset_x(k), ndx);
+          s.tangent_.plus(x_old.col(k), dx, s.x_.col(k));
+        }
+        for (int k = 0; k < n; ++k)
+          s.w_.col(k).head(nu) = w_old.col(k).head(nu) + alpha * step.segment(offset_u(k), nu);
+        const double c_new = c_max();
+        // The full step is taken unless it is far worse: rows it newly violates
+        // join the active set at the next step.
+        if (s.options_.verbose)
+          std::printf("projection %2d  rows %6d  beta %.0e  alpha %.3g  c_max %.3e -> %.3e\n", it, row, beta, alpha,
+                      c, c_new);
+        if (std::getenv("ALTRO_DEBUG")) std::printf("   defect %.3e constraints %.3e\n", s.max_defect(), s.constraint_violation());
+        if (std::isfinite(c_new) && (c_new < c || (trial == 0 && c_new < 10.0 * c))) {
+          c = c_new;
+          improved = true;
+          break;
+        }
+        if (trial == 0 && std::isfinite(c_new) && activate_violated() > 0) {
+          // The full step violates rows outside the active set: take them in and
+          // linearize again from the old point.
+          grew = true;
+          break;
+        }
       }
+      if (improved || grew) break;
     }
-    if (!improved) {
+    if (grew) {
+      s.x_ = x_old;
+      s.w_ = w_old;
+      c = c_max();
+      continue;
+    }
+    if (improved) {
+      beta = std::max(kBeta, beta / 100.0);
+    } else {
       s.x_ = x_old;
       s.w_ = w_old;
       s.refresh_constraints(s.x_, s.w_);
