@@ -37,7 +37,12 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) : progress_(config.pr
     } else if (key == "max_projection_iterations") {
       integer(options_.max_projection_iterations);
     } else if (key == "infeasible_start") {
-      flag(options_.infeasible_start);
+      using Mode = altro::AltroOptions::InfeasibleStart;
+      if (value == "auto") {
+        options_.infeasible_start = Mode::automatic;
+      } else {
+        options_.infeasible_start = parse_bool_option(field, value) ? Mode::yes : Mode::no;
+      }
     } else if (key == "slack_weight") {
       real(options_.slack_weight);
     } else if (key == "slack_tolerance") {

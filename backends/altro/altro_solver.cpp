@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 #include "backends/altro/projection.hpp"
@@ -530,7 +529,10 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
     s.lam_box.setZero();
     s.lam_gen.setZero();
   }
-  set_slack_mode(options_.infeasible_start);
+  const bool slacks = options_.infeasible_start == AltroOptions::InfeasibleStart::yes ||
+                      (options_.infeasible_start == AltroOptions::InfeasibleStart::automatic &&
+                       !ocp_.path_constraints().empty());
+  set_slack_mode(slacks);
   mu_ = mu_slack_ = options_.penalty_initial;
   w_.setZero();
   w_.topLeftCorner(nu_, n_) = guess.u.leftCols(n_);
@@ -555,10 +557,10 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
 
 void AltroSolver::initialize_warm(const core::Trajectory& previous, std::span<const double> multipliers,
                                   double penalty) {
-  const bool infeasible = options_.infeasible_start;
-  options_.infeasible_start = false;
+  const AltroOptions::InfeasibleStart mode = options_.infeasible_start;
+  options_.infeasible_start = AltroOptions::InfeasibleStart::no;
   initialize(previous);
-  options_.infeasible_start = infeasible;
+  options_.infeasible_start = mode;
   if (static_cast<int>(multipliers.size()) != multiplier_count())
     throw core::ValidationError("warm.multipliers", "expected " + std::to_string(multiplier_count()) + " entries");
   std::size_t i = 0;
@@ -723,10 +725,13 @@ AltroSolver::AlEnd AltroSolver::run_al(double target, AltroResult& result, doubl
     if (result.ilqr_iterations >= options_.max_iterations_total || out_of_time()) return AlEnd::iterations;
     if ((slack ? mu_slack_ : mu_) >= options_.penalty_max) return AlEnd::penalty_limit;
     update_multipliers();
-    // The infeasible phase raises the slacks' penalty and the constraints' alike
-    // (the guess's side of an obstacle must survive until the slacks vanish).
-    if (slack) mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
-    mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+    // The infeasible phase raises the slacks' penalty only: the constraints' own
+    // schedule starts once the dynamics hold, so that it is not spent before.
+    if (slack) {
+      mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
+    } else {
+      mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+    }
   }
   return AlEnd::iterations;
 }
@@ -766,13 +771,15 @@ AltroResult AltroSolver::solve() {
   bool projected = false;
   if (end != AlEnd::failed && project && ns_ == 0 && c > tol && c <= kProjectionReach) {
     projected = try_projection(result, note);
-    if (!projected && end == AlEnd::converged) {
+    // A failed projection: the AL continues to a tenth of its c_max and the
+    // projection tries again from there, until the AL alone reaches the tolerance.
+    while (!projected && end == AlEnd::converged && c > tol) {
       note += ", AL continued";
       if (mu_ < options_.penalty_max) {
         update_multipliers();
         mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
       }
-      end = run_al(tol, result, c, gradient);
+      end = run_al(std::max(tol, 0.1 * c), result, c, gradient);
       if (end != AlEnd::failed && c > tol && c <= kProjectionReach) projected = try_projection(result, note);
     }
   }

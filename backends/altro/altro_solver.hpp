@@ -61,7 +61,11 @@ struct AltroOptions {
   /// The AL stage hands over to the projection once c_max is below this.
   double projection_switch = 1e-3;
   int max_projection_iterations = 10;
-  bool infeasible_start = true;        // start from the guess's states with slack inputs
+  /// Start from the guess's states with slack inputs (yes), or roll the guess's
+  /// inputs out from x_0 (no); automatic: slacks only when the OCP has path
+  /// constraints (obstacles), where the guess picks the side to pass on.
+  enum class InfeasibleStart { automatic, yes, no };
+  InfeasibleStart infeasible_start = InfeasibleStart::automatic;
   double slack_weight = 1e-2;          // R_s = slack_weight I
   /// The infeasible phase ends (slacks dropped) once every slack is below this.
   double slack_tolerance = 1e-2;
@@ -116,7 +120,7 @@ class AltroSolver {
   /// Why ALTRO cannot solve this OCP ("" when it can).
   static std::string unsupported(const core::Ocp& ocp);
 
-  /// Sets the starting point: with options.infeasible_start the guess's states
+  /// Sets the starting point: with an infeasible start the guess's states
   /// (x_0 replaced by the initial state) and inputs plus the slacks that make
   /// them consistent; otherwise the guess's inputs rolled out from x_0.
   /// Multipliers are reset to zero and the penalty to penalty_initial.

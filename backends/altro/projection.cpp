@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <vector>
 
 #include "backends/altro/altro_solver.hpp"
@@ -240,13 +239,10 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
         for (int k = 0; k < n; ++k)
           s.w_.col(k).head(nu) = w_old.col(k).head(nu) + alpha * step.segment(offset_u(k), nu);
         const double c_new = c_max();
-        // The full step is taken unless it is far worse: rows it newly violates
-        // join the active set at the next step.
         if (s.options_.verbose)
           std::printf("projection %2d  rows %6d  beta %.0e  alpha %.3g  c_max %.3e -> %.3e\n", it, row, beta, alpha,
                       c, c_new);
-        if (std::getenv("ALTRO_DEBUG")) std::printf("   defect %.3e constraints %.3e\n", s.max_defect(), s.constraint_violation());
-        if (std::isfinite(c_new) && (c_new < c || (trial == 0 && c_new < 10.0 * c))) {
+        if (std::isfinite(c_new) && c_new < c) {
           c = c_new;
           improved = true;
           break;

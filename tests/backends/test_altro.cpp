@@ -101,7 +101,7 @@ TEST(Altro, ExpansionsMatchFiniteDifferences) {
   // the obstacle and the slacks all contribute.
   const core::Ocp ocp = step_ocp(21, true);
   AltroOptions o;
-  o.infeasible_start = true;
+  o.infeasible_start = AltroOptions::InfeasibleStart::yes;
   AltroSolver solver(ocp, o);
   core::Trajectory guess = line_guess(ocp, 1.0, 0.0);
   guess.u.setConstant(0.2);  // beyond the input bound (0.15 N): the bound rows are active
@@ -174,7 +174,7 @@ TEST(Altro, BackwardPassPredictsTheRolloutToFirstOrder) {
   // actual change of the augmented Lagrangian along the rollout as alpha -> 0.
   const core::Ocp ocp = step_ocp(41, true);
   AltroOptions o;
-  o.infeasible_start = false;
+  o.infeasible_start = AltroOptions::InfeasibleStart::no;
   AltroSolver solver(ocp, o);
   solver.initialize(line_guess(ocp));
   solver.set_penalty(100.0);
@@ -191,7 +191,7 @@ TEST(Altro, BackwardPassPredictsTheRolloutToFirstOrder) {
 TEST(Altro, MultiplierAndPenaltyUpdatesFollowEqs461And462) {
   const core::Ocp ocp = integrator_ocp(10, 0.1, 2.0);
   AltroOptions o;
-  o.infeasible_start = false;
+  o.infeasible_start = AltroOptions::InfeasibleStart::no;
   AltroSolver solver(ocp, o);
   solver.initialize({{}, Eigen::MatrixXd::Zero(1, 11), Eigen::MatrixXd::Zero(1, 10)});
   solver.set_penalty(3.0);
@@ -210,7 +210,7 @@ TEST(Altro, AugmentedLagrangianConvergesToTheKnownSolution) {
   const double dt = 0.1;
   const core::Ocp ocp = integrator_ocp(n, dt, 2.0);
   AltroOptions o;
-  o.infeasible_start = false;
+  o.infeasible_start = AltroOptions::InfeasibleStart::no;
   o.projection = false;
   o.constraint_tolerance = 1e-9;
   o.cost_tolerance = 1e-12;
@@ -235,7 +235,7 @@ TEST(Altro, ActiveInputBoundIsMetWithAPositiveMultiplier) {
   // at all (0.8 < 1) -> a clear failure; with u <= 1.5 the bound is inactive.
   const core::Ocp blocked = integrator_ocp(10, 0.1, 0.8);
   AltroOptions o;
-  o.infeasible_start = false;
+  o.infeasible_start = AltroOptions::InfeasibleStart::no;
   o.max_iterations_outer = 15;
   AltroSolver s1(blocked, o);
   s1.initialize({{}, Eigen::MatrixXd::Zero(1, 11), Eigen::MatrixXd::Zero(1, 10)});
@@ -253,7 +253,7 @@ TEST(Altro, ProjectionBringsCmaxBelowItsTolerance) {
   // polishes the step to 1e-8.
   const core::Ocp ocp = step_ocp(51);
   AltroOptions o;
-  o.infeasible_start = false;
+  o.infeasible_start = AltroOptions::InfeasibleStart::no;
   o.projection_switch = 1e-2;
   o.constraint_tolerance = 1e-8;
   AltroSolver solver(ocp, o);
@@ -273,7 +273,7 @@ TEST(Altro, InfeasibleStartFromAStateGuessAroundTheObstacle) {
   const core::Ocp ocp = step_ocp(61, true);
   const core::Trajectory guess = line_guess(ocp, 1.0, 0.3);
   AltroOptions o;
-  o.infeasible_start = true;
+  o.infeasible_start = AltroOptions::InfeasibleStart::yes;
   AltroSolver solver(ocp, o);
   solver.initialize(guess);
   // The infeasible start begins exactly at the guessed states.
