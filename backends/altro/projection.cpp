@@ -109,18 +109,23 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     box_active[idx(k)].assign(s.boxes(k).size(), 0);
     gen_active[idx(k)].assign(idx(s.general_rows(k)), 0);
   }
-  // Marks the inactive rows violated at the current point active; returns how many.
-  auto activate_violated = [&]() {
+  // Constraint values at the linearization point, per stage.
+  std::vector<Eigen::VectorXd> c_box_old(idx(n + 1)), c_gen_old(idx(n + 1));
+  // Marks active the inactive rows that the trial point violates and that were
+  // near their boundary (within margin) at the linearization point; returns how
+  // many.  Rows far inside that a step violates call for a shorter step instead.
+  auto activate_violated = [&](double margin) {
     int added = 0;
     for (int k = 0; k <= n; ++k) {
       const AltroSolver::Stage& st = s.stages_[idx(k)];
       for (std::size_t i = 0; i < s.boxes(k).size(); ++i) {
-        if (box_active[idx(k)][i] || st.c_box[static_cast<Eigen::Index>(i)] < 0.0) continue;
+        const auto ii = static_cast<Eigen::Index>(i);
+        if (box_active[idx(k)][i] || st.c_box[ii] < 0.0 || c_box_old[idx(k)][ii] < -margin) continue;
         box_active[idx(k)][i] = 1;
         ++added;
       }
       for (int i = 0; i < s.general_rows(k); ++i) {
-        if (gen_active[idx(k)][idx(i)] || st.c_gen[i] <= 0.0) continue;
+        if (gen_active[idx(k)][idx(i)] || st.c_gen[i] <= 0.0 || c_gen_old[idx(k)][i] < -margin) continue;
         gen_active[idx(k)][idx(i)] = 1;
         ++added;
       }
@@ -221,6 +226,10 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
     // with a larger diagonal shift (Levenberg-Marquardt on the active constraints),
     // which tames nearly dependent rows.
     const Eigen::MatrixXd x_old = s.x_, w_old = s.w_;
+    for (int k = 0; k <= n; ++k) {
+      c_box_old[idx(k)] = s.stages_[idx(k)].c_box;
+      c_gen_old[idx(k)] = s.stages_[idx(k)].c_gen;
+    }
     bool improved = false, grew = false;
     for (; beta <= kMaxBeta && !improved; beta *= 100.0) {
       if (!solve_normal_equations(&m.common, row, ny, m.ti, m.tj, m.tx, m.rhs, m.metric, beta, step)) {
@@ -247,7 +256,7 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
           improved = true;
           break;
         }
-        if (trial == 0 && std::isfinite(c_new) && activate_violated() > 0) {
+        if (trial == 0 && std::isfinite(c_new) && activate_violated(10.0 * c) > 0) {
           // The full step violates rows outside the active set: take them in and
           // linearize again from the old point.
           grew = true;

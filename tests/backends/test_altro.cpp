@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 
@@ -333,14 +334,18 @@ TEST(Altro, AgreesWithIpoptOnTheStep) {
 }
 
 TEST(Altro, AgreesWithIpoptPastAnObstacle) {
+  // With an obstacle the two may settle on different sides from the same guess
+  // (different local optima); started alike -- Ipopt from ALTRO's trajectory -- Ipopt
+  // stays at ALTRO's point: it is a local optimum of the same transcribed problem.
   const core::Ocp ocp = step_ocp(61, true);
   const core::Trajectory guess = line_guess(ocp, 1.0, 0.3);
-  const OcpResult a = make_solver("altro")->solve(ocp, guess);
-  const OcpResult i = make_solver("ipopt")->solve(ocp, guess);
+  const OcpResult a = make_solver("altro", {.options = {{"verbose", std::getenv("ALTRO_VERBOSE") ? "true" : "false"}}})->solve(ocp, guess);
   ASSERT_EQ(a.summary.status.code, core::StatusCode::success) << a.summary.status.message;
-  ASSERT_TRUE(i.summary.status.ok());
-  EXPECT_LE(relative(a.summary.cost, i.summary.cost), 1e-4) << a.summary.cost << " vs " << i.summary.cost;
   EXPECT_GE(ocp.min_obstacle_clearance(a.trajectory.x), -1e-5);
+  const OcpResult i = make_solver("ipopt", {.options = {{"hessian_approximation", "exact"}}})->solve(ocp, a.trajectory);
+  ASSERT_TRUE(i.summary.status.ok()) << i.summary.status.message;
+  EXPECT_LE(relative(a.summary.cost, i.summary.cost), 1e-4) << a.summary.cost << " vs " << i.summary.cost;
+  EXPECT_LE((a.trajectory.x - i.trajectory.x).cwiseAbs().maxCoeff(), 1e-2);
 }
 
 TEST(Altro, ShippedStepScenarioAt1001Knots) {
