@@ -279,11 +279,11 @@ void AltroSolver::cost_expansion(int k, const Eigen::Ref<const Eigen::VectorXd>&
     const auto w2 = (2.0 * t.cost->weights).asDiagonal();
     const Eigen::VectorXd& r = t.r;
     g.head(ndx_).noalias() += t.jxt.transpose() * (w2 * r);
-    h.topLeftCorner(ndx_, ndx_).noalias() += t.jxt.transpose() * (w2 * t.jxt);
+    h.topLeftCorner(ndx_, ndx_).noalias() += t.jxt.transpose().lazyProduct(w2 * t.jxt);
     if (!last) {
       g.segment(ndx_, nu_).noalias() += t.ju.transpose() * (w2 * r);
-      h.block(ndx_, ndx_, nu_, nu_).noalias() += t.ju.transpose() * (w2 * t.ju);
-      h.block(ndx_, 0, nu_, ndx_).noalias() += t.ju.transpose() * (w2 * t.jxt);
+      h.block(ndx_, ndx_, nu_, nu_).noalias() += t.ju.transpose().lazyProduct(w2 * t.ju);
+      h.block(ndx_, 0, nu_, ndx_).noalias() += t.ju.transpose().lazyProduct(w2 * t.jxt);
     }
   }
   if (!last) {
@@ -393,14 +393,14 @@ bool AltroSolver::backward_pass(double rho) {
     qx_.noalias() += a.transpose() * vx_;
     qu_ = s.e.gz.tail(nw_);
     qu_.noalias() += b.transpose() * vx_;
-    atv_.noalias() = a.transpose() * vxx_;
-    btv_.noalias() = b.transpose() * vxx_;
+    atv_.noalias() = a.transpose().lazyProduct(vxx_);
+    btv_.noalias() = b.transpose().lazyProduct(vxx_);
     qxx_ = s.e.hzz.topLeftCorner(ndx_, ndx_);
-    qxx_.noalias() += atv_ * a;
+    qxx_.noalias() += atv_.lazyProduct(a);
     quu_ = s.e.hzz.bottomRightCorner(nw_, nw_);
-    quu_.noalias() += btv_ * b;
+    quu_.noalias() += btv_.lazyProduct(b);
     qux_ = s.e.hzz.bottomLeftCorner(nw_, ndx_);
-    qux_.noalias() += btv_ * a;
+    qux_.noalias() += btv_.lazyProduct(a);
     quu_reg_ = quu_;
     quu_reg_.diagonal().array() += rho;
     llt_.compute(quu_reg_);
@@ -415,11 +415,11 @@ bool AltroSolver::backward_pass(double rho) {
     vx_.noalias() += s.k.transpose() * tmp_w_;
     vx_.noalias() += s.k.transpose() * qu_;
     vx_.noalias() += qux_.transpose() * s.d;
-    btv_.noalias() = quu_ * s.k;  // reuse: Quu K
+    btv_.noalias() = quu_.lazyProduct(s.k);  // reuse: Quu K
     vxx_ = qxx_;
-    vxx_.noalias() += s.k.transpose() * btv_;
-    vxx_.noalias() += s.k.transpose() * qux_;
-    vxx_.noalias() += qux_.transpose() * s.k;
+    vxx_.noalias() += s.k.transpose().lazyProduct(btv_);
+    vxx_.noalias() += s.k.transpose().lazyProduct(qux_);
+    vxx_.noalias() += qux_.transpose().lazyProduct(s.k);
     vxx_ = 0.5 * (vxx_ + vxx_.transpose()).eval();
     dv1_ += s.d.dot(qu_);
     dv2_ += 0.5 * s.d.dot(tmp_w_);
