@@ -108,7 +108,9 @@ AltroSolver::AltroSolver(const core::Ocp& ocp, const AltroOptions& options)
       t.r = Eigen::VectorXd::Zero(m);
       t.jx = Eigen::MatrixXd::Zero(m, nx_);
       t.ju = Eigen::MatrixXd::Zero(m, nu_);
-      t.jxt = Eigen::MatrixXd::Zero(m, ndx_);
+      t.jxt = t.wjxt = Eigen::MatrixXd::Zero(m, ndx_);
+      t.wr = Eigen::VectorXd::Zero(m);
+      t.wju = Eigen::MatrixXd::Zero(m, nu_);
       out.push_back(std::move(t));
     }
   };
@@ -277,13 +279,15 @@ void AltroSolver::cost_expansion(int k, const Eigen::Ref<const Eigen::VectorXd>&
     t.cost->residual->jacobian(x, u, data, t.r, t.jx, t.ju);
     tangent_.right_basis(t.jx, x, t.jxt);
     const auto w2 = (2.0 * t.cost->weights).asDiagonal();
-    const Eigen::VectorXd& r = t.r;
-    g.head(ndx_).noalias() += t.jxt.transpose() * (w2 * r);
-    h.topLeftCorner(ndx_, ndx_).noalias() += t.jxt.transpose().lazyProduct(w2 * t.jxt);
+    t.wr.noalias() = w2 * t.r;
+    t.wjxt.noalias() = w2 * t.jxt;
+    g.head(ndx_).noalias() += t.jxt.transpose() * t.wr;
+    h.topLeftCorner(ndx_, ndx_).noalias() += t.jxt.transpose().lazyProduct(t.wjxt);
     if (!last) {
-      g.segment(ndx_, nu_).noalias() += t.ju.transpose() * (w2 * r);
-      h.block(ndx_, ndx_, nu_, nu_).noalias() += t.ju.transpose().lazyProduct(w2 * t.ju);
-      h.block(ndx_, 0, nu_, ndx_).noalias() += t.ju.transpose().lazyProduct(w2 * t.jxt);
+      t.wju.noalias() = w2 * t.ju;
+      g.segment(ndx_, nu_).noalias() += t.ju.transpose() * t.wr;
+      h.block(ndx_, ndx_, nu_, nu_).noalias() += t.ju.transpose().lazyProduct(t.wju);
+      h.block(ndx_, 0, nu_, ndx_).noalias() += t.ju.transpose().lazyProduct(t.wjxt);
     }
   }
   if (!last) {
@@ -420,7 +424,9 @@ bool AltroSolver::backward_pass(double rho) {
     vxx_.noalias() += s.k.transpose().lazyProduct(btv_);
     vxx_.noalias() += s.k.transpose().lazyProduct(qux_);
     vxx_.noalias() += qux_.transpose().lazyProduct(s.k);
-    vxx_ = 0.5 * (vxx_ + vxx_.transpose()).eval();
+    for (int i = 0; i < ndx_; ++i) {
+      for (int j = 0; j < i; ++j) vxx_(i, j) = vxx_(j, i) = 0.5 * (vxx_(i, j) + vxx_(j, i));
+    }
     dv1_ += s.d.dot(qu_);
     dv2_ += 0.5 * s.d.dot(tmp_w_);
   }

@@ -189,8 +189,9 @@ class AltroSolver {
   };
   struct CostTerm {
     const core::CostTerm* cost = nullptr;
-    Eigen::VectorXd r;
-    Eigen::MatrixXd jx, ju, jxt;  // ambient and tangent state Jacobians
+    Eigen::VectorXd r, wr;               // residual, 2 W r
+    Eigen::MatrixXd jx, ju, jxt;         // ambient and tangent state Jacobians
+    Eigen::MatrixXd wjxt, wju;           // 2 W J (tangent state, input)
   };
   struct Stage {
     StageExpansion e;

@@ -17,6 +17,7 @@
 #include "problems/freeflyer/freeflyer_model.hpp"
 #include "problems/freeflyer/vehicle.hpp"
 #include "problems/scenario.hpp"
+#include "tests/support/allocation_counter.hpp"
 
 namespace ocplab::backends {
 namespace {
@@ -370,6 +371,30 @@ TEST(Altro, WarmStartFromItsOwnSolutionNeedsFewIterations) {
   EXPECT_LE(warm.summary.iterations, 3) << warm.summary.status.message;
   EXPECT_GT(cold.summary.iterations, 5);
   EXPECT_LE(relative(warm.summary.cost, cold.summary.cost), 1e-5);
+}
+
+TEST(Altro, InnerIterationAllocatesNothing) {
+  // Expansion, backward pass and rollout (the iLQR iteration) on an OCP with
+  // bounds, an obstacle, slacks and a goal on the position (the goal's quaternion
+  // rows go through StageTerms, which allocates; they are not part of this one).
+  core::Ocp ocp = step_ocp(31, true);
+  Eigen::VectorXd goal = state(0, 1, 5);
+  std::vector<bool> mask(13, false);
+  for (int i = 0; i < 6; ++i) mask[static_cast<std::size_t>(i)] = true;
+  ocp.set_goal(goal, mask);
+  AltroOptions o;
+  o.infeasible_start = AltroOptions::InfeasibleStart::yes;
+  AltroSolver solver(ocp, o);
+  solver.initialize(line_guess(ocp, 1.0, 0.3));
+  solver.set_penalty(10.0);
+  solver.augmented_lagrangian();
+  ASSERT_TRUE(solver.expand());  // warms up lazily sized buffers
+  testing::AllocationScope scope;
+  ASSERT_TRUE(solver.expand());
+  ASSERT_TRUE(solver.backward_pass(1e-6));
+  const double j = solver.rollout(0.5);
+  EXPECT_EQ(scope.count(), 0);
+  EXPECT_TRUE(std::isfinite(j));
 }
 
 TEST(Altro, OptionsAreValidatedWithTheirField) {
