@@ -30,6 +30,8 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) : progress_(config.pr
       real(options_.penalty_scaling);
     } else if (key == "penalty_max") {
       real(options_.penalty_max);
+    } else if (key == "penalty_per_row") {
+      flag(options_.penalty_per_row);
     } else if (key == "projection") {
       flag(options_.projection);
     } else if (key == "projection_switch") {
@@ -57,9 +59,9 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) : progress_(config.pr
       throw core::ValidationError(
           field, "unknown option of backend altro (known: max_iterations_inner, max_iterations_outer, "
                  "max_iterations_total, constraint_tolerance, cost_tolerance, cost_tolerance_intermediate, "
-                 "gradient_tolerance, penalty_initial, penalty_scaling, penalty_max, projection, projection_switch, "
-                 "max_projection_iterations, infeasible_start, slack_weight, slack_tolerance, max_time_s, substeps, "
-                 "verbose)");
+                 "gradient_tolerance, penalty_initial, penalty_scaling, penalty_max, penalty_per_row, projection, "
+                 "projection_switch, max_projection_iterations, infeasible_start, slack_weight, slack_tolerance, "
+                 "max_time_s, substeps, verbose)");
     }
   }
   std::string error;

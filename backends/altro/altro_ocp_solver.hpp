@@ -12,7 +12,7 @@ class AltroOcpSolver : public OcpSolver {
   /// Options (text, docs/altro.md): max_iterations_inner, max_iterations_outer,
   /// max_iterations_total, constraint_tolerance, cost_tolerance,
   /// cost_tolerance_intermediate, gradient_tolerance, penalty_initial,
-  /// penalty_scaling, penalty_max, projection, projection_switch,
+  /// penalty_scaling, penalty_max, penalty_per_row, projection, projection_switch,
   /// max_projection_iterations, infeasible_start, slack_weight, slack_tolerance,
   /// max_time_s, substeps, verbose.  Errors name "<prefix>.<key>".
   explicit AltroOcpSolver(const SolverConfig& config);

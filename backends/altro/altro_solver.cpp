@@ -168,6 +168,15 @@ void AltroSolver::set_slack_mode(bool on) {
     for (int i = 0; i < keep; ++i) {
       if (boxes(k)[idx(i)].var < nx_ + nu_) s.lam_box[i] = old[i];
     }
+    const Eigen::VectorXd old_mu = s.mu_box;
+    s.mu_box = Eigen::VectorXd::Constant(nb, mu_slack_);
+    for (int i = 0; i < std::min<int>(nb, static_cast<int>(old_mu.size())); ++i) {
+      if (boxes(k)[idx(i)].var < nx_ + nu_) s.mu_box[i] = old_mu[i];
+    }
+    for (int i = 0; i < nb; ++i) {
+      if (i >= old_mu.size() && boxes(k)[idx(i)].var < nx_ + nu_) s.mu_box[i] = mu_;
+    }
+    if (s.mu_gen.size() != general_rows(k)) s.mu_gen = Eigen::VectorXd::Constant(general_rows(k), mu_);
     s.c_box = Eigen::VectorXd::Zero(nb);
     if (s.lam_gen.size() != general_rows(k)) s.lam_gen = Eigen::VectorXd::Zero(general_rows(k));
     s.c_gen = Eigen::VectorXd::Zero(general_rows(k));
@@ -319,12 +328,12 @@ double AltroSolver::stage_lagrangian(int k, const Eigen::Ref<const Eigen::Vector
     const double v = b.var < nx_ ? x[b.var] : w[b.var - nx_];
     const double c = b.sign * (v - b.bound);
     s.c_box[static_cast<Eigen::Index>(i)] = c;
-    j += al_term(c, s.lam_box[static_cast<Eigen::Index>(i)], penalty_of(b), b.equality).value;
+    j += al_term(c, s.lam_box[static_cast<Eigen::Index>(i)], s.mu_box[static_cast<Eigen::Index>(i)], b.equality).value;
   }
   const int rows = general_rows(k);
   if (rows > 0) {
     general_constraints(k, x, w, s.c_gen, nullptr);
-    for (int i = 0; i < rows; ++i) j += al_term(s.c_gen[i], s.lam_gen[i], mu_, general_equality(k, i)).value;
+    for (int i = 0; i < rows; ++i) j += al_term(s.c_gen[i], s.lam_gen[i], s.mu_gen[i], general_equality(k, i)).value;
   }
   return j;
 }
@@ -354,20 +363,20 @@ bool AltroSolver::expand() {
       const double c = b.sign * (v - b.bound);
       const auto ii = static_cast<Eigen::Index>(i);
       s.c_box[ii] = c;
-      const AlTerm t = al_term(c, s.lam_box[ii], penalty_of(b), b.equality);
+      const AlTerm t = al_term(c, s.lam_box[ii], s.mu_box[ii], b.equality);
       if (!t.active) continue;
       s.e.gz[b.z] += t.coefficient * b.sign;
-      s.e.hzz(b.z, b.z) += penalty_of(b);
+      s.e.hzz(b.z, b.z) += s.mu_box[ii];
     }
     const int rows = general_rows(k);
     if (rows > 0) {
       general_constraints(k, x, w, s.c_gen, &s.jac_gen);
       for (int i = 0; i < rows; ++i) {
-        const AlTerm t = al_term(s.c_gen[i], s.lam_gen[i], mu_, general_equality(k, i));
+        const AlTerm t = al_term(s.c_gen[i], s.lam_gen[i], s.mu_gen[i], general_equality(k, i));
         if (!t.active) continue;
         const auto a = s.jac_gen.row(i);
         s.e.gz.noalias() += t.coefficient * a.transpose();
-        s.e.hzz.noalias() += mu_ * a.transpose() * a;
+        s.e.hzz.noalias() += s.mu_gen[i] * a.transpose() * a;
       }
     }
     if (k < n_) {
@@ -460,14 +469,48 @@ void AltroSolver::update_multipliers() {
     const std::vector<Box>& list = boxes(k);
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      const double t = s.lam_box[ii] + penalty_of(list[i]) * s.c_box[ii];
+      const double t = s.lam_box[ii] + s.mu_box[ii] * s.c_box[ii];
       s.lam_box[ii] = list[i].equality ? t : std::max(0.0, t);
     }
     for (int i = 0; i < general_rows(k); ++i) {
-      const double t = s.lam_gen[i] + mu_ * s.c_gen[i];
+      const double t = s.lam_gen[i] + s.mu_gen[i] * s.c_gen[i];
       s.lam_gen[i] = general_equality(k, i) ? t : std::max(0.0, t);
     }
   }
+}
+
+void AltroSolver::set_penalty(double mu) {
+  mu_ = mu_slack_ = mu;
+  for (Stage& s : stages_) {
+    s.mu_box.setConstant(mu);
+    s.mu_gen.setConstant(mu);
+  }
+}
+
+void AltroSolver::grow_penalties(double threshold) {
+  const double phi = options_.penalty_scaling, cap = options_.penalty_max;
+  const bool slack = ns_ > 0;
+  double largest = 0.0;
+  for (int k = 0; k <= n_; ++k) {
+    Stage& s = stages_[idx(k)];
+    const std::vector<Box>& list = boxes(k);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      const bool slack_row = list[i].var >= nx_ + nu_;
+      if (slack_row) {
+        s.mu_box[ii] = std::min(s.mu_box[ii] * phi, cap);
+      } else {
+        if (!slack && violation(s.c_box[ii], list[i].equality) > threshold) s.mu_box[ii] = std::min(s.mu_box[ii] * phi, cap);
+        largest = std::max(largest, s.mu_box[ii]);
+      }
+    }
+    for (int i = 0; i < general_rows(k); ++i) {
+      if (!slack && violation(s.c_gen[i], general_equality(k, i)) > threshold) s.mu_gen[i] = std::min(s.mu_gen[i] * phi, cap);
+      largest = std::max(largest, s.mu_gen[i]);
+    }
+  }
+  if (slack) mu_slack_ = std::min(mu_slack_ * phi, cap);
+  mu_ = largest;
 }
 
 double AltroSolver::constraint_violation() {
@@ -539,7 +582,7 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
                       (options_.infeasible_start == AltroOptions::InfeasibleStart::automatic &&
                        !ocp_.path_constraints().empty());
   set_slack_mode(slacks);
-  mu_ = mu_slack_ = options_.penalty_initial;
+  set_penalty(options_.penalty_initial);
   w_.setZero();
   w_.topLeftCorner(nu_, n_) = guess.u.leftCols(n_);
   if (ns_ > 0) {
@@ -574,7 +617,7 @@ void AltroSolver::initialize_warm(const core::Trajectory& previous, std::span<co
     for (Eigen::Index r = 0; r < s.lam_box.size(); ++r) s.lam_box[r] = multipliers[i++];
     for (Eigen::Index r = 0; r < s.lam_gen.size(); ++r) s.lam_gen[r] = multipliers[i++];
   }
-  if (std::isfinite(penalty) && penalty > 0.0) mu_ = std::min(penalty, options_.penalty_max);
+  if (std::isfinite(penalty) && penalty > 0.0) set_penalty(std::min(penalty, options_.penalty_max));
 }
 
 int AltroSolver::multiplier_count() const {
@@ -707,6 +750,7 @@ AltroSolver::AlEnd AltroSolver::run_al(double target, AltroResult& result, doubl
     ++result.outer_iterations;
     const bool slack = ns_ > 0;
     const bool tight = !slack && c <= 10.0 * target;
+    const bool per_row = options_.penalty_per_row;
     ilqr(tight ? options_.cost_tolerance : options_.cost_tolerance_intermediate, !tight, result, gradient, failed);
     if (slack) ++result.infeasible_iterations;
     if (failed) return AlEnd::failed;
@@ -733,11 +777,7 @@ AltroSolver::AlEnd AltroSolver::run_al(double target, AltroResult& result, doubl
     update_multipliers();
     // The infeasible phase raises the slacks' penalty only: the constraints' own
     // schedule starts once the dynamics hold, so that it is not spent before.
-    if (slack) {
-      mu_slack_ = std::min(mu_slack_ * options_.penalty_scaling, options_.penalty_max);
-    } else {
-      mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
-    }
+    grow_penalties(per_row ? target : -1.0);
   }
   return AlEnd::iterations;
 }
@@ -783,7 +823,7 @@ AltroResult AltroSolver::solve() {
       note += ", AL continued";
       if (mu_ < options_.penalty_max) {
         update_multipliers();
-        mu_ = std::min(mu_ * options_.penalty_scaling, options_.penalty_max);
+        grow_penalties(options_.penalty_per_row ? tol : -1.0);
       }
       end = run_al(std::max(tol, 0.1 * c), result, c, gradient);
       if (end != AlEnd::failed && c > tol && c <= kProjectionReach) projected = try_projection(result, note);

@@ -57,6 +57,8 @@ struct AltroOptions {
   double penalty_initial = 1.0;        // mu_0
   double penalty_scaling = 10.0;       // phi (the thesis used 2)
   double penalty_max = 1e8;
+  /// Raise the penalty only of rows violated beyond the AL stage's target (else all rows).
+  bool penalty_per_row = false;
   bool projection = true;              // active-set projection after the AL stage
   /// The AL stage hands over to the projection once c_max is below this.
   double projection_switch = 1e-3;
@@ -141,8 +143,13 @@ class AltroSolver {
   [[nodiscard]] int multiplier_count() const;
 
   // Pieces of the algorithm, public for tests.
+  /// The largest row penalty.
   [[nodiscard]] double penalty() const { return mu_; }
-  void set_penalty(double mu) { mu_ = mu; }
+  /// Sets every row's penalty.
+  void set_penalty(double mu);
+  /// mu_i <- min(phi mu_i, mu_max) for the rows violated by more than threshold
+  /// (only the slack rows in the infeasible phase); mu = the largest.
+  void grow_penalties(double threshold);
   /// Augmented Lagrangian of the current iterate (also refreshes the constraint values).
   double augmented_lagrangian();
   /// The augmented Lagrangian's stage-k term at (x, w) (w: nw entries; k = N ignores w).
@@ -198,6 +205,7 @@ class AltroSolver {
     Eigen::MatrixXd k;         // nw x ndx gains
     Eigen::VectorXd d;         // nw feedforward
     Eigen::VectorXd lam_box, lam_gen;
+    Eigen::VectorXd mu_box, mu_gen;  // per-row penalties
     Eigen::VectorXd c_box, c_gen;  // constraint values at the current iterate
     Eigen::MatrixXd jac_gen;   // general rows' Jacobian over z (rows x nz)
   };
@@ -233,8 +241,7 @@ class AltroSolver {
   integrators::Rk4 rk4_;
   transcription::StageTerms terms_;  // the goal's quaternion rows, as the transcriptions have them
   int n_, nx_, ndx_, nu_, ns_ = 0, nw_;
-  double mu_ = 1.0, mu_slack_ = 1.0;  // penalties of the constraints and of the slack rows
-  [[nodiscard]] double penalty_of(const Box& b) const { return b.var >= nx_ + nu_ ? mu_slack_ : mu_; }
+  double mu_ = 1.0, mu_slack_ = 1.0;  // largest penalty of the constraint rows and of the slack rows
   Eigen::MatrixXd x_, w_, x_trial_, w_trial_;  // nx x (N+1), nw x N (column N of w unused zeros)
   std::vector<Stage> stages_;
   std::vector<Box> boxes_first_, boxes_mid_, boxes_last_;
