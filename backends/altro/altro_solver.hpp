@@ -52,8 +52,8 @@ struct AltroOptions {
   double cost_tolerance = 1e-4;        // |J_prev - J| that ends an iLQR solve (absolute)
   /// Relative |J_prev - J| / max(1, |J|) that ends the iLQR solves of the early AL
   /// iterations, while c_max is still above projection_switch.
-  double cost_tolerance_intermediate = 1e-6;
-  double gradient_tolerance = 1e-6;    // mean over k of max_i |d_k,i| / (|u_k,i| + 1)
+  double cost_tolerance_intermediate = 1e-4;
+  double gradient_tolerance = 1e-4;    // mean over k of max_i |d_k,i| / (|u_k,i| + 1)
   double penalty_initial = 1.0;        // mu_0
   double penalty_scaling = 10.0;       // phi (the thesis used 2)
   double penalty_max = 1e8;
@@ -70,7 +70,7 @@ struct AltroOptions {
   InfeasibleStart infeasible_start = InfeasibleStart::automatic;
   double slack_weight = 1e-2;          // R_s = slack_weight I
   /// The infeasible phase ends (slacks dropped) once every slack is below this.
-  double slack_tolerance = 1e-2;
+  double slack_tolerance = 5e-2;
   // Regularization of the backward pass (rho added to Q_uu) and its update rule.
   double regularization_min = 1e-8;
   double regularization_max = 1e8;

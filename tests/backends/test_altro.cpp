@@ -216,6 +216,7 @@ TEST(Altro, AugmentedLagrangianConvergesToTheKnownSolution) {
   o.projection = false;
   o.constraint_tolerance = 1e-9;
   o.cost_tolerance = 1e-12;
+  o.gradient_tolerance = 1e-12;
   o.penalty_scaling = 10.0;
   AltroSolver solver(ocp, o);
   solver.initialize({{}, Eigen::MatrixXd::Zero(1, n + 1), Eigen::MatrixXd::Zero(1, n)});
