@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <memory>
 
@@ -341,7 +340,7 @@ TEST(Altro, AgreesWithIpoptPastAnObstacle) {
   // stays at ALTRO's point: it is a local optimum of the same transcribed problem.
   const core::Ocp ocp = step_ocp(61, true);
   const core::Trajectory guess = line_guess(ocp, 1.0, 0.3);
-  const OcpResult a = make_solver("altro", {.options = {{"verbose", std::getenv("ALTRO_VERBOSE") ? "true" : "false"}}})->solve(ocp, guess);
+  const OcpResult a = make_solver("altro")->solve(ocp, guess);
   ASSERT_EQ(a.summary.status.code, core::StatusCode::success) << a.summary.status.message;
   EXPECT_GE(ocp.min_obstacle_clearance(a.trajectory.x), -1e-5);
   const OcpResult i = make_solver("ipopt", {.options = {{"hessian_approximation", "exact"}}})->solve(ocp, a.trajectory);
