@@ -232,9 +232,9 @@ TEST(Altro, AugmentedLagrangianConvergesToTheKnownSolution) {
   EXPECT_EQ(solver.stage_multipliers(3)[0], 0.0);
 }
 
-TEST(Altro, ActiveInputBoundIsMetWithAPositiveMultiplier) {
-  // u <= 0.8: the goal cannot be met with equal inputs of 1, so it is not reachable
-  // at all (0.8 < 1) -> a clear failure; with u <= 1.5 the bound is inactive.
+TEST(Altro, GoalBeyondAnInputBoundEndsWithAClearStatus) {
+  // u <= 0.8: reaching x_N = 1 in 10 steps of 0.1 s needs a mean input of 1, so the
+  // goal is out of reach -> a clear failure within the AL iteration limit.
   const core::Ocp blocked = integrator_ocp(10, 0.1, 0.8);
   AltroOptions o;
   o.infeasible_start = AltroOptions::InfeasibleStart::no;
