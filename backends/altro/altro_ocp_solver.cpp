@@ -4,7 +4,7 @@
 
 namespace ocplab::backends {
 
-AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) : progress_(config.progress) {
+AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) {
   for (const auto& [key, value] : config.options) {
     const std::string field = config.option_prefix + "." + key;
     auto real = [&](double& target) { target = parse_double_option(field, value); };
@@ -64,6 +64,7 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) : progress_(config.pr
                  "max_time_s, substeps, verbose)");
     }
   }
+  options_.progress = config.progress;
   std::string error;
   if (!options_.is_valid(&error)) {
     // "penalty_scaling: must be > 1" -> planner.options.penalty_scaling
@@ -105,9 +106,6 @@ OcpResult AltroOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   out.summary.kkt = r.gradient;
   out.summary.hessian_approximation = "gauss-newton";
   out.summary.iteration_log = r.log;
-  if (progress_) {
-    for (const IterationRecord& rec : r.log) progress_(rec);
-  }
   out.trajectory = solver.trajectory();
   out.nlp.lambda = solver.multipliers();
   out.nlp.lambda.push_back(r.penalty);

@@ -28,7 +28,6 @@ class AltroOcpSolver : public OcpSolver {
 
  private:
   altro::AltroOptions options_;
-  std::function<void(const IterationRecord&)> progress_;
 };
 
 }  // namespace ocplab::backends

@@ -565,6 +565,7 @@ void AltroSolver::record(AltroResult& result, double objective, double viol, dou
     std::printf("altro %4d  %s  J_AL %.8e  c_max %.2e  grad %.2e  mu %.1e  alpha %.3g (%d)\n", r.iteration,
                 ns_ > 0 ? "infeasible" : "          ", objective, viol, gradient, mu_, alpha, trials);
   }
+  if (options_.progress) options_.progress(r);
   result.log.push_back(r);
 }
 

@@ -80,6 +80,8 @@ struct AltroOptions {
   double line_search_upper = 10.0;
   double max_time_s = 0.0;             // wall-time limit (0 = none)
   bool verbose = false;                // one line per iLQR iteration on stdout
+  /// Called after every iLQR iteration (progress display); may be empty.
+  std::function<void(const IterationRecord&)> progress{};
   integrators::Rk4Options rk4{};
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
