@@ -17,6 +17,8 @@ constexpr double kBeta = 1e-10;    // diagonal shift of M M^T (rank-deficient ac
 constexpr double kMaxBeta = 1e-3;  // largest shift tried
 constexpr double kMetricFloor = 1e-6;     // H >= floor * max diag(H)
 constexpr int kMaxBacktracks = 8;
+constexpr int kSlowSteps = 6;        // a projection that has not reduced c_max to
+constexpr double kSlowRatio = 0.3;   // this fraction after that many steps gives up
 }  // namespace
 
 struct ActiveSetProjection::Impl {
@@ -134,10 +136,22 @@ ProjectionResult ActiveSetProjection::project(double tolerance, int max_iteratio
   };
   double c = c_max();
   double beta = kBeta;
+  const double c_start = c;
+  const Eigen::MatrixXd x_start = s.x_, w_start = s.w_;
   for (int it = 0; it < max_iterations; ++it) {
     out.c_max = c;
     if (c <= tolerance) {
       out.ok = true;
+      return out;
+    }
+    if (it >= kSlowSteps && c > kSlowRatio * c_start) {
+      // Newton on a regular active set gains orders of magnitude per step; this
+      // one is degenerate, and AL iterations are the better use of the time.
+      out.message = "c_max " + core::format_number(c) + " after " + std::to_string(out.iterations) +
+                    " steps (slow: degenerate active set)";
+      s.x_ = x_start;
+      s.w_ = w_start;
+      s.refresh_constraints(s.x_, s.w_);
       return out;
     }
     ++out.iterations;
