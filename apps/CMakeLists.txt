@@ -16,8 +16,9 @@ add_library(ocplab_apps
   report_command.cpp
   sweep.cpp
   sweep_command.cpp
+  tune_command.cpp
 )
-target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_nlopt ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   ocplab::apps::register_montecarlo_command(app);
   ocplab::apps::register_report_command(app);
   ocplab::apps::register_sweep_commands(app);
+  ocplab::apps::register_tune_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,3 +18,7 @@ ocplab_add_test(test_mpc
 ocplab_add_test(test_altro
   SOURCES test_altro.cpp
   LIBS ocplab_backends ocplab_problems)
+
+ocplab_add_test(test_nlopt
+  SOURCES test_nlopt.cpp
+  LIBS ocplab_nlopt)
