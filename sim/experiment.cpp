@@ -522,32 +522,43 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
     return ok;
   };
 
-  Phase first;
-  first.scenario = phase_scenario(scenario, pert);
-  first.configuration = config;
-  first.t_start = 0.0;
-  if (!fly(first, true, next.has_value())) return finish();
-  if (next) {
-    // The grasp: every vehicle and the payload joined where they are (momentum kept).
-    GraspEvent& g = result.grasp;
-    g.t = plant.time();
-    g.linear_momentum_before = plant.linear_momentum();
-    g.angular_momentum_before = plant.angular_momentum();
-    const std::vector<std::string> bodies = plant.body_names();
-    const std::vector<std::string> vehicles = plant.vehicle_names();
-    for (const std::string& b : bodies) {
-      if (b != vehicles.front()) plant.attach(vehicles.front(), b);
+  // Bad input has been rejected above (ValidationError); from here on a failure
+  // ends the run with a status, whatever throws.
+  try {
+    Phase first;
+    first.scenario = phase_scenario(scenario, pert);
+    first.configuration = config;
+    first.t_start = 0.0;
+    if (!fly(first, true, next.has_value())) return finish();
+    if (next) {
+      // The grasp: every vehicle and the payload joined where they are (momentum kept).
+      GraspEvent& g = result.grasp;
+      g.t = plant.time();
+      g.linear_momentum_before = plant.linear_momentum();
+      g.angular_momentum_before = plant.angular_momentum();
+      const std::vector<std::string> bodies = plant.body_names();
+      const std::vector<std::string> vehicles = plant.vehicle_names();
+      for (const std::string& b : bodies) {
+        if (b != vehicles.front()) plant.attach(vehicles.front(), b);
+      }
+      g.linear_momentum_after = plant.linear_momentum();
+      g.angular_momentum_after = plant.angular_momentum();
+      Phase second;
+      second.scenario = phase_scenario(*next, pert);
+      second.configuration = "formation";
+      second.t_start = plant.time();
+      // The transport's plan is the offline one from its file (Sec. 6.6: two problems);
+      // the NMPC takes it up from wherever the grasp left the formation.
+      if (!fly(second, true, false)) return finish();
+      g.model_switches = static_cast<int>(second.controllers.size());
     }
-    g.linear_momentum_after = plant.linear_momentum();
-    g.angular_momentum_after = plant.angular_momentum();
-    Phase second;
-    second.scenario = phase_scenario(*next, pert);
-    second.configuration = "formation";
-    second.t_start = plant.time();
-    // The transport's plan is the offline one from its file (Sec. 6.6: two problems);
-    // the NMPC takes it up from wherever the grasp left the formation.
-    if (!fly(second, true, false)) return finish();
-    g.model_switches = static_cast<int>(second.controllers.size());
+  } catch (const core::ValidationError& e) {
+    // A phase's controller rejected its problem (e.g. an OCP the RTI does not support).
+    result.status = {core::StatusCode::invalid_input, core::NanOrigin::none, 0, e.what()};
+    return finish();
+  } catch (const std::exception& e) {
+    result.status = {core::StatusCode::internal_error, core::NanOrigin::none, 0, e.what()};
+    return finish();
   }
   result.status = core::Status::Success();
   return finish();
