@@ -13,6 +13,17 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(OCPLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OCPLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OCPLAB_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+# The libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh).  A fuzz build
+# configures only the libraries they link (core, integrators, problems, the QP
+# layer), instrumented with libFuzzer's coverage, ASan and UBSan.
+option(OCPLAB_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+if(OCPLAB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "OCPLAB_FUZZ needs clang (libFuzzer): CXX=clang++ cmake -DOCPLAB_FUZZ=ON ...")
+  endif()
+  set(OCPLAB_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(OCPLAB_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -34,10 +45,20 @@ if(OCPLAB_SANITIZE)
   target_link_options(ocplab_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(OCPLAB_FUZZ)
+  target_compile_options(ocplab_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                   -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(ocplab_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
 add_subdirectory(core)
 add_subdirectory(integrators)
 add_subdirectory(problems)
 add_subdirectory(backends)
+if(OCPLAB_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 add_subdirectory(sim)
 add_subdirectory(apps)
 add_subdirectory(reports)

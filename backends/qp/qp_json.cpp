@@ -6,6 +6,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -224,7 +225,16 @@ OcpQp qp_from_json(const json& j) {
     throw core::ValidationError(stage_field(n, "nu"), "the last stage has no input (must be 0, got " +
                                                           std::to_string(dims.nu.back()) + ")");
 
-  OcpQp qp(dims);
+  // Not OcpQp(dims): that would allocate every block from the declared dimensions
+  // alone (a stage with nx: 1000000000 asks for 8e18 bytes).  Each block is
+  // allocated by read_matrix/read_vector after its shape has been checked against
+  // the document, so the QP is never larger than the text it came from.
+  OcpQp qp;
+  qp.dims = dims;
+  for (auto* v : {&qp.A, &qp.B}) v->resize(idx(n));
+  qp.b.resize(idx(n));
+  for (auto* v : {&qp.Q, &qp.S, &qp.R, &qp.C, &qp.D}) v->resize(idx(n + 1));
+  for (auto* v : {&qp.q, &qp.r, &qp.lbx, &qp.ubx, &qp.lbu, &qp.ubu, &qp.lg, &qp.ug}) v->resize(idx(n + 1));
   qp.x0 = read_vector(require_key(j, "x0", "x0"), "x0", dims.nx[0], false);
   for (int k = 0; k <= n; ++k) {
     const std::size_t s = idx(k);
@@ -312,11 +322,24 @@ void write_qp_json_file(const OcpQp& qp, const std::string& path) {
 OcpQp read_qp_json(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw core::ValidationError(path, "cannot open the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw core::ValidationError(path, "cannot read the file");
+  return read_qp_json_string(text.str(), path);
+}
+
+OcpQp read_qp_json_string(const std::string& text, const std::string& name) {
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw core::ValidationError(path, std::string("JSON syntax error: ") + e.what());
+    throw core::ValidationError(name, std::string("JSON syntax error: ") + e.what());
+  } catch (const json::out_of_range& e) {
+    // A number literal beyond a double's range (1e999) fails the parse as
+    // out_of_range (406), not parse_error.
+    throw core::ValidationError(name, std::string("JSON number out of range: ") + e.what());
+  } catch (const json::exception& e) {
+    throw core::ValidationError(name, std::string("JSON error: ") + e.what());
   }
   return qp_from_json(j);
 }

@@ -42,5 +42,10 @@ void write_qp_json_file(const OcpQp& qp, const std::string& path);
 /// Throws core::ValidationError (field = path for an unreadable file or a JSON
 /// syntax error; else the offending field).
 OcpQp read_qp_json(const std::string& path);
+/// The same from the document's text; `name` is the field of a JSON syntax error.
+/// Every bad document -- malformed, a number out of a double's range, a
+/// dimension the document's blocks do not have -- is a core::ValidationError;
+/// nothing is allocated beyond what the document holds.
+OcpQp read_qp_json_string(const std::string& text, const std::string& name);
 
 }  // namespace ocplab::qp

@@ -283,6 +283,7 @@ TEST(CondensedQp, InactiveConstraintsGiveTheUnconstrainedMinimizer) {
 }
 
 TEST(CondensedQp, SolveDoesNotAllocateAfterSetup) {
+  OCPLAB_SKIP_WITHOUT_ALLOCATION_COUNTING();
   const Case c{12, 8, 4, 2, 50};
   const OcpQp qp = testing::random_feasible_qp(dims_of(c), c.seed);
   // A QP of the same dims with other bounds (a different number of dense rows).

@@ -219,6 +219,7 @@ TEST(RtiSqp, QpSolversAgreeOnFreeFlyerQps) {
 // The structured path only: the condensed baseline's dense products go through
 // Eigen's GEMM, whose blocking workspace is heap-allocated beyond 128 KB.
 TEST(RtiSqp, PrepareFeedbackShiftDoNotAllocate) {
+  OCPLAB_SKIP_WITHOUT_ALLOCATION_COUNTING();
   for (const char* solver : {"structured"}) {
     core::Ocp ocp = step_nmpc(20);
     RtiOptions opt;

@@ -758,6 +758,7 @@ TEST(Cvode, MovedIntegratorKeepsWorking) {
 }
 
 TEST(Cvode, AdvanceDoesNotAllocate) {
+  OCPLAB_SKIP_WITHOUT_ALLOCATION_COUNTING();
   const StiffLinear sys(true);
   Cvode cvode(sys);
   const std::vector<double> x0 = {1.0, 2.0, 3.0};

@@ -133,6 +133,7 @@ TEST(Rk4, QuaternionNormStaysUnitOverManySteps) {
 }
 
 TEST(Rk4, StepsDoNotAllocate) {
+  OCPLAB_SKIP_WITHOUT_ALLOCATION_COUNTING();
   TopModel model;
   Rk4 rk4(model, {.substeps = 2});
   const Eigen::VectorXd x = top_state();

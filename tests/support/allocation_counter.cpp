@@ -9,13 +9,17 @@ namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_trap{false};  // OCPLAB_ALLOCATION_TRAP=1: stop at the first counted allocation (debugging)
-void count() {
+[[maybe_unused]] void count() {  // unused in sanitizer builds
   if (!g_counting.load(std::memory_order_relaxed)) return;
   if (g_trap.load(std::memory_order_relaxed)) __builtin_trap();
   g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
 
+#if !defined(OCPLAB_SANITIZE)
+// Sanitizer builds replace nothing: AddressSanitizer's own operator new and malloc
+// stay in place (they catch new/delete mismatches and leaks), and counting is off
+// (allocation_counting_available() is false; the allocation tests skip).
 // noinline: keeps GCC from pairing the inlined free() with operator new (-Wmismatched-new-delete).
 [[gnu::noinline]] void* operator new(std::size_t size) {
   count();
@@ -25,10 +29,8 @@ void count() {
 [[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
 [[gnu::noinline]] void operator delete(void* p, std::size_t /*size*/) noexcept { std::free(p); }
 
-#if !defined(OCPLAB_SANITIZE)
 // Eigen (and C code) allocate through malloc, not operator new: interpose the C
-// allocator too (glibc exports its implementation as __libc_*).  Sanitizer
-// builds keep their own malloc and count operator new only.
+// allocator too (glibc exports its implementation as __libc_*).
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -68,6 +70,14 @@ void free(void* p) { __libc_free(p); }
 #endif
 
 namespace ocplab::testing {
+
+bool allocation_counting_available() {
+#if defined(OCPLAB_SANITIZE)
+  return false;
+#else
+  return true;
+#endif
+}
 
 AllocationScope::AllocationScope() {
   g_trap = std::getenv("OCPLAB_ALLOCATION_TRAP") != nullptr;  // before counting: getenv does not allocate
