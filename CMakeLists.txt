@@ -47,7 +47,8 @@ endif()
 
 if(OCPLAB_FUZZ)
   target_compile_options(ocplab_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined
-                                                   -fno-omit-frame-pointer -fno-sanitize-recover=all)
+                                                   -fno-omit-frame-pointer -fno-sanitize-recover=all
+                                                   -fsanitize-coverage-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/coverage_ignorelist.txt)
   target_link_options(ocplab_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

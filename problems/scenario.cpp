@@ -20,6 +20,10 @@ using io::YamlReader;
 namespace fs = std::filesystem;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kUnitTolerance = 1e-9;
+// Upper limits of the horizons (docs/scenarios.md): the OCPs store every knot, so
+// an absurd count (knots: 999999999) would be an allocation of gigabytes, not a plan.
+constexpr int kMaxKnots = 100000;
+constexpr int kMaxControllerN = 10000;
 
 const std::vector<std::string> kTopLevelKeys = {"name", "description", "model",     "horizon",    "initial", "goal",
                                                 "cost", "bounds",      "obstacles", "controller", "planner",
@@ -69,11 +73,12 @@ double optional_value(const YamlReader& parent, const std::string& key, double f
   return c ? check(*c) : fallback;
 }
 
-int optional_int(const YamlReader& parent, const std::string& key, int fallback, int minimum) {
+int optional_int(const YamlReader& parent, const std::string& key, int fallback, int minimum, int maximum) {
   const auto c = parent.optional(key);
   if (!c) return fallback;
   const int v = c->as_int();
   if (v < minimum) c->fail("must be at least " + std::to_string(minimum) + " (got " + std::to_string(v) + ")");
+  if (v > maximum) c->fail("must be at most " + std::to_string(maximum) + " (got " + std::to_string(v) + ")");
   return v;
 }
 
@@ -280,7 +285,7 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
   ctl.obstacles = c.get_bool("obstacles", ctl.obstacles);
   if (const auto q = c.optional("qp_solver")) ctl.qp_solver = q->as_enum({"structured", "condensed"});
   if (const auto f = c.optional("formation")) ctl.formation = f->as_enum({"distributed", "central"});
-  ctl.N = optional_int(c, "N", ctl.N, 1);
+  ctl.N = optional_int(c, "N", ctl.N, 1, kMaxControllerN);
   ctl.ts = optional_value(c, "ts", ctl.ts, positive);
   ctl.W_p = optional_value(c, "W_p", ctl.W_p, nonnegative);
   ctl.W_theta = optional_value(c, "W_theta", ctl.W_theta, nonnegative);
@@ -429,7 +434,7 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
 
   if (const auto h = root.optional("horizon")) {
     require_known_keys(*h, {"knots", "dt"});
-    s.knots = optional_int(*h, "knots", s.knots, 2);
+    s.knots = optional_int(*h, "knots", s.knots, 2, kMaxKnots);
     s.dt = optional_value(*h, "dt", s.dt, positive);
     s.locations["horizon"] = h->where();
   }

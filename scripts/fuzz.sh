@@ -13,7 +13,7 @@ build="${OCPLAB_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 jobs="${OCPLAB_JOBS:-$(nproc)}"
 bash "$root/scripts/install_deps.sh"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DOCPLAB_FUZZ=ON >/dev/null
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DOCPLAB_FUZZ=ON >/dev/null
 cmake --build "$build" -j "$jobs" --target fuzz_scenario fuzz_qp_json fuzz_qp_seeds
 
 # Seeds: the shipped scenarios and the bad-input cases (fuzz/corpus/scenario),

@@ -11,7 +11,6 @@ namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
 constexpr double kRankThreshold = 1e-9;  // relative pivot size below which a stacked row is dependent
-constexpr double kNegligibleRow = 1e-12;  // a transformed null row this small is 0 = 0
 constexpr double kDependentRhs = 1e-8;    // a dependent row's right-hand side this small (relative) is consistent
 constexpr double kConditionTolerance = 1e-9;  // on the conditions of x_0
 

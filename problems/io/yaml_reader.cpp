@@ -81,10 +81,20 @@ YamlReader YamlReader::operator[](std::size_t index) const {
   return YamlReader(child, path_ + "[" + std::to_string(index) + "]", file_, seen_, line_of(child, line_));
 }
 
+std::string YamlReader::key_text(const YAML::Node& key) const {
+  // A list, a map or null as a key ({[0, 1]: 2}, "? : 1") is valid YAML but names
+  // no field; YAML's own conversion would throw YAML::TypedBadConversion here.
+  if (key.IsScalar()) return key.Scalar();
+  const int line = key.Mark().line >= 0 ? key.Mark().line + 1 : line_;
+  const char* what = key.IsSequence() ? "a list" : key.IsMap() ? "a map" : "null";
+  throw core::ValidationError(*file_ + ":" + std::to_string(line) + (path_.empty() ? "" : ": " + path_),
+                              std::string("map keys must be names, not ") + what);
+}
+
 std::vector<std::string> YamlReader::keys() const {
   if (!node_.IsMap()) fail("must be a map");
   std::vector<std::string> out;
-  for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+  for (const auto& kv : node_) out.push_back(key_text(kv.first));
   return out;
 }
 
@@ -173,7 +183,7 @@ std::string YamlReader::get_string(const std::string& key, const std::string& fa
 void YamlReader::reject_unknown_keys() const {
   if (!node_.IsMap()) return;
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first);
     if (!seen_->count(child_path(key))) {
       const int line = kv.first.Mark().line + 1;
       throw core::ValidationError(*file_ + ":" + std::to_string(line) + ": " + child_path(key), "unknown key");

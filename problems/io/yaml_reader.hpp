@@ -72,6 +72,8 @@ class YamlReader {
   YamlReader(YAML::Node node, std::string path, std::shared_ptr<const std::string> file,
              std::shared_ptr<std::set<std::string>> seen, int line);
   [[nodiscard]] std::string child_path(const std::string& key) const;
+  /// A key of this map as text; throws (located at the key) for a non-scalar key.
+  [[nodiscard]] std::string key_text(const YAML::Node& key) const;
 
   YAML::Node node_;
   std::string path_;

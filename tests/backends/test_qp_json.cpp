@@ -193,6 +193,57 @@ TEST(QpJson, NanDumpsButDoesNotLoad) {
   }
 }
 
+/// The ValidationError read_qp_json_string throws for `text` ("" when it accepts it).
+core::ValidationError string_error(const std::string& text) {
+  try {
+    (void)read_qp_json_string(text, "text.json");
+  } catch (const core::ValidationError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted " << text.substr(0, 200);
+  return core::ValidationError("", "accepted");
+}
+
+TEST(QpJson, ReadsFromAStringAsFromAFile) {
+  const OcpQp qp = awkward_qp();
+  std::stringstream text;
+  write_qp_json(qp, text);
+  expect_bit_identical(qp, read_qp_json_string(text.str(), "text.json"));
+  const core::ValidationError e = string_error("[1, 2");
+  EXPECT_EQ(e.field(), "text.json");
+  EXPECT_NE(std::string(e.what()).find("JSON syntax error"), std::string::npos) << e.what();
+}
+
+// Regression (fuzz_qp_json): a number literal beyond a double's range fails
+// nlohmann's parse with json::out_of_range (406), which leaked past the
+// parse_error handler; it is a ValidationError naming the document now.
+TEST(QpJson, NumberLiteralsOutOfRangeAreValidationErrors) {
+  std::stringstream text;
+  write_qp_json(awkward_qp(), text);
+  std::string doc = text.str();
+  const std::string x0 = "\"x0\":[";
+  const auto at_x0 = doc.find(x0);
+  ASSERT_NE(at_x0, std::string::npos);
+  doc.insert(at_x0 + x0.size(), "1e999,");
+  const core::ValidationError e = string_error(doc);
+  EXPECT_EQ(e.field(), "text.json");
+  EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  EXPECT_EQ(string_error("-1e400").field(), "text.json");
+}
+
+// Regression: the reader sized the whole QP from the declared dimensions before
+// reading a block (OcpQp(dims)), so a stage claiming nx: 1000000000 asked for a
+// 1e9 x 1e9 matrix and threw std::bad_alloc.  The blocks are now checked against
+// the document first: the error names the first block that does not match.
+TEST(QpJson, DeclaredDimensionsTheBlocksDoNotHaveAreValidationErrors) {
+  expect_rejected([](json& j) { j["stages"][1]["nx"] = 1000000000; }, "stages[0].A",
+                  "expected 1000000000 x 3, got 3 x 3");
+  expect_rejected([](json& j) { j["stages"][4]["ng"] = 1000000000; }, "stages[4].C",
+                  "expected 1000000000 x 3, got 2 x 3");
+  expect_rejected([](json& j) { j["stages"][2]["nu"] = 1000000000; }, "stages[2].B",
+                  "expected 3 x 1000000000, got 3 x 2");
+}
+
 TEST(QpJson, UnreadableFilesNameThePath) {
   const std::string missing = temp_path("missing.json");
   try {

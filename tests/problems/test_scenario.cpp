@@ -418,6 +418,29 @@ TEST(Scenario, MalformedFilesNameTheField) {
   }
 }
 
+// Regression (fuzz_scenario): a list, a map or null as a map key is valid YAML,
+// but yaml-cpp's key conversion threw YAML::TypedBadConversion out of the loader.
+// It is a ValidationError at the key's line now.
+TEST(Scenario, NonScalarMapKeysAreValidationErrors) {
+  EXPECT_EQ(load_error(edited("{p: 10, v: 10,", "{p: 10, [0, 2.5]: 10,")),
+            "bad.yaml:9: cost.weights: map keys must be names, not a list");
+  EXPECT_EQ(load_error(edited("name: base", "name: base\n{a: 1}: 2")), "bad.yaml:2: map keys must be names, not a map");
+  EXPECT_EQ(load_error(edited("name: base", "name: base\n? \n: 2")), "bad.yaml:1: map keys must be names, not null");
+  EXPECT_EQ(load_error(edited("name: base", "name: base\nplanner: {options: {[max_iter]: 5}}")),
+            "bad.yaml:2: planner.options: map keys must be names, not a list");
+}
+
+// Regression: knots and controller.N had no upper limit, so "knots: 999999999"
+// sized the planning OCP's per-knot storage at gigabytes (std::bad_alloc, or an
+// out-of-memory kill) instead of being a bad value.
+TEST(Scenario, AbsurdHorizonsAreValidationErrors) {
+  EXPECT_EQ(load_error(edited("knots: 11", "knots: 999999999")),
+            "bad.yaml:5: horizon.knots: must be at most 100000 (got 999999999)");
+  EXPECT_EQ(load_error(edited("name: base", "name: base\ncontroller: {N: 1000000}")),
+            "bad.yaml:2: controller.N: must be at most 10000 (got 1000000)");
+  EXPECT_EQ(load_scenario_from_string(edited("knots: 11", "knots: 100000"), "big.yaml").knots, 100000);
+}
+
 TEST(Scenario, ErrorsFromFilesCarryTheFileName) {
   const std::string dir = ::testing::TempDir();
   const std::string path = dir + "/typo_scenario.yaml";
