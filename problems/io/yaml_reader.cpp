@@ -32,6 +32,9 @@ YamlReader YamlReader::from_string(const std::string& text, const std::string& n
     return YamlReader(root, "", file, std::make_shared<std::set<std::string>>(), 1);
   } catch (const YAML::ParserException& e) {
     throw core::ValidationError(name + ":" + std::to_string(e.mark.line + 1), "YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {  // any other failure of the parser is bad input too
+    throw core::ValidationError(name + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)),
+                                "YAML error: " + e.msg);
   }
 }
 

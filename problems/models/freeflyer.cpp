@@ -5,7 +5,10 @@
 //     family: freeflyer
 //     configuration: single | payload | formation | pair
 //     clearance_radius: 0.5      # r_clear of eq. 6.12 [m] (default: per configuration)
+#include <cmath>
 #include <memory>
+
+#include "core/validation.hpp"
 
 #include "problems/freeflyer/assembly_report.hpp"
 #include "problems/freeflyer/configurations.hpp"
@@ -36,7 +39,10 @@ class FreeFlyerFamily : public ModelFamily {
     // Thesis Secs. 6.5-6.6: 0.5 m for a single vehicle (with or without its payload), 1 m for a formation.
     const double default_clearance = (config == "formation" || config == "pair") ? 1.0 : 0.5;
     setup.clearance_radius = section.get_double("clearance_radius", default_clearance);
-    if (!(setup.clearance_radius >= 0.0)) section["clearance_radius"].fail("must be non-negative");
+    if (!(setup.clearance_radius >= 0.0) || !std::isfinite(setup.clearance_radius)) {
+      section["clearance_radius"].fail("must be finite and non-negative (got " +
+                                       core::format_number(setup.clearance_radius) + ")");
+    }
     return setup;
   }
 

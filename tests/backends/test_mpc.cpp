@@ -115,7 +115,9 @@ TEST(MpcController, SamplesThePlanAtTheStageTimes) {
   {
     testing::AllocationScope scope;
     mpc.prepare(0.3);
-    if (testing::allocation_counting_available()) EXPECT_EQ(scope.count(), 0);
+    if (testing::allocation_counting_available()) {
+      EXPECT_EQ(scope.count(), 0);
+    }
   }
   for (int k = 0; k <= mpc.ocp().horizon(); ++k) {
     const double t = std::min(0.3 + mpc.ocp().time_at(k), 5.0);
@@ -166,7 +168,9 @@ TEST(MpcController, ParameterSwitchKeepsTheWorkspace) {
   testing::AllocationScope scope;
   mpc.prepare(0.1);
   const MpcStep& st = mpc.feedback(0.1, x0, u);
-  if (testing::allocation_counting_available()) EXPECT_EQ(scope.count(), 0);
+  if (testing::allocation_counting_available()) {
+    EXPECT_EQ(scope.count(), 0);
+  }
   EXPECT_EQ(st.status, core::StatusCode::success);
   // The heavier assembly responds less to the same forces.
   EXPECT_LT(mpc.solver().qp().B[0].norm(), b_single.norm());

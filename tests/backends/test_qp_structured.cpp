@@ -227,7 +227,9 @@ TEST(StructuredIpm, BoxBoundedInputsSatisfyKkt) {
   // A second solve of the same QP allocates nothing.
   testing::AllocationScope scope;
   const QpStats again = ipm.solve(qp, sol);
-  if (testing::allocation_counting_available()) EXPECT_EQ(scope.count(), 0);
+  if (testing::allocation_counting_available()) {
+    EXPECT_EQ(scope.count(), 0);
+  }
   EXPECT_EQ(again.status, core::StatusCode::success);
 }
 

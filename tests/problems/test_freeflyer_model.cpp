@@ -202,7 +202,9 @@ TEST(FreeFlyerModel, VariationalRk4SensitivitiesEqualAdThroughRk4AndDoNotAllocat
         var.step_with_sensitivities(x, u, p, 0.1, x2, a2, b2);
         allocations = scope.count();
       }
-      if (ocplab::testing::allocation_counting_available()) EXPECT_EQ(allocations, 0);
+      if (ocplab::testing::allocation_counting_available()) {
+        EXPECT_EQ(allocations, 0);
+      }
       EXPECT_LT((x1 - x2).cwiseAbs().maxCoeff(), 1e-14) << name;
       EXPECT_LT((a1 - a2).cwiseAbs().maxCoeff(), 1e-12) << name << " substeps " << substeps;
       EXPECT_LT((b1 - b2).cwiseAbs().maxCoeff(), 1e-12) << name << " substeps " << substeps;

@@ -441,6 +441,13 @@ TEST(Scenario, AbsurdHorizonsAreValidationErrors) {
   EXPECT_EQ(load_scenario_from_string(edited("knots: 11", "knots: 100000"), "big.yaml").knots, 100000);
 }
 
+// Regression (review for fuzzing): the freeflyer family accepted an infinite
+// clearance radius (only a negative one was rejected).
+TEST(Scenario, ClearanceRadiusMustBeFinite) {
+  EXPECT_EQ(load_error(edited("configuration: single", "configuration: single\n  clearance_radius: .inf")),
+            "bad.yaml:5: model.clearance_radius: must be finite and non-negative (got inf)");
+}
+
 TEST(Scenario, ErrorsFromFilesCarryTheFileName) {
   const std::string dir = ::testing::TempDir();
   const std::string path = dir + "/typo_scenario.yaml";
