@@ -425,7 +425,7 @@ TEST(Scenario, NonScalarMapKeysAreValidationErrors) {
   EXPECT_EQ(load_error(edited("{p: 10, v: 10,", "{p: 10, [0, 2.5]: 10,")),
             "bad.yaml:9: cost.weights: map keys must be names, not a list");
   EXPECT_EQ(load_error(edited("name: base", "name: base\n{a: 1}: 2")), "bad.yaml:2: map keys must be names, not a map");
-  EXPECT_EQ(load_error(edited("name: base", "name: base\n? \n: 2")), "bad.yaml:1: map keys must be names, not null");
+  EXPECT_EQ(load_error(edited("name: base", "name: base\n~: 2")), "bad.yaml:2: map keys must be names, not null");
   EXPECT_EQ(load_error(edited("name: base", "name: base\nplanner: {options: {[max_iter]: 5}}")),
             "bad.yaml:2: planner.options: map keys must be names, not a list");
 }
