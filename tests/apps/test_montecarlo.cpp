@@ -59,7 +59,8 @@ TEST(MonteCarlo, EveryRunEndsWithAStatusAndACrashIsCountedNotFatal) {
   o.jobs = 2;
   o.fault_probability = 1.0;
   o.child_hook = [](int index) {
-    if (index == 2) std::raise(SIGSEGV);
+    // SIGKILL: no handler can turn it into an exit (ASan would report a SIGSEGV and exit 1).
+    if (index == 2) std::raise(SIGKILL);
   };
   std::vector<MonteCarloRun> runs;
   const nlohmann::json j = run_monte_carlo(short_step(), {}, o, &runs);
@@ -67,7 +68,7 @@ TEST(MonteCarlo, EveryRunEndsWithAStatusAndACrashIsCountedNotFatal) {
   EXPECT_EQ(j["runs"], 4);
   EXPECT_EQ(j["crashes"], 1);
   EXPECT_EQ(j["crashed_runs"][0]["index"], 2);
-  EXPECT_NE(j["crashed_runs"][0]["message"].get<std::string>().find("signal 11"), std::string::npos);
+  EXPECT_NE(j["crashed_runs"][0]["message"].get<std::string>().find("signal 9"), std::string::npos);
   EXPECT_EQ(j["silent_nan"], 0);
   for (const MonteCarloRun& r : runs) {
     EXPECT_EQ(r.index, &r - runs.data());
