@@ -1,6 +1,8 @@
 // End-to-end checks of the ocplab binary (path injected by CMake as OCPLAB_CLI).
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.hpp"
+
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -9,20 +11,9 @@
 
 namespace {
 
-struct CliRun {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using ocplab::testing::CliRun;
 
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+CliRun run(const std::string& args) { return ocplab::testing::run_cli(args); }
 
 TEST(Cli, ModelJsonHasTheDocumentedKeys) {
   for (const char* config : {"single", "payload", "formation"}) {

@@ -1,6 +1,8 @@
 // `ocplab run` end to end: the files of a run, the plan cache, a failed run, bad input.
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.hpp"
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -17,20 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code;
-  std::string output;
-};
+using ocplab::testing::CliRun;
 
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+CliRun run(const std::string& args) { return ocplab::testing::run_cli(args); }
 
 /// A 4 s single-vehicle step of 0.2 m (fast to plan), with extra simulation and planner text.
 std::string write_scenario(const std::string& name, const std::string& extra, const std::string& planner_options = "") {
@@ -175,16 +166,10 @@ TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
   const CliRun none = run("report " + ::testing::TempDir());
   EXPECT_EQ(none.exit_code, 2) << none.output;
   EXPECT_NE(none.output.find("neither a run directory"), std::string::npos) << none.output;
-  const std::string cmd = std::string("OCPLAB_PYTHON=/nonexistent/python ") + OCPLAB_CLI + " report " +
-                          ::testing::TempDir() + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  EXPECT_NE(out.find("report needs Python 3 with matplotlib"), std::string::npos) << out;
-  EXPECT_NE(out.find("tried: /nonexistent/python"), std::string::npos) << out;
+  const CliRun nopy = ocplab::testing::run_cli("report " + ::testing::TempDir(), "OCPLAB_PYTHON=/nonexistent/python ");
+  EXPECT_EQ(nopy.exit_code, 1);
+  EXPECT_NE(nopy.output.find("report needs Python 3 with matplotlib"), std::string::npos) << nopy.output;
+  EXPECT_NE(nopy.output.find("tried: /nonexistent/python"), std::string::npos) << nopy.output;
 }
 
 TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {

@@ -1,6 +1,8 @@
 // ocplab sweep: grid expansion, overrides through the strict loader, shards and their merge.
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.hpp"
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -75,20 +77,9 @@ TEST(Sweep, OverridesGoThroughTheStrictLoader) {
   EXPECT_EQ(field_of([] { (void)parse_sets({"a=1", "a=2"}); }), "--set a");
 }
 
-struct CliRun {
-  int exit_code;
-  std::string output;
-};
+using ocplab::testing::CliRun;
 
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+CliRun run(const std::string& args) { return ocplab::testing::run_cli(args); }
 
 std::vector<std::string> lines(const std::string& path) {
   std::ifstream in(path);
