@@ -6,10 +6,12 @@
 namespace ocplab::apps {
 namespace {
 
-/// JSON numbers must be finite; NaN/inf (e.g. a solver that never started) become null.
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json number(double v) { return finite_or_null(v); }
 
 }  // namespace
+
+// JSON numbers must be finite; NaN/inf (e.g. a solver that never started) become null.
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string plan_csv(const core::Model& model, const core::Trajectory& t) {
   std::string out = "t";

@@ -9,6 +9,9 @@
 
 namespace ocplab::apps {
 
+/// A JSON number, or null for NaN and infinities (JSON has no such numbers).
+nlohmann::json finite_or_null(double v);
+
 /// CSV with header "t,<state names>,<input names>", one row per knot.  Inputs
 /// are held over [t_k, t_k+1); the last row repeats the last interval's input.
 std::string plan_csv(const core::Model& model, const core::Trajectory& trajectory);

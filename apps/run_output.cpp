@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "apps/plan_output.hpp"
 #include "apps/run_files.hpp"
 
 #include "problems/freeflyer/vehicle.hpp"
@@ -11,7 +12,7 @@
 namespace ocplab::apps {
 namespace {
 
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json number(double v) { return finite_or_null(v); }
 
 nlohmann::json stats_json(const sim::Stats& s) {
   return {{"mean", number(s.mean)}, {"p50", number(s.p50)}, {"p99", number(s.p99)}, {"max", number(s.max)}};
@@ -140,9 +141,9 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
     return std::isfinite(f) ? nlohmann::json(problems::freeflyer::force_to_rpm(f, problems::freeflyer::space_cobot().lambda_rpm))
                             : nlohmann::json(nullptr);
   };
-  const Eigen::Index p = 0;  // the free-flyer's position group
+  // The free-flyer's position group is the first three states.
   nlohmann::json lower = nlohmann::json::array(), upper = nlohmann::json::array();
-  for (Eigen::Index i = p; i < p + 3 && i < scenario.bounds.state_lower.size(); ++i) {
+  for (Eigen::Index i = 0; i < 3 && i < scenario.bounds.state_lower.size(); ++i) {
     lower.push_back(number(scenario.bounds.state_lower[i]));
     upper.push_back(number(scenario.bounds.state_upper[i]));
   }

@@ -11,22 +11,14 @@
 
 #include "backends/qp/ocp_qp.hpp"
 #include "backends/qp/qp_json.hpp"
+#include "tests/support/cli_run.hpp"
 
 namespace {
 
-struct QpCliRun {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using QpCliRun = ocplab::testing::CliRun;
 
 QpCliRun run_cli(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(OCPLAB_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return ocplab::testing::run_cli(args, "", with_stderr);
 }
 
 std::string temp_path(const std::string& name) { return ::testing::TempDir() + "/" + name; }

@@ -13,9 +13,10 @@ struct CliRun {
   std::string output;  // stdout and stderr
 };
 
-/// `prefix` goes before the binary (e.g. environment assignments "VAR=x ").
-inline CliRun run_cli(const std::string& args, const std::string& prefix = "") {
-  const std::string cmd = prefix + std::string(OCPLAB_CLI) + " " + args + " 2>&1";
+/// `prefix` goes before the binary (e.g. environment assignments "VAR=x "); without
+/// `with_stderr` only stdout is captured.
+inline CliRun run_cli(const std::string& args, const std::string& prefix = "", bool with_stderr = true) {
+  const std::string cmd = prefix + std::string(OCPLAB_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf{};
