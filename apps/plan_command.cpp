@@ -20,7 +20,7 @@ void register_plan_command(CLI::App& app) {
   cmd->add_option("scenario", scenario_arg, "Scenario file, or the name of a shipped one (e.g. step)")->required();
   cmd->add_option("--backend", backend, "Solver backend (default: the scenario's planner.backend)");
   cmd->add_option("--transcription", transcription,
-                  "ms | multiple_shooting | collocation (default: the scenario's planner.transcription)");
+                  "ms | multiple_shooting | collocation | single_shooting (default: the scenario's planner.transcription)");
   cmd->add_option("--out", out, "Output directory (default: results/plan_<scenario>)");
   cmd->callback([] {
     run_guarded([] {

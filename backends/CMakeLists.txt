@@ -24,12 +24,15 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/stage_terms.cpp
   transcription/multiple_shooting.cpp
   transcription/collocation.cpp
+  transcription/single_shooting.cpp
   rti/rti_sqp.cpp
   rti/mpc_controller.cpp
   rti/rti_ocp_solver.cpp
   altro/altro_solver.cpp
   altro/projection.cpp
   altro/altro_ocp_solver.cpp
+  nlopt/slsqp.cpp
+  nlopt/slsqp_ocp_solver.cpp
 )
 
 add_library(ocplab_backends STATIC ${OCPLAB_BACKENDS_SOURCES})
@@ -45,7 +48,8 @@ find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 target_include_directories(ocplab_backends SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(ocplab_backends PRIVATE ${CHOLMOD_LIBRARY})
 
-# NLopt: derivative-free minimization for closed-loop tuning.
+# NLopt: SLSQP as an OCP backend, and derivative-free minimization for closed-loop tuning.
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+target_link_libraries(ocplab_backends PRIVATE PkgConfig::NLOPT)
 add_library(ocplab_nlopt STATIC nlopt/derivative_free.cpp)
 target_link_libraries(ocplab_nlopt PUBLIC ocplab_core PRIVATE PkgConfig::NLOPT ocplab_warnings)

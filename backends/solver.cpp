@@ -6,6 +6,7 @@
 
 #include "backends/altro/altro_ocp_solver.hpp"
 #include "backends/ipopt/ipopt_ocp_solver.hpp"
+#include "backends/nlopt/slsqp_ocp_solver.hpp"
 #include "backends/rti/rti_ocp_solver.hpp"
 #include "core/validation.hpp"
 
@@ -41,12 +42,13 @@ OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, 
   return result;
 }
 
-std::vector<std::string> solver_ids() { return {"ipopt", "rti", "altro"}; }
+std::vector<std::string> solver_ids() { return {"ipopt", "rti", "altro", "nlopt-slsqp"}; }
 
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config) {
   if (id == "ipopt") return std::make_unique<IpoptOcpSolver>(config);
   if (id == "rti") return std::make_unique<RtiOcpSolver>(config);
   if (id == "altro") return std::make_unique<AltroOcpSolver>(config);
+  if (id == "nlopt-slsqp") return std::make_unique<SlsqpOcpSolver>(config);
   std::string known;
   for (const std::string& s : solver_ids()) known += (known.empty() ? "" : ", ") + s;
   throw core::ValidationError("backend", "unknown backend '" + id + "' (available: " + known + ")");

@@ -19,7 +19,9 @@ namespace ocplab::backends {
 using OptionMap = std::vector<std::pair<std::string, std::string>>;
 
 struct SolverConfig {
-  std::string transcription = "multiple_shooting";  // for NLP backends
+  /// For NLP backends; "" = the backend's default (multiple_shooting for ipopt,
+  /// single_shooting for nlopt-slsqp).
+  std::string transcription{};
   OptionMap options{};
   std::string option_prefix = "planner.options";     // field path used in error messages
   /// Called after every iteration of iterative backends (progress display); may be empty.
@@ -56,7 +58,8 @@ class OcpSolver {
   virtual OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) = 0;
 };
 
-/// Creates a backend: "ipopt", "rti" (the RTI-SQP iterated to convergence) or "altro".  Throws
+/// Creates a backend: "ipopt", "rti" (the RTI-SQP iterated to convergence), "altro" or
+/// "nlopt-slsqp" (NLopt's SLSQP on the condensed NLP, for small problems).  Throws
 /// core::ValidationError naming "backend" or the offending option.
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config = {});
 std::vector<std::string> solver_ids();

@@ -276,7 +276,7 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
   require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN", "bounds", "obstacles", "qp_solver",
-                         "formation", "deadline_s"});
+                         "formation", "deadline_s", "scheme"});
   if (const auto d = c.optional("deadline_s")) {
     ctl.deadline_s = nonnegative(*d);
     if (!(ctl.deadline_s < optional_value(c, "ts", ctl.ts, positive))) d->fail("must be shorter than controller.ts");
@@ -289,6 +289,11 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
   ctl.obstacles = c.get_bool("obstacles", ctl.obstacles);
   if (const auto q = c.optional("qp_solver")) ctl.qp_solver = q->as_enum({"structured", "condensed"});
   if (const auto f = c.optional("formation")) ctl.formation = f->as_enum({"distributed", "central"});
+  if (const auto m = c.optional("scheme")) {
+    ctl.scheme = m->as_enum({"rti", "sqp", "ipopt", "altro", "nlopt-slsqp"});
+    if (ctl.scheme == "sqp" && ctl.deadline_s > 0.0)
+      m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
+  }
   ctl.N = optional_int(c, "N", ctl.N, 1, kMaxControllerN);
   ctl.ts = optional_value(c, "ts", ctl.ts, positive);
   ctl.W_p = optional_value(c, "W_p", ctl.W_p, nonnegative);
@@ -301,8 +306,12 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
 void read_planner(const YamlReader& p, Scenario::Planner& planner) {
   require_known_keys(p, {"backend", "transcription", "options"});
   if (const auto b = p.optional("backend")) planner.backend = b->as_enum({"ipopt", "altro", "rti", "nlopt-slsqp"});
-  if (const auto t = p.optional("transcription"))
-    planner.transcription = t->as_enum({"multiple_shooting", "collocation"});
+  if (const auto t = p.optional("transcription")) {
+    planner.transcription = t->as_enum({"multiple_shooting", "collocation", "single_shooting"});
+  } else {
+    // SLSQP is dense: its default is the condensed NLP over the inputs.
+    planner.transcription = planner.backend == "nlopt-slsqp" ? "single_shooting" : "multiple_shooting";
+  }
   if (const auto o = p.optional("options")) {
     if (!o->is_map()) o->fail("must be a map of backend option names to values");
     for (const std::string& key : o->keys()) {

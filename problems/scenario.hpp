@@ -71,6 +71,8 @@ struct Scenario {
     ScenarioBounds bounds;
     bool obstacles = true;                   // impose the obstacles in the NMPC (hard constraints)
     std::string qp_solver = "structured";    // structured | condensed
+    /// How a control step solves the OCP: rti | sqp | ipopt | altro | nlopt-slsqp (MpcOptions::scheme).
+    std::string scheme = "rti";
     std::string formation = "distributed";   // distributed (one NMPC per vehicle) | central
     double deadline_s = 0.0;                 // feedback deadline [s] (0 = none): late -> shifted previous
   } controller;
@@ -108,7 +110,7 @@ struct Scenario {
   /// How to plan offline.
   struct Planner {
     std::string backend = "ipopt";                    // ipopt | altro | rti | nlopt-slsqp
-    std::string transcription = "multiple_shooting";  // multiple_shooting | collocation
+    std::string transcription = "multiple_shooting";  // multiple_shooting | collocation | single_shooting
     /// Raw backend options in file order; the backend validates names and values.
     std::vector<std::pair<std::string, std::string>> options;
   } planner;

@@ -122,7 +122,8 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "bounds" << YAML::Value;
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
   e << YAML::Key << "obstacles" << YAML::Value << c.obstacles;
-  e << YAML::Key << "qp_solver" << YAML::Value << c.qp_solver << YAML::Key << "formation" << YAML::Value
+  e << YAML::Key << "qp_solver" << YAML::Value << c.qp_solver << YAML::Key << "scheme" << YAML::Value << c.scheme
+    << YAML::Key << "formation" << YAML::Value
     << c.formation << YAML::Key << "deadline_s" << YAML::Value << number(c.deadline_s);
   e << YAML::EndMap;
   e << YAML::Key << "planner" << YAML::Value << YAML::BeginMap;

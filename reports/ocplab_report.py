@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
-"""ocplab report: figures and an index.html for a run directory or a plan directory.
+"""ocplab report: figures and an index.html for a run, plan or sweep directory.
 
 Usage: ocplab_report.py DIR
 
 A run directory (`ocplab run`) has steps.csv, summary.json and predictions.csv; a
-plan directory (`ocplab plan`) has plan.csv and plan.json.  The figures go to
+plan directory (`ocplab plan`) has plan.csv and plan.json; a sweep directory
+(`ocplab sweep`, `ocplab sweep-merge`) has sweep.csv and sweep.json, and its
+points' run directories point_<i>/ when they are there.  The figures go to
 DIR/report/ as PNG and PDF, with DIR/report/index.html showing them.  Exit code 2
-for a directory that is neither (the message names the missing file).
+for a directory that is none of these (the message names the missing file).
 """
 import csv
 import html
@@ -271,9 +273,130 @@ def plan_report(d, figs):
     return summary
 
 
+def numeric(values):
+    try:
+        [float(v) for v in values]
+        return True
+    except ValueError:
+        return False
+
+
+SWEEP_FIGURES = [
+    ("fd_mean_s", "mean feedback delay [s]", True),
+    ("fd_p99_s", "p99 feedback delay [s]", True),
+    ("feedback_mean_s", "mean feedback computation [s]", True),
+    ("preparation_mean_s", "mean preparation [s]", True),
+    ("p_rms", "p_rms [m]", True),
+    ("p_max", "p_max [m]", True),
+    ("att_max", "att_max [−]", True),
+    ("energy", "energy [N² s]", False),
+    ("wall_time_s", "wall time [s]", True),
+]
+
+
+def sweep_report(d, figs):
+    """Every figure of sweep.csv against the first varying numeric key (or the
+    points, for categorical keys), one line per combination of the other keys;
+    and the points' responses overlaid (Fig. 6.2) where their run directories are."""
+    header, cols = read_csv(os.path.join(d, "sweep.csv"))
+    info_path = os.path.join(d, "sweep.json")
+    if not os.path.isfile(info_path):
+        raise ReportError(f"{info_path}: no such file")
+    with open(info_path) as f:
+        info = json.load(f)
+    keys = info.get("keys", [])
+    for k in keys:
+        if k not in cols:
+            raise ReportError(f"{os.path.join(d, 'sweep.csv')}: no column for the swept key {k}")
+    varying = [k for k in keys if len(set(cols[k])) > 1]
+    x_key = next((k for k in varying if numeric(cols[k])), varying[0] if varying else None)
+    series_keys = [k for k in varying if k != x_key]
+    n = len(cols["index"])
+
+    def label_of(i):
+        return ", ".join(f"{k}={cols[k][i]}" for k in series_keys) or "all points"
+
+    series = {}
+    for i in range(n):
+        series.setdefault(label_of(i), []).append(i)
+    x_numeric = x_key is not None and numeric(cols[x_key])
+    categories = sorted(set(cols[x_key]), key=cols[x_key].index) if x_key and not x_numeric else []
+
+    def xs(ix):
+        if x_key is None:
+            return np.arange(len(ix))
+        if x_numeric:
+            return floats([cols[x_key][i] for i in ix])
+        return np.array([categories.index(cols[x_key][i]) for i in ix], dtype=float)
+
+    shown = [(f, label, log) for f, label, log in SWEEP_FIGURES if f in cols]
+    rows_n = (len(shown) + 1) // 2
+    fig, axes = plt.subplots(rows_n, 2, figsize=(11, 3.2 * rows_n), squeeze=False)
+    for ax, (f, label, log) in zip(axes.flat, shown):
+        for name, ix in series.items():
+            order = np.argsort(xs(ix), kind="stable")
+            x = xs(ix)[order]
+            y = floats([cols[f][i] for i in ix])[order]
+            if log and np.all(~np.isfinite(y) | (y > 0)) and np.any(np.isfinite(y)):
+                ax.semilogy(x, y, marker="o", lw=1, label=name)
+            else:
+                ax.plot(x, y, marker="o", lw=1, label=name)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, which="both")
+        if categories:
+            ax.set_xticks(range(len(categories)))
+            ax.set_xticklabels(categories, rotation=20, fontsize=8)
+        ax.set_xlabel(x_key or "point")
+    for ax in list(axes.flat)[len(shown):]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=7)
+    figs.save(fig, "sweep_figures", f"The runs' figures against {x_key or 'the point'}"
+                                    + (f", one line per {', '.join(series_keys)}" if series_keys else "")
+                                    + " (Fig. 6.3 is the mean feedback delay against controller.N).")
+
+    # Status of every point.
+    statuses = cols.get("status", ["?"] * n)
+    bad = [(cols["index"][i], statuses[i]) for i in range(n) if statuses[i] != "success"]
+
+    # Responses: each point's position along the axis of largest motion, and its
+    # position error, overlaid (Fig. 6.2 is the step's response against controller.ts).
+    runs = []
+    for i in range(n):
+        pd = os.path.join(d, f"point_{cols['index'][i]}")
+        if os.path.isfile(os.path.join(pd, "steps.csv")):
+            _, pc = read_csv(os.path.join(pd, "steps.csv"))
+            runs.append((i, pc))
+    if runs:
+        first = runs[0][1]
+        ranges = [np.nanmax(floats(first["ref_p" + c])) - np.nanmin(floats(first["ref_p" + c])) for c in "xyz"]
+        comp = "xyz"[int(np.argmax(ranges))]
+        fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+        for i, pc in runs:
+            sel = np.array([j for j, name in enumerate(pc["controller"]) if name == pc["controller"][0]])
+            t = floats(pc["t"])[sel]
+            name = ", ".join(f"{k}={cols[k][i]}" for k in varying) or f"point {cols['index'][i]}"
+            axes[0].plot(t, floats(pc["p" + comp])[sel], lw=1, label=name)
+            axes[1].semilogy(t, np.maximum(floats(pc["e_p"])[sel], 1e-9), lw=0.8, label=name)
+        axes[0].plot(floats(first["t"]), floats(first["ref_p" + comp]), "k--", lw=0.8, label="reference")
+        axes[0].set_ylabel(f"p_{comp} [m]")
+        axes[1].set_ylabel("‖p_ref − p‖ [m]")
+        axes[1].set_xlabel("t [s]")
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=7, ncol=2)
+        figs.save(fig, "sweep_responses", f"Every point's response along p_{comp} and its position error "
+                                          "(Fig. 6.2 for a controller.ts sweep).")
+    summary = {"status": "success" if not bad else f"{len(bad)} of {n} points not successful",
+               "scenario": info.get("scenario", ""), "points": n,
+               "keys": ", ".join(keys)}
+    if bad:
+        summary["message"] = "; ".join(f"point {ix}: {st}" for ix, st in bad[:10])
+    return summary
+
+
 def write_index(d, out, figs, summary, kind):
     rows = []
-    for key in ["status", "message", "scenario", "steps", "simulated_s", "wall_time_s", "backend", "iterations", "cost",
+    for key in ["status", "message", "scenario", "points", "keys", "steps", "simulated_s", "wall_time_s", "backend", "iterations", "cost",
                 "c_max", "solve_time_s", "min_obstacle_clearance_m", "energy", "non_optimal_steps"]:
         if key in summary:
             rows.append(f"<tr><th>{html.escape(key)}</th><td>{html.escape(str(summary[key]))}</td></tr>")
@@ -311,8 +434,10 @@ def main(argv):
             summary, kind = run_report(d, figs), "run"
         elif os.path.isfile(os.path.join(d, "plan.csv")):
             summary, kind = plan_report(d, figs), "plan"
+        elif os.path.isfile(os.path.join(d, "sweep.csv")):
+            summary, kind = sweep_report(d, figs), "sweep"
         else:
-            raise ReportError(f"{d}: neither a run directory (steps.csv) nor a plan directory (plan.csv)")
+            raise ReportError(f"{d}: not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory")
         write_index(d, out, figs, summary, kind)
     except ReportError as e:
         print(f"ocplab report: error: {e}", file=sys.stderr)

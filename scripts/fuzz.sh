@@ -6,6 +6,9 @@
 # that triggered it is left in <build>/artifacts/.  docs/reliability.md.
 #   scripts/fuzz.sh [seconds]
 # Extra libFuzzer flags: OCPLAB_FUZZ_FLAGS (e.g. "-runs=1000000" replaces the time limit).
+# The mutation seed is fixed (OCPLAB_FUZZ_SEED, default 1) so that a CI smoke run
+# explores the same inputs every time; OCPLAB_FUZZ_SEED=0 lets libFuzzer pick one
+# (what the long local campaigns use).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds="${1:-60}"
@@ -23,7 +26,7 @@ mkdir -p "$build/corpus/scenario" "$build/corpus/qp" "$build/corpus/qp_seeds" "$
 "$build/bin/fuzz_qp_seeds" "$build/corpus/qp_seeds"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1
+flags=(-max_total_time="$seconds" -seed="${OCPLAB_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1
        -artifact_prefix="$build/artifacts/")
 # shellcheck disable=SC2206
 extra=(${OCPLAB_FUZZ_FLAGS:-})

@@ -124,6 +124,7 @@ backends::rti::MpcOptions mpc_options(const Scenario& s) {
   backends::rti::MpcOptions o;
   o.rti.qp_solver = s.controller.qp_solver;
   o.rti.feedback_deadline_s = s.controller.deadline_s;
+  backends::rti::set_scheme(o, s.controller.scheme);
   return o;
 }
 
@@ -133,6 +134,8 @@ Scenario phase_scenario(Scenario s, const Perturbation& pert) {
     if (!(*pert.deadline_s >= 0.0 && *pert.deadline_s < s.controller.ts)) {
       throw core::ValidationError("perturbation.deadline_s", "must lie in [0, controller.ts)");
     }
+    if (s.controller.scheme == "sqp" && *pert.deadline_s > 0.0)
+      throw core::ValidationError("perturbation.deadline_s", "controller.scheme sqp has no deadline");
     s.controller.deadline_s = *pert.deadline_s;
   }
   return s;

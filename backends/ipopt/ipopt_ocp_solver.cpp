@@ -7,13 +7,15 @@
 
 namespace ocplab::backends {
 
-IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config) : transcription_(config.transcription) {
+IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config)
+    : transcription_(config.transcription.empty() ? "multiple_shooting" : config.transcription) {
   // Resolve aliases and reject unknown transcriptions up front.
   if (transcription_ == "ms") transcription_ = "multiple_shooting";
   if (transcription_ == "hermite_simpson") transcription_ = "collocation";
-  if (transcription_ != "multiple_shooting" && transcription_ != "collocation") {
+  if (transcription_ == "ss") transcription_ = "single_shooting";
+  if (transcription_ != "multiple_shooting" && transcription_ != "collocation" && transcription_ != "single_shooting") {
     throw core::ValidationError("transcription", "unknown transcription '" + config.transcription +
-                                                     "' (expected multiple_shooting or collocation)");
+                                                     "' (expected multiple_shooting, collocation or single_shooting)");
   }
   for (const auto& [key, text] : config.options) {
     const std::string field = config.option_prefix + "." + key;

@@ -134,7 +134,8 @@ void reject_unknown_keys(const json& obj, std::initializer_list<const char*> kno
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     bool found = false;
     for (const char* k : known) found = found || it.key() == k;
-    if (!found) throw core::ValidationError(prefix + it.key(), "unknown key");
+    // An empty key still gets a field name a reader can see.
+    if (!found) throw core::ValidationError(prefix + (it.key().empty() ? std::string("\"\"") : it.key()), "unknown key");
   }
 }
 

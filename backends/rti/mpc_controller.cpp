@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 #include "backends/qp/qp_json.hpp"
 #include "core/validation.hpp"
@@ -12,14 +14,46 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 }  // namespace
 
+MpcController::MpcController(core::Ocp ocp) : MpcController(std::move(ocp), MpcOptions{}) {}
+
 MpcController::MpcController(core::Ocp ocp, const MpcOptions& options)
     : ocp_(std::make_unique<core::Ocp>(std::move(ocp))), options_(options) {
   rebuild();
 }
 
+void set_scheme(MpcOptions& options, const std::string& name, const std::string& field) {
+  if (name == "rti") {
+    options.scheme = Scheme::rti;
+  } else if (name == "sqp") {
+    options.scheme = Scheme::sqp;
+  } else if (name != "ipopt" && name != "altro" && name != "nlopt-slsqp") {
+    throw core::ValidationError(field, "unknown scheme '" + name + "' (expected rti, sqp, ipopt, altro or nlopt-slsqp)");
+  } else {
+    options.scheme = Scheme::nlp;
+    options.nlp_backend = name;
+  }
+}
+
 void MpcController::rebuild() {
   ocp_->validate();
   rti_ = std::make_unique<RtiSqp>(*ocp_, options_.rti);
+  nlp_.reset();
+  has_guess_ = false;
+  const double deadline = options_.rti.feedback_deadline_s;
+  if (options_.scheme == Scheme::sqp && deadline > 0.0)
+    throw core::ValidationError("controller.deadline_s", "a deadline needs scheme rti or an NLP backend, not sqp");
+  if (options_.scheme == Scheme::nlp) {
+    SolverConfig config;
+    config.option_prefix = "controller.scheme";
+    if (deadline > 0.0) {
+      // The backend's own time limit is the deadline.
+      const std::string limit = options_.nlp_backend == "altro" ? "max_time_s" : "max_wall_time_s";
+      config.options.emplace_back(limit, core::format_number(deadline));
+    }
+    nlp_ = make_solver(options_.nlp_backend, config);
+    const Support s = nlp_->supports(*ocp_);
+    if (!s.ok) throw core::ValidationError("controller.scheme", options_.nlp_backend + ": " + s.explanation);
+  }
   xr_ = Eigen::VectorXd::Zero(ocp_->nx());
   ur_ = Eigen::VectorXd::Zero(ocp_->nu());
   quaternions_ = ocp_->model().quaternion_offsets();
@@ -105,18 +139,116 @@ void MpcController::initialize(const Eigen::VectorXd& x0) {
   } else {
     rti_->initialize_from_reference();
   }
+  if (options_.scheme != Scheme::rti) {
+    guess_ = rti_->trajectory();
+    has_guess_ = true;
+  }
 }
 
 PrepareInfo MpcController::prepare(double t) {
   const auto t0 = Clock::now();
   if (has_plan_) sample_reference(t);
-  prep_ = rti_->prepare();
+  // The iterated schemes have nothing to prepare without the state.
+  prep_ = options_.scheme == Scheme::rti ? rti_->prepare() : PrepareInfo{};
   prep_time_ = seconds_since(t0);
   return prep_;
 }
 
+void MpcController::previous_control(Eigen::Ref<Eigen::VectorXd> u0) {
+  const Eigen::VectorXd& lo = ocp_->input_lower();
+  const Eigen::VectorXd& hi = ocp_->input_upper();
+  step_.source = has_guess_ ? ControlSource::shifted_previous : ControlSource::safe_fallback;
+  for (int i = 0; i < ocp_->nu(); ++i) {
+    // sqp keeps its iterate in the RTI solver (restored after a failed solve), nlp in guess_.
+    const double previous = !has_guess_                     ? ocp_->input_reference(0)[i]
+                            : options_.scheme == Scheme::sqp ? rti_->inputs()(i, 0)
+                                                             : guess_.u(i, 0);
+    u0[i] = std::clamp(std::isfinite(previous) ? previous : 0.0, lo[i], hi[i]);
+  }
+}
+
+void MpcController::solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) {
+  const auto start = Clock::now();
+  const InjectedFault fault = fault_;
+  fault_ = {};
+  const double deadline = options_.rti.feedback_deadline_s;
+  step_.source = ControlSource::optimal;
+  step_.fast_path = false;
+  step_.qp_iterations = 0;
+  step_.kkt = std::numeric_limits<double>::quiet_NaN();
+  step_.objective = std::numeric_limits<double>::quiet_NaN();
+  step_.nan_origin = core::NanOrigin::none;
+  auto fail = [&](core::StatusCode code, core::NanOrigin origin, std::string message) {
+    step_.status = code;
+    step_.nan_origin = origin;
+    message_ = std::move(message);
+    previous_control(u0);
+  };
+  if (x0.size() != ocp_->nx() || !x0.allFinite()) {
+    fail(core::StatusCode::nan_detected, core::NanOrigin::input, "non-finite state");
+    return;
+  }
+  if (fault.qp_failure) {
+    fail(core::StatusCode::qp_numerical_failure, core::NanOrigin::none, "injected solver failure");
+    return;
+  }
+  if (deadline > 0.0 && fault.stall_s >= deadline) {
+    fail(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline reached before the solve");
+    return;
+  }
+  auto usable = [](core::StatusCode c) {
+    return c == core::StatusCode::success || c == core::StatusCode::acceptable || c == core::StatusCode::max_iterations;
+  };
+  if (options_.scheme == Scheme::sqp) {
+    guess_ = rti_->trajectory();  // restored if the solve fails
+    const SqpResult r = rti_->solve(Eigen::VectorXd(x0));
+    step_.qp_iterations = r.iterations;
+    step_.objective = r.cost;
+    if (!r.log.empty()) step_.kkt = r.log.back().dual_infeasibility;
+    if (!usable(r.status) || !rti_->inputs().allFinite()) {
+      rti_->initialize(guess_);
+      fail(r.status, core::NanOrigin::none, "sqp: " + r.message);
+      return;
+    }
+    step_.status = r.status;
+    message_ = "sqp: " + r.message;
+    u0 = rti_->inputs().col(0);
+  } else {
+    ocp_->set_initial_state(x0);
+    const OcpResult r = nlp_->solve(*ocp_, guess_);
+    step_.qp_iterations = r.summary.iterations;
+    step_.objective = r.summary.cost;
+    step_.kkt = r.summary.kkt;
+    const core::Trajectory& t = r.trajectory;
+    const bool fits = t.x.rows() == ocp_->nx() && t.x.cols() == ocp_->horizon() + 1 && t.u.rows() == ocp_->nu() &&
+                      t.u.cols() == ocp_->horizon() && t.x.allFinite() && t.u.allFinite();
+    if (!usable(r.summary.status.code) || !fits) {
+      fail(r.summary.status.code, r.summary.status.nan_origin, options_.nlp_backend + ": " + r.summary.status.message);
+      return;
+    }
+    step_.status = r.summary.status.code;
+    message_ = options_.nlp_backend + ": " + r.summary.status.message;
+    guess_ = t;
+    u0 = guess_.u.col(0);
+  }
+  if (deadline > 0.0 && seconds_since(start) + fault.stall_s > deadline) {
+    fail(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline exceeded");
+  }
+}
+
 const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0,
                                        Eigen::Ref<Eigen::VectorXd> u0) {
+  if (options_.scheme != Scheme::rti) {
+    const auto t0 = Clock::now();
+    solve_feedback(x0, u0);
+    step_.feedback_s = seconds_since(t0);
+    step_.t = t;
+    step_.preparation_s = prep_time_;
+    step_.linearization_s = 0.0;
+    step_.active_set_iterations = 0;
+    step_.message = message_.c_str();
+    return step_;
+  }
   const auto t0 = Clock::now();
   const FeedbackInfo info = rti_->feedback(x0, u0);
   step_.feedback_s = seconds_since(t0);
@@ -135,7 +267,16 @@ const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::V
   return step_;
 }
 
-void MpcController::shift() { rti_->shift(); }
+void MpcController::shift() {
+  if (options_.scheme != Scheme::nlp) {
+    rti_->shift();
+    return;
+  }
+  // The previous solution one interval ahead, the last state and input repeated.
+  const int n = ocp_->horizon();
+  for (int k = 0; k < n; ++k) guess_.x.col(k) = guess_.x.col(k + 1);
+  for (int k = 0; k + 1 < n; ++k) guess_.u.col(k) = guess_.u.col(k + 1);
+}
 
 void MpcController::write_qp(const std::string& path) const { qp::write_qp_json_file(rti_->qp(), path); }
 

@@ -18,16 +18,32 @@
 #include <vector>
 
 #include "backends/rti/rti_sqp.hpp"
+#include "backends/solver.hpp"
 #include "core/ocp.hpp"
 
 namespace ocplab::backends::rti {
 
 enum class Initialization { reference, bounds };
 
+/// How each control step solves the OCP (the backend comparison, docs/experiments.md):
+///  - rti: one real-time iteration, split into preparation and feedback (the default);
+///  - sqp: the same SQP iterated to convergence at the measured state, all of it feedback;
+///  - nlp: a general NLP backend (make_solver: ipopt, altro, nlopt-slsqp) solves the
+///    OCP at the measured state from the shifted previous solution.
+/// The iterated schemes apply the shifted previous solution when the solve fails
+/// or passes the deadline (nlp backends get the deadline as their time limit).
+enum class Scheme { rti, sqp, nlp };
+
 struct MpcOptions {
   RtiOptions rti{};
   Initialization initialization = Initialization::bounds;  // ACADO's auto-initialization by default
+  Scheme scheme = Scheme::rti;
+  std::string nlp_backend = "ipopt";  // with Scheme::nlp: a make_solver() id
 };
+
+/// "rti", "sqp" or an NLP backend id (ipopt, altro, nlopt-slsqp) -> the options'
+/// scheme and backend; ValidationError(field, ...) for anything else.
+void set_scheme(MpcOptions& options, const std::string& name, const std::string& field = "controller.scheme");
 
 /// One control step's statistics (the thesis's Figs. 6.5 and 6.13 and more).
 struct MpcStep {
@@ -48,7 +64,8 @@ struct MpcStep {
 
 class MpcController {
  public:
-  explicit MpcController(core::Ocp ocp, const MpcOptions& options = {});
+  explicit MpcController(core::Ocp ocp);  // default options (not a default argument: GCC 12 warns on its temporary)
+  MpcController(core::Ocp ocp, const MpcOptions& options);
   MpcController(const MpcController&) = delete;
   MpcController& operator=(const MpcController&) = delete;
 
@@ -69,7 +86,13 @@ class MpcController {
   void initialize(const Eigen::VectorXd& x0);
 
   /// Faults for the next feedback only (fault injection, rti_sqp.hpp).
-  void inject_fault(const InjectedFault& fault) { rti_->inject_fault(fault); }
+  void inject_fault(const InjectedFault& fault) {
+    if (options_.scheme == Scheme::rti) {
+      rti_->inject_fault(fault);
+    } else {
+      fault_ = fault;
+    }
+  }
 
   PrepareInfo prepare(double t);
   const MpcStep& feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
@@ -82,6 +105,10 @@ class MpcController {
  private:
   void sample_reference(double t);
   void rebuild();
+  /// The feedback of the iterated schemes (sqp, nlp): a full solve at x0.
+  void solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
+  /// The shifted previous solution's first input (clamped), or the safe control; sets the step's source.
+  void previous_control(Eigen::Ref<Eigen::VectorXd> u0);
 
   std::unique_ptr<core::Ocp> ocp_;
   MpcOptions options_;
@@ -94,6 +121,12 @@ class MpcController {
   PrepareInfo prep_;
   double prep_time_ = 0.0;
   MpcStep step_;
+  // The iterated schemes.
+  std::unique_ptr<OcpSolver> nlp_;  // Scheme::nlp
+  core::Trajectory guess_;          // the shifted previous solution (sqp and nlp)
+  bool has_guess_ = false;
+  InjectedFault fault_{};
+  std::string message_;
 };
 
 }  // namespace ocplab::backends::rti

@@ -558,7 +558,8 @@ double RtiSqp::max_defect() {
   return worst;
 }
 
-double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation) {
+double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const Eigen::VectorXd& x0, double rho,
+                     double* violation) {
   // l1 exact penalty: cost + rho (|defects|_1 + |x_0 - x0|_1 + bound and path violations).
   double viol = 0.0;
   for (int k = 0; k < n_; ++k) {
@@ -566,7 +567,7 @@ double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, doubl
     tangent_.minus(phi_, xs.col(k + 1), dx0_);
     viol += dx0_.lpNorm<1>();
   }
-  tangent_.minus(ocp_.initial_state(), xs.col(0), dx0_);
+  tangent_.minus(x0, xs.col(0), dx0_);
   viol += dx0_.lpNorm<1>();
   double bound_viol = 0.0;
   for (int k = 0; k <= n_; ++k) {
@@ -630,7 +631,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
     }
     rho = std::max(rho, 2.0 * lam + 1.0);
     double viol0 = 0.0;
-    const double phi0 = merit(xs_, us_, rho, &viol0);
+    const double phi0 = merit(xs_, us_, x0, rho, &viol0);
     const double derivative = slope - rho * viol0;
     double alpha = 1.0;
     int trials = 0;
@@ -642,7 +643,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
         if (k < n_) us_trial_.col(k) = us_.col(k) + alpha * sol_.u[idx(k)];
       }
       double viol = 0.0;
-      const double phi = merit(xs_trial_, us_trial_, rho, &viol);
+      const double phi = merit(xs_trial_, us_trial_, x0, rho, &viol);
       if (std::isfinite(phi) && phi <= phi0 + options_.armijo * alpha * std::min(derivative, 0.0)) {
         accepted = true;
         break;
@@ -671,7 +672,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
     has_solution_ = true;
     record_active_set();
     double viol = 0.0;
-    res.cost = merit(xs_, us_, 0.0, &viol);
+    res.cost = merit(xs_, us_, x0, 0.0, &viol);
     res.iterations = it + 1;
     res.step = alpha * step;
     res.violation = viol;

@@ -152,7 +152,9 @@ class RtiSqp {
   bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
   void record_active_set();
   void apply_step(double alpha);
-  [[nodiscard]] double merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, double rho, double* violation);
+  /// The l1 merit of solve(), whose initial-state term is measured against x0.
+  [[nodiscard]] double merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const Eigen::VectorXd& x0, double rho,
+                             double* violation);
   void safe_control(Eigen::Ref<Eigen::VectorXd> u0) const;
 
   const core::Ocp& ocp_;

@@ -4,6 +4,7 @@
 
 #include "backends/transcription/collocation.hpp"
 #include "backends/transcription/multiple_shooting.hpp"
+#include "backends/transcription/single_shooting.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends::transcription {
@@ -47,8 +48,9 @@ std::vector<std::string> transcription_names() { return {"multiple_shooting", "c
 std::unique_ptr<Transcription> make_transcription(const std::string& name, const core::Ocp& ocp) {
   if (name == "multiple_shooting" || name == "ms") return std::make_unique<MultipleShootingNlp>(ocp);
   if (name == "collocation" || name == "hermite_simpson") return std::make_unique<HermiteSimpsonNlp>(ocp);
+  if (name == "single_shooting" || name == "ss") return std::make_unique<SingleShootingNlp>(ocp);
   throw core::ValidationError("transcription", "unknown transcription '" + name +
-                                                   "' (expected multiple_shooting or collocation)");
+                                                   "' (expected multiple_shooting, collocation or single_shooting)");
 }
 
 }  // namespace ocplab::backends::transcription

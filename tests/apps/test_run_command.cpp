@@ -165,7 +165,7 @@ TEST(ReportCommand, RunAndPlanDirectoriesGetEveryFigure) {
 TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
   const CliRun none = run("report " + ::testing::TempDir());
   EXPECT_EQ(none.exit_code, 2) << none.output;
-  EXPECT_NE(none.output.find("neither a run directory"), std::string::npos) << none.output;
+  EXPECT_NE(none.output.find("not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory"), std::string::npos) << none.output;
   const CliRun nopy = ocplab::testing::run_cli("report " + ::testing::TempDir(), "OCPLAB_PYTHON=/nonexistent/python ");
   EXPECT_EQ(nopy.exit_code, 1);
   EXPECT_NE(nopy.output.find("report needs Python 3 with matplotlib"), std::string::npos) << nopy.output;

@@ -3,6 +3,7 @@
 
 #include "tests/support/cli_run.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -88,6 +89,18 @@ std::vector<std::string> lines(const std::string& path) {
   return out;
 }
 
+std::vector<std::string> split(const std::string& row) {
+  std::vector<std::string> out(1);
+  for (const char c : row) {
+    if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
 TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
   const std::string root = ::testing::TempDir() + "/sweep_cli";
   fs::remove_all(root);
@@ -117,6 +130,15 @@ TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
     EXPECT_NE(all[static_cast<std::size_t>(i) + 1].find(",success,"), std::string::npos) << all[i + 1];
   }
   EXPECT_NE(all[6].find("20,20,success"), std::string::npos);  // the last point: N 20, W_p 20
+  // The sweep report: the figures against N, one line per W_p, and (where the
+  // points' run directories are) their responses.
+  const CliRun rep = run("report " + root + "/shard1");
+  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  for (const char* f : {"sweep_figures.png", "sweep_figures.pdf", "sweep_responses.png", "index.html"})
+    EXPECT_TRUE(fs::exists(root + "/shard1/report/" + f)) << f;
+  ASSERT_EQ(run("report " + root + "/all").exit_code, 0);
+  EXPECT_TRUE(fs::exists(root + "/all/report/sweep_figures.png"));
+  EXPECT_FALSE(fs::exists(root + "/all/report/sweep_responses.png"));  // the merge holds no point directories
   // One shard alone, or a shard twice, is not the whole grid.
   const CliRun half = run("sweep-merge " + root + "/shard1 --out " + root + "/half");
   EXPECT_EQ(half.exit_code, 2);
@@ -129,6 +151,33 @@ TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("--set controller.NN"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(root + "/bad"));
+}
+
+TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
+  // The backend comparison: RTI, the SQP iterated to convergence and Ipopt at
+  // every tick.  Without feedback delay, the two converged schemes fly the same
+  // closed loop (they solve the same OCP at the same states).
+  const std::string root = ::testing::TempDir() + "/sweep_schemes";
+  fs::remove_all(root);
+  fs::create_directories(root);
+  const std::string scenario = root + "/tiny.yaml";
+  std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
+                             "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.3, 5]}\n"
+                             "cost: {weights: {p: 1, u: 1}}\ncontroller: {N: 10}\n"
+                             "simulation: {reference: setpoint, duration: 2, delay: zero}\n";
+  const CliRun r = run("sweep " + scenario + " --set controller.scheme=rti,sqp,ipopt --jobs 2 --out " + root + "/out");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> rows = lines(root + "/out/sweep.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  auto field = [&](const std::string& row, const std::string& name) {
+    const std::vector<std::string> head = split(rows[0]), cells = split(row);
+    const auto at = std::find(head.begin(), head.end(), name) - head.begin();
+    return cells.at(static_cast<std::size_t>(at));
+  };
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(field(rows[i], "status"), "success") << rows[i];
+  const double sqp = std::stod(field(rows[2], "p_rms")), ipopt = std::stod(field(rows[3], "p_rms"));
+  EXPECT_GT(sqp, 0.01);
+  EXPECT_NEAR(ipopt, sqp, 1e-5 * sqp);
 }
 
 }  // namespace

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 
 #include "backends/qp/qp_json.hpp"
 #include "backends/qp/structured_ipm.hpp"
 #include "backends/rti/mpc_controller.hpp"
 #include "core/attitude_error.hpp"
+#include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/freeflyer/vehicle.hpp"
 #include "problems/scenario.hpp"
@@ -212,6 +214,119 @@ TEST(MpcController, QpDumpReplaysWithTheSameSolution) {
   qp::OcpQpSolution sol(replay.dims);
   ASSERT_EQ(ipm.solve(replay, sol).status, core::StatusCode::success);
   EXPECT_LT((sol.u[0] - mpc.solver().qp_solution().u[0]).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+/// Flies `ticks` control steps on the RK4 model of the controller's own OCP;
+/// returns the controls applied, column by column.
+Eigen::MatrixXd fly_on_model(MpcController& mpc, Eigen::VectorXd x, int ticks, double ts) {
+  integrators::Rk4 rk4(mpc.ocp().model());
+  Eigen::MatrixXd applied(mpc.nu(), ticks);
+  Eigen::VectorXd u(mpc.nu()), next(mpc.nx());
+  for (int i = 0; i < ticks; ++i) {
+    mpc.prepare(i * ts);
+    const MpcStep& st = mpc.feedback(i * ts, x, u);
+    EXPECT_TRUE(st.status == core::StatusCode::success || st.status == core::StatusCode::acceptable)
+        << "tick " << i << ": " << core::to_string(st.status) << " " << st.message;
+    EXPECT_EQ(st.source, ControlSource::optimal) << "tick " << i;
+    applied.col(i) = u;
+    rk4.step(x, u, mpc.ocp().parameters(), ts, next);
+    x = next;
+    mpc.shift();
+  }
+  return applied;
+}
+
+TEST(MpcController, IteratedSchemesSolveTheSameOcp) {
+  // The SQP iterated to convergence, Ipopt and SLSQP (condensed) at every tick
+  // solve the same OCP at the same state: the same controls, tick after tick.
+  const problems::Scenario s = scenario("step");
+  Eigen::VectorXd ref = s.initial_state;
+  ref[1] += 0.3;
+  const int ticks = 15;
+  Eigen::MatrixXd reference;
+  for (const std::string scheme : {"sqp", "ipopt", "nlopt-slsqp"}) {
+    MpcOptions o;
+    set_scheme(o, scheme);
+    MpcController mpc(problems::build_nmpc_ocp(s), o);
+    mpc.set_setpoint(ref);
+    mpc.initialize(s.initial_state);
+    const Eigen::MatrixXd u = fly_on_model(mpc, s.initial_state, ticks, s.controller.ts);
+    ASSERT_TRUE(u.allFinite()) << scheme;
+    if (reference.size() == 0) {
+      reference = u;
+      EXPECT_GT(reference.cwiseAbs().maxCoeff(), 0.01);  // the step needs real thrust
+    } else {
+      EXPECT_LT((u - reference).cwiseAbs().maxCoeff(), 1e-4 * reference.cwiseAbs().maxCoeff()) << scheme;
+    }
+  }
+  EXPECT_THROW(
+      {
+        MpcOptions o;
+        set_scheme(o, "snopt");
+      },
+      core::ValidationError);
+}
+
+TEST(MpcController, IteratedSchemesFallBackToTheShiftedPreviousSolution) {
+  const problems::Scenario s = scenario("step");
+  Eigen::VectorXd ref = s.initial_state;
+  ref[1] += 0.3;
+  const double ts = s.controller.ts;
+  Eigen::VectorXd u(6);
+  {  // sqp: a failing solve keeps the previous solution, shifted.
+    MpcOptions o;
+    set_scheme(o, "sqp");
+    MpcController mpc(problems::build_nmpc_ocp(s), o);
+    mpc.set_setpoint(ref);
+    mpc.initialize(s.initial_state);
+    mpc.prepare(0.0);
+    ASSERT_EQ(mpc.feedback(0.0, s.initial_state, u).status, core::StatusCode::success);
+    const Eigen::VectorXd second = mpc.solver().inputs().col(1);
+    mpc.shift();
+    mpc.inject_fault({true, 0.0});
+    mpc.prepare(ts);
+    const MpcStep& st = mpc.feedback(ts, s.initial_state, u);
+    EXPECT_EQ(st.status, core::StatusCode::qp_numerical_failure);
+    EXPECT_EQ(st.source, ControlSource::shifted_previous);
+    EXPECT_EQ(u, second);
+    // A non-finite state.
+    mpc.shift();
+    Eigen::VectorXd bad = s.initial_state;
+    bad[0] = std::numeric_limits<double>::quiet_NaN();
+    mpc.prepare(2 * ts);
+    const MpcStep& nan = mpc.feedback(2 * ts, bad, u);
+    EXPECT_EQ(nan.status, core::StatusCode::nan_detected);
+    EXPECT_EQ(nan.source, ControlSource::shifted_previous);
+    EXPECT_TRUE(u.allFinite());
+    // The next good step solves again.
+    mpc.shift();
+    mpc.prepare(3 * ts);
+    EXPECT_EQ(mpc.feedback(3 * ts, s.initial_state, u).status, core::StatusCode::success);
+  }
+  {  // ipopt past its deadline (its wall-time limit): timeout, the shifted previous solution.
+    MpcOptions o;
+    set_scheme(o, "ipopt");
+    o.rti.feedback_deadline_s = 1e-7;
+    MpcController mpc(problems::build_nmpc_ocp(s), o);
+    mpc.set_setpoint(ref);
+    mpc.initialize(s.initial_state);
+    mpc.prepare(0.0);
+    const MpcStep& st = mpc.feedback(0.0, s.initial_state, u);
+    EXPECT_EQ(st.status, core::StatusCode::timeout) << st.message;
+    EXPECT_EQ(st.source, ControlSource::shifted_previous);
+    EXPECT_TRUE(u.allFinite());
+  }
+  {  // sqp cannot honour a deadline: refused when built.
+    MpcOptions o;
+    set_scheme(o, "sqp");
+    o.rti.feedback_deadline_s = 0.01;
+    try {
+      MpcController mpc(problems::build_nmpc_ocp(s), o);
+      ADD_FAILURE() << "sqp with a deadline accepted";
+    } catch (const core::ValidationError& e) {
+      EXPECT_EQ(e.field(), "controller.deadline_s");
+    }
+  }
 }
 
 }  // namespace

@@ -141,6 +141,7 @@ TEST(QpJson, BadDocumentsNameTheField) {
   expect_rejected([](json& j) { j["horizon"] = 5; }, "stages", "expected horizon + 1 = 6 stages, got 5");
   expect_rejected([](json& j) { j["stages"] = json::object(); }, "stages", "expected an array");
   expect_rejected([](json& j) { j["extra"] = 1; }, "extra", "unknown key");
+  expect_rejected([](json& j) { j[""] = 1; }, "\"\"", "unknown key");  // found by fuzz_qp_json
   expect_rejected([](json& j) { j["x0"].push_back(1.0); }, "x0", "expected 3 entries, got 4");
   // Stage dimensions.
   expect_rejected([](json& j) { j["stages"][2]["k"] = 3; }, "stages[2].k", "expected 2, got 3");

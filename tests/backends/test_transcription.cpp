@@ -833,5 +833,96 @@ TEST(NlpCheck, CatchesCorruptedDerivativesAndStructures) {
   }
 }
 
+
+// ---------------------------------------------------------------------------
+// Single shooting: the condensed NLP over the inputs.
+
+TEST(SingleShooting, DerivativesMatchFiniteDifferences) {
+  // Adjoint gradient and forward-sensitivity Jacobian (bound rows, obstacle and
+  // SpeedLimit rows, the goal: equality rows on p, v and, with a quaternion
+  // goal, the Delta Theta rows) against central differences.
+  for (const bool quaternion_goal : {false, true}) {
+    const Problem p = make_freeflyer_problem("single", 5, CostSet::nmpc, true, quaternion_goal);
+    auto t = make_transcription("single_shooting", *p.ocp);
+    EXPECT_EQ(t->name(), "single_shooting");
+    EXPECT_FALSE(t->has_hessian());
+    ASSERT_EQ(t->num_variables(), 5 * p.ocp->nu());
+    EXPECT_TRUE(testing::check_nlp_structures(*t).empty());
+    std::mt19937 rng(11);
+    std::vector<double> z = t->pack(p.nominal);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    for (double& v : z) v += noise(rng);
+    const std::vector<double> lambda = random_multipliers(t->num_constraints(), rng);
+    const testing::NlpCheckResult r = testing::check_nlp(*t, z, lambda, 1.0);
+    EXPECT_TRUE(r.ok()) << "quaternion goal " << quaternion_goal << "\n" << r.report();
+  }
+}
+
+TEST(SingleShooting, AgreesWithMultipleShootingOnAConsistentTrajectory) {
+  // At inputs u the single-shooting states are the RK4 rollout: the objective
+  // equals multiple shooting's at that trajectory, the bound rows are the
+  // states, the path rows equal multiple shooting's path rows.
+  const Problem p = make_freeflyer_problem("single", 4, CostSet::nmpc, true, true);
+  const core::Ocp& ocp = *p.ocp;
+  auto ss = make_transcription("single_shooting", ocp);
+  auto ms = make_transcription("multiple_shooting", ocp);
+  const std::vector<double> zs = ss->pack(p.nominal);
+  const core::Trajectory rolled = ss->trajectory(zs);
+  EXPECT_LT((rolled.x - p.nominal.x).cwiseAbs().maxCoeff(), 1e-14);
+  const std::vector<double> zm = ms->pack(rolled);
+  double fs = 0.0, fm = 0.0;
+  ASSERT_TRUE(ss->objective(zs, fs));
+  ASSERT_TRUE(ms->objective(zm, fm));
+  EXPECT_NEAR(fs, fm, 1e-12 * std::abs(fm));
+  const std::vector<double> gs = constraint_values(*ss, zs);
+  const std::vector<double> gm = constraint_values(*ms, zm);
+  std::vector<double> ls(gs.size()), us(gs.size()), zl(zs.size()), zu(zs.size());
+  ss->bounds(zl, zu, ls, us);
+  // Stage by stage: 13 bounded states (every state component has finite bounds
+  // in this problem), then 3 path rows; stage 0 has neither.  Multiple shooting:
+  // 13 defect rows per stage k < N, then the path rows.
+  const int nx = ocp.nx(), n = ocp.horizon(), m = 3;
+  int row_ss = 0;
+  for (int k = 1; k <= n; ++k) {
+    for (int i = 0; i < nx; ++i, ++row_ss) {
+      EXPECT_EQ(gs[static_cast<std::size_t>(row_ss)], rolled.x(i, k)) << "stage " << k << " state " << i;
+      if (k == n && i < 6) {
+        EXPECT_EQ(ls[static_cast<std::size_t>(row_ss)], ocp.goal()[i]) << "the goal is an equality row";
+        EXPECT_EQ(us[static_cast<std::size_t>(row_ss)], ocp.goal()[i]);
+      } else {
+        EXPECT_EQ(ls[static_cast<std::size_t>(row_ss)], ocp.state_lower()[i]);
+        EXPECT_EQ(us[static_cast<std::size_t>(row_ss)], ocp.state_upper()[i]);
+      }
+    }
+    const int row_ms = (k < n ? (k + 1) * nx : n * nx) + (k - 1) * m;
+    for (int j = 0; j < m; ++j, ++row_ss)
+      EXPECT_NEAR(gs[static_cast<std::size_t>(row_ss)], gm[static_cast<std::size_t>(row_ms + j)], 1e-13) << "stage " << k;
+  }
+  // The quaternion goal's Delta Theta rows come last in both.
+  for (int j = 1; j <= 3; ++j)
+    EXPECT_NEAR(gs[gs.size() - static_cast<std::size_t>(j)], gm[gm.size() - static_cast<std::size_t>(j)], 1e-13);
+  EXPECT_EQ(static_cast<std::size_t>(row_ss + 3), gs.size());
+}
+
+TEST(SingleShooting, NonFiniteInputsAndDivergingRolloutsAreRefused) {
+  const Problem p = make_freeflyer_problem("single", 4, CostSet::nmpc);
+  auto t = make_transcription("single_shooting", *p.ocp);
+  std::vector<double> z = t->pack(p.nominal);
+  std::vector<double> g(static_cast<std::size_t>(t->num_constraints()));
+  std::vector<double> grad(z.size());
+  double f = 0.0;
+  z[3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(t->objective(z, f));
+  EXPECT_FALSE(t->gradient(z, grad));
+  EXPECT_FALSE(t->constraints(z, g));
+  EXPECT_FALSE(t->trajectory(z).x.allFinite());
+  z[3] = 1e200;  // finite, but the rollout overflows
+  EXPECT_FALSE(t->objective(z, f));
+  // A malformed guess names the field.
+  core::Trajectory bad = p.nominal;
+  bad.u.conservativeResize(Eigen::NoChange, 2);
+  EXPECT_THROW(t->set_guess(bad), core::ValidationError);
+}
+
 }  // namespace
 }  // namespace ocplab::backends::transcription

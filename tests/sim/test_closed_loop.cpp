@@ -183,8 +183,12 @@ struct Loop {
   Scenario s = setpoint_run("step", 2.0);
   Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(s.initial_state));
   backends::rti::MpcController mpc;
-  explicit Loop(const ClosedLoopOptions& o, const backends::rti::MpcOptions& mo = {})
+  explicit Loop(const ClosedLoopOptions& o) : mpc(problems::build_nmpc_ocp(s)), loop(plant, o) { bind(); }
+  Loop(const ClosedLoopOptions& o, const backends::rti::MpcOptions& mo)
       : mpc(problems::build_nmpc_ocp(s), mo), loop(plant, o) {
+    bind();
+  }
+  void bind() {
     Eigen::VectorXd target = s.initial_state;
     target[1] += 0.3;
     mpc.set_setpoint(target);

@@ -1,0 +1,71 @@
+#include "backends/nlopt/slsqp_ocp_solver.hpp"
+
+#include "backends/transcription/transcription.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::backends {
+
+SlsqpOcpSolver::SlsqpOcpSolver(const SolverConfig& config)
+    : transcription_(config.transcription.empty() ? "single_shooting" : config.transcription),
+      progress_(config.progress) {
+  if (transcription_ == "ss") transcription_ = "single_shooting";
+  if (transcription_ == "ms") transcription_ = "multiple_shooting";
+  if (transcription_ != "single_shooting" && transcription_ != "multiple_shooting" &&
+      transcription_ != "collocation") {
+    throw core::ValidationError("transcription", "unknown transcription '" + config.transcription +
+                                                     "' (expected single_shooting, multiple_shooting or collocation)");
+  }
+  for (const auto& [key, value] : config.options) {
+    const std::string field = config.option_prefix + "." + key;
+    if (key == "max_iter") {
+      options_.max_iter = parse_int_option(field, value);
+    } else if (key == "ftol_rel") {
+      options_.ftol_rel = parse_double_option(field, value);
+    } else if (key == "xtol_rel") {
+      options_.xtol_rel = parse_double_option(field, value);
+    } else if (key == "constraint_tol") {
+      options_.constraint_tol = parse_double_option(field, value);
+    } else if (key == "constr_viol_tol") {
+      options_.constr_viol_tol = parse_double_option(field, value);
+    } else if (key == "max_wall_time_s") {
+      options_.max_wall_time_s = parse_double_option(field, value);
+    } else if (key == "max_variables") {
+      options_.max_variables = parse_int_option(field, value);
+    } else {
+      throw core::ValidationError(field, "unknown option of backend nlopt-slsqp (known: max_iter, ftol_rel, xtol_rel, "
+                                         "constraint_tol, constr_viol_tol, max_wall_time_s, max_variables)");
+    }
+  }
+  core::require_valid(config.option_prefix, options_);
+}
+
+Support SlsqpOcpSolver::supports(const core::Ocp& ocp) const {
+  const int inputs = ocp.horizon() * ocp.nu();
+  const int variables = transcription_ == "single_shooting" ? inputs
+                        : transcription_ == "multiple_shooting"
+                            ? inputs + (ocp.horizon() + 1) * ocp.nx()
+                            : inputs * 2 + (2 * ocp.horizon() + 1) * ocp.nx();
+  if (variables > options_.max_variables) {
+    return {false, "SLSQP is dense and this " + transcription_ + " NLP has " + std::to_string(variables) +
+                       " variables (max_variables = " + std::to_string(options_.max_variables) +
+                       "); use ipopt or altro, or a shorter horizon"};
+  }
+  return {};
+}
+
+OcpResult SlsqpOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
+  const auto nlp = transcription::make_transcription(transcription_, ocp);
+  nlp->set_guess(guess);
+  OcpResult result;
+  result.transcription = transcription_;
+  const bool warm_fits = warm != nullptr && warm->transcription == transcription_ &&
+                         static_cast<int>(warm->nlp.z.size()) == nlp->num_variables();
+  result.summary = nlopt::solve_with_slsqp(*nlp, options_, result.nlp, warm_fits ? &warm->nlp : nullptr);
+  if (progress_) {
+    for (const IterationRecord& r : result.summary.iteration_log) progress_(r);
+  }
+  if (!result.nlp.z.empty()) result.trajectory = nlp->trajectory(result.nlp.z);
+  return result;
+}
+
+}  // namespace ocplab::backends
