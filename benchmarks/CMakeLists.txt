@@ -10,6 +10,7 @@ ocplab_add_benchmark(bench_plant ocplab_sim)
 ocplab_add_benchmark(bench_ipopt ocplab_backends ocplab_problems)
 ocplab_add_benchmark(bench_rti ocplab_backends ocplab_problems)
 ocplab_add_benchmark(bench_altro ocplab_backends ocplab_problems)
+ocplab_add_benchmark(bench_backends ocplab_backends ocplab_problems)
 
 ocplab_add_benchmark(bench_closed_loop ocplab_apps ocplab_closed_loop)
 target_compile_definitions(bench_closed_loop PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -368,7 +368,10 @@ def sweep_report(d, figs):
             runs.append((i, pc))
     if runs:
         first = runs[0][1]
-        ranges = [np.nanmax(floats(first["ref_p" + c])) - np.nanmin(floats(first["ref_p" + c])) for c in "xyz"]
+        # The axis along which the flight and its reference move most (a set-point
+        # step has a constant reference: its motion is in the flown positions).
+        ranges = [max(np.nanmax(floats(first[k + c])) - np.nanmin(floats(first[k + c])) for k in ("p", "ref_p"))
+                  for c in "xyz"]
         comp = "xyz"[int(np.argmax(ranges))]
         fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
         for i, pc in runs:

@@ -184,7 +184,11 @@ void MpcController::solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, 
     message_ = std::move(message);
     previous_control(u0);
   };
-  if (x0.size() != ocp_->nx() || !x0.allFinite()) {
+  if (x0.size() != ocp_->nx()) {
+    fail(core::StatusCode::invalid_input, core::NanOrigin::none, "x0 has the wrong size");
+    return;
+  }
+  if (!x0.allFinite()) {
     fail(core::StatusCode::nan_detected, core::NanOrigin::input, "non-finite state");
     return;
   }
