@@ -20,15 +20,22 @@ void register_plan_command(CLI::App& app) {
   cmd->add_option("scenario", scenario_arg, "Scenario file, or the name of a shipped one (e.g. step)")->required();
   cmd->add_option("--backend", backend, "Solver backend (default: the scenario's planner.backend)");
   cmd->add_option("--transcription", transcription,
-                  "ms | multiple_shooting | collocation | single_shooting (default: the scenario's planner.transcription)");
+                  "ms | multiple_shooting | collocation | single_shooting (default: the scenario's planner.transcription, "
+                  "or the backend's own default when --backend differs from the scenario's)");
   cmd->add_option("--out", out, "Output directory (default: results/plan_<scenario>)");
   cmd->callback([] {
     run_guarded([] {
       const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(scenario_arg));
       const core::Ocp ocp = problems::build_planning_ocp(scenario);
+      const std::string id = backend.empty() ? scenario.planner.backend : backend;
+      // The scenario's transcription and options belong to its backend: another
+      // --backend gets its own defaults (nlopt-slsqp: single shooting).
+      const bool scenario_backend = id == scenario.planner.backend;
       backends::SolverConfig config;
-      config.transcription = transcription.empty() ? scenario.planner.transcription : transcription;
-      config.options = scenario.planner.options;
+      config.transcription = !transcription.empty() ? transcription
+                             : scenario_backend     ? scenario.planner.transcription
+                                                    : std::string();
+      if (scenario_backend) config.options = scenario.planner.options;
       // A progress line on a terminal; quiet when the output is a file or a pipe.
       const bool tty = ::isatty(STDOUT_FILENO) != 0;
       if (tty) {
@@ -38,12 +45,12 @@ void register_plan_command(CLI::App& app) {
           std::fflush(stdout);
         };
       }
-      const std::string id = backend.empty() ? scenario.planner.backend : backend;
       auto solver = backends::make_solver(id, config);
       const std::string dir = out.empty() ? "results/plan_" + scenario.name : out;
       make_directory(dir);
       std::printf("planning %s (%d knots, nx %d, nu %d) with %s / %s ...\n", scenario.name.c_str(),
-                  ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(), config.transcription.c_str());
+                  ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(),
+                  config.transcription.empty() ? "its default transcription" : config.transcription.c_str());
       std::fflush(stdout);
       const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
       if (tty) std::printf("\n");

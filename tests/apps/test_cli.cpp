@@ -115,6 +115,31 @@ TEST(Cli, PlanWritesCsvAndJsonWithTheDocumentedKeys) {
   EXPECT_EQ(lines, 42);
 }
 
+TEST(Cli, PlanWithSlsqpOnTheCondensedNlpMatchesIpopt) {
+  // nlopt-slsqp defaults to single shooting: the goal's equalities are constraint rows of the
+  // rollout; the same optimum as Ipopt's multiple shooting.
+  auto plan_json = [](const std::string& out) {
+    FILE* f = std::fopen((out + "/plan.json").c_str(), "r");
+    EXPECT_NE(f, nullptr);
+    const auto j = nlohmann::json::parse(f);
+    std::fclose(f);
+    return j;
+  };
+  const std::string path = write_planar_scenario("tiny_slsqp", "");
+  const std::string ipopt = ::testing::TempDir() + "/plan_ipopt", slsqp = ::testing::TempDir() + "/plan_slsqp";
+  ASSERT_EQ(run("plan " + path + " --out " + ipopt).exit_code, 0);
+  const CliRun r = run("plan " + path + " --backend nlopt-slsqp --out " + slsqp);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ji = plan_json(ipopt), js = plan_json(slsqp);
+  EXPECT_EQ(js["backend"], "nlopt-slsqp");
+  EXPECT_EQ(js["transcription"], "single_shooting");
+  EXPECT_EQ(js["status"], "success");
+  EXPECT_LE(js["c_max"].get<double>(), 1e-6);
+  EXPECT_TRUE(js["kkt"].is_null());  // SLSQP returns no multipliers
+  EXPECT_NEAR(js["cost"].get<double>(), ji["cost"].get<double>(), 1e-5 * ji["cost"].get<double>());
+  EXPECT_TRUE(exists(slsqp + "/plan.csv"));
+}
+
 TEST(Cli, FailedPlanWritesItsStatusAndNoTrajectoryFile) {
   const std::string out = ::testing::TempDir() + "/plan_fail";
   ASSERT_EQ(run("plan " + write_planar_scenario("tiny_ok", "") + " --out " + out).exit_code, 0);
