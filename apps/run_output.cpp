@@ -22,6 +22,42 @@ nlohmann::json vec3(const Eigen::Vector3d& v) { return {number(v[0]), number(v[1
 
 }  // namespace
 
+nlohmann::json step_response_json(const sim::ExperimentResult& r, double band) {
+  // The first controller's records from the last change of its position reference on.
+  std::vector<const sim::LoopRecord*> rec;
+  for (const sim::LoopRecord& x : r.records)
+    if (x.controller == 0) rec.push_back(&x);
+  if (rec.size() < 2) return nullptr;
+  const Eigen::Vector3d target = rec.back()->x_ref.head<3>();
+  std::size_t from = rec.size() - 1;
+  while (from > 0 && (rec[from - 1]->x_ref.head<3>() - target).norm() <= 1e-12) --from;
+  const Eigen::Vector3d start = rec[from]->x.head<3>();
+  const double size = (target - start).norm();
+  if (!(size > 1e-9)) return nullptr;  // no step to respond to
+  const Eigen::Vector3d d = (target - start) / size;
+  double overshoot = 0.0;
+  std::size_t last_outside = from;  // the last record outside the band
+  bool outside = false;
+  for (std::size_t i = from; i < rec.size(); ++i) {
+    overshoot = std::max(overshoot, (rec[i]->x.head<3>() - target).dot(d) / size);
+    if (rec[i]->e_p > band * size) {
+      last_outside = i;
+      outside = true;
+    }
+  }
+  const bool settled = !outside || last_outside + 1 < rec.size();
+  return {{"t_step", rec[from]->t},
+          {"step_m", size},
+          {"overshoot", number(overshoot)},
+          {"band", band},
+          {"settling_time_s",
+           settled ? number((outside ? rec[last_outside + 1]->t : rec[from]->t) - rec[from]->t) : nlohmann::json(nullptr)}};
+}
+
+namespace {
+
+}  // namespace
+
 std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& r) {
   const std::vector<std::string> names = scenario.model.model->state_names();
   Eigen::Index m = 0;
@@ -112,6 +148,9 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
   j["non_optimal_steps"] = s.non_optimal_steps;
   j["overruns"] = s.overruns;
   j["max_qp_iterations"] = s.max_qp_iterations;
+  j["step_response"] = scenario.simulation.reference == problems::Scenario::Simulation::Reference::setpoint
+                           ? step_response_json(r)
+                           : nlohmann::json(nullptr);
   nlohmann::json phases = nlohmann::json::array();
   for (const sim::PhaseInfo& p : r.phases) {
     phases.push_back({{"scenario", p.scenario},

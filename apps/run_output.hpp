@@ -25,6 +25,12 @@ std::string predictions_csv(const problems::Scenario& scenario, const sim::Exper
 /// "feedback_delay_s" {mean, p50, p99, max}, "feedback_time_s", "preparation_s",
 /// "min_obstacle_clearance_m" (null without obstacles), "energy" (N^2 s),
 /// "non_optimal_steps", "overruns", "max_qp_iterations", "phases", "grasp" (or null), "plans".
+/// A set-point run's response to its last step of the position reference (controller 0):
+/// {t_step, step_m, overshoot (largest excursion past the target along the step, as a
+/// fraction of it), band, settling_time_s (from the step until e_p stays within band x step;
+/// null if it does not by the end)}; null without a step.
+nlohmann::json step_response_json(const sim::ExperimentResult& r, double band = 0.02);
+
 nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& result,
                             const nlohmann::json& plans);
 

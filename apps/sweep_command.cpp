@@ -17,7 +17,8 @@ namespace {
 
 nlohmann::json figures_of(const nlohmann::json& summary) {
   const auto get = [&](const char* group, const char* key) {
-    return summary.contains(group) && summary[group].contains(key) ? summary[group][key] : nlohmann::json(nullptr);
+    return summary.contains(group) && summary[group].is_object() && summary[group].contains(key) ? summary[group][key]
+                                                                                               : nlohmann::json(nullptr);
   };
   return {{"status", summary["status"]},
           {"steps", summary["steps"]},
@@ -36,7 +37,9 @@ nlohmann::json figures_of(const nlohmann::json& summary) {
           {"preparation_mean_s", get("preparation_s", "mean")},
           {"min_obstacle_clearance_m", summary["min_obstacle_clearance_m"]},
           {"energy", summary["energy"]},
-          {"non_optimal_steps", summary["non_optimal_steps"]}};
+          {"non_optimal_steps", summary["non_optimal_steps"]},
+          {"overshoot", get("step_response", "overshoot")},
+          {"settling_time_s", get("step_response", "settling_time_s")}};
 }
 
 }  // namespace

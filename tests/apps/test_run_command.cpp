@@ -4,6 +4,7 @@
 #include "tests/support/cli_run.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <sys/wait.h>
 
 #include "apps/plan_cache.hpp"
+#include "apps/run_output.hpp"
 #include "problems/scenario.hpp"
 
 namespace {
@@ -78,6 +80,51 @@ TEST(RunCommand, WritesStepsSummaryAndTheResolvedScenario) {
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_NE(again.output.find("cached success"), std::string::npos) << again.output;
   EXPECT_EQ(lines_of(dir + "2/steps.csv")[40].substr(0, 200), steps[40].substr(0, 200));
+}
+
+TEST(RunOutput, StepResponseHasTheOvershootAndSettlingOfTheLastStep) {
+  // A synthetic set-point run: the reference jumps from (0,0,0) to (0,2,0) at t = 1 s; the
+  // position rises linearly to 2.3 m at t = 3 s (15 % overshoot), then returns to 2.02 m at
+  // t = 4 s and 2.0 m after (within the 2 % band of 4 cm from t = 3.93 s on).
+  ocplab::sim::ExperimentResult r;
+  auto add = [&](double t, double y, double y_ref, int controller = 0) {
+    ocplab::sim::LoopRecord rec;
+    rec.t = t;
+    rec.controller = controller;
+    rec.x = Eigen::VectorXd::Zero(13);
+    rec.x_ref = Eigen::VectorXd::Zero(13);
+    rec.x[1] = y;
+    rec.x_ref[1] = y_ref;
+    rec.e_p = std::abs(y - y_ref);
+    r.records.push_back(rec);
+  };
+  for (int i = 0; i <= 60; ++i) {
+    const double t = 0.1 * i;
+    const double y = t <= 1.0 ? 0.0 : t <= 3.0 ? 1.15 * (t - 1.0) : t <= 4.0 ? 2.3 - 0.28 * (t - 3.0) : 2.0;
+    add(t, y, t < 1.0 - 1e-9 ? 0.0 : 2.0);
+    add(t, 99.0, 0.0, 1);  // another controller's records are ignored
+  }
+  const nlohmann::json j = ocplab::apps::step_response_json(r);
+  ASSERT_TRUE(j.is_object()) << j.dump();
+  EXPECT_NEAR(j["t_step"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(j["step_m"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(j["overshoot"].get<double>(), 0.15, 1e-12);
+  // e_p = 0.3 - 0.28 (t - 3) <= 0.04 from t = 3.93 s: the first record inside to stay is t = 4.0 s.
+  EXPECT_NEAR(j["settling_time_s"].get<double>(), 3.0, 1e-9);
+  // Still outside the band at the end: no settling time.
+  r.records.back().e_p = 1.0;
+  for (auto& rec : r.records)
+    if (rec.t > 5.95 && rec.controller == 0) rec.e_p = 1.0;
+  EXPECT_TRUE(ocplab::apps::step_response_json(r)["settling_time_s"].is_null());
+  // No step at all.
+  ocplab::sim::ExperimentResult flat;
+  for (int i = 0; i < 5; ++i) {
+    ocplab::sim::LoopRecord rec;
+    rec.t = i;
+    rec.x = rec.x_ref = Eigen::VectorXd::Zero(13);
+    flat.records.push_back(rec);
+  }
+  EXPECT_TRUE(ocplab::apps::step_response_json(flat).is_null());
 }
 
 TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
