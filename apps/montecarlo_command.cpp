@@ -38,18 +38,24 @@ void register_montecarlo_command(CLI::App& app) {
       const sim::PlanProvider planner = [&](const problems::Scenario& s) {
         return cached_plan(s, cache_options);
       };
-      if (::isatty(STDOUT_FILENO) != 0) {
-        options.progress = [](int done, int total) {
+      const bool tty = ::isatty(STDOUT_FILENO) != 0;
+      options.progress = [tty](int done, int total) {
+        if (tty) {
           std::printf("\r  %d / %d runs", done, total);
-          std::fflush(stdout);
-        };
-      }
+        } else if (done == total || (total >= 10 && done % (total / 10) == 0)) {
+          // A log (a long campaign's output in a file): a line every tenth.
+          std::printf("  %d / %d runs\n", done, total);
+        } else {
+          return;
+        }
+        std::fflush(stdout);
+      };
       std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
                   options.seed, options.jobs, dir.c_str());
       std::fflush(stdout);
       std::vector<MonteCarloRun> runs;
       const nlohmann::json summary = run_monte_carlo(scenario, planner, options, &runs);
-      if (options.progress) std::printf("\n");
+      if (tty) std::printf("\n");
       write_file_atomically(dir + "/runs.csv", monte_carlo_csv(runs));
       write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
       std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
