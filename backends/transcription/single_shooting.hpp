@@ -15,7 +15,9 @@
 // recursion.  Costs O(N^2 nx^2 nu) per Jacobian, which is why the condensed
 // NLP is for small problems (the nlopt-slsqp backend).  No Hessian: solvers
 // use quasi-Newton.  The last simulation is cached, so an objective, its
-// gradient and the constraints at one point integrate once.
+// gradient and the constraints at one point integrate once; the cache is keyed
+// on z only, so the OCP (initial state, parameters, time steps) must not change
+// while the NLP object is in use (the backends build one per solve).
 #include <Eigen/Core>
 #include <vector>
 
