@@ -1,7 +1,14 @@
 // ocplab montecarlo: deterministic draws, crash isolation, the figures of a run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
+#include <sys/wait.h>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/cli_run.hpp"
 
 #include "apps/montecarlo.hpp"
 #include "problems/scenario.hpp"
@@ -126,6 +133,57 @@ TEST(MonteCarlo, BadOptionsNameTheField) {
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(e.field(), "runs");
   }
+}
+
+TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
+  // Two 3-run campaigns (seeds 1 and 2) of a 2 s set-point step, joined by
+  // reports/montecarlo_merge.py; a repeated seed is refused.
+  namespace fs = std::filesystem;
+  const std::string root = ::testing::TempDir() + "/mc_chunks";
+  fs::remove_all(root);
+  fs::create_directories(root);
+  const std::string scenario = root + "/tiny.yaml";
+  std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
+                             "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.2, 5]}\n"
+                             "cost: {weights: {p: 1, u: 1}}\ncontroller: {N: 10}\n"
+                             "simulation: {reference: setpoint, duration: 2}\n";
+  for (const char* seed : {"1", "2"}) {
+    const auto r = ocplab::testing::run_cli("montecarlo " + scenario + " --runs 3 --jobs 2 --seed " + seed + " --out " +
+                                            root + "/s" + seed);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string script = std::string(OCPLAB_TEST_SOURCE_DIR) + "/reports/montecarlo_merge.py";
+  auto merge = [&](const std::string& dirs) {
+    const std::string cmd = python + " " + script + " " + dirs + " 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (pipe && fgets(buf, sizeof buf, pipe)) out += buf;
+    const int status = pipe ? pclose(pipe) : -1;
+    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, out);
+  };
+  const auto [code, out] = merge(root + "/s1 " + root + "/s2");
+  ASSERT_EQ(code, 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["runs"], 6);
+  EXPECT_EQ(j["seeds"], nlohmann::json::array({1, 2}));
+  EXPECT_EQ(j["crashes"], 0);
+  EXPECT_EQ(j["silent_nan"], 0);
+  int counted = 0;
+  for (const auto& [status, n] : j["status_counts"].items()) counted += n.get<int>();
+  EXPECT_EQ(counted, 6);
+  EXPECT_EQ(j["p_max"]["count"], 6);
+  // The merged maximum is the larger of the two campaigns' maxima.
+  double worst = 0.0;
+  for (const char* d : {"/s1", "/s2"}) {
+    std::ifstream in(root + d + "/montecarlo_summary.json");
+    worst = std::max(worst, nlohmann::json::parse(in)["tracking"]["p_max"]["max"].get<double>());
+  }
+  EXPECT_NEAR(j["p_max"]["max"].get<double>(), worst, 1e-6 * worst);
+  const auto [twice, why] = merge(root + "/s1 " + root + "/s1");
+  EXPECT_EQ(twice, 2);
+  EXPECT_NE(why.find("seed 1 appears twice"), std::string::npos) << why;
 }
 
 }  // namespace
