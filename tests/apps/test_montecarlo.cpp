@@ -142,11 +142,7 @@ TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   const std::string root = ::testing::TempDir() + "/mc_chunks";
   fs::remove_all(root);
   fs::create_directories(root);
-  const std::string scenario = root + "/tiny.yaml";
-  std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
-                             "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.2, 5]}\n"
-                             "cost: {weights: {p: 1, u: 1}}\ncontroller: {N: 10}\n"
-                             "simulation: {reference: setpoint, duration: 2}\n";
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2");
   for (const char* seed : {"1", "2"}) {
     const auto r = ocplab::testing::run_cli("montecarlo " + scenario + " --runs 3 --jobs 2 --seed " + seed + " --out " +
                                             root + "/s" + seed);
@@ -155,13 +151,8 @@ TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const std::string script = std::string(OCPLAB_TEST_SOURCE_DIR) + "/reports/montecarlo_merge.py";
   auto merge = [&](const std::string& dirs) {
-    const std::string cmd = python + " " + script + " " + dirs + " 2>&1";
-    FILE* pipe = popen(cmd.c_str(), "r");
-    std::string out;
-    char buf[4096];
-    while (pipe && fgets(buf, sizeof buf, pipe)) out += buf;
-    const int status = pipe ? pclose(pipe) : -1;
-    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, out);
+    const ocplab::testing::CliRun r = ocplab::testing::run_command(python + " " + script + " " + dirs + " 2>&1");
+    return std::make_pair(r.exit_code, r.output);
   };
   const auto [code, out] = merge(root + "/s1 " + root + "/s2");
   ASSERT_EQ(code, 0) << out;

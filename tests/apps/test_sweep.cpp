@@ -160,11 +160,7 @@ TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
   const std::string root = ::testing::TempDir() + "/sweep_schemes";
   fs::remove_all(root);
   fs::create_directories(root);
-  const std::string scenario = root + "/tiny.yaml";
-  std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
-                             "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.3, 5]}\n"
-                             "cost: {weights: {p: 1, u: 1}}\ncontroller: {N: 10}\n"
-                             "simulation: {reference: setpoint, duration: 2, delay: zero}\n";
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.3", "duration: 2, delay: zero");
   const CliRun r = run("sweep " + scenario + " --set controller.scheme=rti,sqp,ipopt --jobs 2 --out " + root + "/out");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> rows = lines(root + "/out/sweep.csv");
