@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 
+#include "tests/support/step_bounds.hpp"
 #include "backends/altro/altro_ocp_solver.hpp"
 #include "backends/altro/altro_solver.hpp"
 #include "backends/solver.hpp"
@@ -42,13 +43,7 @@ core::Ocp step_ocp(int knots, bool obstacle = false, double distance = 1.0, doub
   ocp.set_goal(state(0, distance, 5));
   ocp.set_state_reference(state(0, distance, 5));
   core::add_lqr_tracking_cost(ocp, 10.0, 400.0, 100.0, 10.0, core::AttitudeResidual::raw);
-  const double f_max = problems::freeflyer::rpm_to_force(4000.0, assembly.vehicles[0].design.lambda_rpm);
-  ocp.set_input_bounds(Eigen::VectorXd::Constant(6, -f_max), Eigen::VectorXd::Constant(6, f_max));
-  Eigen::VectorXd lo = Eigen::VectorXd::Constant(13, -kInf);
-  Eigen::VectorXd hi = -lo;
-  lo.segment<3>(3).setConstant(-0.4);
-  hi.segment<3>(3).setConstant(0.4);
-  ocp.set_state_bounds(lo, hi);
+  ocplab::testing::set_step_bounds(ocp, assembly);
   if (obstacle) ocp.add_obstacle({Eigen::Vector3d(0.0, 0.5 * distance, 5.05), 0.1, 0.05, 0.1});
   return ocp;
 }

@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 
+#include "tests/support/step_bounds.hpp"
 #include "backends/nlopt/slsqp.hpp"
 #include "backends/solver.hpp"
 #include "core/costs.hpp"
@@ -138,13 +139,7 @@ core::Ocp step_ocp(int horizon) {
   ocp.set_initial_state(x0);
   ocp.set_state_reference(goal);
   core::add_nmpc_cost(ocp, 20.0, 20.0, 1.0, 20.0, 20.0);
-  const double f_max = problems::freeflyer::rpm_to_force(4000.0, assembly.vehicles[0].design.lambda_rpm);
-  ocp.set_input_bounds(Eigen::VectorXd::Constant(6, -f_max), Eigen::VectorXd::Constant(6, f_max));
-  Eigen::VectorXd lo = Eigen::VectorXd::Constant(13, -kInf);
-  Eigen::VectorXd hi = -lo;
-  lo.segment<3>(3).setConstant(-0.4);
-  hi.segment<3>(3).setConstant(0.4);
-  ocp.set_state_bounds(lo, hi);
+  ocplab::testing::set_step_bounds(ocp, assembly);
   ocp.add_obstacle({Eigen::Vector3d(0.05, 0.25, 0.0), 0.02, 0.01, 0.02});
   return ocp;
 }
