@@ -165,13 +165,14 @@ TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   for (const auto& [status, n] : j["status_counts"].items()) counted += n.get<int>();
   EXPECT_EQ(counted, 6);
   EXPECT_EQ(j["p_max"]["count"], 6);
-  // The merged maximum is the larger of the two campaigns' maxima.
+  // The merged maximum is the larger of the two campaigns' maxima, to runs.csv's
+  // precision (6 significant digits: relative rounding up to 5e-6).
   double worst = 0.0;
   for (const char* d : {"/s1", "/s2"}) {
     std::ifstream in(root + d + "/montecarlo_summary.json");
     worst = std::max(worst, nlohmann::json::parse(in)["tracking"]["p_max"]["max"].get<double>());
   }
-  EXPECT_NEAR(j["p_max"]["max"].get<double>(), worst, 1e-6 * worst);
+  EXPECT_NEAR(j["p_max"]["max"].get<double>(), worst, 5e-6 * worst);
   const auto [twice, why] = merge(root + "/s1 " + root + "/s1");
   EXPECT_EQ(twice, 2);
   EXPECT_NE(why.find("seed 1 appears twice"), std::string::npos) << why;
