@@ -27,23 +27,6 @@ nlohmann::json quantiles(std::vector<double> v) {
   return {{"count", v.size()}, {"median", at(0.5)}, {"p99", at(0.99)}, {"max", v.back()}};
 }
 
-nlohmann::json run_json(const MonteCarloRun& r) {
-  return {{"index", r.index},
-          {"status", r.status},
-          {"message", r.message},
-          {"fault", r.fault},
-          {"steps", r.steps},
-          {"fallback_steps", r.fallback_steps},
-          {"recovery_steps", r.recovery_steps},
-          {"recovered", r.recovered},
-          {"silent_nan", r.silent_nan},
-          {"p_rms", std::isfinite(r.p_rms) ? nlohmann::json(r.p_rms) : nlohmann::json(nullptr)},
-          {"p_max", std::isfinite(r.p_max) ? nlohmann::json(r.p_max) : nlohmann::json(nullptr)},
-          {"att_max", std::isfinite(r.att_max) ? nlohmann::json(r.att_max) : nlohmann::json(nullptr)},
-          {"clearance", std::isfinite(r.clearance) ? nlohmann::json(r.clearance) : nlohmann::json(nullptr)},
-          {"wall_time_s", r.wall_time_s}};
-}
-
 MonteCarloRun run_from_json(const nlohmann::json& j) {
   MonteCarloRun r;
   const auto num = [&](const char* key) {
@@ -67,6 +50,23 @@ MonteCarloRun run_from_json(const nlohmann::json& j) {
 }
 
 }  // namespace
+
+nlohmann::json monte_carlo_run_json(const MonteCarloRun& r) {
+  return {{"index", r.index},
+          {"status", r.status},
+          {"message", r.message},
+          {"fault", r.fault},
+          {"steps", r.steps},
+          {"fallback_steps", r.fallback_steps},
+          {"recovery_steps", r.recovery_steps},
+          {"recovered", r.recovered},
+          {"silent_nan", r.silent_nan},
+          {"p_rms", std::isfinite(r.p_rms) ? nlohmann::json(r.p_rms) : nlohmann::json(nullptr)},
+          {"p_max", std::isfinite(r.p_max) ? nlohmann::json(r.p_max) : nlohmann::json(nullptr)},
+          {"att_max", std::isfinite(r.att_max) ? nlohmann::json(r.att_max) : nlohmann::json(nullptr)},
+          {"clearance", std::isfinite(r.clearance) ? nlohmann::json(r.clearance) : nlohmann::json(nullptr)},
+          {"wall_time_s", r.wall_time_s}};
+}
 
 sim::Perturbation draw_perturbation(const problems::Scenario& s, unsigned long long seed, int index,
                                     double deadline_s, double fault_probability) {
@@ -155,6 +155,59 @@ MonteCarloRun summarize_run(int index, const sim::Perturbation& pert, const sim:
   return out;
 }
 
+double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOptions& o) {
+  if (!(o.deadline_s >= 0.0)) throw core::ValidationError("deadline", "must be >= 0 (0: the scenario's)");
+  const double deadline = o.deadline_s > 0.0                    ? o.deadline_s
+                          : scenario.controller.deadline_s > 0.0 ? scenario.controller.deadline_s
+                                                                 : 0.25 * scenario.controller.ts;
+  if (!(deadline < scenario.controller.ts)) throw core::ValidationError("deadline", "must be shorter than controller.ts");
+  return deadline;
+}
+
+nlohmann::json perturbation_json(const sim::Perturbation& p) {
+  const auto vec = [](const auto& v) {
+    std::vector<double> out(static_cast<std::size_t>(v.size()));
+    for (Eigen::Index i = 0; i < v.size(); ++i) out[static_cast<std::size_t>(i)] = v[i];
+    return out;
+  };
+  nlohmann::json j;
+  j["initial_error"] = vec(p.initial_error);
+  j["payload_scale"] = p.payload_scale;
+  j["force"] = vec(p.force);
+  j["torque"] = vec(p.torque);
+  j["noise"] = p.noise ? nlohmann::json{{"p", p.noise->p}, {"v", p.noise->v}, {"theta", p.noise->theta}, {"w", p.noise->w}}
+                       : nlohmann::json(nullptr);
+  j["seed"] = p.seed ? nlohmann::json(*p.seed) : nlohmann::json(nullptr);
+  j["deadline_s"] = p.deadline_s ? nlohmann::json(*p.deadline_s) : nlohmann::json(nullptr);
+  nlohmann::json faults = nlohmann::json::array();
+  for (const sim::Fault& f : p.faults) {
+    faults.push_back({{"kind", sim::to_string(f.kind)},
+                      {"t_start", f.t_start},
+                      {"t_end", f.t_end},
+                      {"controller", f.controller},
+                      {"vehicle", f.vehicle},
+                      {"rotor", f.rotor},
+                      {"stall_s", f.stall_s}});
+  }
+  j["faults"] = faults;
+  return j;
+}
+
+MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+                                        const MonteCarloOptions& o, int index) {
+  if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0");
+  if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
+    throw core::ValidationError("fault_probability", "must lie in [0, 1]");
+  }
+  MonteCarloReplay out;
+  out.perturbation = draw_perturbation(scenario, o.seed, index, campaign_deadline(scenario, o), o.fault_probability);
+  sim::ExperimentOptions eo;
+  eo.perturbation = out.perturbation;
+  out.result = sim::run_experiment(scenario, planner, eo);
+  out.run = summarize_run(index, out.perturbation, out.result, o.recovery_error_m);
+  return out;
+}
+
 nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
                                const MonteCarloOptions& o, std::vector<MonteCarloRun>* runs_out) {
   if (o.runs < 1) throw core::ValidationError("runs", "must be >= 1");
@@ -162,10 +215,7 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
   if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
     throw core::ValidationError("fault_probability", "must lie in [0, 1]");
   }
-  const double deadline = o.deadline_s > 0.0                    ? o.deadline_s
-                          : scenario.controller.deadline_s > 0.0 ? scenario.controller.deadline_s
-                                                                 : 0.25 * scenario.controller.ts;
-  if (!(deadline < scenario.controller.ts)) throw core::ValidationError("deadline", "must be shorter than controller.ts");
+  const double deadline = campaign_deadline(scenario, o);
   // Plans are solved (or read) once, here, before any fork.
   std::map<std::string, backends::OcpResult> plans;
   const auto remember = [&](const problems::Scenario& s) {
@@ -193,7 +243,7 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
       r.status = "exception";
       r.message = e.what();
     }
-    return run_json(r).dump() + "\n";
+    return monte_carlo_run_json(r).dump() + "\n";
   };
   run_forked(o.runs, o.jobs, work, [&](const ChildResult& c) {
     MonteCarloRun r;

@@ -55,6 +55,16 @@ struct MonteCarloRun {
   double wall_time_s = 0.0;
 };
 
+/// The feedback deadline of a campaign: options.deadline_s, else the scenario's
+/// controller.deadline_s, else ts / 4 (checked: positive and below ts).
+double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOptions& options);
+
+/// The perturbation as JSON (perturbation.json of a replayed run).
+nlohmann::json perturbation_json(const sim::Perturbation& perturbation);
+
+/// One run's figures as JSON (what a child process reports; run.json of a replay).
+nlohmann::json monte_carlo_run_json(const MonteCarloRun& run);
+
 /// The figures of one finished experiment.
 MonteCarloRun summarize_run(int index, const sim::Perturbation& perturbation, const sim::ExperimentResult& result,
                             double recovery_error_m);
@@ -65,6 +75,18 @@ MonteCarloRun summarize_run(int index, const sim::Perturbation& perturbation, co
 /// receives the per-run figures.
 nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
                                const MonteCarloOptions& options, std::vector<MonteCarloRun>* runs_out = nullptr);
+
+/// Run `index` of the campaign (seed, deadline and fault probability of `options`)
+/// again, in this process and without a fork, with its whole result: the same
+/// perturbation as in the campaign and so, up to timing (the deadline is measured
+/// on the wall clock), the same run.
+struct MonteCarloReplay {
+  sim::Perturbation perturbation;
+  sim::ExperimentResult result;
+  MonteCarloRun run;
+};
+MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+                                        const MonteCarloOptions& options, int index);
 
 /// runs.csv: one row per run.
 std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs);

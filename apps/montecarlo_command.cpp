@@ -7,8 +7,40 @@
 #include "apps/montecarlo.hpp"
 #include "apps/plan_cache.hpp"
 #include "apps/run_files.hpp"
+#include "apps/run_output.hpp"
 
 namespace ocplab::apps {
+namespace {
+
+/// --replay K: run K alone, with the files of `ocplab run` plus perturbation.json
+/// (what was drawn) and run.json (the campaign's figures of the run).
+int replay_run(const problems::Scenario& scenario, const sim::PlanProvider& planner, const MonteCarloOptions& options,
+               int index, const std::string& dir) {
+  if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0, got " + std::to_string(index));
+  // Validated (deadline, fault probability) before the directory is touched.
+  const sim::Perturbation drawn = draw_perturbation(scenario, options.seed, index, campaign_deadline(scenario, options),
+                                                    options.fault_probability);
+  make_directory(dir);
+  clear_run_directory(dir);
+  for (const char* f : {"perturbation.json", "run.json"}) std::filesystem::remove(dir + "/" + f);
+  write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
+  write_file_atomically(dir + "/perturbation.json", perturbation_json(drawn).dump(2) + "\n");
+  std::printf("montecarlo %s: replay of run %d, seed %llu -> %s\n", scenario.name.c_str(), index, options.seed,
+              dir.c_str());
+  std::fflush(stdout);
+  const MonteCarloReplay r = replay_monte_carlo_run(scenario, planner, options, index);
+  write_run_directory(dir, scenario, r.result, nlohmann::json::array());
+  write_file_atomically(dir + "/run.json", monte_carlo_run_json(r.run).dump(2) + "\n");
+  std::printf("%s: fault %s, %d steps, fallback steps %d, recovery steps %d, silent NaN %d, p rms %.4f max %.4f m\n",
+              r.run.status.c_str(), r.run.fault.empty() ? "none" : r.run.fault.c_str(), r.run.steps,
+              r.run.fallback_steps, r.run.recovery_steps, r.run.silent_nan, r.run.p_rms, r.run.p_max);
+  if (!r.run.message.empty()) std::printf("message: %s\n", r.run.message.c_str());
+  std::printf("wrote %s/summary.json, %s, perturbation.json and run.json\n", dir.c_str(),
+              r.result.status.ok() ? "steps.csv" : "steps_partial.csv");
+  return r.result.status.ok() && r.run.silent_nan == 0 ? 0 : 1;
+}
+
+}  // namespace
 
 void register_montecarlo_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -18,6 +50,7 @@ void register_montecarlo_command(CLI::App& app) {
   static std::string out;
   static std::string cache = "results/.plan_cache";
   static MonteCarloOptions options;
+  static int replay = -1;
   cmd->add_option("scenario", scenario_arg, "Scenario file or shipped name")->required();
   cmd->add_option("--runs", options.runs, "Number of runs (default 100)");
   cmd->add_option("--seed", options.seed, "Seed of the run generator (default 1)");
@@ -27,17 +60,26 @@ void register_montecarlo_command(CLI::App& app) {
   cmd->add_option("--fault-probability", options.fault_probability, "Probability of one injected fault per run (0.5)");
   cmd->add_option("--out", out, "Output directory (default: results/montecarlo_<scenario>)");
   cmd->add_option("--plan-cache", cache, "Directory of cached plans (default: results/.plan_cache)");
-  cmd->callback([] {
-    run_guarded([] {
+  auto* replay_option = cmd->add_option("--replay", replay,
+                  "Run only run K of the campaign (same seed, deadline and fault probability), in this process, "
+                  "and write its whole run directory (default DIR: results/montecarlo_<scenario>/replay_<seed>_<K>)");
+  cmd->callback([replay_option] {
+    run_guarded([replay_option] {
       const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(scenario_arg));
-      const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name : out;
-      make_directory(dir);
-      for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
       PlanCacheOptions cache_options;
       cache_options.directory = cache;
       const sim::PlanProvider planner = [&](const problems::Scenario& s) {
         return cached_plan(s, cache_options);
       };
+      if (replay_option->count() > 0) {
+        const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
+                                                  std::to_string(options.seed) + "_" + std::to_string(replay)
+                                            : out;
+        return replay_run(scenario, planner, options, replay, dir);
+      }
+      const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name : out;
+      make_directory(dir);
+      for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
       const bool tty = ::isatty(STDOUT_FILENO) != 0;
       options.progress = [tty](int done, int total) {
         if (tty) {

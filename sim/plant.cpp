@@ -437,22 +437,57 @@ void Plant::set_disturbance(const std::string& body, const Eigen::Vector3d& forc
   refresh_loads(*clusters_[static_cast<std::size_t>(r.cluster)]);
 }
 
+void Plant::count(detail::Cluster& c) {
+  const integrators::CvodeStats now = c.cvode->stats();
+  counters_.steps += now.steps - c.counted.steps;
+  counters_.rhs_evals += now.rhs_evals - c.counted.rhs_evals;
+  counters_.jacobian_evals += now.jacobian_evals - c.counted.jacobian_evals;
+  counters_.error_test_fails += now.error_test_fails - c.counted.error_test_fails;
+  counters_.nonlinear_conv_fails += now.nonlinear_conv_fails - c.counted.nonlinear_conv_fails;
+  c.counted = now;
+}
+
+void Plant::restart(detail::Cluster& c, double t) {
+  c.cvode->reset(t, c.x);
+  c.needs_reset = false;
+  c.counted = {};
+  ++counters_.restarts;
+}
+
 core::Status Plant::advance(double dt) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
   if (dt == 0.0) return core::Status::Success();
+  ++counters_.advances;
   const double t_out = time_ + dt;
   saved_.resize(clusters_.size());
   for (std::size_t k = 0; k < clusters_.size(); ++k) saved_[k] = clusters_[k]->x;
   for (std::size_t k = 0; k < clusters_.size(); ++k) {
     detail::Cluster& c = *clusters_[k];
     if (c.needs_reset) {
-      c.cvode->reset(time_, c.x);
-      c.needs_reset = false;
+      c.set_lag_modes();
+      restart(c, time_);
     }
     integrators::CvodeResult result = c.cvode->advance(t_out, c.x);
+    count(c);
+    // A reversing rotor passed zero speed, where its lag jumps from tau_down to tau_up:
+    // CVODE stopped there; go on from that point in the new mode.  Each rotor reverses
+    // at most once per command, so the bound only guards against a broken root.
+    for (int events = 0; result.status.ok() && !result.roots_found.empty(); ++events) {
+      if (events > c.num_roots()) {
+        result.status = {core::StatusCode::internal_error, core::NanOrigin::none, 0,
+                         "rotor-speed zero crossings did not settle at t = " + core::format_number(result.t)};
+        break;
+      }
+      counters_.lag_switches += static_cast<long>(result.roots_found.size());
+      c.cross_zero(result.roots_found);
+      restart(c, result.t);
+      result = c.cvode->advance(t_out, c.x);
+      count(c);
+    }
     if (!result.status.ok()) {
+      ++counters_.failures;
       for (std::size_t j = 0; j < clusters_.size(); ++j) {
         clusters_[j]->x = saved_[j];
         clusters_[j]->needs_reset = true;
@@ -537,7 +572,7 @@ const fr::RigidAssembly& Plant::cluster_assembly(int cluster) const {
 Eigen::VectorXd Plant::cluster_derivative(int cluster) const {
   const detail::Cluster& c = *clusters_.at(static_cast<std::size_t>(cluster));
   Eigen::VectorXd d(c.size());
-  c.rhs(time_, c.x, std::span<double>(d.data(), static_cast<std::size_t>(d.size())));
+  c.derivative(std::span<double>(d.data(), static_cast<std::size_t>(d.size())));
   return d;
 }
 

@@ -64,6 +64,20 @@ struct PlantOptions {
   bool is_valid(std::string* error) const;
 };
 
+/// What the integrator did since the plant was built (every cluster, every advance()).
+struct PlantCounters {
+  long advances = 0;              // advance() calls with dt > 0
+  long restarts = 0;              // CVODE restarts (a command change, a renormalization, a topology change,
+                                  // a lag switch)
+  long lag_switches = 0;          // reversing rotors passing zero speed (tau_down -> tau_up; a CVODE root)
+  long steps = 0;                 // internal steps
+  long rhs_evals = 0;
+  long jacobian_evals = 0;
+  long error_test_fails = 0;
+  long nonlinear_conv_fails = 0;
+  long failures = 0;              // advance() calls that failed
+};
+
 struct ClusterAcceleration {
   Eigen::Vector3d linear = Eigen::Vector3d::Zero();   // CoM acceleration, world [m/s^2]
   Eigen::Vector3d angular = Eigen::Vector3d::Zero();  // dw/dt, cluster axes [rad/s^2]
@@ -98,6 +112,7 @@ class Plant {
   /// Integrates every cluster by dt >= 0 [s].  On failure the state and time stay as before.
   core::Status advance(double dt);
   [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] const PlantCounters& counters() const { return counters_; }
 
   // --- topology -----------------------------------------------------------------
   /// Rigidly joins a and b where they are now.  The merged cluster keeps the axes
@@ -149,10 +164,13 @@ class Plant {
                                                 const State13& x13) const;
   void sync_speeds();
   void reindex();
+  void count(detail::Cluster& c);  // adds the cluster's new CVODE counts to counters_
+  void restart(detail::Cluster& c, double t);  // CVODE from (t, c.x) with a fresh history
   void refresh_loads(detail::Cluster& c) const;
   void store_commands(int body, std::span<const double> rpm, const std::string& field);
 
   PlantOptions options_;
+  PlantCounters counters_;
   std::vector<BodyRecord> bodies_;
   std::vector<std::unique_ptr<detail::Cluster>> clusters_;
   std::set<std::pair<int, int>> joints_;  // (i, j) with i < j, body indices

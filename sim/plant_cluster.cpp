@@ -28,8 +28,33 @@ void Cluster::init(const State13& x13, const std::vector<std::vector<double>>& s
       x[static_cast<std::size_t>(vehicles[v].speed_offset) + k] = speeds[v][k];
     }
   }
+  spin_up.assign(static_cast<std::size_t>(n - 13), 0);
+  reversing.assign(static_cast<std::size_t>(n - 13), 0);
   cvode = std::make_unique<integrators::Cvode>(*this, options);
   needs_reset = true;
+}
+
+void Cluster::set_lag_modes() {
+  for (const ClusterVehicle& veh : vehicles) {
+    if (veh.speed_offset < 0) continue;
+    for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
+      const std::size_t i = static_cast<std::size_t>(veh.speed_offset - 13) + k;
+      const double speed = x[13 + i];
+      spin_up[i] = problems::freeflyer::motor_spins_up(veh.command[k], speed) ? 1 : 0;
+      reversing[i] = (speed > 0.0 && veh.command[k] < 0.0) || (speed < 0.0 && veh.command[k] > 0.0) ? 1 : 0;
+    }
+  }
+}
+
+void Cluster::cross_zero(std::span<const int> roots) {
+  for (const int r : roots) {
+    spin_up[static_cast<std::size_t>(r)] = 1;
+    reversing[static_cast<std::size_t>(r)] = 0;
+  }
+}
+
+void Cluster::roots(double /*t*/, std::span<const double> xs, std::span<double> g) const {
+  for (std::size_t i = 0; i < g.size(); ++i) g[i] = reversing[i] != 0 ? xs[13 + i] : 1.0;
 }
 
 std::span<const double> Cluster::speeds(std::span<const double> xs, int v) const {
@@ -49,7 +74,7 @@ problems::freeflyer::RotorWrench Cluster::rotor_wrench(std::span<const double> x
 }
 
 template <class T>
-void Cluster::eval(std::span<const T> xs, std::span<T> xdot) const {
+void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) const {
   using core::Quat;
   using core::Vec3;
   const Quat<T> q_raw{xs[6], xs[7], xs[8], xs[9]};
@@ -99,7 +124,8 @@ void Cluster::eval(std::span<const T> xs, std::span<T> xdot) const {
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const auto idx = static_cast<std::size_t>(veh.speed_offset) + k;
-      xdot[idx] = problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx]);
+      xdot[idx] = held_modes ? problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx], spin_up[idx - 13] != 0)
+                             : problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx]);
     }
   }
 }
@@ -108,6 +134,8 @@ bool Cluster::rhs(double /*t*/, std::span<const double> xs, std::span<double> xd
   eval<double>(xs, xdot);
   return true;
 }
+
+void Cluster::derivative(std::span<double> xdot) const { eval<double>(x, xdot, /*held_modes=*/false); }
 
 namespace {
 

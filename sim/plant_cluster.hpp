@@ -44,6 +44,13 @@ struct Cluster final : integrators::OdeSystem {
   std::vector<double> x;                         // current state (layout above)
   std::unique_ptr<integrators::Cvode> cvode;     // integrates *this; built by init()
   bool needs_reset = true;                       // reset CVODE before the next advance
+  integrators::CvodeStats counted{};             // CVODE's counters already added to the plant's
+  // Motor-lag mode of every rotor-speed state (index i: state 13 + i), held while CVODE
+  // integrates so that the right-hand side is smooth: spin_up[i] picks tau_up, and
+  // reversing[i] marks a rotor braking toward zero against its command, whose zero
+  // crossing (the one jump of the lag, motor_spins_up) is a root of the system.
+  std::vector<char> spin_up;
+  std::vector<char> reversing;
 
   /// Sets x from the 13-state and the vehicles' rotor speeds, builds CVODE.
   /// speeds[v] are vehicle v's initial rotor speeds (used with motor lag only).
@@ -51,12 +58,22 @@ struct Cluster final : integrators::OdeSystem {
             const integrators::CvodeOptions& options);
 
   [[nodiscard]] int size() const override { return static_cast<int>(x.size()); }
+  /// One root per rotor-speed state: its speed while it is reversing, else 1.
+  [[nodiscard]] int num_roots() const override { return static_cast<int>(x.size()) - 13; }
+  void roots(double t, std::span<const double> xs, std::span<double> g) const override;
+  /// The motor-lag modes from the current state and commands (before a restart).
+  void set_lag_modes();
+  /// Rotor-speed states that crossed zero (CVODE's roots) now spin up toward their command.
+  void cross_zero(std::span<const int> roots);
   bool rhs(double t, std::span<const double> xs, std::span<double> xdot) const override;
+  /// f at the current state x with the modes of x (not the held ones): what an observer sees.
+  void derivative(std::span<double> xdot) const;
   /// df/dx by forward-mode AD of eval() (CVODE's Newton iterations use it).
   bool jacobian(double t, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const override;
-  /// The right-hand side for any scalar type (double or an ad::Dual).
+  /// The right-hand side for any scalar type (double or an ad::Dual), with the held
+  /// motor-lag modes (CVODE's view) or, held_modes false, the modes of xs itself.
   template <class T>
-  void eval(std::span<const T> xs, std::span<T> xdot) const;
+  void eval(std::span<const T> xs, std::span<T> xdot, bool held_modes = true) const;
 
   static constexpr std::size_t kMaxRotors = 64;  // per vehicle
 

@@ -130,14 +130,30 @@ struct RotorWrench {
 RotorWrench rotor_wrench(const RotorAero& aero, std::span<const MountedRotor> rotors, std::span<const double> rpm,
                          const Eigen::Vector3d& v_body, const Eigen::Vector3d& w_body);
 
-/// The rotor-speed derivative of the first-order motor lag [rpm/s]: (cmd - Omega) / tau,
-/// tau = time_constant_up when |cmd| > |Omega|, else time_constant_down.
-/// Written for any scalar type of the speed (the plant differentiates it).
+/// Whether the motor lag spins the rotor up (time_constant_up) or down: up while the
+/// speed magnitude rises toward the command, i.e. the rotor turns the commanded way
+/// (or stands) and is slower than the command; down while it falls, which includes
+/// braking toward zero before a reversal (command and speed of opposite signs).
+/// The rate (cmd - Omega) / tau is continuous where cmd = Omega and jumps where a
+/// reversing rotor passes Omega = 0 (cmd / tau_down to cmd / tau_up): the plant stops
+/// its integration there (a CVODE root) instead of stepping across the jump.
+inline bool motor_spins_up(double command_rpm, double speed_rpm) {
+  if (speed_rpm == 0.0) return command_rpm != 0.0;
+  return speed_rpm > 0.0 ? command_rpm > speed_rpm : command_rpm < speed_rpm;
+}
+
+/// The rotor-speed derivative of the first-order motor lag [rpm/s], (cmd - Omega) / tau,
+/// with tau of the given mode.  Written for any scalar type of the speed (the plant
+/// differentiates it).
+template <class T>
+T motor_lag_rate(const RotorAero& aero, double command_rpm, const T& speed_rpm, bool spin_up) {
+  return (command_rpm - speed_rpm) / (spin_up ? aero.time_constant_up : aero.time_constant_down);
+}
+
+/// The same with the mode of motor_spins_up at this speed.
 template <class T>
 T motor_lag_rate(const RotorAero& aero, double command_rpm, const T& speed_rpm) {
-  const double tau =
-      std::abs(command_rpm) > std::abs(ad::value_of(speed_rpm)) ? aero.time_constant_up : aero.time_constant_down;
-  return (command_rpm - speed_rpm) / tau;
+  return motor_lag_rate(aero, command_rpm, speed_rpm, motor_spins_up(command_rpm, ad::value_of(speed_rpm)));
 }
 
 /// The command the motor can follow: clamped to +-max_rpm (max_rpm = 0: unlimited).

@@ -178,5 +178,47 @@ TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   EXPECT_NE(why.find("seed 1 appears twice"), std::string::npos) << why;
 }
 
+TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
+  // A 3-run campaign with a fault in every run; run 1 replayed alone draws the same
+  // perturbation and flies the same run (zero delay: nothing depends on the clock).
+  namespace fs = std::filesystem;
+  const std::string root = ::testing::TempDir() + "/mc_replay";
+  fs::remove_all(root);
+  fs::create_directories(root);
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2, delay: zero");
+  const std::string common = "montecarlo " + scenario + " --seed 5 --fault-probability 1";
+  const auto campaign = ocplab::testing::run_cli(common + " --runs 3 --jobs 2 --out " + root + "/campaign");
+  ASSERT_EQ(campaign.exit_code, 0) << campaign.output;
+  const auto replay = ocplab::testing::run_cli(common + " --replay 1 --out " + root + "/run1");
+  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  for (const char* f : {"run.yaml", "summary.json", "steps.csv", "perturbation.json", "run.json"}) {
+    EXPECT_TRUE(fs::exists(root + "/run1/" + f)) << f;
+  }
+  std::ifstream csv(root + "/campaign/runs.csv");
+  std::string line;
+  std::getline(csv, line);  // header
+  std::getline(csv, line);  // run 0
+  std::getline(csv, line);  // run 1
+  std::ifstream in(root + "/run1/run.json");
+  const nlohmann::json run = nlohmann::json::parse(in);
+  EXPECT_EQ(run["index"], 1);
+  const std::string expected = "1," + run["status"].get<std::string>() + "," + run["fault"].get<std::string>() + "," +
+                               std::to_string(run["steps"].get<int>()) + "," +
+                               std::to_string(run["fallback_steps"].get<int>()) + ",";
+  EXPECT_EQ(line.substr(0, expected.size()), expected);
+  std::ifstream pin(root + "/run1/perturbation.json");
+  const nlohmann::json pert = nlohmann::json::parse(pin);
+  const sim::Perturbation drawn = draw_perturbation(problems::load_scenario(scenario), 5, 1, 0.025, 1.0);
+  ASSERT_EQ(pert["faults"].size(), 1u);
+  EXPECT_EQ(pert["faults"][0]["kind"], sim::to_string(drawn.faults[0].kind));
+  EXPECT_EQ(pert["faults"][0]["t_start"].get<double>(), drawn.faults[0].t_start);
+  EXPECT_EQ(pert["initial_error"][4].get<double>(), drawn.initial_error[4]);
+
+  const auto bad = ocplab::testing::run_cli(common + " --replay -1 --out " + root + "/bad");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("replay"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(root + "/bad"));
+}
+
 }  // namespace
 }  // namespace ocplab::apps

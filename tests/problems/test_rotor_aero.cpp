@@ -130,6 +130,14 @@ TEST(RotorAero, MotorLagUsesUpAndDownTimeConstantsAndClamps) {
   EXPECT_DOUBLE_EQ(motor_lag_rate(a, 5000.0, 0.0), 5000.0 / a.time_constant_up);
   EXPECT_DOUBLE_EQ(motor_lag_rate(a, 0.0, 5000.0), -5000.0 / a.time_constant_down);
   EXPECT_DOUBLE_EQ(motor_lag_rate(a, -6000.0, -1000.0), -5000.0 / a.time_constant_up);
+  // Against the command: braking toward zero (the magnitude falls) is tau_down ...
+  EXPECT_DOUBLE_EQ(motor_lag_rate(a, 2000.0, -1000.0), 3000.0 / a.time_constant_down);
+  EXPECT_DOUBLE_EQ(motor_lag_rate(a, -2000.0, 500.0), -2500.0 / a.time_constant_down);
+  // ... and from standstill the rotor spins up.
+  EXPECT_DOUBLE_EQ(motor_lag_rate(a, -2000.0, 0.0), -2000.0 / a.time_constant_up);
+  EXPECT_DOUBLE_EQ(motor_lag_rate(a, 0.0, 0.0), 0.0);
+  // Past the command in its own direction it falls back with tau_down.
+  EXPECT_DOUBLE_EQ(motor_lag_rate(a, 1000.0, 1500.0), -500.0 / a.time_constant_down);
   EXPECT_DOUBLE_EQ(clamp_rotor_command(12000.0, 10000.0), 10000.0);
   EXPECT_DOUBLE_EQ(clamp_rotor_command(-12000.0, 10000.0), -10000.0);
   EXPECT_DOUBLE_EQ(clamp_rotor_command(12000.0, 0.0), 12000.0);

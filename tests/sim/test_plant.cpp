@@ -454,5 +454,41 @@ TEST(Plant, IntegratorFailureIsAStatusAndLeavesTheStateUntouched) {
   EXPECT_EQ(plant.body_state("cobot1"), x0);
 }
 
+TEST(Plant, AReversingRotorBrakesWithTauDownThroughZeroThenSpinsUpWithTauUp) {
+  // Omega(0) = s0 against the command c: Omega = c + (s0 - c) e^(-t / tau_down) until
+  // it passes zero at t1 = tau_down ln((c - s0) / c), then c (1 - e^(-(t - t1) / tau_up)).
+  PlantOptions o;
+  o.cvode.rtol = 1e-10;
+  Plant plant = Plant::from_bodies({vehicle("cobot1", make_state(kZero, kZero, Eigen::Quaterniond::Identity(), kZero), false, true)}, o);
+  const fr::RotorAero aero = fr::space_cobot_rotor_aero();
+  const std::vector<double> s0{-1000, 1000, -1500, 2500, -100, 3000};
+  const std::vector<double> c{2000, -2000, 500, -6000, 8000, -3000};
+  plant.set_rotor_speeds_rpm("cobot1", s0);
+  plant.set_commands("cobot1", c);
+  const double t = 0.05;
+  ASSERT_TRUE(plant.advance(t).ok());
+  const std::vector<double> speed = plant.rotor_speeds_rpm("cobot1");
+  for (std::size_t k = 0; k < 6; ++k) {
+    const double t1 = aero.time_constant_down * std::log((c[k] - s0[k]) / c[k]);
+    ASSERT_LT(t1, t) << k;
+    const double expected = c[k] * (1.0 - std::exp(-(t - t1) / aero.time_constant_up));
+    EXPECT_NEAR(speed[k], expected, 1e-6 * std::abs(c[k])) << k;
+  }
+  EXPECT_EQ(plant.counters().lag_switches, 6);
+  EXPECT_EQ(plant.counters().failures, 0);
+  // The same commands again: the rotors spin the commanded way now, no more switches.
+  ASSERT_TRUE(plant.advance(t).ok());
+  EXPECT_EQ(plant.counters().lag_switches, 6);
+}
+
+TEST(Plant, ObservedDerivativeTakesTheLagModeOfTheCurrentSpeed) {
+  Plant plant = Plant::from_bodies({vehicle("cobot1", make_state(kZero, kZero, Eigen::Quaterniond::Identity(), kZero), false, true)});
+  const fr::RotorAero aero = fr::space_cobot_rotor_aero();
+  plant.set_rotor_speeds_rpm("cobot1", std::vector<double>(6, -1000.0));
+  plant.set_commands("cobot1", std::vector<double>(6, 2000.0));  // braking first: tau_down
+  const Eigen::VectorXd d = plant.cluster_derivative(0);
+  for (int k = 0; k < 6; ++k) EXPECT_DOUBLE_EQ(d[13 + k], 3000.0 / aero.time_constant_down) << k;
+}
+
 }  // namespace
 }  // namespace ocplab::sim
