@@ -148,6 +148,12 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
   j["non_optimal_steps"] = s.non_optimal_steps;
   j["overruns"] = s.overruns;
   j["max_qp_iterations"] = s.max_qp_iterations;
+  const sim::PlantCounters& pc = r.plant;
+  j["plant"] = {{"advances", pc.advances},           {"restarts", pc.restarts},
+                {"lag_switches", pc.lag_switches},   {"steps", pc.steps},
+                {"rhs_evals", pc.rhs_evals},         {"jacobian_evals", pc.jacobian_evals},
+                {"error_test_fails", pc.error_test_fails}, {"nonlinear_conv_fails", pc.nonlinear_conv_fails},
+                {"failures", pc.failures}};
   j["step_response"] = scenario.simulation.reference == problems::Scenario::Simulation::Reference::setpoint
                            ? step_response_json(r)
                            : nlohmann::json(nullptr);

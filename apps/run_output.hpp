@@ -24,7 +24,9 @@ std::string predictions_csv(const problems::Scenario& scenario, const sim::Exper
 /// "tracking" {p_rms, p_max, v_rms, v_max, att_rms, att_max, w_rms, w_max},
 /// "feedback_delay_s" {mean, p50, p99, max}, "feedback_time_s", "preparation_s",
 /// "min_obstacle_clearance_m" (null without obstacles), "energy" (N^2 s),
-/// "non_optimal_steps", "overruns", "max_qp_iterations", "phases", "grasp" (or null), "plans".
+/// "non_optimal_steps", "overruns", "max_qp_iterations", "plant" (the integrator's counters:
+/// advances, restarts, lag_switches, steps, rhs_evals, jacobian_evals, error_test_fails,
+/// nonlinear_conv_fails, failures), "phases", "grasp" (or null), "plans".
 /// A set-point run's response to its last step of the position reference (controller 0):
 /// {t_step, step_m, overshoot (largest excursion past the target along the step, as a
 /// fraction of it), band, settling_time_s (from the step until e_p stays within band x step;

@@ -444,6 +444,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& pl
   }
   auto finish = [&]() -> ExperimentResult {
     summarize(result, scenarios);
+    result.plant = plant.counters();
     result.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count() - result.planning_time_s;
     return std::move(result);
   };

@@ -76,6 +76,7 @@ struct ExperimentResult {
   ExperimentSummary summary;
   double wall_time_s = 0.0;      // the closed loop's wall time (planning excluded)
   double planning_time_s = 0.0;  // spent in the PlanProvider
+  PlantCounters plant;           // what the plant's integrator did over the whole run
 };
 
 /// Departures of the simulated world from the scenario (`ocplab montecarlo`).

@@ -69,6 +69,13 @@ TEST(RunCommand, WritesStepsSummaryAndTheResolvedScenario) {
   EXPECT_TRUE(j["min_obstacle_clearance_m"].is_null());
   EXPECT_GT(j["energy"].get<double>(), 0.0);
   EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+  // The plant's integrator counters: every tick advanced it, at least one restart per command change.
+  const nlohmann::json& plant = j["plant"];
+  EXPECT_GE(plant["advances"].get<long>(), 40);
+  EXPECT_GE(plant["restarts"].get<long>(), 1);
+  EXPECT_GT(plant["steps"].get<long>(), plant["advances"].get<long>());
+  EXPECT_GT(plant["rhs_evals"].get<long>(), plant["steps"].get<long>());
+  EXPECT_EQ(plant["failures"], 0);
   const std::vector<std::string> steps = lines_of(dir + "/steps.csv");
   ASSERT_EQ(steps.size(), 41u);  // header + one row per tick
   EXPECT_EQ(steps[0].rfind("t,phase,controller,px,", 0), 0u) << steps[0];
