@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
 
 #include "problems/freeflyer/configurations.hpp"
 #include "sim/plant.hpp"
@@ -27,8 +28,37 @@ void plant_step(benchmark::State& state, const std::string& config) {
   }
 }
 
+/// Hover-like closed-loop commands: 50 ms ticks, small commands that change sign often
+/// (a reversing rotor brakes through zero: the motor lag's one jump), on the formation
+/// (12 rotors).  Arg 1: the plant stops CVODE at each switch (the default); 0: CVODE's
+/// error control steps across it.
+void plant_hover(benchmark::State& state) {
+  ocplab::sim::PlantOptions options;
+  options.locate_lag_switches = state.range(0) != 0;
+  const auto assembly = ocplab::problems::freeflyer::configuration_by_name("formation");
+  ocplab::sim::State13 x0 = ocplab::sim::State13::Zero();
+  x0[6] = 1.0;
+  ocplab::sim::Plant plant = ocplab::sim::Plant::from_assembly(assembly, x0, {}, options);
+  std::vector<double> rpm(static_cast<std::size_t>(plant.num_inputs()), 0.0);
+  std::uint64_t lcg = 12345;
+  const auto uniform = [&lcg] {  // deterministic, the same sequence in both variants
+    lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(lcg >> 11) * 0x1.0p-53 - 0.5;
+  };
+  for (auto _ : state) {
+    for (double& c : rpm) c = 0.7 * c + 1000.0 * uniform();
+    plant.set_commands(rpm);
+    const auto status = plant.advance(0.05);
+    if (!status.ok()) state.SkipWithError("plant step failed");
+  }
+  const ocplab::sim::PlantCounters& k = plant.counters();
+  state.counters["error_test_fails_per_tick"] = static_cast<double>(k.error_test_fails) / static_cast<double>(k.advances);
+  state.counters["steps_per_tick"] = static_cast<double>(k.steps) / static_cast<double>(k.advances);
+}
+
 }  // namespace
 
+BENCHMARK(plant_hover)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(plant_step, single, std::string("single"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(plant_step, formation, std::string("formation"))->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

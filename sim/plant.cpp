@@ -185,6 +185,7 @@ std::unique_ptr<detail::Cluster> Plant::make_cluster(std::vector<int> members, f
     speeds.push_back(r.speed);
   }
   refresh_loads(*c);
+  c->locate_lag_switches = options_.locate_lag_switches;
   c->init(x13, speeds, options_.cvode);
   return c;
 }

@@ -61,6 +61,11 @@ struct PlantOptions {
   // After every advance(), a cluster quaternion whose norm is off by more than
   // 1e-12 is renormalized (and that cluster's CVODE restarted).
   bool renormalize_quaternions = true;
+  // Stop CVODE where a reversing rotor passes zero speed (its motor lag jumps from
+  // tau_down to tau_up there) and restart in the new mode.  Off: the lag's mode follows
+  // the state inside the right-hand side and CVODE's error control steps across the
+  // jump (slower and less robust; kept to measure the difference, bench_plant).
+  bool locate_lag_switches = true;
   bool is_valid(std::string* error) const;
 };
 

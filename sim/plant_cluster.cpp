@@ -54,7 +54,7 @@ void Cluster::cross_zero(std::span<const int> roots) {
 }
 
 void Cluster::roots(double /*t*/, std::span<const double> xs, std::span<double> g) const {
-  for (std::size_t i = 0; i < g.size(); ++i) g[i] = reversing[i] != 0 ? xs[13 + i] : 1.0;
+  for (std::size_t i = 0; i < g.size(); ++i) g[i] = reversing[i] != 0 && locate_lag_switches ? xs[13 + i] : 1.0;
 }
 
 std::span<const double> Cluster::speeds(std::span<const double> xs, int v) const {
@@ -124,7 +124,7 @@ void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) co
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const auto idx = static_cast<std::size_t>(veh.speed_offset) + k;
-      xdot[idx] = held_modes ? problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx], spin_up[idx - 13] != 0)
+      xdot[idx] = held_modes && locate_lag_switches ? problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx], spin_up[idx - 13] != 0)
                              : problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx]);
     }
   }

@@ -51,6 +51,7 @@ struct Cluster final : integrators::OdeSystem {
   // crossing (the one jump of the lag, motor_spins_up) is a root of the system.
   std::vector<char> spin_up;
   std::vector<char> reversing;
+  bool locate_lag_switches = true;  // PlantOptions::locate_lag_switches
 
   /// Sets x from the 13-state and the vehicles' rotor speeds, builds CVODE.
   /// speeds[v] are vehicle v's initial rotor speeds (used with motor lag only).

@@ -476,6 +476,15 @@ TEST(Plant, AReversingRotorBrakesWithTauDownThroughZeroThenSpinsUpWithTauUp) {
   }
   EXPECT_EQ(plant.counters().lag_switches, 6);
   EXPECT_EQ(plant.counters().failures, 0);
+  // Without locating the switches CVODE's error control steps across them: the same
+  // solution (to its tolerance), no switches counted.
+  o.locate_lag_switches = false;
+  Plant stepped = Plant::from_bodies({vehicle("cobot1", make_state(kZero, kZero, Eigen::Quaterniond::Identity(), kZero), false, true)}, o);
+  stepped.set_rotor_speeds_rpm("cobot1", s0);
+  stepped.set_commands("cobot1", c);
+  ASSERT_TRUE(stepped.advance(t).ok());
+  for (std::size_t k = 0; k < 6; ++k) EXPECT_NEAR(stepped.rotor_speeds_rpm("cobot1")[k], speed[k], 1e-5 * std::abs(c[k])) << k;
+  EXPECT_EQ(stepped.counters().lag_switches, 0);
   // The same commands again: the rotors spin the commanded way now, no more switches.
   ASSERT_TRUE(plant.advance(t).ok());
   EXPECT_EQ(plant.counters().lag_switches, 6);
