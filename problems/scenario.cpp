@@ -276,7 +276,7 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
   require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN", "bounds", "obstacles", "qp_solver",
-                         "formation", "deadline_s", "scheme"});
+                         "formation", "deadline_s", "scheme", "obstacle_backoff"});
   if (const auto d = c.optional("deadline_s")) {
     ctl.deadline_s = nonnegative(*d);
     if (!(ctl.deadline_s < optional_value(c, "ts", ctl.ts, positive))) d->fail("must be shorter than controller.ts");
@@ -287,6 +287,7 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
     read_bounds(*b, s, family, ctl.bounds);
   }
   ctl.obstacles = c.get_bool("obstacles", ctl.obstacles);
+  ctl.obstacle_backoff = optional_value(c, "obstacle_backoff", ctl.obstacle_backoff, nonnegative);
   if (const auto q = c.optional("qp_solver")) ctl.qp_solver = q->as_enum({"structured", "condensed"});
   if (const auto f = c.optional("formation")) ctl.formation = f->as_enum({"distributed", "central"});
   if (const auto m = c.optional("scheme")) {
@@ -647,7 +648,10 @@ core::Ocp build_nmpc_ocp(const Scenario& s) {
   ocp.set_state_bounds(b.state_lower, b.state_upper);
   ocp.set_input_bounds(b.input_lower, b.input_upper);
   if (c.obstacles) {
-    for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+    for (core::SphereObstacle o : s.obstacles) {
+      o.margin += c.obstacle_backoff;
+      ocp.add_obstacle(o, "p");
+    }
   }
   ocp.validate();
   return ocp;

@@ -70,6 +70,10 @@ struct Scenario {
     /// Sec. 6.3.1: a controller that tracks a feasible plan drops the plan's bounds.
     ScenarioBounds bounds;
     bool obstacles = true;                   // impose the obstacles in the NMPC (hard constraints)
+    /// Added to every obstacle's margin in the NMPC only [m] (not in planning, not in the
+    /// clearance a run reports): room for measurement noise and unmodelled forces, which
+    /// otherwise let the true position dip below a barrier the NMPC keeps on the measured one.
+    double obstacle_backoff = 0.0;
     std::string qp_solver = "structured";    // structured | condensed
     /// How a control step solves the OCP: rti | sqp | ipopt | altro | nlopt-slsqp (MpcOptions::scheme).
     std::string scheme = "rti";

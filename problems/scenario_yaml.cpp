@@ -121,7 +121,8 @@ std::string scenario_yaml(const Scenario& s) {
     << YAML::Value << number(c.W_pN) << YAML::Key << "W_thetaN" << YAML::Value << number(c.W_thetaN);
   e << YAML::Key << "bounds" << YAML::Value;
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
-  e << YAML::Key << "obstacles" << YAML::Value << c.obstacles;
+  e << YAML::Key << "obstacles" << YAML::Value << c.obstacles << YAML::Key << "obstacle_backoff" << YAML::Value
+    << number(c.obstacle_backoff);
   e << YAML::Key << "qp_solver" << YAML::Value << c.qp_solver << YAML::Key << "scheme" << YAML::Value << c.scheme
     << YAML::Key << "formation" << YAML::Value
     << c.formation << YAML::Key << "deadline_s" << YAML::Value << number(c.deadline_s);

@@ -109,6 +109,7 @@ TEST(Scenario, ResolvedYamlReadsBackToTheSameScenario) {
     }
     EXPECT_EQ(b.controller.W_p, a.controller.W_p);
     EXPECT_EQ(b.controller.W_u, a.controller.W_u);
+    EXPECT_EQ(b.controller.obstacle_backoff, a.controller.obstacle_backoff);
     EXPECT_EQ(b.model.parameters, a.model.parameters);
     EXPECT_EQ(b.simulation.reference, a.simulation.reference);
     EXPECT_EQ(b.simulation.waypoints.size(), a.simulation.waypoints.size());
@@ -317,6 +318,19 @@ struct BadCase {
   std::string what, from, to, message;
 };
 
+TEST(Scenario, ObstacleBackoffInflatesTheNmpcBarrierOnly) {
+  Scenario s = load_scenario(resolve_scenario("obstacle"));
+  ASSERT_FALSE(s.obstacles.empty());
+  const double planned = build_planning_ocp(s).obstacles().front().barrier_radius();
+  const double nominal = build_nmpc_ocp(s).obstacles().front().barrier_radius();
+  s.controller.obstacle_backoff = 0.003;
+  EXPECT_NEAR(build_nmpc_ocp(s).obstacles().front().barrier_radius(), nominal + 0.003, 1e-15);
+  EXPECT_EQ(build_planning_ocp(s).obstacles().front().barrier_radius(), planned);
+  // Read from the file and written back by scenario_yaml.
+  const Scenario r = load_scenario_from_string(scenario_yaml(s), "obstacle.yaml");
+  EXPECT_EQ(r.controller.obstacle_backoff, 0.003);
+}
+
 TEST(Scenario, MalformedFilesNameTheField) {
   const std::vector<BadCase> cases = {
       {"unknown top-level key", "name: base", "name: base\nobstacle: []", "bad.yaml:2: obstacle: unknown key"},
@@ -326,6 +340,8 @@ TEST(Scenario, MalformedFilesNameTheField) {
       {"misspelt bound side", "lower: [-2", "lowr: [-2", "bad.yaml:12: bounds.p.lowr: unknown key"},
       {"misspelt controller key", "name: base", "name: base\ncontroller: {W_P: 1}",
        "bad.yaml:2: controller.W_P: unknown key"},
+      {"negative obstacle back-off", "name: base", "name: base\ncontroller: {obstacle_backoff: -0.003}",
+       "bad.yaml:2: controller.obstacle_backoff: must be non-negative (got -0.003)"},
       {"unknown obstacle key", "radius: 0.2}", "radius: 0.2, colour: red}",
        "bad.yaml:14: obstacles[0].colour: unknown key"},
       {"string for a number", "dt: 0.1", "dt: fast", "bad.yaml:5: horizon.dt: must be a number (got 'fast')"},
