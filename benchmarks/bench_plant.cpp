@@ -12,11 +12,13 @@
 namespace {
 
 void plant_step(benchmark::State& state, const std::string& config) {
+  ocplab::sim::PlantOptions options;
+  options.locate_lag_switches = state.range(0) != 0;  // as in plant_hover
   const auto assembly = ocplab::problems::freeflyer::configuration_by_name(config);
   ocplab::sim::State13 x0 = ocplab::sim::State13::Zero();
   x0[6] = 1.0;
   x0.segment<3>(3) << 0.1, -0.05, 0.02;
-  ocplab::sim::Plant plant = ocplab::sim::Plant::from_assembly(assembly, x0);
+  ocplab::sim::Plant plant = ocplab::sim::Plant::from_assembly(assembly, x0, {}, options);
   std::vector<double> rpm(static_cast<std::size_t>(plant.num_inputs()));
   long k = 0;
   for (auto _ : state) {
@@ -59,6 +61,6 @@ void plant_hover(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(plant_hover)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(plant_step, single, std::string("single"))->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(plant_step, formation, std::string("formation"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(plant_step, single, std::string("single"))->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(plant_step, formation, std::string("formation"))->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();
