@@ -124,8 +124,10 @@ void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) co
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const auto idx = static_cast<std::size_t>(veh.speed_offset) + k;
-      xdot[idx] = held_modes && locate_lag_switches ? problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx], spin_up[idx - 13] != 0)
-                             : problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], xs[idx]);
+      const double cmd = veh.command[k];
+      xdot[idx] = held_modes && locate_lag_switches
+                      ? problems::freeflyer::motor_lag_rate(veh.aero, cmd, xs[idx], spin_up[idx - 13] != 0)
+                      : problems::freeflyer::motor_lag_rate(veh.aero, cmd, xs[idx]);
     }
   }
 }
