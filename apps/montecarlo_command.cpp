@@ -17,7 +17,9 @@ namespace {
 int replay_run(const problems::Scenario& scenario, const sim::PlanProvider& planner, const MonteCarloOptions& options,
                int index, const std::string& dir) {
   if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0, got " + std::to_string(index));
-  // Validated (deadline, fault probability) before the directory is touched.
+  // Drawn here as well as in the replay (the draw is cheap and deterministic): this checks the
+  // deadline and fault probability before the directory is touched, and perturbation.json is
+  // on disk before the run, so a replay that crashes still says what it was flying.
   const sim::Perturbation drawn = draw_perturbation(scenario, options.seed, index, campaign_deadline(scenario, options),
                                                     options.fault_probability);
   make_directory(dir);

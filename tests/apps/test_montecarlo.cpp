@@ -138,10 +138,7 @@ TEST(MonteCarlo, BadOptionsNameTheField) {
 TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   // Two 3-run campaigns (seeds 1 and 2) of a 2 s set-point step, joined by
   // reports/montecarlo_merge.py; a repeated seed is refused.
-  namespace fs = std::filesystem;
-  const std::string root = ::testing::TempDir() + "/mc_chunks";
-  fs::remove_all(root);
-  fs::create_directories(root);
+  const std::string root = ocplab::testing::fresh_directory("mc_chunks");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2");
   for (const char* seed : {"1", "2"}) {
     const auto r = ocplab::testing::run_cli("montecarlo " + scenario + " --runs 3 --jobs 2 --seed " + seed + " --out " +
@@ -182,9 +179,7 @@ TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
   // A 3-run campaign with a fault in every run; run 1 replayed alone draws the same
   // perturbation and flies the same run (zero delay: nothing depends on the clock).
   namespace fs = std::filesystem;
-  const std::string root = ::testing::TempDir() + "/mc_replay";
-  fs::remove_all(root);
-  fs::create_directories(root);
+  const std::string root = ocplab::testing::fresh_directory("mc_replay");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2, delay: zero");
   const std::string common = "montecarlo " + scenario + " --seed 5 --fault-probability 1";
   const auto campaign = ocplab::testing::run_cli(common + " --runs 3 --jobs 2 --out " + root + "/campaign");

@@ -102,10 +102,8 @@ std::vector<std::string> split(const std::string& row) {
 }
 
 TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
-  const std::string root = ::testing::TempDir() + "/sweep_cli";
-  fs::remove_all(root);
+  const std::string root = ocplab::testing::fresh_directory("sweep_cli");
   const std::string scenario = root + "/tiny.yaml";
-  fs::create_directories(root);
   std::ofstream(scenario) << "name: tiny\nmodel: {family: freeflyer, configuration: single}\n"
                              "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\n"
                              "cost: {weights: {p: 1, u: 1}}\n"
@@ -157,9 +155,7 @@ TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
   // The backend comparison: RTI, the SQP iterated to convergence and Ipopt at
   // every tick.  Without feedback delay, the two converged schemes fly the same
   // closed loop (they solve the same OCP at the same states).
-  const std::string root = ::testing::TempDir() + "/sweep_schemes";
-  fs::remove_all(root);
-  fs::create_directories(root);
+  const std::string root = ocplab::testing::fresh_directory("sweep_schemes");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.3", "duration: 2, delay: zero");
   const CliRun r = run("sweep " + scenario + " --set controller.scheme=rti,sqp,ipopt --jobs 2 --out " + root + "/out");
   ASSERT_EQ(r.exit_code, 0) << r.output;

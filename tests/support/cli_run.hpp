@@ -1,8 +1,11 @@
 #pragma once
 // Runs the ocplab binary (path injected by CMake as OCPLAB_CLI) with arguments and
 // captures its exit code and output (stdout and stderr), for end-to-end tests.
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <sys/wait.h>
 
@@ -27,6 +30,14 @@ inline CliRun run_command(const std::string& cmd) {
 /// `with_stderr` only stdout is captured.
 inline CliRun run_cli(const std::string& args, const std::string& prefix = "", bool with_stderr = true) {
   return run_command(prefix + std::string(OCPLAB_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null"));
+}
+
+/// An empty directory `name` under the test's temporary directory (emptied if it exists); returns its path.
+inline std::string fresh_directory(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 /// Writes DIR/tiny.yaml: a single vehicle's set-point step of goal_y metres along y,
