@@ -11,6 +11,12 @@
 # (what the long local campaigns use).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# ccache (the compiler launcher when installed, CMakeLists.txt): hash paths relative to the
+# repository and not the working directory, so identical compilations in any build directory hit.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
+export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
+# ccache does not hash the coverage ignorelist the compile flags name: make it.
+export CCACHE_EXTRAFILES="${CCACHE_EXTRAFILES:+$CCACHE_EXTRAFILES:}$root/fuzz/coverage_ignorelist.txt"
 seconds="${1:-60}"
 build="${OCPLAB_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 jobs="${OCPLAB_JOBS:-$(nproc)}"

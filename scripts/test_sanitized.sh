@@ -4,6 +4,10 @@
 # and runs it with ctest.  Any sanitizer report aborts the test that triggered it.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# ccache (the compiler launcher when installed, CMakeLists.txt): hash paths relative to the
+# repository and not the working directory, so identical compilations in any build directory hit.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
+export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 build="${OCPLAB_SAN_BUILD_DIR:-$root/build-san}"
 jobs="${OCPLAB_JOBS:-$(nproc)}"
 bash "$root/scripts/install_deps.sh"
