@@ -61,6 +61,7 @@ if(OCPLAB_FUZZ)
   return()
 endif()
 add_subdirectory(sim)
+add_subdirectory(control)
 add_subdirectory(apps)
 add_subdirectory(reports)
 

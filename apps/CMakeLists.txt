@@ -2,23 +2,16 @@ add_library(ocplab_apps
   model_report.cpp
   commands.cpp
   verify_plant_command.cpp
-  run_files.cpp
-  plan_output.cpp
   plan_command.cpp
   qp_output.cpp
   qp_command.cpp
-  plan_cache.cpp
-  run_output.cpp
   run_command.cpp
-  process_pool.cpp
-  montecarlo.cpp
   montecarlo_command.cpp
   report_command.cpp
-  sweep.cpp
   sweep_command.cpp
   tune_command.cpp
 )
-target_link_libraries(ocplab_apps PUBLIC ocplab_closed_loop ocplab_nlopt ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(ocplab_apps PUBLIC ocplab_control ocplab_nlopt ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)

@@ -4,35 +4,35 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-#include "apps/montecarlo.hpp"
-#include "apps/plan_cache.hpp"
-#include "apps/run_files.hpp"
-#include "apps/run_output.hpp"
+#include "control/montecarlo.hpp"
+#include "control/plan_cache.hpp"
+#include "control/run_files.hpp"
+#include "control/run_output.hpp"
 
 namespace ocplab::apps {
 namespace {
 
 /// --replay K: run K alone, with the files of `ocplab run` plus perturbation.json
 /// (what was drawn) and run.json (the campaign's figures of the run).
-int replay_run(const problems::Scenario& scenario, const sim::PlanProvider& planner, const MonteCarloOptions& options,
+int replay_run(const problems::Scenario& scenario, const control::PlanProvider& planner, const control::MonteCarloOptions& options,
                int index, const std::string& dir) {
   if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0, got " + std::to_string(index));
   // Drawn here as well as in the replay (the draw is cheap and deterministic): this checks the
   // deadline and fault probability before the directory is touched, and perturbation.json is
   // on disk before the run, so a replay that crashes still says what it was flying.
-  const sim::Perturbation drawn = draw_perturbation(scenario, options.seed, index, campaign_deadline(scenario, options),
+  const control::Perturbation drawn = control::draw_perturbation(scenario, options.seed, index, control::campaign_deadline(scenario, options),
                                                     options.fault_probability);
-  make_directory(dir);
-  clear_run_directory(dir);
+  control::make_directory(dir);
+  control::clear_run_directory(dir);
   for (const char* f : {"perturbation.json", "run.json"}) std::filesystem::remove(dir + "/" + f);
-  write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
-  write_file_atomically(dir + "/perturbation.json", perturbation_json(drawn).dump(2) + "\n");
+  control::write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
+  control::write_file_atomically(dir + "/perturbation.json", control::perturbation_json(drawn).dump(2) + "\n");
   std::printf("montecarlo %s: replay of run %d, seed %llu -> %s\n", scenario.name.c_str(), index, options.seed,
               dir.c_str());
   std::fflush(stdout);
-  const MonteCarloReplay r = replay_monte_carlo_run(scenario, planner, options, index);
-  write_run_directory(dir, scenario, r.result, nlohmann::json::array());
-  write_file_atomically(dir + "/run.json", monte_carlo_run_json(r.run).dump(2) + "\n");
+  const control::MonteCarloReplay r = control::replay_monte_carlo_run(scenario, planner, options, index);
+  control::write_run_directory(dir, scenario, r.result, nlohmann::json::array());
+  control::write_file_atomically(dir + "/run.json", control::monte_carlo_run_json(r.run).dump(2) + "\n");
   std::printf("%s: fault %s, %d steps, fallback steps %d, recovery steps %d, silent NaN %d, p rms %.4f max %.4f m\n",
               r.run.status.c_str(), r.run.fault.empty() ? "none" : r.run.fault.c_str(), r.run.steps,
               r.run.fallback_steps, r.run.recovery_steps, r.run.silent_nan, r.run.p_rms, r.run.p_max);
@@ -51,7 +51,7 @@ void register_montecarlo_command(CLI::App& app) {
   static std::string scenario_arg;
   static std::string out;
   static std::string cache = "results/.plan_cache";
-  static MonteCarloOptions options;
+  static control::MonteCarloOptions options;
   static int replay = -1;
   cmd->add_option("scenario", scenario_arg, "Scenario file or shipped name")->required();
   cmd->add_option("--runs", options.runs, "Number of runs (default 100)");
@@ -68,10 +68,10 @@ void register_montecarlo_command(CLI::App& app) {
   cmd->callback([replay_option] {
     run_guarded([replay_option] {
       const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(scenario_arg));
-      PlanCacheOptions cache_options;
+      control::PlanCacheOptions cache_options;
       cache_options.directory = cache;
-      const sim::PlanProvider planner = [&](const problems::Scenario& s) {
-        return cached_plan(s, cache_options);
+      const control::PlanProvider planner = [&](const problems::Scenario& s) {
+        return control::cached_plan(s, cache_options);
       };
       if (replay_option->count() > 0) {
         const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
@@ -80,7 +80,7 @@ void register_montecarlo_command(CLI::App& app) {
         return replay_run(scenario, planner, options, replay, dir);
       }
       const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name : out;
-      make_directory(dir);
+      control::make_directory(dir);
       for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
       const bool tty = ::isatty(STDOUT_FILENO) != 0;
       options.progress = [tty](int done, int total) {
@@ -97,11 +97,11 @@ void register_montecarlo_command(CLI::App& app) {
       std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
                   options.seed, options.jobs, dir.c_str());
       std::fflush(stdout);
-      std::vector<MonteCarloRun> runs;
-      const nlohmann::json summary = run_monte_carlo(scenario, planner, options, &runs);
+      std::vector<control::MonteCarloRun> runs;
+      const nlohmann::json summary = control::run_monte_carlo(scenario, planner, options, &runs);
       if (tty) std::printf("\n");
-      write_file_atomically(dir + "/runs.csv", monte_carlo_csv(runs));
-      write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
+      control::write_file_atomically(dir + "/runs.csv", control::monte_carlo_csv(runs));
+      control::write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
       std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
                   "(not recovered %d)\nwrote %s/montecarlo_summary.json and runs.csv\n",
                   summary["status_counts"].dump().c_str(), summary["crashes"].get<int>(),

@@ -4,8 +4,8 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-#include "apps/plan_output.hpp"
-#include "apps/run_files.hpp"
+#include "control/plan_output.hpp"
+#include "control/run_files.hpp"
 #include "backends/solver.hpp"
 #include "problems/scenario.hpp"
 
@@ -47,7 +47,7 @@ void register_plan_command(CLI::App& app) {
       }
       auto solver = backends::make_solver(id, config);
       const std::string dir = out.empty() ? "results/plan_" + scenario.name : out;
-      make_directory(dir);
+      control::make_directory(dir);
       std::printf("planning %s (%d knots, nx %d, nu %d) with %s / %s ...\n", scenario.name.c_str(),
                   ocp.horizon() + 1, ocp.nx(), ocp.nu(), id.c_str(),
                   config.transcription.empty() ? "its default transcription" : config.transcription.c_str());
@@ -59,11 +59,11 @@ void register_plan_command(CLI::App& app) {
       const std::string csv_path = dir + "/plan.csv";
       const bool usable = result.summary.status.ok() && result.trajectory.x.cols() == ocp.horizon() + 1;
       if (usable) {
-        write_file_atomically(csv_path, plan_csv(ocp.model(), result.trajectory));
+        control::write_file_atomically(csv_path, control::plan_csv(ocp.model(), result.trajectory));
       } else {
         std::filesystem::remove(csv_path);
       }
-      write_file_atomically(dir + "/plan.json", plan_json(scenario, ocp, result).dump(2) + "\n");
+      control::write_file_atomically(dir + "/plan.json", control::plan_json(scenario, ocp, result).dump(2) + "\n");
       std::printf("%s\nwrote %s/plan.json%s\n", result.summary.brief_report().c_str(), dir.c_str(),
                   usable ? " and plan.csv" : " (no plan.csv: the solve did not succeed)");
       return result.summary.status.ok() ? 0 : 1;

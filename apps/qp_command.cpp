@@ -7,7 +7,7 @@
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
 #include "apps/qp_output.hpp"
-#include "apps/run_files.hpp"
+#include "control/run_files.hpp"
 #include "backends/qp/condensed_qp.hpp"
 #include "backends/qp/qp_json.hpp"
 #include "backends/qp/structured_ipm.hpp"
@@ -84,7 +84,7 @@ void register_qp_command(CLI::App& app) {
 
       // The result first, so a failure to write --out still shows it.
       std::cout << (json ? qp_replay_json(replay).dump(2) : qp_replay_text(replay)) << "\n" << std::flush;
-      if (!out.empty()) write_file_atomically(out, qp_solution_json(replay).dump(2) + "\n");
+      if (!out.empty()) control::write_file_atomically(out, qp_solution_json(replay).dump(2) + "\n");
       const bool ok = replay.stats.status == core::StatusCode::success ||
                       replay.stats.status == core::StatusCode::acceptable;
       return ok ? 0 : 1;

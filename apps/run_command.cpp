@@ -5,11 +5,11 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-#include "apps/plan_cache.hpp"
-#include "apps/run_files.hpp"
-#include "apps/run_output.hpp"
+#include "control/plan_cache.hpp"
+#include "control/run_files.hpp"
+#include "control/run_output.hpp"
 #include "problems/scenario.hpp"
-#include "sim/experiment.hpp"
+#include "control/experiment.hpp"
 
 namespace ocplab::apps {
 
@@ -39,7 +39,7 @@ void register_run_command(CLI::App& app) {
       const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
       const std::string dir = out.empty() ? "results/run_" + scenario.name : out;
       const bool tty = ::isatty(STDOUT_FILENO) != 0;
-      PlanCacheOptions cache_options;
+      control::PlanCacheOptions cache_options;
       cache_options.directory = cache;
       cache_options.use_cache = !no_cache;
       cache_options.progress = tty;
@@ -47,11 +47,11 @@ void register_run_command(CLI::App& app) {
       std::optional<backends::OcpResult> given;
       if (!plan_file.empty()) {
         given.emplace();
-        given->trajectory = read_plan_csv(plan_file, *scenario.model.model);
+        given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
         given->summary.backend = "file";
       }
       nlohmann::json plans = nlohmann::json::array();
-      const sim::PlanProvider planner = [&](const problems::Scenario& s) {
+      const control::PlanProvider planner = [&](const problems::Scenario& s) {
         bool hit = false;
         backends::OcpResult r;
         if (given && s.name == scenario.name) {
@@ -62,12 +62,12 @@ void register_run_command(CLI::App& app) {
         }
         std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
         std::fflush(stdout);
-        r = cached_plan(s, cache_options, &hit);
+        r = control::cached_plan(s, cache_options, &hit);
         std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
                     std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
                     r.summary.solve_time_s);
         plans.push_back({{"scenario", s.name},
-                         {"key", plan_key(s)},
+                         {"key", control::plan_key(s)},
                          {"backend", s.planner.backend},
                          {"status", std::string(core::to_string(r.summary.status.code))},
                          {"cached", hit},
@@ -77,30 +77,30 @@ void register_run_command(CLI::App& app) {
                          {"solve_time_s", r.summary.solve_time_s}});
         return r;
       };
-      sim::ExperimentOptions options;
+      control::ExperimentOptions options;
       if (tty) {
-        options.progress = [](double t, double t_end, const sim::LoopRecord& last) {
+        options.progress = [](double t, double t_end, const control::LoopRecord& last) {
           std::printf("\r  t %7.2f / %.2f s  e_p %.4f m  e_att %.4f  fd %6.1f us  %-10s", t, t_end, last.e_p,
                       last.e_att, 1e6 * last.step.feedback_s, backends::rti::to_string(last.step.source));
           std::fflush(stdout);
         };
       }
-      make_directory(dir);
+      control::make_directory(dir);
       // No result file of an earlier run survives into this one.
-      clear_run_directory(dir);
-      write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
+      control::clear_run_directory(dir);
+      control::write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
       std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
       std::fflush(stdout);
-      const sim::ExperimentResult result = sim::run_experiment(scenario, planner, options);
+      const control::ExperimentResult result = control::run_experiment(scenario, planner, options);
       if (tty) std::printf("\n");
       const bool ok = result.status.ok();
-      const nlohmann::json summary = write_run_directory(dir, scenario, result, plans);
-      const sim::ExperimentSummary& s = result.summary;
+      const nlohmann::json summary = control::write_run_directory(dir, scenario, result, plans);
+      const control::ExperimentSummary& s = result.summary;
       std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
                   "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",
                   std::string(core::to_string(result.status.code)).c_str(), s.steps,
                   summary["simulated_s"].is_number() ? summary["simulated_s"].get<double>() : 0.0, result.wall_time_s,
-                  s.e_p.rms, s.e_p.max, s.e_att.rms, s.e_att.max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
+                  s.error("p").rms, s.error("p").max, s.error(control::kAttitudeLabel).rms, s.error(control::kAttitudeLabel).max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
                   s.min_obstacle_clearance_m, s.non_optimal_steps);
       if (!ok) std::printf("message: %s\n", result.status.message.c_str());
       std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),

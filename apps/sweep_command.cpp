@@ -5,12 +5,12 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-#include "apps/plan_cache.hpp"
-#include "apps/process_pool.hpp"
-#include "apps/run_files.hpp"
-#include "apps/run_output.hpp"
-#include "apps/sweep.hpp"
-#include "sim/experiment.hpp"
+#include "control/plan_cache.hpp"
+#include "control/process_pool.hpp"
+#include "control/run_files.hpp"
+#include "control/run_output.hpp"
+#include "control/sweep.hpp"
+#include "control/experiment.hpp"
 
 namespace ocplab::apps {
 namespace {
@@ -60,9 +60,9 @@ void register_sweep_commands(CLI::App& app) {
   cmd->callback([] {
     run_guarded([] {
       const problems::Scenario base = problems::load_scenario(problems::resolve_scenario(scenario_arg));
-      const std::vector<SweepAxis> axes = parse_sets(sets);
-      const std::vector<Overrides> grid = expand_grid(axes);
-      const auto [k, m] = parse_shard(shard);
+      const std::vector<control::SweepAxis> axes = control::parse_sets(sets);
+      const std::vector<control::Overrides> grid = control::expand_grid(axes);
+      const auto [k, m] = control::parse_shard(shard);
       if (jobs < 1) throw core::ValidationError("--jobs", "must be >= 1");
       // Every point is built (and validated) before anything runs.
       std::vector<int> mine;
@@ -70,26 +70,26 @@ void register_sweep_commands(CLI::App& app) {
       for (std::size_t i = 0; i < grid.size(); ++i) {
         if (static_cast<int>(i) % m != k - 1) continue;
         mine.push_back(static_cast<int>(i));
-        scenarios.push_back(apply_overrides(base, grid[i]));
+        scenarios.push_back(control::apply_overrides(base, grid[i]));
       }
       const std::string dir = out.empty() ? "results/sweep_" + base.name : out;
-      make_directory(dir);
+      control::make_directory(dir);
       std::filesystem::remove(dir + "/sweep.csv");
       std::printf("sweep %s: %zu points (shard %d/%d: %zu here), %d jobs -> %s\n", base.name.c_str(), grid.size(), k, m,
                   mine.size(), jobs, dir.c_str());
       // Plans once per distinct planning problem, in this process, before any fork.
-      PlanCacheOptions cache_options;
+      control::PlanCacheOptions cache_options;
       cache_options.directory = cache;
       std::map<std::string, backends::OcpResult> plans;
       const auto plan_of = [&](const problems::Scenario& s) {
-        const std::string key = plan_key(s);
+        const std::string key = control::plan_key(s);
         auto it = plans.find(key);
-        if (it == plans.end()) it = plans.emplace(key, cached_plan(s, cache_options)).first;
+        if (it == plans.end()) it = plans.emplace(key, control::cached_plan(s, cache_options)).first;
         return it->second;
       };
       for (const problems::Scenario& s : scenarios) {
         if (s.simulation.reference == problems::Scenario::Simulation::Reference::plan) (void)plan_of(s);
-        if (!s.simulation.then.empty()) (void)plan_of(sim::load_next_phase(s));
+        if (!s.simulation.then.empty()) (void)plan_of(control::load_next_phase(s));
       }
       std::vector<nlohmann::json> rows(mine.size());
       int done = 0;
@@ -98,15 +98,15 @@ void register_sweep_commands(CLI::App& app) {
         const int index = mine[static_cast<std::size_t>(j)];
         const problems::Scenario& s = scenarios[static_cast<std::size_t>(j)];
         const std::string point_dir = dir + "/point_" + std::to_string(index);
-        make_directory(point_dir);
-        clear_run_directory(point_dir);
-        write_file_atomically(point_dir + "/run.yaml", problems::scenario_yaml(s));
-        const sim::ExperimentResult r = sim::run_experiment(s, plan_of);
-        nlohmann::json row = figures_of(write_run_directory(point_dir, s, r, nlohmann::json::array()));
+        control::make_directory(point_dir);
+        control::clear_run_directory(point_dir);
+        control::write_file_atomically(point_dir + "/run.yaml", problems::scenario_yaml(s));
+        const control::ExperimentResult r = control::run_experiment(s, plan_of);
+        nlohmann::json row = figures_of(control::write_run_directory(point_dir, s, r, nlohmann::json::array()));
         row["dir"] = point_dir;
         return row.dump() + "\n";
       };
-      run_forked(static_cast<int>(mine.size()), jobs, work, [&](const ChildResult& c) {
+      control::run_forked(static_cast<int>(mine.size()), jobs, work, [&](const control::ChildResult& c) {
         const int index = mine[static_cast<std::size_t>(c.index)];
         nlohmann::json row;
         if (!c.crashed) {
@@ -131,11 +131,11 @@ void register_sweep_commands(CLI::App& app) {
       if (tty) std::printf("\n");
       std::vector<std::string> keys;
       nlohmann::json axes_json = nlohmann::json::array();
-      for (const SweepAxis& a : axes) {
+      for (const control::SweepAxis& a : axes) {
         keys.push_back(a.key);
         axes_json.push_back({{"key", a.key}, {"values", a.values}});
       }
-      write_file_atomically(dir + "/sweep.json",
+      control::write_file_atomically(dir + "/sweep.json",
                             nlohmann::json{{"scenario", base.name},
                                            {"scenario_file", base.file},
                                            {"keys", keys},
@@ -145,7 +145,7 @@ void register_sweep_commands(CLI::App& app) {
                                            {"indices", mine}}
                                     .dump(2) +
                                 "\n");
-      write_file_atomically(dir + "/sweep.csv", sweep_csv(keys, rows));
+      control::write_file_atomically(dir + "/sweep.csv", control::sweep_csv(keys, rows));
       int failed = 0;
       for (const nlohmann::json& r : rows) failed += r["status"] != "success";
       std::printf("%zu points run, %d not successful; wrote %s/sweep.csv and sweep.json\n", rows.size(), failed,
@@ -162,10 +162,10 @@ void register_sweep_commands(CLI::App& app) {
   merge->callback([] {
     run_guarded([] {
       nlohmann::json info;
-      const std::string csv = merge_sweeps(dirs, &info);
-      make_directory(merged_out);
-      write_file_atomically(merged_out + "/sweep.csv", csv);
-      write_file_atomically(merged_out + "/sweep.json", info.dump(2) + "\n");
+      const std::string csv = control::merge_sweeps(dirs, &info);
+      control::make_directory(merged_out);
+      control::write_file_atomically(merged_out + "/sweep.csv", csv);
+      control::write_file_atomically(merged_out + "/sweep.json", info.dump(2) + "\n");
       std::printf("merged %zu shards (%d points) into %s/sweep.csv\n", dirs.size(), info.value("points", 0),
                   merged_out.c_str());
       return 0;

@@ -11,20 +11,20 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-#include "apps/plan_cache.hpp"
-#include "apps/run_files.hpp"
-#include "apps/sweep.hpp"
+#include "control/plan_cache.hpp"
+#include "control/run_files.hpp"
+#include "control/sweep.hpp"
 #include "backends/nlopt/derivative_free.hpp"
-#include "sim/experiment.hpp"
+#include "control/experiment.hpp"
 
 namespace ocplab::apps {
 namespace {
 
 /// The closed-loop metric: "tracking" J = (p_rms / 1 mm)^2 + (att_rms / 1e-3)^2;
 /// "tracking_effort" adds the energy in N^2 s.  A run that does not succeed scores 1e6.
-double metric_of(const std::string& metric, const sim::ExperimentResult& r) {
+double metric_of(const std::string& metric, const control::ExperimentResult& r) {
   if (!r.status.ok()) return 1e6;
-  const double p = r.summary.e_p.rms / 1e-3, a = r.summary.e_att.rms / 1e-3;
+  const double p = r.summary.error("p").rms / 1e-3, a = r.summary.error(control::kAttitudeLabel).rms / 1e-3;
   double j = p * p + a * a;
   if (metric == "tracking_effort") j += r.summary.energy;
   return std::isfinite(j) ? j : 1e6;
@@ -75,7 +75,7 @@ void register_tune_command(CLI::App& app) {
       for (const std::string& p : params) {
         const double v = current_value(base, p);
         if (!(v > 0.0)) throw core::ValidationError("--param " + p, "must be positive to tune in log scale");
-        (void)apply_overrides(base, {{p, "1"}});  // the key must be one the loader takes
+        (void)control::apply_overrides(base, {{p, "1"}});  // the key must be one the loader takes
         x0.push_back(std::log10(std::clamp(v, lower, upper)));
         lo.push_back(std::log10(lower));
         hi.push_back(std::log10(upper));
@@ -85,18 +85,18 @@ void register_tune_command(CLI::App& app) {
       opt.max_evaluations = max_evals;
       opt.validate();
       const std::string dir = out.empty() ? "results/tune_" + base.name : out;
-      make_directory(dir);
-      PlanCacheOptions cache_options;
+      control::make_directory(dir);
+      control::PlanCacheOptions cache_options;
       cache_options.directory = cache;
       std::map<std::string, backends::OcpResult> plans;
-      const sim::PlanProvider planner = [&](const problems::Scenario& s) {
-        const std::string key = plan_key(s);
+      const control::PlanProvider planner = [&](const problems::Scenario& s) {
+        const std::string key = control::plan_key(s);
         auto it = plans.find(key);
-        if (it == plans.end()) it = plans.emplace(key, cached_plan(s, cache_options)).first;
+        if (it == plans.end()) it = plans.emplace(key, control::cached_plan(s, cache_options)).first;
         return it->second;
       };
       const auto overrides_of = [&](const std::vector<double>& x) {
-        Overrides o;
+        control::Overrides o;
         char buf[40];
         for (std::size_t i = 0; i < params.size(); ++i) {
           std::snprintf(buf, sizeof buf, "%.10g", std::pow(10.0, x[i]));
@@ -111,17 +111,17 @@ void register_tune_command(CLI::App& app) {
       std::printf("tune %s: %zu weights, %s, metric %s, at most %d closed-loop runs\n", base.name.c_str(),
                   params.size(), algorithm.c_str(), metric.c_str(), max_evals);
       const auto f = [&](const std::vector<double>& x) {
-        const Overrides o = overrides_of(x);
-        const sim::ExperimentResult r = sim::run_experiment(apply_overrides(base, o), planner);
+        const control::Overrides o = overrides_of(x);
+        const control::ExperimentResult r = control::run_experiment(control::apply_overrides(base, o), planner);
         const double j = metric_of(metric, r);
         char buf[200];
         csv += std::to_string(evaluation);
         for (const auto& kv : o) csv += "," + kv.second;
         std::snprintf(buf, sizeof buf, ",%.10g,%s,%.6g,%.6g,%.6g\n", j, std::string(core::to_string(r.status.code)).c_str(),
-                      r.summary.e_p.rms, r.summary.e_att.rms, r.summary.energy);
+                      r.summary.error("p").rms, r.summary.error(control::kAttitudeLabel).rms, r.summary.energy);
         csv += buf;
-        std::printf("  %3d  J %.6g  p_rms %.3g mm  att_rms %.3g  %s\n", evaluation, j, 1e3 * r.summary.e_p.rms,
-                    r.summary.e_att.rms, std::string(core::to_string(r.status.code)).c_str());
+        std::printf("  %3d  J %.6g  p_rms %.3g mm  att_rms %.3g  %s\n", evaluation, j, 1e3 * r.summary.error("p").rms,
+                    r.summary.error(control::kAttitudeLabel).rms, std::string(core::to_string(r.status.code)).c_str());
         std::fflush(stdout);
         ++evaluation;
         return j;
@@ -144,9 +144,9 @@ void register_tune_command(CLI::App& app) {
         ps.push_back({{"key", params[i]}, {"initial", std::pow(10.0, x0[i])}, {"best", std::pow(10.0, res.x[i])}});
       }
       j["params"] = ps;
-      write_file_atomically(dir + "/tune.csv", csv);
-      write_file_atomically(dir + "/tune.json", j.dump(2) + "\n");
-      write_file_atomically(dir + "/tuned.yaml", problems::scenario_yaml(apply_overrides(base, overrides_of(res.x))));
+      control::write_file_atomically(dir + "/tune.csv", csv);
+      control::write_file_atomically(dir + "/tune.json", j.dump(2) + "\n");
+      control::write_file_atomically(dir + "/tuned.yaml", problems::scenario_yaml(control::apply_overrides(base, overrides_of(res.x))));
       std::printf("best J %.6g (scenario's weights %.6g, %.1f %% better) after %zu runs; wrote %s/tune.json, tune.csv, "
                   "tuned.yaml\n",
                   res.f, baseline, 100.0 * j["improvement"].get<double>(), res.history.size(), dir.c_str());

@@ -26,7 +26,6 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/collocation.cpp
   transcription/single_shooting.cpp
   rti/rti_sqp.cpp
-  rti/mpc_controller.cpp
   rti/rti_ocp_solver.cpp
   altro/altro_solver.cpp
   altro/projection.cpp

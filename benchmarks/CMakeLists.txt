@@ -12,5 +12,5 @@ ocplab_add_benchmark(bench_rti ocplab_backends ocplab_problems)
 ocplab_add_benchmark(bench_altro ocplab_backends ocplab_problems)
 ocplab_add_benchmark(bench_backends ocplab_backends ocplab_problems)
 
-ocplab_add_benchmark(bench_closed_loop ocplab_apps ocplab_closed_loop)
+ocplab_add_benchmark(bench_closed_loop ocplab_control)
 target_compile_definitions(bench_closed_loop PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

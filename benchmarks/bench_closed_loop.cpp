@@ -6,9 +6,9 @@
 
 #include <map>
 
-#include "apps/plan_cache.hpp"
+#include "control/plan_cache.hpp"
 #include "problems/scenario.hpp"
-#include "sim/experiment.hpp"
+#include "control/experiment.hpp"
 
 namespace {
 
@@ -16,17 +16,17 @@ using ocplab::problems::Scenario;
 
 void experiment(benchmark::State& state, const std::string& name) {
   const Scenario scenario = ocplab::problems::load_scenario(ocplab::problems::resolve_scenario(name));
-  ocplab::apps::PlanCacheOptions cache;
+  ocplab::control::PlanCacheOptions cache;
   cache.directory = std::string(OCPLAB_SOURCE_DIR) + "/results/.plan_cache";
   std::map<std::string, ocplab::backends::OcpResult> plans;  // solved (or read) once, outside the timing
-  const ocplab::sim::PlanProvider planner = [&](const Scenario& s) {
+  const ocplab::control::PlanProvider planner = [&](const Scenario& s) {
     auto it = plans.find(s.name);
-    if (it == plans.end()) it = plans.emplace(s.name, ocplab::apps::cached_plan(s, cache)).first;
+    if (it == plans.end()) it = plans.emplace(s.name, ocplab::control::cached_plan(s, cache)).first;
     return it->second;
   };
   double simulated = 0.0;
   for (auto _ : state) {
-    const ocplab::sim::ExperimentResult r = ocplab::sim::run_experiment(scenario, planner);
+    const ocplab::control::ExperimentResult r = ocplab::control::run_experiment(scenario, planner);
     if (!r.status.ok()) {
       state.SkipWithError(r.status.message.c_str());
       break;

@@ -38,6 +38,11 @@ class ModelFamily {
   /// units; the default knows only the native unit "" and fails otherwise.
   [[nodiscard]] virtual double input_from_unit(double value, const std::string& unit,
                                                const io::YamlReader& where) const;
+  /// A second unit in which run files also report the inputs (the free-flyer's
+  /// "rpm"); "" (the default) for none.
+  [[nodiscard]] virtual std::string report_unit() const { return ""; }
+  /// An input value (model units) in report_unit().
+  [[nodiscard]] virtual double input_to_report_unit(double value) const { return value; }
 };
 
 /// Registers a family (throws std::logic_error on a duplicate name).

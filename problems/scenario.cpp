@@ -631,6 +631,45 @@ core::Ocp build_planning_ocp(const Scenario& s) {
   }
 }
 
+namespace {
+
+/// The NMPC cost of eq. 5.33 on any model: W_p on state group "p", W_theta on the
+/// orientation (the first quaternion group as Delta Theta, else the first angle
+/// group), W_u on the input; terminal W_pN, W_thetaN.  Groups a model lacks are left out.
+void add_nmpc_cost(core::Ocp& ocp, const Scenario::Controller& c) {
+  const core::Model& model = ocp.model();
+  std::optional<core::StateGroup> orientation;
+  for (core::GroupKind kind : {core::GroupKind::quaternion, core::GroupKind::angle}) {
+    for (const core::StateGroup& g : model.state_groups()) {
+      if (!orientation && g.kind == kind) orientation = g;
+    }
+  }
+  const auto p = find_group(model, "p");
+  if (!p && !orientation) {
+    throw core::ValidationError("controller", "the NMPC cost (eq. 5.33) weighs state group p and the orientation; model " +
+                                                  model.name() + " has neither");
+  }
+  std::vector<core::ResidualSegment> stage, terminal;
+  if (p) {
+    stage.push_back({"p", c.W_p});
+    terminal.push_back({"p", c.W_pN});
+  }
+  if (orientation) {
+    stage.push_back({orientation->name, c.W_theta, core::AttitudeResidual::dtheta});
+    terminal.push_back({orientation->name, c.W_thetaN, core::AttitudeResidual::dtheta});
+  }
+  stage.push_back({"u", c.W_u});
+  const auto term = [&](const char* name, const std::vector<core::ResidualSegment>& segments) {
+    auto r = std::make_shared<core::TrackingResidual>(model, segments);
+    Eigen::VectorXd w = r->weights();
+    return core::CostTerm{name, std::move(r), std::move(w)};
+  };
+  ocp.add_stage_cost(term("nmpc_stage", stage));
+  ocp.add_terminal_cost(term("nmpc_terminal", terminal));
+}
+
+}  // namespace
+
 core::Ocp build_nmpc_ocp(const Scenario& s) {
   if (!s.model.model) throw core::ValidationError("model", "the scenario has no model");
   const Scenario::Controller& c = s.controller;
@@ -642,7 +681,7 @@ core::Ocp build_nmpc_ocp(const Scenario& s) {
   for (std::size_t i = 0; i < s.goal_mask.size(); ++i)
     if (s.goal_mask[i]) reference[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
   ocp.set_state_reference(reference);
-  core::add_nmpc_cost(ocp, c.W_p, c.W_theta, c.W_u, c.W_pN, c.W_thetaN);
+  add_nmpc_cost(ocp, c);
   // Scenarios built in code may leave controller.bounds empty: the scenario's bounds then.
   const ScenarioBounds& b = c.bounds.state_lower.size() == ocp.nx() ? c.bounds : s.bounds;
   ocp.set_state_bounds(b.state_lower, b.state_upper);
@@ -709,11 +748,17 @@ core::Trajectory initial_guess(const Scenario& s, const core::Ocp& ocp) {
 
 std::string scenario_directory() { return std::string(OCPLAB_SOURCE_DIR) + "/problems/freeflyer/scenarios"; }
 
+std::vector<std::string> scenario_directories() {
+  return {scenario_directory(), std::string(OCPLAB_SOURCE_DIR) + "/problems/models/scenarios"};
+}
+
 std::vector<std::string> shipped_scenarios() {
   std::vector<std::string> names;
   std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(scenario_directory(), ec)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  for (const std::string& dir : scenario_directories()) {
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+    }
   }
   std::sort(names.begin(), names.end());
   return names;
@@ -724,8 +769,10 @@ std::string resolve_scenario(const std::string& name_or_path) {
   if (fs::is_regular_file(name_or_path, ec)) return name_or_path;
   if (!name_or_path.empty() && name_or_path.find('/') == std::string::npos) {
     const std::string file = name_or_path.ends_with(".yaml") ? name_or_path : name_or_path + ".yaml";
-    const std::string candidate = scenario_directory() + "/" + file;
-    if (fs::is_regular_file(candidate, ec)) return candidate;
+    for (const std::string& dir : scenario_directories()) {
+      const std::string candidate = dir + "/" + file;
+      if (fs::is_regular_file(candidate, ec)) return candidate;
+    }
   }
   throw core::ValidationError(
       "scenario", "no file or shipped scenario '" + name_or_path + "' (shipped: " + join(shipped_scenarios()) + ")");

@@ -162,9 +162,12 @@ core::Ocp build_nmpc_ocp(const Scenario& scenario);
 /// state bounds.  The guess is not dynamically consistent.
 core::Trajectory initial_guess(const Scenario& scenario, const core::Ocp& ocp);
 
-/// The folder of the shipped scenarios (<source>/problems/freeflyer/scenarios).
+/// The folder of the shipped free-flyer scenarios (<source>/problems/freeflyer/scenarios).
 std::string scenario_directory();
-/// The stems of the shipped scenario files, sorted.
+/// Every folder of shipped scenarios: the free-flyer's, then the other families'
+/// (<source>/problems/models/scenarios); a name resolves in the first that has it.
+std::vector<std::string> scenario_directories();
+/// The stems of the shipped scenario files of every folder, sorted.
 std::vector<std::string> shipped_scenarios();
 /// An existing file -> itself; "step" or "step.yaml" -> the shipped file; otherwise a
 /// ValidationError("scenario", ...) that lists the shipped names.

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "core/validation.hpp"
+#include "problems/freeflyer/vehicle.hpp"
 #include "sim/plant_cluster.hpp"
 
 namespace ocplab::sim {
@@ -413,6 +414,25 @@ void Plant::set_commands(std::span<const double> rpm) {
     store_commands(static_cast<int>(i), rpm.subspan(first, n), "commands");
     first += n;
   }
+}
+
+Eigen::VectorXd Plant::measure(const std::string& point, bool whole) const {
+  return Eigen::VectorXd(whole ? cluster_state(cluster_of(point)) : body_state(point));
+}
+
+int Plant::actuator_inputs(const std::string& vehicle) const {
+  const int i = body_index(vehicle, "vehicle");
+  vehicle_slot(i, "vehicle");
+  return static_cast<int>(bodies_[static_cast<std::size_t>(i)].command.size());
+}
+
+void Plant::apply(const std::string& vehicle, std::span<const double> force) {
+  const int i = body_index(vehicle, "vehicle");
+  const BodyRecord& b = bodies_[static_cast<std::size_t>(i)];
+  if (!b.body.vehicle) throw core::ValidationError("vehicle", "body '" + vehicle + "' is not a vehicle");
+  rpm_.resize(force.size());
+  for (std::size_t k = 0; k < force.size(); ++k) rpm_[k] = fr::force_to_rpm(force[k], b.body.vehicle->lambda_rpm);
+  store_commands(i, rpm_, "commands[" + vehicle + "]");
 }
 
 void Plant::set_rotor_speeds_rpm(const std::string& vehicle, std::span<const double> rpm) {

@@ -31,6 +31,7 @@
 #include "integrators/cvode.hpp"
 #include "problems/freeflyer/assembly.hpp"
 #include "problems/freeflyer/rotor_aero.hpp"
+#include "sim/system.hpp"
 
 namespace ocplab::sim {
 
@@ -69,26 +70,12 @@ struct PlantOptions {
   bool is_valid(std::string* error) const;
 };
 
-/// What the integrator did since the plant was built (every cluster, every advance()).
-struct PlantCounters {
-  long advances = 0;              // advance() calls with dt > 0
-  long restarts = 0;              // CVODE restarts (a command change, a renormalization, a topology change,
-                                  // a lag switch)
-  long lag_switches = 0;          // reversing rotors passing zero speed (tau_down -> tau_up; a CVODE root)
-  long steps = 0;                 // internal steps
-  long rhs_evals = 0;
-  long jacobian_evals = 0;
-  long error_test_fails = 0;
-  long nonlinear_conv_fails = 0;
-  long failures = 0;              // advance() calls that failed
-};
-
 struct ClusterAcceleration {
   Eigen::Vector3d linear = Eigen::Vector3d::Zero();   // CoM acceleration, world [m/s^2]
   Eigen::Vector3d angular = Eigen::Vector3d::Zero();  // dw/dt, cluster axes [rad/s^2]
 };
 
-class Plant {
+class Plant final : public System {
  public:
   /// Clusters as given (errors name "clusters[k]...").
   explicit Plant(std::vector<PlantCluster> clusters, const PlantOptions& options = {});
@@ -102,7 +89,7 @@ class Plant {
   Plant& operator=(Plant&&) noexcept;
   Plant(const Plant&) = delete;
   Plant& operator=(const Plant&) = delete;
-  ~Plant();
+  ~Plant() override;
 
   // --- inputs -------------------------------------------------------------------
   /// Rotor commands [rpm] of one vehicle, clamped to +-max_rpm of its design.
@@ -115,9 +102,18 @@ class Plant {
   void set_disturbance(const std::string& body, const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
 
   /// Integrates every cluster by dt >= 0 [s].  On failure the state and time stay as before.
-  core::Status advance(double dt);
-  [[nodiscard]] double time() const { return time_; }
-  [[nodiscard]] const PlantCounters& counters() const { return counters_; }
+  core::Status advance(double dt) override;
+  [[nodiscard]] double time() const override { return time_; }
+  [[nodiscard]] PlantCounters counters() const override { return counters_; }
+
+  // --- the System view (control/): points are bodies, actuators are vehicles -----
+  [[nodiscard]] std::vector<std::string> points() const override { return body_names(); }
+  /// whole: the CoM state of the body's cluster (cluster axes), else body_state(point).
+  [[nodiscard]] Eigen::VectorXd measure(const std::string& point, bool whole) const override;
+  [[nodiscard]] std::vector<std::string> actuators() const override { return vehicle_names(); }
+  [[nodiscard]] int actuator_inputs(const std::string& vehicle) const override;
+  /// Rotor forces [N], converted to rpm commands by the vehicle's lambda_rpm (set_commands).
+  void apply(const std::string& vehicle, std::span<const double> force) override;
 
   // --- topology -----------------------------------------------------------------
   /// Rigidly joins a and b where they are now.  The merged cluster keeps the axes
@@ -181,6 +177,7 @@ class Plant {
   std::set<std::pair<int, int>> joints_;  // (i, j) with i < j, body indices
   double time_ = 0.0;
   std::vector<std::vector<double>> saved_;  // advance() rollback buffer
+  std::vector<double> rpm_;                 // apply() scratch
 };
 
 }  // namespace ocplab::sim

@@ -23,4 +23,11 @@ add_subdirectory(integrators)
 add_subdirectory(problems)
 add_subdirectory(backends)
 add_subdirectory(sim)
+add_subdirectory(control)
 add_subdirectory(apps)
+
+# The include layering of docs/design.md (core <- integrators <- problems <- backends <- control <- apps;
+# sim beside control, below it), and the checker's own self-test.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME Layering.IncludesRunDownTheHouse COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
+add_test(NAME Layering.CheckerCatchesAnUpwardInclude COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering.py --self-test)

@@ -52,6 +52,11 @@ class FreeFlyerFamily : public ModelFamily {
     if (unit.empty() || unit == "N") return value;
     where.fail("unknown input unit '" + unit + "' (expected N or rpm)");
   }
+
+  std::string report_unit() const override { return "rpm"; }
+  double input_to_report_unit(double value) const override {
+    return freeflyer::force_to_rpm(value, freeflyer::space_cobot().lambda_rpm);
+  }
 };
 
 }  // namespace

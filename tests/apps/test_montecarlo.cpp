@@ -10,10 +10,10 @@
 
 #include "tests/support/cli_run.hpp"
 
-#include "apps/montecarlo.hpp"
+#include "control/montecarlo.hpp"
 #include "problems/scenario.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 using problems::Scenario;
@@ -28,9 +28,9 @@ Scenario short_step() {
 
 TEST(MonteCarlo, DrawsAreDeterministicPerSeedAndRun) {
   const Scenario s = short_step();
-  const sim::Perturbation a = draw_perturbation(s, 7, 3, 0.025, 1.0);
-  const sim::Perturbation b = draw_perturbation(s, 7, 3, 0.025, 1.0);
-  const sim::Perturbation c = draw_perturbation(s, 7, 4, 0.025, 1.0);
+  const control::Perturbation a = draw_perturbation(s, 7, 3, 0.025, 1.0);
+  const control::Perturbation b = draw_perturbation(s, 7, 3, 0.025, 1.0);
+  const control::Perturbation c = draw_perturbation(s, 7, 4, 0.025, 1.0);
   EXPECT_EQ(a.initial_error, b.initial_error);
   EXPECT_EQ(a.force, b.force);
   EXPECT_NE(a.initial_error, c.initial_error);
@@ -40,10 +40,10 @@ TEST(MonteCarlo, DrawsAreDeterministicPerSeedAndRun) {
   // Within the documented ranges.
   int kinds[5] = {0, 0, 0, 0, 0};
   for (int i = 0; i < 400; ++i) {
-    const sim::Perturbation p = draw_perturbation(s, 1, i, 0.025, 0.5);
+    const control::Perturbation p = draw_perturbation(s, 1, i, 0.025, 0.5);
     EXPECT_GE(p.payload_scale, 0.7);
     EXPECT_LE(p.payload_scale, 1.3);
-    for (const sim::Fault& f : p.faults) {
+    for (const control::Fault& f : p.faults) {
       ++kinds[static_cast<int>(f.kind)];
       EXPECT_GE(f.t_start, 0.1 * 3.0 - 1e-9);
       EXPECT_LE(f.t_start, 0.7 * 3.0 + 0.1);
@@ -90,10 +90,10 @@ TEST(MonteCarlo, EveryRunEndsWithAStatusAndACrashIsCountedNotFatal) {
 }
 
 TEST(MonteCarlo, SummaryOfARunCountsFallbacksRecoveryAndNan) {
-  sim::ExperimentResult r;
+  control::ExperimentResult r;
   r.status = core::Status::Success();
   for (int k = 0; k < 10; ++k) {
-    sim::LoopRecord rec;
+    control::LoopRecord rec;
     rec.t = 0.1 * k;
     rec.x = Eigen::VectorXd::Zero(13);
     rec.u = Eigen::VectorXd::Zero(6);
@@ -101,10 +101,12 @@ TEST(MonteCarlo, SummaryOfARunCountsFallbacksRecoveryAndNan) {
     if (k >= 3 && k < 5) rec.step.source = backends::rti::ControlSource::shifted_previous;
     r.records.push_back(rec);
   }
-  r.summary.e_p.rms = 0.1;
-  sim::Perturbation p;
-  sim::Fault f;
-  f.kind = sim::Fault::Kind::qp_failure;
+  r.summary.error_labels = {"p"};
+  r.summary.errors = {Stats{}};
+  r.summary.errors[0].rms = 0.1;
+  control::Perturbation p;
+  control::Fault f;
+  f.kind = control::Fault::Kind::qp_failure;
   f.t_start = 0.3;
   f.t_end = 0.5;
   p.faults = {f};
@@ -203,9 +205,9 @@ TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
   EXPECT_EQ(line.substr(0, expected.size()), expected);
   std::ifstream pin(root + "/run1/perturbation.json");
   const nlohmann::json pert = nlohmann::json::parse(pin);
-  const sim::Perturbation drawn = draw_perturbation(problems::load_scenario(scenario), 5, 1, 0.025, 1.0);
+  const control::Perturbation drawn = draw_perturbation(problems::load_scenario(scenario), 5, 1, 0.025, 1.0);
   ASSERT_EQ(pert["faults"].size(), 1u);
-  EXPECT_EQ(pert["faults"][0]["kind"], sim::to_string(drawn.faults[0].kind));
+  EXPECT_EQ(pert["faults"][0]["kind"], control::to_string(drawn.faults[0].kind));
   EXPECT_EQ(pert["faults"][0]["t_start"].get<double>(), drawn.faults[0].t_start);
   EXPECT_EQ(pert["initial_error"][4].get<double>(), drawn.initial_error[4]);
 
@@ -216,4 +218,4 @@ TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
 }
 
 }  // namespace
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

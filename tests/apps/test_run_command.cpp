@@ -13,8 +13,8 @@
 #include <string>
 #include <sys/wait.h>
 
-#include "apps/plan_cache.hpp"
-#include "apps/run_output.hpp"
+#include "control/plan_cache.hpp"
+#include "control/run_output.hpp"
 #include "problems/scenario.hpp"
 
 namespace {
@@ -93,9 +93,9 @@ TEST(RunOutput, StepResponseHasTheOvershootAndSettlingOfTheLastStep) {
   // A synthetic set-point run: the reference jumps from (0,0,0) to (0,2,0) at t = 1 s; the
   // position rises linearly to 2.3 m at t = 3 s (15 % overshoot), then returns to 2.02 m at
   // t = 4 s and 2.0 m after (within the 2 % band of 4 cm from t = 3.93 s on).
-  ocplab::sim::ExperimentResult r;
+  ocplab::control::ExperimentResult r;
   auto add = [&](double t, double y, double y_ref, int controller = 0) {
-    ocplab::sim::LoopRecord rec;
+    ocplab::control::LoopRecord rec;
     rec.t = t;
     rec.controller = controller;
     rec.x = Eigen::VectorXd::Zero(13);
@@ -111,7 +111,7 @@ TEST(RunOutput, StepResponseHasTheOvershootAndSettlingOfTheLastStep) {
     add(t, y, t < 1.0 - 1e-9 ? 0.0 : 2.0);
     add(t, 99.0, 0.0, 1);  // another controller's records are ignored
   }
-  const nlohmann::json j = ocplab::apps::step_response_json(r);
+  const nlohmann::json j = ocplab::control::step_response_json(r);
   ASSERT_TRUE(j.is_object()) << j.dump();
   EXPECT_NEAR(j["t_step"].get<double>(), 1.0, 1e-12);
   EXPECT_NEAR(j["step_m"].get<double>(), 2.0, 1e-12);
@@ -122,16 +122,16 @@ TEST(RunOutput, StepResponseHasTheOvershootAndSettlingOfTheLastStep) {
   r.records.back().e_p = 1.0;
   for (auto& rec : r.records)
     if (rec.t > 5.95 && rec.controller == 0) rec.e_p = 1.0;
-  EXPECT_TRUE(ocplab::apps::step_response_json(r)["settling_time_s"].is_null());
+  EXPECT_TRUE(ocplab::control::step_response_json(r)["settling_time_s"].is_null());
   // No step at all.
-  ocplab::sim::ExperimentResult flat;
+  ocplab::control::ExperimentResult flat;
   for (int i = 0; i < 5; ++i) {
-    ocplab::sim::LoopRecord rec;
+    ocplab::control::LoopRecord rec;
     rec.t = i;
     rec.x = rec.x_ref = Eigen::VectorXd::Zero(13);
     flat.records.push_back(rec);
   }
-  EXPECT_TRUE(ocplab::apps::step_response_json(flat).is_null());
+  EXPECT_TRUE(ocplab::control::step_response_json(flat).is_null());
 }
 
 TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
@@ -229,12 +229,12 @@ TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
 TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
   using ocplab::problems::Scenario;
   const Scenario base = ocplab::problems::load_scenario(write_scenario("key_base", ""));
-  const std::string key = ocplab::apps::plan_key(base);
+  const std::string key = ocplab::control::plan_key(base);
   EXPECT_EQ(key.size(), 16u);
   Scenario other = base;
   other.controller.W_p = 99.0;
   other.simulation.delay = Scenario::Simulation::Delay::zero;
-  EXPECT_EQ(ocplab::apps::plan_key(other), key);
+  EXPECT_EQ(ocplab::control::plan_key(other), key);
   for (int change = 0; change < 5; ++change) {
     Scenario s = base;
     switch (change) {
@@ -244,7 +244,7 @@ TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
       case 3: s.planner.options.emplace_back("tol", "1e-9"); break;
       case 4: s.dt = 0.05; break;
     }
-    EXPECT_NE(ocplab::apps::plan_key(s), key) << change;
+    EXPECT_NE(ocplab::control::plan_key(s), key) << change;
   }
 }
 
@@ -252,7 +252,7 @@ TEST(PlanCache, PlanCsvReadsBackAndBadFilesNameTheLine) {
   const std::string dir = ::testing::TempDir() + "/plan_read";
   ASSERT_EQ(run("plan " + write_scenario("tiny_plan", "") + " --out " + dir).exit_code, 0);
   const ocplab::problems::Scenario s = ocplab::problems::load_scenario(::testing::TempDir() + "/tiny_plan.yaml");
-  const ocplab::core::Trajectory t = ocplab::apps::read_plan_csv(dir + "/plan.csv", *s.model.model);
+  const ocplab::core::Trajectory t = ocplab::control::read_plan_csv(dir + "/plan.csv", *s.model.model);
   EXPECT_EQ(t.x.cols(), 41);
   EXPECT_EQ(t.u.cols(), 40);
   EXPECT_NEAR(t.x(1, 40), 0.2, 1e-6);  // the goal
@@ -266,7 +266,7 @@ TEST(PlanCache, PlanCsvReadsBackAndBadFilesNameTheLine) {
     return all;
   }();
   try {
-    (void)ocplab::apps::read_plan_csv(dir + "/bad.csv", *s.model.model);
+    (void)ocplab::control::read_plan_csv(dir + "/bad.csv", *s.model.model);
     FAIL();
   } catch (const ocplab::core::ValidationError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.csv:4"), std::string::npos) << e.what();

@@ -11,10 +11,10 @@
 #include <set>
 #include <sys/wait.h>
 
-#include "apps/sweep.hpp"
+#include "control/sweep.hpp"
 #include "core/validation.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 namespace fs = std::filesystem;
@@ -173,4 +173,4 @@ TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
 }
 
 }  // namespace
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

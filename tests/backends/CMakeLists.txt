@@ -12,10 +12,6 @@ ocplab_add_test(test_rti
   SOURCES test_rti.cpp
   LIBS ocplab_backends ocplab_problems)
 
-ocplab_add_test(test_mpc
-  SOURCES test_mpc.cpp
-  LIBS ocplab_backends ocplab_problems ocplab_sim)
-
 ocplab_add_test(test_altro
   SOURCES test_altro.cpp
   LIBS ocplab_backends ocplab_problems)

@@ -15,7 +15,7 @@
 
 #include "problems/scenario.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 struct SweepAxis {
   std::string key;
@@ -42,4 +42,4 @@ std::string sweep_csv(const std::vector<std::string>& keys, const std::vector<nl
 /// point.  Returns the merged sweep.csv text; `info` receives the merged sweep.json.
 std::string merge_sweeps(const std::vector<std::string>& dirs, nlohmann::json* info);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

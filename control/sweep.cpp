@@ -1,4 +1,4 @@
-#include "apps/sweep.hpp"
+#include "control/sweep.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -10,7 +10,7 @@
 
 #include "core/validation.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 /// The sweep.csv columns after index and the keys (the figures of each point).
@@ -266,4 +266,4 @@ std::string merge_sweeps(const std::vector<std::string>& dirs, nlohmann::json* i
   return out;
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -1,20 +1,21 @@
-#include "apps/run_output.hpp"
+#include "control/run_output.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
-#include "apps/plan_output.hpp"
-#include "apps/run_files.hpp"
+#include "control/plan_output.hpp"
+#include "control/run_files.hpp"
 
-#include "problems/freeflyer/vehicle.hpp"
+#include "problems/model_family.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 nlohmann::json number(double v) { return finite_or_null(v); }
 
-nlohmann::json stats_json(const sim::Stats& s) {
+nlohmann::json stats_json(const control::Stats& s) {
   return {{"mean", number(s.mean)}, {"p50", number(s.p50)}, {"p99", number(s.p99)}, {"max", number(s.max)}};
 }
 
@@ -22,10 +23,10 @@ nlohmann::json vec3(const Eigen::Vector3d& v) { return {number(v[0]), number(v[1
 
 }  // namespace
 
-nlohmann::json step_response_json(const sim::ExperimentResult& r, double band) {
+nlohmann::json step_response_json(const ExperimentResult& r, double band) {
   // The first controller's records from the last change of its position reference on.
-  std::vector<const sim::LoopRecord*> rec;
-  for (const sim::LoopRecord& x : r.records)
+  std::vector<const LoopRecord*> rec;
+  for (const LoopRecord& x : r.records)
     if (x.controller == 0) rec.push_back(&x);
   if (rec.size() < 2) return nullptr;
   const Eigen::Vector3d target = rec.back()->x_ref.head<3>();
@@ -58,41 +59,47 @@ namespace {
 
 }  // namespace
 
-std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& r) {
+std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult& r) {
   const std::vector<std::string> names = scenario.model.model->state_names();
   Eigen::Index m = 0;
-  for (const sim::LoopRecord& rec : r.records) m = std::max(m, rec.u.size());
+  for (const LoopRecord& rec : r.records) m = std::max(m, rec.u.size());
   std::string out = "t,phase,controller";
   for (const std::string& n : names) out += "," + n;
   for (const std::string& n : names) out += ",ref_" + n;
-  out += ",e_p,e_v,e_att,e_w";
+  for (const std::string& label : r.summary.error_labels) out += ",e_" + label;
+  const problems::ModelFamily& family = problems::model_family(scenario.model_family);
+  const std::string unit = family.report_unit();
   for (Eigen::Index i = 0; i < m; ++i) out += ",u" + std::to_string(i + 1);
-  for (Eigen::Index i = 0; i < m; ++i) out += ",rpm" + std::to_string(i + 1);
+  if (!unit.empty()) {
+    for (Eigen::Index i = 0; i < m; ++i) out += "," + unit + std::to_string(i + 1);
+  }
   out += ",delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,active_set_iterations,fast_path,status,source\n";
-  const double lambda = problems::freeflyer::space_cobot().lambda_rpm;
   char buf[48];
   auto add = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.10g", v);
     out += buf;
   };
   for (std::size_t k = 0; k < r.records.size(); ++k) {
-    const sim::LoopRecord& rec = r.records[k];
-    const sim::PhaseInfo& ph = r.phases[static_cast<std::size_t>(r.record_phase[k])];
+    const LoopRecord& rec = r.records[k];
+    const control::PhaseInfo& ph = r.phases[static_cast<std::size_t>(r.record_phase[k])];
     std::snprintf(buf, sizeof buf, "%.6f,%d,", rec.t, r.record_phase[k]);
     out += buf;
     out += ph.controllers[static_cast<std::size_t>(rec.controller)];
     for (Eigen::Index i = 0; i < rec.x.size(); ++i) add(rec.x[i]);
     for (Eigen::Index i = 0; i < rec.x_ref.size(); ++i) add(rec.x_ref[i]);
-    add(rec.e_p);
-    add(rec.e_v);
-    add(rec.e_att);
-    add(rec.e_w);
+    // By label: a later phase's model may order its groups differently (or lack one).
+    const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
+    for (const std::string& label : r.summary.error_labels) {
+      const auto it = std::find(labels.begin(), labels.end(), label);
+      if (it == labels.end()) out += ",";
+      else add(rec.errors[it - labels.begin()]);
+    }
     for (Eigen::Index i = 0; i < m; ++i) {
       if (i < rec.u.size()) add(rec.u[i]);
       else out += ",";
     }
-    for (Eigen::Index i = 0; i < m; ++i) {
-      if (i < rec.u.size()) add(problems::freeflyer::force_to_rpm(rec.u[i], lambda));
+    for (Eigen::Index i = 0; i < m && !unit.empty(); ++i) {
+      if (i < rec.u.size()) add(family.input_to_report_unit(rec.u[i]));
       else out += ",";
     }
     add(rec.delay_s);
@@ -107,11 +114,11 @@ std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentR
   return out;
 }
 
-std::string predictions_csv(const problems::Scenario& scenario, const sim::ExperimentResult& r) {
+std::string predictions_csv(const problems::Scenario& scenario, const ExperimentResult& r) {
   std::string out = "t,phase,controller,stage,t_stage,px,py,pz\n";
   char buf[160];
   for (std::size_t k = 0; k < r.records.size(); ++k) {
-    const sim::LoopRecord& rec = r.records[k];
+    const LoopRecord& rec = r.records[k];
     const std::string& name =
         r.phases[static_cast<std::size_t>(r.record_phase[k])].controllers[static_cast<std::size_t>(rec.controller)];
     for (Eigen::Index i = 0; i < rec.prediction.cols(); ++i) {
@@ -124,9 +131,9 @@ std::string predictions_csv(const problems::Scenario& scenario, const sim::Exper
   return out;
 }
 
-nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& r,
+nlohmann::json summary_json(const problems::Scenario& scenario, const ExperimentResult& r,
                             const nlohmann::json& plans) {
-  const sim::ExperimentSummary& s = r.summary;
+  const control::ExperimentSummary& s = r.summary;
   nlohmann::json j;
   j["status"] = std::string(core::to_string(r.status.code));
   j["message"] = r.status.message;
@@ -136,9 +143,11 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
   j["simulated_s"] = number(r.records.empty() ? 0.0 : r.records.back().t + scenario.controller.ts);
   j["wall_time_s"] = r.wall_time_s;
   j["planning_time_s"] = r.planning_time_s;
-  j["tracking"] = {{"p_rms", number(s.e_p.rms)},     {"p_max", number(s.e_p.max)},   {"v_rms", number(s.e_v.rms)},
-                   {"v_max", number(s.e_v.max)},     {"att_rms", number(s.e_att.rms)}, {"att_max", number(s.e_att.max)},
-                   {"w_rms", number(s.e_w.rms)},     {"w_max", number(s.e_w.max)}};
+  j["tracking"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < s.error_labels.size(); ++i) {
+    j["tracking"][s.error_labels[i] + "_rms"] = number(s.errors[i].rms);
+    j["tracking"][s.error_labels[i] + "_max"] = number(s.errors[i].max);
+  }
   j["feedback_delay_s"] = stats_json(s.delay);
   j["feedback_time_s"] = stats_json(s.feedback);
   j["preparation_s"] = stats_json(s.preparation);
@@ -158,7 +167,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
                            ? step_response_json(r)
                            : nlohmann::json(nullptr);
   nlohmann::json phases = nlohmann::json::array();
-  for (const sim::PhaseInfo& p : r.phases) {
+  for (const control::PhaseInfo& p : r.phases) {
     phases.push_back({{"scenario", p.scenario},
                       {"t_start", p.t_start},
                       {"t_end", p.t_end},
@@ -182,22 +191,28 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const sim::Exper
   for (const core::SphereObstacle& o : scenario.obstacles) {
     obstacles.push_back({{"center", vec3(o.center)}, {"radius", o.radius}, {"barrier_radius", o.barrier_radius()}});
   }
-  const auto rpm = [](double f) {
-    return std::isfinite(f) ? nlohmann::json(problems::freeflyer::force_to_rpm(f, problems::freeflyer::space_cobot().lambda_rpm))
-                            : nlohmann::json(nullptr);
+  // Input bounds in the family's report unit (rpm for the free-flyer), else in model units.
+  const problems::ModelFamily& family = problems::model_family(scenario.model_family);
+  const std::string unit = family.report_unit();
+  const auto in_unit = [&](double f) {
+    return std::isfinite(f) ? nlohmann::json(unit.empty() ? f : family.input_to_report_unit(f)) : nlohmann::json(nullptr);
   };
-  // The free-flyer's position group is the first three states.
   nlohmann::json lower = nlohmann::json::array(), upper = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < 3 && i < scenario.bounds.state_lower.size(); ++i) {
-    lower.push_back(number(scenario.bounds.state_lower[i]));
-    upper.push_back(number(scenario.bounds.state_upper[i]));
+  for (const core::StateGroup& g : scenario.model.model->state_groups()) {
+    if (g.name != "p" || scenario.bounds.state_lower.size() == 0) continue;
+    for (int i = g.offset; i < g.offset + g.size; ++i) {
+      lower.push_back(number(scenario.bounds.state_lower[i]));
+      upper.push_back(number(scenario.bounds.state_upper[i]));
+    }
   }
   const auto& cb = scenario.controller.bounds.input_lower.size() > 0 ? scenario.controller.bounds : scenario.bounds;
+  const std::string suffix = unit.empty() ? "" : "_" + unit;
   j["scene"] = {{"obstacles", obstacles},
                 {"position_lower", lower},
                 {"position_upper", upper},
-                {"plan_input_rpm", {rpm(scenario.bounds.input_lower.minCoeff()), rpm(scenario.bounds.input_upper.maxCoeff())}},
-                {"controller_input_rpm", {rpm(cb.input_lower.minCoeff()), rpm(cb.input_upper.maxCoeff())}},
+                {"input_unit", unit},
+                {"plan_input" + suffix, {in_unit(scenario.bounds.input_lower.minCoeff()), in_unit(scenario.bounds.input_upper.maxCoeff())}},
+                {"controller_input" + suffix, {in_unit(cb.input_lower.minCoeff()), in_unit(cb.input_upper.maxCoeff())}},
                 {"ts", scenario.controller.ts},
                 {"N", scenario.controller.N}};
   return j;
@@ -210,7 +225,7 @@ void clear_run_directory(const std::string& dir) {
 }
 
 nlohmann::json write_run_directory(const std::string& dir, const problems::Scenario& scenario,
-                                   const sim::ExperimentResult& result, const nlohmann::json& plans) {
+                                   const ExperimentResult& result, const nlohmann::json& plans) {
   const bool ok = result.status.ok();
   write_file_atomically(dir + (ok ? "/steps.csv" : "/steps_partial.csv"), steps_csv(scenario, result));
   if (ok) write_file_atomically(dir + "/predictions.csv", predictions_csv(scenario, result));
@@ -219,4 +234,4 @@ nlohmann::json write_run_directory(const std::string& dir, const problems::Scena
   return summary;
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -7,7 +7,7 @@
 
 #include "backends/qp/qp_json.hpp"
 #include "backends/qp/structured_ipm.hpp"
-#include "backends/rti/mpc_controller.hpp"
+#include "control/mpc_controller.hpp"
 #include "core/attitude_error.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"
@@ -16,7 +16,8 @@
 #include "sim/plant.hpp"
 #include "tests/support/allocation_counter.hpp"
 
-namespace ocplab::backends::rti {
+namespace ocplab::control {
+using namespace backends::rti;  // the RTI-SQP under the controller
 namespace {
 
 namespace fr = problems::freeflyer;
@@ -330,4 +331,4 @@ TEST(MpcController, IteratedSchemesFallBackToTheShiftedPreviousSolution) {
 }
 
 }  // namespace
-}  // namespace ocplab::backends::rti
+}  // namespace ocplab::control

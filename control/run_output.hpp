@@ -6,19 +6,19 @@
 #include <string>
 
 #include "problems/scenario.hpp"
-#include "sim/experiment.hpp"
+#include "control/experiment.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 /// Header: t, phase, controller, the true state (state names), the reference
 /// (ref_<name>), e_p, e_v, e_att, e_w, the applied inputs u1..um [N] and
 /// rpm1..rpmm, delay_s, feedback_s, preparation_s, kkt, objective,
 /// qp_iterations, active_set_iterations, fast_path, status, source.
-std::string steps_csv(const problems::Scenario& scenario, const sim::ExperimentResult& result);
+std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult& result);
 
 /// predictions.csv: t, phase, controller, stage, t_stage, px, py, pz of every
 /// controller's predicted positions after each feedback (Fig. 6.6).
-std::string predictions_csv(const problems::Scenario& scenario, const sim::ExperimentResult& result);
+std::string predictions_csv(const problems::Scenario& scenario, const ExperimentResult& result);
 
 /// "status", "message", "scenario", "steps", "simulated_s", "wall_time_s",
 /// "tracking" {p_rms, p_max, v_rms, v_max, att_rms, att_max, w_rms, w_max},
@@ -31,9 +31,9 @@ std::string predictions_csv(const problems::Scenario& scenario, const sim::Exper
 /// {t_step, step_m, overshoot (largest excursion past the target along the step, as a
 /// fraction of it), band, settling_time_s (from the step until e_p stays within band x step;
 /// null if it does not by the end)}; null without a step.
-nlohmann::json step_response_json(const sim::ExperimentResult& r, double band = 0.02);
+nlohmann::json step_response_json(const ExperimentResult& r, double band = 0.02);
 
-nlohmann::json summary_json(const problems::Scenario& scenario, const sim::ExperimentResult& result,
+nlohmann::json summary_json(const problems::Scenario& scenario, const ExperimentResult& result,
                             const nlohmann::json& plans);
 
 /// Removes the result files of an earlier run from dir (so none outlives this run).
@@ -42,6 +42,6 @@ void clear_run_directory(const std::string& dir);
 /// (steps_partial.csv when not), summary.json; run.yaml is written by the caller
 /// before the run.  Returns the summary.
 nlohmann::json write_run_directory(const std::string& dir, const problems::Scenario& scenario,
-                                   const sim::ExperimentResult& result, const nlohmann::json& plans);
+                                   const ExperimentResult& result, const nlohmann::json& plans);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "problems/scenario.hpp"
-#include "sim/experiment.hpp"
+#include "control/experiment.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 struct MonteCarloOptions {
   int runs = 100;
@@ -37,7 +37,7 @@ struct MonteCarloOptions {
 };
 
 /// The perturbation of run `index` (deterministic in seed and index).
-sim::Perturbation draw_perturbation(const problems::Scenario& scenario, unsigned long long seed, int index,
+Perturbation draw_perturbation(const problems::Scenario& scenario, unsigned long long seed, int index,
                                     double deadline_s, double fault_probability);
 
 /// One run's figures (what a child process reports).
@@ -60,20 +60,20 @@ struct MonteCarloRun {
 double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOptions& options);
 
 /// The perturbation as JSON (perturbation.json of a replayed run).
-nlohmann::json perturbation_json(const sim::Perturbation& perturbation);
+nlohmann::json perturbation_json(const Perturbation& perturbation);
 
 /// One run's figures as JSON (what a child process reports; run.json of a replay).
 nlohmann::json monte_carlo_run_json(const MonteCarloRun& run);
 
 /// The figures of one finished experiment.
-MonteCarloRun summarize_run(int index, const sim::Perturbation& perturbation, const sim::ExperimentResult& result,
+MonteCarloRun summarize_run(int index, const Perturbation& perturbation, const ExperimentResult& result,
                             double recovery_error_m);
 
 /// Runs every run (forked, `jobs` at a time) and returns the summary JSON
 /// ("runs", "status_counts", "fallback_steps", "recovery_steps" {median, p99, count,
 /// not_recovered}, "tracking", "crashes", "silent_nan", "faults"); `runs_out`
 /// receives the per-run figures.
-nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanProvider& planner,
                                const MonteCarloOptions& options, std::vector<MonteCarloRun>* runs_out = nullptr);
 
 /// Run `index` of the campaign (seed, deadline and fault probability of `options`)
@@ -81,14 +81,14 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
 /// perturbation as in the campaign and so, up to timing (the deadline is measured
 /// on the wall clock), the same run.
 struct MonteCarloReplay {
-  sim::Perturbation perturbation;
-  sim::ExperimentResult result;
+  Perturbation perturbation;
+  ExperimentResult result;
   MonteCarloRun run;
 };
-MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const PlanProvider& planner,
                                         const MonteCarloOptions& options, int index);
 
 /// runs.csv: one row per run.
 std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -1,9 +1,9 @@
-#include "apps/plan_output.hpp"
+#include "control/plan_output.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 nlohmann::json number(double v) { return finite_or_null(v); }
@@ -72,4 +72,4 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
   return j;
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

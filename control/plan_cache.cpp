@@ -1,4 +1,4 @@
-#include "apps/plan_cache.hpp"
+#include "control/plan_cache.hpp"
 
 #include <cstdint>
 #include <cstdio>
@@ -8,11 +8,11 @@
 #include <sstream>
 #include <unistd.h>
 
-#include "apps/plan_output.hpp"
-#include "apps/run_files.hpp"
+#include "control/plan_output.hpp"
+#include "control/run_files.hpp"
 #include "core/validation.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 namespace fs = std::filesystem;
@@ -206,4 +206,4 @@ backends::OcpResult cached_plan(const problems::Scenario& s, const PlanCacheOpti
   return r;
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -7,7 +7,7 @@
 #include "backends/solver.hpp"
 #include "problems/scenario.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 /// A JSON number, or null for NaN and infinities (JSON has no such numbers).
 nlohmann::json finite_or_null(double v);
@@ -22,4 +22,4 @@ std::string plan_csv(const core::Model& model, const core::Trajectory& trajector
 /// "input_names", "iterations_log" (objective, primal and dual infeasibility per iteration).
 nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& ocp, const backends::OcpResult& result);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -6,7 +6,7 @@
 #include <functional>
 #include <string>
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 struct ChildResult {
   int index = 0;
@@ -20,4 +20,4 @@ struct ChildResult {
 void run_forked(int count, int jobs, const std::function<std::string(int)>& work,
                 const std::function<void(const ChildResult&)>& on_done);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -1,4 +1,4 @@
-#include "apps/process_pool.hpp"
+#include "control/process_pool.hpp"
 
 #include <poll.h>
 #include <sys/types.h>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 void write_all(int fd, const std::string& text) {
@@ -97,4 +97,4 @@ void run_forked(int count, int jobs, const std::function<std::string(int)>& work
   }
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

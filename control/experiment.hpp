@@ -1,19 +1,9 @@
 #pragma once
-// A thesis experiment from a scenario file (docs/experiments.md): the plant, the
-// NMPC controllers and their references built from the scenario's model,
-// controller and simulation sections, flown by the ClosedLoop, summarized.
-//
-//   model single/payload/formation, plant the same: one rigid cluster; one
-//       controller (a formation: one per vehicle, each solving the joint 12-input
-//       model and applying its own 6, or one central controller);
-//   model single, plant payload: the unmodelled payload (Fig. 6.14): the
-//       controller measures the vehicle's own CoM and does not know the payload;
-//   model pair (formation approach, Sec. 6.6.1): two free vehicles, each with
-//       the single-vehicle NMPC tracking the pair plan moved by its own offset;
-//       with simulation.then the payload waits at the pickup pose, is grasped
-//       when both vehicles arrive (all three bodies attached: momentum kept) and
-//       the experiment continues with the `then` scenario (transport: the
-//       formation model, Sec. 6.6.2) from where the grasp happened.
+// An experiment from a scenario file (docs/experiments.md): the plant, the NMPC
+// controllers and their references built from the scenario's model, controller
+// and simulation sections, flown by the ClosedLoop, summarized.  What is
+// particular to a model family (its plant, its cases, its phase changes) is its
+// Flight (control/flight.hpp); this half is the same for every family.
 //
 // Plans come from a PlanProvider (the run command caches them); a failed plan,
 // an integration failure or a non-finite state ends the experiment with that
@@ -27,9 +17,9 @@
 
 #include "backends/solver.hpp"
 #include "problems/scenario.hpp"
-#include "sim/closed_loop.hpp"
+#include "control/closed_loop.hpp"
 
-namespace ocplab::sim {
+namespace ocplab::control {
 
 /// Plans a scenario's offline problem (returns the solver's result).
 using PlanProvider = std::function<backends::OcpResult(const problems::Scenario&)>;
@@ -56,7 +46,12 @@ Stats stats_of(std::vector<double> values);
 struct ExperimentSummary {
   int steps = 0;                      // ticks
   double simulated_s = 0.0;
-  Stats e_p, e_v, e_att, e_w;         // over every controller and tick
+  /// Tracking errors over every controller and tick, per state-group label
+  /// (TrackingErrors: p, v, att, w for the free-flyer), in the first phase's order.
+  std::vector<std::string> error_labels;
+  std::vector<Stats> errors;
+  /// The statistics of one label (zero when no controller's model has it).
+  [[nodiscard]] Stats error(const std::string& label) const;
   Stats delay;                        // feedback delay applied [s]
   Stats feedback;                     // measured feedback wall time [s]
   Stats preparation;                  // [s]
@@ -72,19 +67,24 @@ struct ExperimentResult {
   std::vector<PhaseInfo> phases;
   std::vector<LoopRecord> records;
   std::vector<int> record_phase;  // the phase of each record (its controller: phases[...].controllers[record.controller])
+  std::vector<std::vector<std::string>> record_labels;  // per phase: the labels of its records' errors
   GraspEvent grasp;
   ExperimentSummary summary;
   double wall_time_s = 0.0;      // the closed loop's wall time (planning excluded)
   double planning_time_s = 0.0;  // spent in the PlanProvider
-  PlantCounters plant;           // what the plant's integrator did over the whole run
+  sim::PlantCounters plant;           // what the plant's integrator did over the whole run
 };
 
 /// Departures of the simulated world from the scenario (`ocplab montecarlo`).
 struct Perturbation {
-  Eigen::VectorXd initial_error;     // 12: dp, dv, dtheta (body rotation vector), dw of the plant's start; empty = none
-  double payload_scale = 1.0;        // mass and inertia of every payload body of the plant
-  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // constant disturbance on the first vehicle [N], world axes
-  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world axes
+  /// The plant's start moved by this tangent vector (the model's ndx: its groups in
+  /// order, a quaternion as a body rotation vector; free-flyer dp, dv, dtheta, dw); empty = none.
+  Eigen::VectorXd initial_error;
+  double payload_scale = 1.0;        // mass and inertia of every payload body of the plant (free-flyer)
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // constant disturbance on the first vehicle [N], world axes (free-flyer)
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world axes (free-flyer)
+  /// A constant bias on every input (nu, model units) of the generic plant; empty = none.
+  Eigen::VectorXd input_bias;
   std::optional<MeasurementNoise> noise;             // replaces the scenario's noise
   std::optional<unsigned long long> seed;            // replaces the scenario's seed
   std::optional<double> deadline_s;                  // replaces every phase's controller.deadline_s
@@ -104,4 +104,4 @@ ExperimentResult run_experiment(const problems::Scenario& scenario, const PlanPr
 /// The `then` scenario of a phase, resolved next to the scenario's own file.
 problems::Scenario load_next_phase(const problems::Scenario& scenario);
 
-}  // namespace ocplab::sim
+}  // namespace ocplab::control

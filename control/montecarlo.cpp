@@ -1,4 +1,6 @@
-#include "apps/montecarlo.hpp"
+#include "control/montecarlo.hpp"
+
+#include "control/flight.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +9,11 @@
 #include <map>
 #include <random>
 
-#include "apps/process_pool.hpp"
+#include "control/flight.hpp"
+#include "control/process_pool.hpp"
 #include "core/validation.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 namespace {
 
 double duration_of(const problems::Scenario& s) {
@@ -68,51 +71,67 @@ nlohmann::json monte_carlo_run_json(const MonteCarloRun& r) {
           {"wall_time_s", r.wall_time_s}};
 }
 
-sim::Perturbation draw_perturbation(const problems::Scenario& s, unsigned long long seed, int index,
+Perturbation draw_perturbation(const problems::Scenario& s, unsigned long long seed, int index,
                                     double deadline_s, double fault_probability) {
   std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
                          static_cast<std::uint32_t>(index)};
   std::mt19937_64 rng(sequence);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  sim::Perturbation p;
-  p.initial_error.resize(12);
-  const double sigma[4] = {0.05, 0.02, 0.02, 0.01};
-  for (int i = 0; i < 12; ++i) p.initial_error[i] = sigma[i / 3] * normal(rng);
+  Perturbation p;
+  // The initial error on the model's tangent space, group by group: 5 cm on p, 2 cm/s on v,
+  // 0.02 rad on the orientation, 0.01 (rad/s) on w and any other group.
+  const core::Model& model = *s.model.model;
+  const TrackingErrors groups(model);
+  p.initial_error.resize(model.ndx());
+  for (int g = 0, k = 0; g < groups.size(); ++g) {
+    const std::string& label = groups.labels()[static_cast<std::size_t>(g)];
+    const double sigma = label == "p" ? 0.05 : label == "v" || label == kAttitudeLabel ? 0.02 : 0.01;
+    const int size = groups.group(g).kind == core::GroupKind::quaternion ? 3 : groups.group(g).size;
+    for (int i = 0; i < size; ++i) p.initial_error[k++] = sigma * normal(rng);
+  }
   p.payload_scale = 0.7 + 0.6 * uniform(rng);
   for (int i = 0; i < 3; ++i) p.force[i] = 0.03 * normal(rng);
   for (int i = 0; i < 3; ++i) p.torque[i] = 0.003 * normal(rng);
-  p.noise = sim::MeasurementNoise{1e-3, 1e-3, 1e-3, 1e-3};
+  p.noise = control::MeasurementNoise{1e-3, 1e-3, 1e-3, 1e-3};
   p.seed = seed * 1000003ULL + static_cast<unsigned long long>(index);
   p.deadline_s = deadline_s;
   if (uniform(rng) < fault_probability) {
     const double d = duration_of(s);
-    sim::Fault f;
-    f.kind = static_cast<sim::Fault::Kind>(std::min(4, static_cast<int>(5.0 * uniform(rng))));
+    Fault f;
+    f.kind = static_cast<Fault::Kind>(std::min(4, static_cast<int>(5.0 * uniform(rng))));
     f.t_start = std::round((0.1 + 0.6 * uniform(rng)) * d / s.controller.ts) * s.controller.ts;
-    const double length = f.kind == sim::Fault::Kind::rotor_stuck ? 0.5 + 2.5 * uniform(rng) : 0.3 + 1.7 * uniform(rng);
+    const double length = f.kind == Fault::Kind::rotor_stuck ? 0.5 + 2.5 * uniform(rng) : 0.3 + 1.7 * uniform(rng);
     f.t_end = f.t_start + std::max(s.controller.ts, std::round(length / s.controller.ts) * s.controller.ts);
-    f.vehicle = "cobot1";
-    f.rotor = std::min(5, static_cast<int>(6.0 * uniform(rng)));
+    const FaultTarget target = flight_for(s).fault_target(s);
+    f.vehicle = target.actuator;
+    f.rotor = std::min(target.inputs - 1, static_cast<int>(target.inputs * uniform(rng)));
     f.stall_s = 2.0 * deadline_s;
     p.faults.push_back(f);
+  }
+  // The generic plant's disturbance (drawn last, so the draws above do not depend on
+  // the family): an input bias of 1 % of each finite input range.
+  p.input_bias = Eigen::VectorXd::Zero(model.nu());
+  for (int i = 0; i < model.nu(); ++i) {
+    const double range = s.bounds.input_upper[i] - s.bounds.input_lower[i];
+    p.input_bias[i] = std::isfinite(range) ? 0.01 * range * normal(rng) : 0.0;
   }
   return p;
 }
 
-MonteCarloRun summarize_run(int index, const sim::Perturbation& pert, const sim::ExperimentResult& r,
+MonteCarloRun summarize_run(int index, const Perturbation& pert, const ExperimentResult& r,
                             double recovery_error_m) {
   MonteCarloRun out;
   out.index = index;
   out.status = std::string(core::to_string(r.status.code));
   out.message = r.status.message;
   out.steps = r.summary.steps;
-  out.p_rms = r.summary.e_p.rms;
-  out.p_max = r.summary.e_p.max;
-  out.att_max = r.summary.e_att.max;
+  out.p_rms = r.summary.error("p").rms;
+  out.p_max = r.summary.error("p").max;
+  out.att_max = r.summary.error(kAttitudeLabel).max;
   out.clearance = r.summary.min_obstacle_clearance_m;
   out.wall_time_s = r.wall_time_s;
-  for (const sim::LoopRecord& rec : r.records) {
+  for (const LoopRecord& rec : r.records) {
     if (rec.step.source != backends::rti::ControlSource::optimal) ++out.fallback_steps;
     if (!rec.u.allFinite() || !rec.x.allFinite()) ++out.silent_nan;
   }
@@ -120,12 +139,12 @@ MonteCarloRun summarize_run(int index, const sim::Perturbation& pert, const sim:
     ++out.silent_nan;  // a successful run must not report NaN figures
   }
   if (!pert.faults.empty()) {
-    const sim::Fault& f = pert.faults.front();
-    out.fault = sim::to_string(f.kind);
+    const Fault& f = pert.faults.front();
+    out.fault = control::to_string(f.kind);
     // Recovered: every controller back on its QP solution with e_p below the
     // threshold (recovery_error_m, or 1.5x the error of the 2 s before the fault).
     double before = 0.0;
-    for (const sim::LoopRecord& rec : r.records) {
+    for (const LoopRecord& rec : r.records) {
       if (rec.t >= f.t_start - 2.0 && rec.t + 1e-9 < f.t_start) before = std::max(before, rec.e_p);
     }
     const double threshold = std::max(recovery_error_m, 1.5 * before);
@@ -164,7 +183,7 @@ double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOpt
   return deadline;
 }
 
-nlohmann::json perturbation_json(const sim::Perturbation& p) {
+nlohmann::json perturbation_json(const Perturbation& p) {
   const auto vec = [](const auto& v) {
     std::vector<double> out(static_cast<std::size_t>(v.size()));
     for (Eigen::Index i = 0; i < v.size(); ++i) out[static_cast<std::size_t>(i)] = v[i];
@@ -174,14 +193,15 @@ nlohmann::json perturbation_json(const sim::Perturbation& p) {
   j["initial_error"] = vec(p.initial_error);
   j["payload_scale"] = p.payload_scale;
   j["force"] = vec(p.force);
+  j["input_bias"] = vec(p.input_bias);
   j["torque"] = vec(p.torque);
   j["noise"] = p.noise ? nlohmann::json{{"p", p.noise->p}, {"v", p.noise->v}, {"theta", p.noise->theta}, {"w", p.noise->w}}
                        : nlohmann::json(nullptr);
   j["seed"] = p.seed ? nlohmann::json(*p.seed) : nlohmann::json(nullptr);
   j["deadline_s"] = p.deadline_s ? nlohmann::json(*p.deadline_s) : nlohmann::json(nullptr);
   nlohmann::json faults = nlohmann::json::array();
-  for (const sim::Fault& f : p.faults) {
-    faults.push_back({{"kind", sim::to_string(f.kind)},
+  for (const Fault& f : p.faults) {
+    faults.push_back({{"kind", control::to_string(f.kind)},
                       {"t_start", f.t_start},
                       {"t_end", f.t_end},
                       {"controller", f.controller},
@@ -193,7 +213,7 @@ nlohmann::json perturbation_json(const sim::Perturbation& p) {
   return j;
 }
 
-MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const PlanProvider& planner,
                                         const MonteCarloOptions& o, int index) {
   if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0");
   if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
@@ -201,14 +221,14 @@ MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, cons
   }
   MonteCarloReplay out;
   out.perturbation = draw_perturbation(scenario, o.seed, index, campaign_deadline(scenario, o), o.fault_probability);
-  sim::ExperimentOptions eo;
+  control::ExperimentOptions eo;
   eo.perturbation = out.perturbation;
-  out.result = sim::run_experiment(scenario, planner, eo);
+  out.result = control::run_experiment(scenario, planner, eo);
   out.run = summarize_run(index, out.perturbation, out.result, o.recovery_error_m);
   return out;
 }
 
-nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::PlanProvider& planner,
+nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanProvider& planner,
                                const MonteCarloOptions& o, std::vector<MonteCarloRun>* runs_out) {
   if (o.runs < 1) throw core::ValidationError("runs", "must be >= 1");
   if (o.jobs < 1) throw core::ValidationError("jobs", "must be >= 1");
@@ -222,8 +242,8 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
     if (s.simulation.reference == problems::Scenario::Simulation::Reference::plan) plans.emplace(s.name, planner(s));
   };
   remember(scenario);
-  if (!scenario.simulation.then.empty()) remember(sim::load_next_phase(scenario));
-  const sim::PlanProvider cached = [&](const problems::Scenario& s) {
+  if (!scenario.simulation.then.empty()) remember(control::load_next_phase(scenario));
+  const PlanProvider cached = [&](const problems::Scenario& s) {
     const auto it = plans.find(s.name);
     return it != plans.end() ? it->second : planner(s);
   };
@@ -234,10 +254,10 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const sim::Pl
     if (o.child_hook) o.child_hook(index);
     MonteCarloRun r;
     try {
-      const sim::Perturbation pert = draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);
-      sim::ExperimentOptions eo;
+      const Perturbation pert = draw_perturbation(scenario, o.seed, index, deadline, o.fault_probability);
+      control::ExperimentOptions eo;
       eo.perturbation = pert;
-      r = summarize_run(index, pert, sim::run_experiment(scenario, cached, eo), o.recovery_error_m);
+      r = summarize_run(index, pert, control::run_experiment(scenario, cached, eo), o.recovery_error_m);
     } catch (const std::exception& e) {
       r.index = index;
       r.status = "exception";
@@ -345,4 +365,4 @@ std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs) {
   return out;
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

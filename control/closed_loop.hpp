@@ -1,6 +1,7 @@
 #pragma once
-// The closed loop (DESIGN.md "Closed loop"): NMPC controllers flying the CVODE
-// plant at a fixed control period ts.  Every tick t_k = k ts
+// The closed loop (DESIGN.md "Closed loop"): NMPC controllers flying a simulated
+// system (sim::System: the free-flyer's CVODE plant, or the generic CVODE plant
+// of any model family) at a fixed control period ts.  Every tick t_k = k ts
 //
 //   1. measures each controller's state from the plant (ground truth, plus
 //      optional Gaussian noise),
@@ -12,12 +13,17 @@
 //   4. shifts and prepares each controller for the next tick (not on the clock:
 //      the preparation runs while the plant flies, as in the RTI scheme).
 //
-// A controller measures one plant body: the CoM state of the body's cluster
-// (its model is that cluster, e.g. the payload configuration) or the body's own
-// CoM state (a single-vehicle model, also when the plant carries an unmodelled
-// payload).  It drives one or more plant vehicles with a contiguous slice of
-// its inputs (forces [N], converted to rpm by the vehicle's lambda_rpm): a
-// distributed formation controller solves for 12 inputs and applies its own 6.
+// A controller measures one point of the system: for the free-flyer a body, as
+// the CoM state of the body's cluster (its model is that cluster, e.g. the
+// payload configuration) or the body's own CoM state (a single-vehicle model,
+// also when the plant carries an unmodelled payload).  It drives one or more
+// actuators with a contiguous slice of its inputs (model units; the free-flyer's
+// plant turns rotor forces into rpm): a distributed formation controller solves
+// for 12 inputs and applies its own 6.
+//
+// The loop addresses states by the model's state groups only (tracking errors,
+// measurement noise, the predicted positions of group "p"), never by index, so
+// every model family flies through it.
 //
 // Inputs are checked when bound (errors name the field); step() never throws
 // for a numerical failure: a plant integration failure comes back as a Status
@@ -27,27 +33,35 @@
 #include <string>
 #include <vector>
 
-#include "backends/rti/mpc_controller.hpp"
+#include "control/mpc_controller.hpp"
+#include "control/tracking.hpp"
+#include "core/manifold.hpp"
 #include "core/status.hpp"
-#include "sim/plant.hpp"
+#include "sim/system.hpp"
 
-namespace ocplab::sim {
+namespace ocplab::control {
 
 enum class DelayMode { measured, constant, zero };
 const char* to_string(DelayMode mode);
 
-/// Standard deviations of the measurement noise, per component.
+/// Standard deviations of the measurement noise, per state group (by its
+/// TrackingErrors label): p [m] on group p, v [m/s] on group v, theta [rad] on the
+/// orientation group "att" (a rotation vector composed with q, body side; added to
+/// an angle), w [rad/s] on group w.  Groups a model lacks are skipped.
 struct MeasurementNoise {
-  double p = 0.0;      // [m]
-  double v = 0.0;      // [m/s]
-  double theta = 0.0;  // [rad], a rotation vector composed with q (body side)
-  double w = 0.0;      // [rad/s]
+  double p = 0.0;
+  double v = 0.0;
+  double theta = 0.0;
+  double w = 0.0;
   [[nodiscard]] bool any() const { return p > 0.0 || v > 0.0 || theta > 0.0 || w > 0.0; }
+  /// The standard deviation of the group of that label (0 for any other).
+  [[nodiscard]] double of(const std::string& label) const;
 };
 
 /// A fault injected into the loop while ticks t_start <= t < t_end (issue 8):
 ///   nan_measurement     the controller's measurement has a NaN (p_x);
-///   rotor_stuck         a rotor of a plant vehicle gets command 0;
+///   rotor_stuck         an input of an actuator (a rotor of a free-flyer vehicle)
+///                       gets command 0;
 ///   qp_failure          the controller's QP solve fails;
 ///   deadline_overrun    the controller's computer stalls for stall_s before its
 ///                       feedback completes (with a deadline: timeout, shifted previous;
@@ -59,8 +73,8 @@ struct Fault {
   Kind kind = Kind::nan_measurement;
   double t_start = 0.0, t_end = 0.0;
   int controller = -1;  // the controller affected (-1: every one)
-  std::string vehicle;  // rotor_stuck
-  int rotor = 0;        // rotor_stuck, 0-based
+  std::string vehicle;  // rotor_stuck: the actuator (a free-flyer vehicle)
+  int rotor = 0;        // rotor_stuck: its input, 0-based
   double stall_s = 0.0;  // deadline_overrun
   [[nodiscard]] bool active(double t) const { return t + 1e-9 >= t_start && t + 1e-9 < t_end; }
 };
@@ -83,11 +97,11 @@ struct ClosedLoopOptions {
 /// A controller of the loop (the MpcController is owned elsewhere).
 struct LoopController {
   std::string name;
-  backends::rti::MpcController* mpc = nullptr;
-  std::string measured_body;        // the plant body it measures
-  bool measure_cluster = true;      // its cluster's CoM state, else the body's own
-  std::vector<std::string> driven;  // plant vehicles it commands
-  int input_offset = 0;             // its first applied input (driven vehicles' rotors follow)
+  MpcController* mpc = nullptr;
+  std::string measured_body;        // the system's point it measures (a free-flyer body)
+  bool measure_cluster = true;      // the point's rigid whole (its cluster's CoM state), else the point's own
+  std::vector<std::string> driven;  // actuators it commands (free-flyer vehicles)
+  int input_offset = 0;             // its first applied input (the driven actuators' inputs follow)
 };
 
 /// One controller at one tick.
@@ -96,19 +110,21 @@ struct LoopRecord {
   int controller = 0;
   Eigen::VectorXd x;      // true state of the measured point (the model's nx)
   Eigen::VectorXd x_ref;  // the reference at t (the NMPC's stage 0)
-  Eigen::VectorXd u;      // the applied slice of its inputs [N] (clamped by the plant if beyond its limits)
+  Eigen::VectorXd u;      // the applied slice of its inputs, model units (clamped by the plant if beyond its limits)
   double delay_s = 0.0;   // from t until the new command took effect
   bool overrun = false;   // the measured feedback took longer than ts (command applied at t + ts)
-  backends::rti::MpcStep step;
-  double e_p = 0.0, e_v = 0.0, e_att = 0.0, e_w = 0.0;  // eqs. 6.8-6.11 (att = ||Delta Theta||)
-  Eigen::Matrix3Xd prediction;  // the predicted positions p_0..p_N of the NMPC solution after this feedback
+  MpcStep step;
+  Eigen::VectorXd errors;  // per state group (TrackingErrors::labels of the controller's model; eqs. 6.8-6.11)
+  double e_p = 0.0;        // the error of group "p" (0 without one)
+  double e_att = 0.0;      // the orientation error ("att": ||Delta Theta||, or |d yaw|; 0 without one)
+  Eigen::Matrix3Xd prediction;  // the predicted positions (group p, zero-padded to 3-D) of the NMPC solution
   const char* fault = "";  // the fault active for this controller at this tick ("" = none)
   int integrator_retries = 0;  // plant intervals of this tick integrated again after a failure
 };
 
 class ClosedLoop {
  public:
-  ClosedLoop(Plant& plant, const ClosedLoopOptions& options);
+  ClosedLoop(sim::System& plant, const ClosedLoopOptions& options);
 
   /// Binds the controllers (checks bodies, vehicles and input slices against the
   /// plant) and prepares them at the current plant time.  With `initialize`
@@ -130,19 +146,25 @@ class ClosedLoop {
 
   /// The (noise-free) state a controller measures now.
   [[nodiscard]] Eigen::VectorXd measure(const LoopController& c) const;
+  /// The tracking-error labels of controller c's model (LoopRecord::errors).
+  [[nodiscard]] const TrackingErrors& errors(std::size_t c) const { return bindings_[c].errors; }
 
  private:
   struct Binding {
-    std::vector<double> lambda_rpm;  // per driven vehicle
-    std::vector<int> rotors;         // per driven vehicle
-    Eigen::VectorXd u;               // the controller's full input vector
-    std::vector<double> rpm;         // scratch
+    std::vector<int> inputs;  // per driven actuator
+    Eigen::VectorXd u;        // the controller's full input vector
+    Eigen::VectorXd applied;  // scratch: one actuator's inputs
+    TrackingErrors errors;
+    core::TangentSpace tangent{0, {}};
+    std::vector<int> quaternions;
+    Eigen::VectorXd noise;    // scratch (ndx)
+    core::StateGroup position;  // group "p" (size 0 without one)
   };
   void apply(std::size_t c, double t);
-  void add_noise(Eigen::VectorXd& x);
+  void add_noise(std::size_t c, Eigen::VectorXd& x);
   core::Status advance(double dt, bool fail_first, int& retries);
 
-  Plant& plant_;
+  sim::System& plant_;
   ClosedLoopOptions options_;
   std::vector<LoopController> controllers_;
   std::vector<Binding> bindings_;
@@ -151,11 +173,4 @@ class ClosedLoop {
   int ticks_ = 0;
 };
 
-/// Tracking errors of eqs. 6.8-6.11 between a free-flyer state and its reference
-/// ([p v q w] layout): ||dp||, ||dv||, ||Delta Theta|| (eq. 5.32), ||dw||.
-struct TrackingError {
-  double p = 0.0, v = 0.0, att = 0.0, w = 0.0;
-};
-TrackingError tracking_error(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& ref);
-
-}  // namespace ocplab::sim
+}  // namespace ocplab::control

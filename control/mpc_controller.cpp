@@ -1,4 +1,4 @@
-#include "backends/rti/mpc_controller.hpp"
+#include "control/mpc_controller.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,7 +8,7 @@
 #include "backends/qp/qp_json.hpp"
 #include "core/validation.hpp"
 
-namespace ocplab::backends::rti {
+namespace ocplab::control {
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -43,15 +43,15 @@ void MpcController::rebuild() {
   if (options_.scheme == Scheme::sqp && deadline > 0.0)
     throw core::ValidationError("controller.deadline_s", "a deadline needs scheme rti or an NLP backend, not sqp");
   if (options_.scheme == Scheme::nlp) {
-    SolverConfig config;
+    backends::SolverConfig config;
     config.option_prefix = "controller.scheme";
     if (deadline > 0.0) {
       // The backend's own time limit is the deadline.
       const std::string limit = options_.nlp_backend == "altro" ? "max_time_s" : "max_wall_time_s";
       config.options.emplace_back(limit, core::format_number(deadline));
     }
-    nlp_ = make_solver(options_.nlp_backend, config);
-    const Support s = nlp_->supports(*ocp_);
+    nlp_ = backends::make_solver(options_.nlp_backend, config);
+    const backends::Support s = nlp_->supports(*ocp_);
     if (!s.ok) throw core::ValidationError("controller.scheme", options_.nlp_backend + ": " + s.explanation);
   }
   xr_ = Eigen::VectorXd::Zero(ocp_->nx());
@@ -205,7 +205,7 @@ void MpcController::solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, 
   };
   if (options_.scheme == Scheme::sqp) {
     guess_ = rti_->trajectory();  // restored if the solve fails
-    const SqpResult r = rti_->solve(Eigen::VectorXd(x0));
+    const backends::rti::SqpResult r = rti_->solve(Eigen::VectorXd(x0));
     step_.qp_iterations = r.iterations;
     step_.objective = r.cost;
     if (!r.log.empty()) step_.kkt = r.log.back().dual_infeasibility;
@@ -219,7 +219,7 @@ void MpcController::solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, 
     u0 = rti_->inputs().col(0);
   } else {
     ocp_->set_initial_state(x0);
-    const OcpResult r = nlp_->solve(*ocp_, guess_);
+    const backends::OcpResult r = nlp_->solve(*ocp_, guess_);
     step_.qp_iterations = r.summary.iterations;
     step_.objective = r.summary.cost;
     step_.kkt = r.summary.kkt;
@@ -254,7 +254,7 @@ const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::V
     return step_;
   }
   const auto t0 = Clock::now();
-  const FeedbackInfo info = rti_->feedback(x0, u0);
+  const backends::rti::FeedbackInfo info = rti_->feedback(x0, u0);
   step_.feedback_s = seconds_since(t0);
   step_.t = t;
   step_.status = info.status;
@@ -284,4 +284,4 @@ void MpcController::shift() {
 
 void MpcController::write_qp(const std::string& path) const { qp::write_qp_json_file(rti_->qp(), path); }
 
-}  // namespace ocplab::backends::rti
+}  // namespace ocplab::control

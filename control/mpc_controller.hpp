@@ -21,7 +21,13 @@
 #include "backends/solver.hpp"
 #include "core/ocp.hpp"
 
-namespace ocplab::backends::rti {
+namespace ocplab::control {
+
+using backends::rti::ControlSource;
+using backends::rti::RtiOptions;
+using backends::rti::InjectedFault;
+using backends::rti::PrepareInfo;
+using backends::rti::RtiSqp;
 
 enum class Initialization { reference, bounds };
 
@@ -122,11 +128,11 @@ class MpcController {
   double prep_time_ = 0.0;
   MpcStep step_;
   // The iterated schemes.
-  std::unique_ptr<OcpSolver> nlp_;  // Scheme::nlp
+  std::unique_ptr<backends::OcpSolver> nlp_;  // Scheme::nlp
   core::Trajectory guess_;          // the shifted previous solution (sqp and nlp)
   bool has_guess_ = false;
   InjectedFault fault_{};
   std::string message_;
 };
 
-}  // namespace ocplab::backends::rti
+}  // namespace ocplab::control

@@ -1,4 +1,4 @@
-#include "apps/run_files.hpp"
+#include "control/run_files.hpp"
 
 #include <cstdio>
 #include <filesystem>
@@ -7,7 +7,7 @@
 #include <system_error>
 #include <unistd.h>
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 void make_directory(const std::string& path) {
   std::error_code ec;
@@ -35,4 +35,4 @@ void write_file_atomically(const std::string& path, const std::string& content) 
   }
 }
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -12,7 +12,7 @@
 #include "core/ocp.hpp"
 #include "problems/scenario.hpp"
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 /// The hex digest of the planning inputs of a scenario.
 std::string plan_key(const problems::Scenario& scenario);
@@ -32,4 +32,4 @@ struct PlanCacheOptions {
 /// scenario's planner (and stored when usable).  `hit` tells which.
 backends::OcpResult cached_plan(const problems::Scenario& scenario, const PlanCacheOptions& options, bool* hit = nullptr);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

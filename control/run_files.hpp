@@ -3,11 +3,11 @@
 // file in the same directory, which is then renamed over the target.
 #include <string>
 
-namespace ocplab::apps {
+namespace ocplab::control {
 
 /// Creates the directory (and parents); throws std::runtime_error naming it.
 void make_directory(const std::string& path);
 /// Writes `content` to `path` atomically; throws std::runtime_error naming the path.
 void write_file_atomically(const std::string& path, const std::string& content);
 
-}  // namespace ocplab::apps
+}  // namespace ocplab::control

@@ -1,16 +1,14 @@
-#include "sim/closed_loop.hpp"
+#include "control/closed_loop.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
-#include "core/attitude_error.hpp"
+#include "core/manifold.hpp"
 #include "core/validation.hpp"
-#include "problems/freeflyer/vehicle.hpp"
 
-namespace ocplab::sim {
-namespace fr = problems::freeflyer;
+namespace ocplab::control {
 
 const char* to_string(DelayMode mode) {
   switch (mode) {
@@ -57,80 +55,85 @@ void ClosedLoopOptions::validate() const {
   }
 }
 
-TrackingError tracking_error(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& ref) {
-  TrackingError e;
-  e.p = (x.segment<3>(0) - ref.segment<3>(0)).norm();
-  e.v = (x.segment<3>(3) - ref.segment<3>(3)).norm();
-  const core::Quat<double> q{x[6], x[7], x[8], x[9]};
-  const core::Quat<double> qr{ref[6], ref[7], ref[8], ref[9]};
-  const core::Vec3<double> d = core::attitude_error_dtheta(q, qr);
-  e.att = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-  e.w = (x.segment<3>(10) - ref.segment<3>(10)).norm();
-  return e;
+double MeasurementNoise::of(const std::string& label) const {
+  if (label == "p") return p;
+  if (label == "v") return v;
+  if (label == kAttitudeLabel) return theta;
+  if (label == "w") return w;
+  return 0.0;
 }
 
-ClosedLoop::ClosedLoop(Plant& plant, const ClosedLoopOptions& options)
+ClosedLoop::ClosedLoop(sim::System& plant, const ClosedLoopOptions& options)
     : plant_(plant), options_(options), rng_(options.seed) {
   options_.validate();
 }
 
 Eigen::VectorXd ClosedLoop::measure(const LoopController& c) const {
-  const State13 s = c.measure_cluster ? plant_.cluster_state(plant_.cluster_of(c.measured_body))
-                                      : plant_.body_state(c.measured_body);
-  return Eigen::VectorXd(s);
+  return plant_.measure(c.measured_body, c.measure_cluster);
 }
 
-void ClosedLoop::add_noise(Eigen::VectorXd& x) {
+void ClosedLoop::add_noise(std::size_t c, Eigen::VectorXd& x) {
   const MeasurementNoise& n = options_.noise;
   if (!n.any()) return;
+  Binding& b = bindings_[c];
   std::normal_distribution<double> normal(0.0, 1.0);
-  for (int i = 0; i < 3; ++i) x[i] += n.p * normal(rng_);
-  for (int i = 3; i < 6; ++i) x[i] += n.v * normal(rng_);
-  if (n.theta > 0.0) {
-    const core::Vec3<double> d{n.theta * normal(rng_), n.theta * normal(rng_), n.theta * normal(rng_)};
-    const core::Quat<double> q =
-        core::quat_normalized(core::quat_plus(core::Quat<double>{x[6], x[7], x[8], x[9]}, d));
-    for (int i = 0; i < 4; ++i) x[6 + i] = q[static_cast<std::size_t>(i)];
+  // One tangent direction per component, drawn group by group in the model's order.
+  b.noise.setZero();
+  int dx = 0;
+  for (int i = 0; i < b.errors.size(); ++i) {
+    const core::StateGroup& g = b.errors.group(i);
+    const int size = g.kind == core::GroupKind::quaternion ? 3 : g.size;
+    const double sigma = n.of(b.errors.labels()[static_cast<std::size_t>(i)]);
+    const int first = b.tangent.tangent_index(g.offset) >= 0 ? b.tangent.tangent_index(g.offset) : dx;
+    if (sigma > 0.0) {
+      for (int k = 0; k < size; ++k) b.noise[first + k] = sigma * normal(rng_);
+    }
+    dx = first + size;
   }
-  for (int i = 10; i < 13; ++i) x[i] += n.w * normal(rng_);
+  b.tangent.plus(x, b.noise, x);
+  core::normalize_quaternions(x, b.quaternions);
 }
 
 void ClosedLoop::bind(std::vector<LoopController> controllers, bool initialize) {
   if (controllers.empty()) throw core::ValidationError("controllers", "at least one controller is needed");
   std::vector<Binding> bindings(controllers.size());
-  const std::vector<std::string> bodies = plant_.body_names();
-  const std::vector<std::string> vehicles = plant_.vehicle_names();
+  const std::vector<std::string> bodies = plant_.points();
+  const std::vector<std::string> actuators = plant_.actuators();
   for (std::size_t i = 0; i < controllers.size(); ++i) {
     const LoopController& c = controllers[i];
     const std::string field = "controllers[" + std::to_string(i) + "]";
     if (c.mpc == nullptr) throw core::ValidationError(field + ".mpc", "no controller");
     if (std::find(bodies.begin(), bodies.end(), c.measured_body) == bodies.end()) {
-      throw core::ValidationError(field + ".measured_body", "the plant has no body '" + c.measured_body + "'");
+      throw core::ValidationError(field + ".measured_body", "the system has no point '" + c.measured_body + "'");
     }
-    if (c.mpc->nx() != 13) {
-      throw core::ValidationError(field + ".mpc", "the plant measures free-flyer states (nx 13), the model has nx " +
+    const Eigen::VectorXd x = plant_.measure(c.measured_body, c.measure_cluster);
+    if (x.size() != c.mpc->nx()) {
+      throw core::ValidationError(field + ".mpc", "the system measures " + std::to_string(x.size()) +
+                                                      " states at '" + c.measured_body + "', the model has nx " +
                                                       std::to_string(c.mpc->nx()));
     }
     Binding& b = bindings[i];
-    int rotors = 0;
+    int inputs = 0;
     for (const std::string& v : c.driven) {
-      if (std::find(vehicles.begin(), vehicles.end(), v) == vehicles.end()) {
-        throw core::ValidationError(field + ".driven", "the plant has no vehicle '" + v + "'");
+      if (std::find(actuators.begin(), actuators.end(), v) == actuators.end()) {
+        throw core::ValidationError(field + ".driven", "the system has no actuator '" + v + "'");
       }
-      const fr::RigidAssembly& a = plant_.cluster_assembly(plant_.cluster_of(v));
-      const int k = a.vehicle_index(v);
-      const fr::VehicleDesign& design = a.vehicles[static_cast<std::size_t>(k)].design;
-      b.lambda_rpm.push_back(design.lambda_rpm);
-      b.rotors.push_back(static_cast<int>(design.rotors.size()));
-      rotors += b.rotors.back();
+      b.inputs.push_back(plant_.actuator_inputs(v));
+      inputs += b.inputs.back();
     }
-    if (c.input_offset < 0 || c.input_offset + rotors > c.mpc->nu()) {
+    if (c.input_offset < 0 || c.input_offset + inputs > c.mpc->nu()) {
       throw core::ValidationError(field + ".input_offset", "inputs " + std::to_string(c.input_offset) + ".." +
-                                                               std::to_string(c.input_offset + rotors - 1) +
+                                                               std::to_string(c.input_offset + inputs - 1) +
                                                                " exceed the model's " + std::to_string(c.mpc->nu()));
     }
+    const core::Model& model = c.mpc->ocp().model();
     b.u = Eigen::VectorXd::Zero(c.mpc->nu());
-    b.rpm.assign(static_cast<std::size_t>(*std::max_element(b.rotors.begin(), b.rotors.end())), 0.0);
+    b.applied = Eigen::VectorXd::Zero(*std::max_element(b.inputs.begin(), b.inputs.end()));
+    b.errors = TrackingErrors(model);
+    b.tangent = core::TangentSpace(model);
+    b.quaternions = model.quaternion_offsets();
+    b.noise = Eigen::VectorXd::Zero(model.ndx());
+    b.position = b.errors.index("p") >= 0 ? b.errors.group(b.errors.index("p")) : core::StateGroup{};
   }
   controllers_ = std::move(controllers);
   bindings_ = std::move(bindings);
@@ -145,16 +148,14 @@ void ClosedLoop::apply(std::size_t c, double t) {
   Binding& b = bindings_[c];
   int offset = lc.input_offset;
   for (std::size_t v = 0; v < lc.driven.size(); ++v) {
-    const int n = b.rotors[v];
-    for (int i = 0; i < n; ++i) {
-      b.rpm[static_cast<std::size_t>(i)] = fr::force_to_rpm(b.u[offset + i], b.lambda_rpm[v]);
-    }
+    const int n = b.inputs[v];
+    b.applied.head(n) = b.u.segment(offset, n);
     for (const Fault& f : options_.faults) {
       if (f.kind == Fault::Kind::rotor_stuck && f.active(t) && f.vehicle == lc.driven[v] && f.rotor < n) {
-        b.rpm[static_cast<std::size_t>(f.rotor)] = 0.0;
+        b.applied[f.rotor] = 0.0;
       }
     }
-    plant_.set_commands(lc.driven[v], std::span<const double>(b.rpm.data(), static_cast<std::size_t>(n)));
+    plant_.apply(lc.driven[v], std::span<const double>(b.applied.data(), static_cast<std::size_t>(n)));
     offset += n;
   }
 }
@@ -188,7 +189,7 @@ core::Status ClosedLoop::step() {
     r.controller = static_cast<int>(c);
     r.x = measure(lc);
     Eigen::VectorXd measured = r.x;
-    add_noise(measured);
+    add_noise(c, measured);
     Binding& b = bindings_[c];
     double stall = 0.0;
     for (const Fault& f : options_.faults) {
@@ -207,7 +208,11 @@ core::Status ClosedLoop::step() {
       }
     }
     r.step = lc.mpc->feedback(t, measured, b.u);
-    r.prediction = lc.mpc->solver().states().topRows<3>();
+    r.prediction = Eigen::Matrix3Xd::Zero(3, lc.mpc->solver().states().cols());
+    if (b.position.size > 0) {
+      const int rows = std::min(3, b.position.size);
+      r.prediction.topRows(rows) = lc.mpc->solver().states().middleRows(b.position.offset, rows);
+    }
     const std::span<const double> ref = lc.mpc->ocp().stage_data(0);
     r.x_ref = Eigen::Map<const Eigen::VectorXd>(ref.data(), lc.mpc->nx());
     double delay = stall;
@@ -223,14 +228,14 @@ core::Status ClosedLoop::step() {
       delay = ts;
     }
     r.delay_s = delay;
-    int rotors = 0;
-    for (int n : b.rotors) rotors += n;
-    r.u = b.u.segment(lc.input_offset, rotors);
-    const TrackingError e = tracking_error(r.x, r.x_ref);
-    r.e_p = e.p;
-    r.e_v = e.v;
-    r.e_att = e.att;
-    r.e_w = e.w;
+    int inputs = 0;
+    for (int n : b.inputs) inputs += n;
+    r.u = b.u.segment(lc.input_offset, inputs);
+    r.errors.resize(b.errors.size());
+    b.errors.evaluate(r.x, r.x_ref, r.errors);
+    const int ip = b.errors.index("p"), ia = b.errors.index(kAttitudeLabel);
+    r.e_p = ip >= 0 ? r.errors[ip] : 0.0;
+    r.e_att = ia >= 0 ? r.errors[ia] : 0.0;
     order.emplace_back(delay, c);
     records_.push_back(std::move(r));
   }
@@ -285,4 +290,4 @@ core::Status ClosedLoop::run_until(double t_end) {
   return {};
 }
 
-}  // namespace ocplab::sim
+}  // namespace ocplab::control

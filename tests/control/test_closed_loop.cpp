@@ -10,10 +10,12 @@
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/freeflyer/vehicle.hpp"
 #include "problems/scenario.hpp"
-#include "sim/closed_loop.hpp"
-#include "sim/experiment.hpp"
+#include "control/closed_loop.hpp"
+#include "control/experiment.hpp"
+#include "sim/plant.hpp"
 
-namespace ocplab::sim {
+namespace ocplab::control {
+using namespace sim;  // the plant under the loop
 namespace {
 
 namespace fr = problems::freeflyer;
@@ -182,9 +184,9 @@ TEST(Experiment, UnsupportedPlantAndModelPairIsRejectedWithTheField) {
 struct Loop {
   Scenario s = setpoint_run("step", 2.0);
   Plant plant = Plant::from_assembly(fr::configuration_by_name("single"), State13(s.initial_state));
-  backends::rti::MpcController mpc;
+  control::MpcController mpc;
   explicit Loop(const ClosedLoopOptions& o) : mpc(problems::build_nmpc_ocp(s)), loop(plant, o) { bind(); }
-  Loop(const ClosedLoopOptions& o, const backends::rti::MpcOptions& mo)
+  Loop(const ClosedLoopOptions& o, const control::MpcOptions& mo)
       : mpc(problems::build_nmpc_ocp(s), mo), loop(plant, o) {
     bind();
   }
@@ -286,7 +288,7 @@ TEST(ClosedLoop, BadBindingsAndOptionsNameTheField) {
     EXPECT_EQ(e.field(), "delay_s");
   }
   ClosedLoop loop(plant, ClosedLoopOptions{});
-  backends::rti::MpcController mpc{problems::build_nmpc_ocp(s)};
+  control::MpcController mpc{problems::build_nmpc_ocp(s)};
   try {
     loop.bind({{"c", &mpc, "nobody", true, {"cobot1"}, 0}});
     FAIL();
@@ -322,7 +324,7 @@ FaultRun fly_with(const std::vector<Fault>& faults, double deadline = 0.0) {
   o.deadline_s = deadline;
   o.faults = faults;
   // The controller's own deadline; the loop's copy times the fallback command.
-  backends::rti::MpcOptions mo;
+  control::MpcOptions mo;
   mo.rti.feedback_deadline_s = deadline;
   Loop l(o, mo);
   FaultRun r;
@@ -467,4 +469,4 @@ TEST(Summary, StatisticsOfKnownValues) {
 }
 
 }  // namespace
-}  // namespace ocplab::sim
+}  // namespace ocplab::control

@@ -1,0 +1,21 @@
+# The control layer: the NMPC controller and its schemes, the closed loop, the
+# experiments built from scenarios, the plan cache, Monte Carlo and sweep drivers
+# and their result files.  Library code that the CLI (apps/) only parses and prints for.
+add_library(ocplab_control STATIC
+  mpc_controller.cpp
+  tracking.cpp
+  closed_loop.cpp
+  experiment.cpp
+  freeflyer_flight.cpp
+  model_flight.cpp
+  run_files.cpp
+  plan_output.cpp
+  plan_cache.cpp
+  run_output.cpp
+  process_pool.cpp
+  montecarlo.cpp
+  sweep.cpp
+)
+target_link_libraries(ocplab_control
+  PUBLIC ocplab_sim ocplab_backends ocplab_problems nlohmann_json::nlohmann_json
+  PRIVATE ocplab_warnings)

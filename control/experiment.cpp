@@ -1,0 +1,372 @@
+#include "control/experiment.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "control/flight.hpp"
+#include "core/manifold.hpp"
+#include "core/validation.hpp"
+
+namespace ocplab::control {
+
+const Flight& freeflyer_flight();
+const Flight& model_flight();
+
+namespace {
+
+using problems::Scenario;
+using Clock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// The reference of a phase starting at t0: the plan (shifted to t0) or the
+/// set points (waypoints) sampled on the controller's grid.
+core::Trajectory phase_reference(const Scenario& s, const PlanProvider& planner, double t0, double duration,
+                                 PhaseInfo& phase, core::Status& status, double& planning_s) {
+  core::Trajectory ref;
+  if (s.simulation.reference == Scenario::Simulation::Reference::plan) {
+    if (!planner) throw core::ValidationError("planner", "no planner given for a plan reference");
+    const auto t_plan = Clock::now();
+    const backends::OcpResult plan = planner(s);
+    planning_s += std::chrono::duration<double>(Clock::now() - t_plan).count();
+    phase.plan_status = std::string(core::to_string(plan.summary.status.code));
+    if (!plan.summary.status.ok() || plan.trajectory.x.cols() < 2) {
+      status = plan.summary.status;
+      status.message = "plan of " + s.name + " failed: " + core::describe(plan.summary.status);
+      if (status.ok()) status.code = core::StatusCode::internal_error;
+      return ref;
+    }
+    ref = plan.trajectory;
+    for (double& t : ref.t) t += t0;
+    return ref;
+  }
+  const double ts = s.controller.ts;
+  const int n = static_cast<int>(std::ceil(duration / ts)) + s.controller.N + 2;
+  const int nx = s.model.model->nx();
+  ref.t.resize(static_cast<std::size_t>(n));
+  ref.x.resize(nx, n);
+  ref.u = Eigen::MatrixXd::Zero(s.model.model->nu(), n);
+  Eigen::VectorXd setpoint = s.initial_state;
+  for (std::size_t i = 0; i < s.goal_mask.size(); ++i) {
+    if (s.goal_mask[i]) setpoint[static_cast<Eigen::Index>(i)] = s.goal_state[static_cast<Eigen::Index>(i)];
+  }
+  for (int k = 0; k < n; ++k) {
+    const double t = k * ts;
+    ref.t[static_cast<std::size_t>(k)] = t0 + t;
+    const Eigen::VectorXd* x = &setpoint;
+    for (const auto& w : s.simulation.waypoints) {
+      if (w.t <= t + 1e-9) x = &w.state;
+    }
+    ref.x.col(k) = *x;
+  }
+  return ref;
+}
+
+double phase_duration(const Scenario& s, const core::Trajectory& ref, double t0) {
+  if (s.simulation.duration > 0.0) return s.simulation.duration;
+  if (s.simulation.reference == Scenario::Simulation::Reference::plan && !ref.t.empty()) return ref.t.back() - t0;
+  return (s.knots - 1) * s.dt;
+}
+
+/// A phase's scenario with the perturbation's overrides of its controller.
+Scenario phase_scenario(Scenario s, const Perturbation& pert) {
+  if (pert.deadline_s) {
+    if (!(*pert.deadline_s >= 0.0 && *pert.deadline_s < s.controller.ts)) {
+      throw core::ValidationError("perturbation.deadline_s", "must lie in [0, controller.ts)");
+    }
+    if (s.controller.scheme == "sqp" && *pert.deadline_s > 0.0)
+      throw core::ValidationError("perturbation.deadline_s", "controller.scheme sqp has no deadline");
+    s.controller.deadline_s = *pert.deadline_s;
+  }
+  return s;
+}
+
+ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
+  ClosedLoopOptions o;
+  o.ts = s.controller.ts;
+  o.deadline_s = s.controller.deadline_s;
+  o.faults = pert.faults;
+  using D = Scenario::Simulation::Delay;
+  o.delay = s.simulation.delay == D::measured   ? DelayMode::measured
+            : s.simulation.delay == D::constant ? DelayMode::constant
+                                                : DelayMode::zero;
+  o.delay_s = s.simulation.delay_s;
+  o.noise = {s.simulation.noise_p, s.simulation.noise_v, s.simulation.noise_theta, s.simulation.noise_w};
+  o.seed = s.simulation.seed;
+  if (pert.noise) o.noise = *pert.noise;
+  if (pert.seed) o.seed = *pert.seed;
+  return o;
+}
+
+/// The position of a measured state (group p, zero-padded to 3-D) for clearances.
+Eigen::Vector3d position_of(const core::Model& model, const Eigen::VectorXd& x) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (const core::StateGroup& g : model.state_groups()) {
+    if (g.name == "p" && g.kind == core::GroupKind::vector) p.head(std::min(3, g.size)) = x.segment(g.offset, std::min(3, g.size));
+  }
+  return p;
+}
+
+/// The summary of the records; `clearance[i]` is the scenario whose obstacles apply to phase i.
+void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
+  ExperimentSummary& sm = r.summary;
+  std::vector<std::vector<double>> errors;
+  std::vector<double> delay, fb, prep;
+  sm.min_obstacle_clearance_m = kInf;
+  for (std::size_t i = 0; i < r.records.size();) {
+    // One tick: the records of the same time and phase.
+    std::size_t j = i;
+    while (j < r.records.size() && r.records[j].t == r.records[i].t && r.record_phase[j] == r.record_phase[i]) ++j;
+    const Scenario& s = clearance[static_cast<std::size_t>(r.record_phase[i])];
+    for (std::size_t k = i; k < j; ++k) {
+      const LoopRecord& rec = r.records[k];
+      // Each measured point against the barriers of its own model's clearance radius.
+      const Eigen::Vector3d p = position_of(*s.model.model, rec.x);
+      for (const core::SphereObstacle& o : s.obstacles) {
+        sm.min_obstacle_clearance_m = std::min(sm.min_obstacle_clearance_m, (p - o.center).norm() - o.barrier_radius());
+      }
+      const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
+      for (std::size_t e = 0; e < labels.size(); ++e) {
+        auto it = std::find(sm.error_labels.begin(), sm.error_labels.end(), labels[e]);
+        if (it == sm.error_labels.end()) {
+          sm.error_labels.push_back(labels[e]);
+          errors.emplace_back();
+          it = sm.error_labels.end() - 1;
+        }
+        errors[static_cast<std::size_t>(it - sm.error_labels.begin())].push_back(rec.errors[static_cast<Eigen::Index>(e)]);
+      }
+      delay.push_back(rec.delay_s);
+      fb.push_back(rec.step.feedback_s);
+      prep.push_back(rec.step.preparation_s);
+      sm.energy += s.controller.ts * rec.u.squaredNorm();
+      if (rec.step.source != backends::rti::ControlSource::optimal) ++sm.non_optimal_steps;
+      if (rec.overrun) ++sm.overruns;
+      sm.max_qp_iterations = std::max(sm.max_qp_iterations, rec.step.qp_iterations);
+    }
+    ++sm.steps;
+    i = j;
+  }
+  for (std::vector<double>& e : errors) sm.errors.push_back(stats_of(std::move(e)));
+  sm.delay = stats_of(delay);
+  sm.feedback = stats_of(fb);
+  sm.preparation = stats_of(prep);
+}
+
+/// One experiment in flight: the plant, the phases flown so far, the records.
+class Experiment {
+ public:
+  Experiment(const Scenario& scenario, const PlanProvider& planner, const ExperimentOptions& options)
+      : scenario_(scenario), planner_(planner), options_(options), flight_(flight_for(scenario)) {}
+
+  ExperimentResult run() {
+    const auto start = Clock::now();
+    std::vector<Scenario> next = flight_.following_phases(scenario_);
+    const Perturbation& pert = options_.perturbation;
+    const core::Model& model = *scenario_.model.model;
+    if (pert.initial_error.size() != 0 && pert.initial_error.size() != model.ndx()) {
+      throw core::ValidationError("perturbation.initial_error",
+                                  "expected " + std::to_string(model.ndx()) + " entries (the model's tangent space)");
+    }
+    if (!(pert.payload_scale > 0.0) || !std::isfinite(pert.payload_scale)) {
+      throw core::ValidationError("perturbation.payload_scale", "must be positive and finite");
+    }
+    plant_ = flight_.make_plant(scenario_, pert);
+    // Bad input has been rejected above (ValidationError); from here on a failure
+    // ends the run with a status, whatever throws.
+    try {
+      fly_all(next);
+    } catch (const core::ValidationError& e) {
+      // A phase's controller rejected its problem (e.g. an OCP the RTI does not support).
+      result_.status = {core::StatusCode::invalid_input, core::NanOrigin::none, 0, e.what()};
+    } catch (const std::exception& e) {
+      result_.status = {core::StatusCode::internal_error, core::NanOrigin::none, 0, e.what()};
+    }
+    summarize(result_, clearance_);
+    result_.plant = plant_->counters();
+    result_.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count() - result_.planning_time_s;
+    return std::move(result_);
+  }
+
+ private:
+  void fly_all(const std::vector<Scenario>& next) {
+    Phase first;
+    first.scenario = phase_scenario(scenario_, options_.perturbation);
+    first.configuration = flight_.configuration(scenario_);
+    if (!fly(first, flight_.ends_at_event(first, !next.empty()))) return;
+    for (std::size_t i = 0; i < next.size(); ++i) {
+      Phase phase;
+      phase.configuration = flight_.transition(*plant_, result_.grasp);
+      phase.scenario = phase_scenario(next[i], options_.perturbation);
+      phase.t_start = plant_->time();
+      // The next phase's plan is the offline one from its file (Sec. 6.6: two problems);
+      // the NMPC takes it up from wherever the transition left the system.
+      if (!fly(phase, flight_.ends_at_event(phase, i + 1 < next.size()))) return;
+      result_.grasp.model_switches = static_cast<int>(phase.controllers.size());
+    }
+    result_.status = core::Status::Success();
+  }
+
+  /// The phase's reference and end time; false (status set) when its plan failed.
+  bool prepare_phase(Phase& ph, PhaseInfo& info) {
+    core::Status st;
+    ph.reference = phase_reference(ph.scenario, planner_, ph.t_start, 0.0, info, st, result_.planning_time_s);
+    if (st.ok() && ph.scenario.simulation.reference == Scenario::Simulation::Reference::setpoint) {
+      const double d = phase_duration(ph.scenario, ph.reference, ph.t_start);
+      ph.reference = phase_reference(ph.scenario, planner_, ph.t_start, d, info, st, result_.planning_time_s);
+    }
+    info.t_start = ph.t_start;
+    clearance_.push_back(flight_.clearance_scenario(ph));
+    if (!st.ok()) {
+      info.t_end = ph.t_start;
+      result_.phases.push_back(info);
+      result_.status = st;
+      return false;
+    }
+    ph.t_end = ph.t_start + phase_duration(ph.scenario, ph.reference, ph.t_start);
+    return true;
+  }
+
+  /// Flies one phase to its end (or, until_event, to the flight's event within the
+  /// scenario's grasp timeout after its end).  False when the run must stop.
+  bool fly(Phase& ph, bool until_event) {
+    const int index = static_cast<int>(result_.phases.size());
+    PhaseInfo info;
+    info.scenario = ph.scenario.name;
+    if (!prepare_phase(ph, info)) return false;
+    flight_.make_controllers(ph, *plant_);
+    for (const LoopController& c : ph.controllers) info.controllers.push_back(c.name);
+    ClosedLoop loop(*plant_, loop_options(ph.scenario, options_.perturbation));
+    loop.bind(ph.controllers, true);
+    result_.record_labels.push_back(loop.errors(0).labels());
+    const double ts = loop.options().ts;
+    const double deadline = until_event ? ph.t_end + ph.scenario.simulation.grasp_timeout : ph.t_end;
+    const auto event = [&] { return plant_->time() + 0.5 * ts >= ph.t_end && flight_.event_ready(ph, loop); };
+    bool ok = true;
+    while (plant_->time() + 0.5 * ts < deadline) {
+      ok = tick(loop, ph, deadline);
+      if (!ok) break;
+      if (until_event && event()) break;
+    }
+    for (const LoopRecord& r : loop.records()) {
+      result_.records.push_back(r);
+      result_.record_phase.push_back(index);
+    }
+    info.t_end = plant_->time();
+    result_.phases.push_back(info);
+    if (ok && until_event && !event()) {
+      result_.status = {core::StatusCode::no_progress, core::NanOrigin::none, 0,
+                        "the vehicles did not reach the pickup pose within " +
+                            core::format_number(ph.scenario.simulation.grasp_timeout) + " s of the approach's end"};
+      ok = false;
+    }
+    return ok;
+  }
+
+  /// One tick of the loop; false (status set) on a failed step or a non-finite state.
+  bool tick(ClosedLoop& loop, const Phase& ph, double t_end) {
+    const core::Status s = loop.step();
+    if (!s.ok()) {
+      result_.status = s;
+      return false;
+    }
+    for (std::size_t k = loop.records().size() - ph.controllers.size(); k < loop.records().size(); ++k) {
+      if (!loop.records()[k].x.allFinite()) {
+        result_.status = {core::StatusCode::nan_detected, core::NanOrigin::model, 0, "the plant state became non-finite"};
+        return false;
+      }
+    }
+    if (options_.progress) options_.progress(plant_->time(), t_end, loop.records().back());
+    return true;
+  }
+
+  const Scenario& scenario_;
+  const PlanProvider& planner_;
+  const ExperimentOptions& options_;
+  const Flight& flight_;
+  std::unique_ptr<sim::System> plant_;
+  ExperimentResult result_;
+  std::vector<Scenario> clearance_;  // per phase
+};
+
+}  // namespace
+
+MpcOptions mpc_options(const Scenario& s) {
+  MpcOptions o;
+  o.rti.qp_solver = s.controller.qp_solver;
+  o.rti.feedback_deadline_s = s.controller.deadline_s;
+  set_scheme(o, s.controller.scheme);
+  return o;
+}
+
+const Flight& flight_for(const Scenario& scenario) {
+  return scenario.model_family == "freeflyer" ? freeflyer_flight() : model_flight();
+}
+
+std::string field_of(const Scenario& s, const std::string& field) {
+  const std::string w = s.where(field);
+  return w.ends_with(field) ? w : w + ": " + field;
+}
+
+Eigen::VectorXd perturbed_state(const core::Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& e) {
+  if (e.size() == 0) return x;
+  if (e.size() != model.ndx()) {
+    throw core::ValidationError("perturbation.initial_error", "expected " + std::to_string(model.ndx()) + " entries");
+  }
+  const core::TangentSpace tangent(model);
+  Eigen::VectorXd y(x.size());
+  tangent.plus(x, e, y);
+  core::normalize_quaternions(y, model.quaternion_offsets());
+  return y;
+}
+
+Stats ExperimentSummary::error(const std::string& label) const {
+  const auto it = std::find(error_labels.begin(), error_labels.end(), label);
+  return it == error_labels.end() ? Stats{} : errors[static_cast<std::size_t>(it - error_labels.begin())];
+}
+
+Stats stats_of(std::vector<double> values) {
+  Stats s;
+  if (values.empty()) return s;
+  double sum = 0.0, sq = 0.0;
+  for (double v : values) {
+    sum += v;
+    sq += v * v;
+  }
+  const double n = static_cast<double>(values.size());
+  s.mean = sum / n;
+  s.rms = std::sqrt(sq / n);
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double q) {
+    const std::size_t k = static_cast<std::size_t>(std::ceil(q * n)) - 1;
+    return values[std::min(values.size() - 1, k)];
+  };
+  s.p50 = at(0.5);
+  s.p99 = at(0.99);
+  s.max = values.back();
+  return s;
+}
+
+problems::Scenario load_next_phase(const problems::Scenario& s) {
+  namespace fs = std::filesystem;
+  std::string name = s.simulation.then;
+  if (!s.file.empty()) {
+    const fs::path sibling = fs::path(s.file).parent_path() / name;
+    std::error_code ec;
+    if (fs::is_regular_file(sibling, ec)) name = sibling.string();
+    else if (fs::is_regular_file(sibling.string() + ".yaml", ec)) name = sibling.string() + ".yaml";
+  }
+  try {
+    return problems::load_scenario(problems::resolve_scenario(name));
+  } catch (const core::ValidationError& e) {
+    throw core::ValidationError(field_of(s, "simulation.then"), e.what());
+  }
+}
+
+ExperimentResult run_experiment(const Scenario& scenario, const PlanProvider& planner,
+                                const ExperimentOptions& options) {
+  return Experiment(scenario, planner, options).run();
+}
+
+}  // namespace ocplab::control
