@@ -4,7 +4,7 @@
 // (eq. 5.32) for a unit quaternion, |wrap(x - r)| for an angle.  Each group has a
 // label: its name, except the orientation group (the first quaternion group, else
 // the first angle group), which is "att" -- so the free-flyer's labels are
-// p, v, att, w and the planar family's p, att, v, yaw_rate.  Steps files and
+// p, v, att, w and those of a family with a yaw angle p, att, v, yaw_rate.  Steps files and
 // summaries name their columns by these labels.
 #include <Eigen/Core>
 #include <string>

@@ -2,7 +2,7 @@
 // What a closed loop flies: a simulated system, measured at named points and
 // driven through named actuators, both in the units of the prediction model
 // (states as the model lays them out, inputs in its input units: rotor forces
-// [N] for the free-flyer, thruster forces for the planar family).
+// [N] for the free-flyer, whatever a family declares for its own).
 //
 // Two implementations: the free-flyer's high-fidelity `Plant` (rigid clusters,
 // rotor aerodynamics, motor lag, attach/detach; points are bodies, actuators are

@@ -33,7 +33,7 @@ TEST(ModelPlugin, PlanarFamilyPlansWithIpoptFromItsOwnScenarioFile) {
 TEST(ModelPlugin, NoFileOutsideTheFamilyKnowsThePlanarModel) {
   // Every line of the framework's code that names the family would be a change
   // that adding it required.
-  for (const char* dir : {"core", "integrators", "backends", "sim", "apps", "problems"}) {
+  for (const char* dir : {"core", "integrators", "backends", "sim", "control", "apps", "problems"}) {
     for (const auto& entry : std::filesystem::recursive_directory_iterator(kRoot + "/" + dir)) {
       if (!entry.is_regular_file()) continue;
       if (entry.path().string().find("/problems/models/") != std::string::npos) continue;  // the family itself

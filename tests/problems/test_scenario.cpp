@@ -50,6 +50,8 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const Expected& e : kShipped) names.push_back(e.name);
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
+  // Other families' scenarios (problems/models/scenarios/).
+  names.push_back("planar_slalom");
   std::sort(names.begin(), names.end());
   EXPECT_EQ(shipped_scenarios(), names);
 }
@@ -71,6 +73,7 @@ TEST(Scenario, ClosedLoopExperimentsSayHowTheyFly) {
     if (name == "step_unconstrained") continue;
     SCOPED_TRACE(name);
     const Scenario s = load_scenario(resolve_scenario(name));
+    if (s.model_family != "freeflyer") continue;
     EXPECT_TRUE(s.controller.bounds.state_upper.array().isInf().all());
     EXPECT_NEAR(s.controller.bounds.input_upper.maxCoeff(), 0.94284, 1e-4);  // 10000 rpm in N
     EXPECT_TRUE(s.controller.obstacles);
@@ -500,7 +503,7 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
               "scenario: no file or shipped scenario 'stpe' (shipped: formation_approach, formation_payload, "
-              "formation_transport, obstacle, obstacle_payload, step, step_payload, step_unconstrained, "
+              "formation_transport, obstacle, obstacle_payload, planar_slalom, step, step_payload, step_unconstrained, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }
 }
