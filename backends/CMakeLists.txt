@@ -27,6 +27,9 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/single_shooting.cpp
   rti/rti_sqp.cpp
   rti/rti_ocp_solver.cpp
+  altro/altro_problem.cpp
+  altro/stage_functions.cpp
+  altro/altro_workspace.cpp
   altro/altro_solver.cpp
   altro/projection.cpp
   altro/altro_ocp_solver.cpp

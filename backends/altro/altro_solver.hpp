@@ -18,25 +18,32 @@
 // the expansions, gains and value function use ndx = nx - #quaternions error states
 // (12 for the free-flyer), and updates are x (+) dx.
 //
-// Constraints of stage k (c <= 0 for inequalities, c = 0 for equalities):
-//   "box" rows on a single variable: input bounds (k < N), state bounds on
-//   vector components (k >= 1), goal components of vector groups (k = N,
-//   equalities), slacks (k < N, equalities, infeasible phase only);
-//   "general" rows with dense Jacobians: path constraints (obstacles), the
-//   goal's quaternion rows Delta Theta(q_N, q_goal) = 0 (as the transcriptions).
-// The AL term per row is Powell-Hestenes-Rockafellar's: equality lambda c + mu/2 c^2,
-// inequality (max(0, lambda + mu c)^2 - lambda^2) / (2 mu), whose multiplier update
-// is exactly eq. 4.61 and whose active rows are those of eq. 4.59.
+// The rows of stage k (c <= 0 for inequalities, c = 0 for equalities) are the
+// problem's box rows (bounds, the goal's vector components) and general rows
+// (obstacles, the goal's quaternion; AltroProblem), plus in the infeasible phase
+// the slack rows s_k = 0.  The AL term per row is Powell-Hestenes-Rockafellar's:
+// equality lambda c + mu/2 c^2, inequality (max(0, lambda + mu c)^2 - lambda^2) / (2 mu),
+// whose multiplier update is exactly eq. 4.61 and whose active rows are those of
+// eq. 4.59.
+//
+// The code: AltroProblem (altro_problem.hpp) is what is built once from the Ocp
+// (dimensions, tangent space, constraint rows); StageFunctions (stage_functions.hpp)
+// evaluates the stages' costs, rows and dynamics at any point; AltroWorkspace
+// (altro_workspace.hpp) holds every mutable array, sized once; this class is the
+// algorithm.  The projection (projection.hpp) works on a ProjectionView: the stage
+// functions and the iterate, nothing else of the solver.
 #include <Eigen/Core>
-#include <Eigen/Cholesky>
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "backends/altro/altro_problem.hpp"
+#include "backends/altro/altro_workspace.hpp"
+#include "backends/altro/stage_functions.hpp"
 #include "backends/nlp_summary.hpp"
-#include "backends/transcription/stage_terms.hpp"
 #include "core/manifold.hpp"
 #include "core/ocp.hpp"
 #include "integrators/rk4.hpp"
@@ -101,15 +108,6 @@ struct AltroResult {
   std::vector<IterationRecord> log;
 };
 
-/// The per-stage Gauss-Newton expansion of the augmented Lagrangian over
-/// z = [dx (ndx); w (nw)] (w = input, then slacks in the infeasible phase) and
-/// the tangent-space dynamics dx_{k+1} = A dx_k + B w_k.
-struct StageExpansion {
-  Eigen::MatrixXd hzz;  // (ndx + nw) square
-  Eigen::VectorXd gz;   // ndx + nw
-  Eigen::MatrixXd a, b;  // ndx x ndx, ndx x nw (k < N)
-};
-
 class ActiveSetProjection;
 
 class AltroSolver {
@@ -136,10 +134,12 @@ class AltroSolver {
   AltroResult solve();
 
   // The iterate.
-  [[nodiscard]] const Eigen::MatrixXd& states() const { return x_; }  // nx x (N+1)
-  [[nodiscard]] Eigen::MatrixXd inputs() const { return w_.topLeftCorner(nu_, n_); }  // nu x N
+  [[nodiscard]] const Eigen::MatrixXd& states() const { return iterate().x; }  // nx x (N+1)
+  [[nodiscard]] Eigen::MatrixXd inputs() const {  // nu x N
+    return iterate().w.topLeftCorner(problem_.nu(), problem_.horizon());
+  }
   [[nodiscard]] core::Trajectory trajectory() const;
-  [[nodiscard]] bool infeasible_phase() const { return ns_ > 0; }
+  [[nodiscard]] bool infeasible_phase() const { return slack_count() > 0; }
   /// All multipliers, stage by stage (box rows then general rows), slacks excluded.
   [[nodiscard]] std::vector<double> multipliers() const;
   [[nodiscard]] int multiplier_count() const;
@@ -158,7 +158,7 @@ class AltroSolver {
   double stage_lagrangian(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w);
   /// Expansions and dynamics Jacobians at the current iterate (all stages).
   bool expand();
-  [[nodiscard]] const StageExpansion& expansion(int k) const { return stages_[static_cast<std::size_t>(k)].e; }
+  [[nodiscard]] const StageExpansion& expansion(int k) const { return factors(k).e; }
   /// One Riccati recursion with regularization rho; false if Q_uu is not positive definite.
   bool backward_pass(double rho);
   /// Expected change of the AL for step length alpha from the last backward pass.
@@ -177,84 +177,64 @@ class AltroSolver {
   /// x_next = Phi_k(x, u) (+) s, w = [u; s] (the discrete dynamics of the current phase).
   void dynamics(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
                 Eigen::Ref<Eigen::VectorXd> x_next);
-  [[nodiscard]] int nz() const { return ndx_ + nw_; }
-  [[nodiscard]] int nw() const { return nw_; }
-  [[nodiscard]] int ndx() const { return ndx_; }
-  [[nodiscard]] const core::TangentSpace& tangent() const { return tangent_; }
+  [[nodiscard]] int nz() const { return problem_.ndx() + nw(); }
+  [[nodiscard]] int nw() const { return phase_->nw; }
+  [[nodiscard]] int ndx() const { return problem_.ndx(); }
+  [[nodiscard]] const core::TangentSpace& tangent() const { return problem_.tangent(); }
   [[nodiscard]] const AltroOptions& options() const { return options_; }
-  /// Multipliers of stage k: box rows then general rows (for tests).
+  /// Multipliers of stage k: box rows (then the slack rows in the infeasible
+  /// phase), then general rows (for tests).
   [[nodiscard]] Eigen::VectorXd stage_multipliers(int k) const;
   /// Drops the slacks by a closed-loop rollout with the last gains (ends the infeasible phase).
   bool drop_slacks();
 
  private:
-  friend class ActiveSetProjection;
-  struct Box {
-    int var = 0;       // index into [x (nx); w (nw)]
-    int z = 0;         // index into z = [dx; w]
-    double bound = 0.0;
-    double sign = 1.0; // c = sign (v - bound)
-    bool equality = false;
-  };
-  struct CostTerm {
-    const core::CostTerm* cost = nullptr;
-    Eigen::VectorXd r, wr;               // residual, 2 W r
-    Eigen::MatrixXd jx, ju, jxt;         // ambient and tangent state Jacobians
-    Eigen::MatrixXd wjxt, wju;           // 2 W J (tangent state, input)
-  };
-  struct Stage {
-    StageExpansion e;
-    Eigen::MatrixXd k;         // nw x ndx gains
-    Eigen::VectorXd d;         // nw feedforward
-    Eigen::VectorXd lam_box, lam_gen;
-    Eigen::VectorXd mu_box, mu_gen;  // per-row penalties
-    Eigen::VectorXd c_box, c_gen;  // constraint values at the current iterate
-    Eigen::MatrixXd jac_gen;   // general rows' Jacobian over z (rows x nz)
-  };
+  static const AltroOptions& validated(const AltroOptions& options);
+  /// Selects the feasible phase (w = u) or the infeasible one (w = [u; s]); the
+  /// phase starts without gains.
+  void enter_phase(bool slacks);
+  [[nodiscard]] int slack_count() const { return phase_->nw - problem_.nu(); }  // ns
+  [[nodiscard]] Iterate& iterate() { return phase_->iterate; }
+  [[nodiscard]] const Iterate& iterate() const { return phase_->iterate; }
+  [[nodiscard]] StageFactors& factors(int k) { return phase_->stages[static_cast<std::size_t>(k)]; }
+  [[nodiscard]] const StageFactors& factors(int k) const { return phase_->stages[static_cast<std::size_t>(k)]; }
+  [[nodiscard]] StageRows& rows(int k) { return workspace_.rows[static_cast<std::size_t>(k)]; }
+  [[nodiscard]] const StageRows& rows(int k) const { return workspace_.rows[static_cast<std::size_t>(k)]; }
 
-  void build_constraint_lists();
-  [[nodiscard]] const std::vector<Box>& boxes(int k) const;
-  [[nodiscard]] int general_rows(int k) const { return gen_rows_[static_cast<std::size_t>(k)]; }
-  /// Values (and, with jac, Jacobians over z) of stage k's general rows at (x, w).
-  void general_constraints(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
-                           Eigen::Ref<Eigen::VectorXd> c, Eigen::MatrixXd* jac);
-  [[nodiscard]] bool general_equality(int k, int row) const;
-  [[nodiscard]] double stage_cost(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
-                                  const Eigen::Ref<const Eigen::VectorXd>& w);
-  /// Gauss-Newton cost Hessian and gradient of stage k over z (slack cost included).
-  void cost_expansion(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w,
-                      Eigen::Ref<Eigen::MatrixXd> h, Eigen::Ref<Eigen::VectorXd> g);
-  /// x_next = Phi(x, u) (+) s.
-  void set_slack_mode(bool on);
-  void refresh_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w);
+  /// Adds the AL terms of stage k's rows (values at the iterate's (x, w) computed
+  /// here) to its expansion.
+  void expand_rows(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w);
+  /// Refreshes the row values at the current iterate.
+  void refresh_constraints();
+  /// Largest slack input of the iterate.
+  [[nodiscard]] double max_slack() const;
   enum class AlEnd { converged, penalty_limit, iterations, failed };
   /// AL outer iterations until c_max <= target (or a limit); c and gradient are updated.
   AlEnd run_al(double target, AltroResult& result, double& c, double& gradient);
   /// The projection; on failure the iterate is restored and note says why.
   bool try_projection(AltroResult& result, std::string& note);
+  /// The projection, and after each failure more AL iterations and another try, while
+  /// the AL converges; whether a projection succeeded.
+  bool project_with_fallback(AlEnd& end, AltroResult& result, double& c, double& gradient, std::string& note);
+  /// The status and message of a solve that did not fail.
+  void conclude(AltroResult& result, AlEnd end, bool projected, const std::string& note) const;
+  /// One iLQR solve with the multipliers and penalties fixed; returns the final AL
+  /// (failed: result's status and message say why).
   double ilqr(double cost_tolerance, bool relative, AltroResult& result, double& gradient, bool& failed);
+  /// Backtracking from the AL value j on the ratio of actual to expected change: the
+  /// accepted trial's AL, its alpha and index; false if none is accepted.
+  bool line_search(double j, double& j_new, double& alpha, int& trials);
   [[nodiscard]] double gradient_measure() const;
   [[nodiscard]] bool out_of_time() const;
   void record(AltroResult& result, double objective, double violation, double gradient, int trials, double alpha);
 
-  const core::Ocp& ocp_;
   AltroOptions options_;
-  core::TangentSpace tangent_;
-  integrators::Rk4 rk4_;
-  transcription::StageTerms terms_;  // the goal's quaternion rows, as the transcriptions have them
-  int n_, nx_, ndx_, nu_, ns_ = 0, nw_;
-  double mu_ = 1.0, mu_slack_ = 1.0;  // largest penalty of the constraint rows and of the slack rows
-  Eigen::MatrixXd x_, w_, x_trial_, w_trial_;  // nx x (N+1), nw x N (column N of w unused zeros)
-  std::vector<Stage> stages_;
-  std::vector<Box> boxes_first_, boxes_mid_, boxes_last_;
-  std::vector<int> gen_rows_;
-  std::vector<CostTerm> stage_terms_, terminal_terms_;
-  double dv1_ = 0.0, dv2_ = 0.0;
-  // Workspace.
-  Eigen::VectorXd phi_, dx_, zero_w_, xw_, vx_, qx_, qu_, tmp_w_;
-  Eigen::MatrixXd fx_, fu_, tmp_x_, vxx_, qxx_, quu_, qux_, btv_, atv_, quu_reg_, jgx_, jgu_;
-  Eigen::VectorXd gbuf_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  AltroProblem problem_;
+  StageFunctions functions_;
+  AltroWorkspace workspace_;
+  PhaseWorkspace* phase_ = nullptr;    // workspace_.feasible or *workspace_.infeasible
+  double mu_ = 1.0, mu_slack_ = 1.0;  // largest penalty of the constraint rows; the slack rows' penalty
+  double dv1_ = 0.0, dv2_ = 0.0;       // expected change alpha dv1 + alpha^2 dv2 of the last backward pass
   std::chrono::steady_clock::time_point start_{};
   std::unique_ptr<ActiveSetProjection> projection_;
 };

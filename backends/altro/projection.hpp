@@ -13,12 +13,26 @@
 // (D H^-1 D^T + beta I) nu = d: the matrix M = D H^-1/2 is sparse (N ndx dynamics
 // rows, a handful of nonzeros each) and CHOLMOD factorizes M M^T + beta I.
 // Each step is backtracked on the full c_max (defects and every constraint).
+//
+// The projection sees the solver through a ProjectionView only: the stage
+// functions (costs, rows, dynamics; through them the problem) and the iterate it
+// moves.  It keeps its own constraint values and active sets, and never touches
+// the multipliers, penalties or gains of the AL-iLQR.
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 
+#include "backends/altro/stage_functions.hpp"
+
 namespace ocplab::backends::altro {
 
-class AltroSolver;
+/// What the projection reads and writes.
+struct ProjectionView {
+  StageFunctions& functions;  // of the problem the iterate belongs to
+  Eigen::MatrixXd& x;         // states, nx x (N+1); x_0 is kept
+  Eigen::MatrixXd& w;         // inputs, nu x (N+1) (column N unused): no slacks
+  bool verbose = false;       // one line per trial step on stdout
+};
 
 struct ProjectionResult {
   bool ok = false;
@@ -29,13 +43,15 @@ struct ProjectionResult {
 
 class ActiveSetProjection {
  public:
-  explicit ActiveSetProjection(AltroSolver& solver);
+  ActiveSetProjection();
   ~ActiveSetProjection();
   ActiveSetProjection(const ActiveSetProjection&) = delete;
   ActiveSetProjection& operator=(const ActiveSetProjection&) = delete;
 
-  /// Projects the solver's iterate until c_max <= tolerance or max_iterations steps.
-  ProjectionResult project(double tolerance, int max_iterations);
+  /// Projects the view's iterate until c_max <= tolerance or max_iterations steps.
+  /// On failure the iterate is the last linearization point, or the start when the
+  /// projection was too slow.
+  ProjectionResult project(const ProjectionView& view, double tolerance, int max_iterations);
 
  private:
   struct Impl;
