@@ -120,13 +120,7 @@ core::Status ModelPlant::advance(double dt) {
   if (needs_reset_) restart();
   integrators::CvodeResult r =
       cvode_.advance(time_ + dt, std::span<double>(x_.data(), static_cast<std::size_t>(x_.size())));
-  const integrators::CvodeStats now = cvode_.stats();
-  counters_.steps += now.steps - counted_.steps;
-  counters_.rhs_evals += now.rhs_evals - counted_.rhs_evals;
-  counters_.jacobian_evals += now.jacobian_evals - counted_.jacobian_evals;
-  counters_.error_test_fails += now.error_test_fails - counted_.error_test_fails;
-  counters_.nonlinear_conv_fails += now.nonlinear_conv_fails - counted_.nonlinear_conv_fails;
-  counted_ = now;
+  counters_.add(cvode_.stats(), counted_);
   if (r.status.ok() && !x_.allFinite()) {
     r.status = {core::StatusCode::nan_detected, core::NanOrigin::model, 0, "the plant state became non-finite"};
   }

@@ -459,13 +459,7 @@ void Plant::set_disturbance(const std::string& body, const Eigen::Vector3d& forc
 }
 
 void Plant::count(detail::Cluster& c) {
-  const integrators::CvodeStats now = c.cvode->stats();
-  counters_.steps += now.steps - c.counted.steps;
-  counters_.rhs_evals += now.rhs_evals - c.counted.rhs_evals;
-  counters_.jacobian_evals += now.jacobian_evals - c.counted.jacobian_evals;
-  counters_.error_test_fails += now.error_test_fails - c.counted.error_test_fails;
-  counters_.nonlinear_conv_fails += now.nonlinear_conv_fails - c.counted.nonlinear_conv_fails;
-  c.counted = now;
+  counters_.add(c.cvode->stats(), c.counted);
 }
 
 void Plant::restart(detail::Cluster& c, double t) {

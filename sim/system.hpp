@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/status.hpp"
+#include "integrators/cvode.hpp"
 
 namespace ocplab::sim {
 
@@ -30,6 +31,17 @@ struct PlantCounters {
   long error_test_fails = 0;
   long nonlinear_conv_fails = 0;
   long failures = 0;              // advance() calls that failed
+
+  /// Adds what a CVODE instance did since `counted` (its stats at the last count) and
+  /// moves `counted` to `now`.
+  void add(const integrators::CvodeStats& now, integrators::CvodeStats& counted) {
+    steps += now.steps - counted.steps;
+    rhs_evals += now.rhs_evals - counted.rhs_evals;
+    jacobian_evals += now.jacobian_evals - counted.jacobian_evals;
+    error_test_fails += now.error_test_fails - counted.error_test_fails;
+    nonlinear_conv_fails += now.nonlinear_conv_fails - counted.nonlinear_conv_fails;
+    counted = now;
+  }
 };
 
 class System {
