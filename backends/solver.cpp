@@ -54,32 +54,4 @@ std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig
   throw core::ValidationError("backend", "unknown backend '" + id + "' (available: " + known + ")");
 }
 
-double parse_double_option(const std::string& field, const std::string& text) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || std::isnan(v)) {
-    throw core::ValidationError(field, "must be a number (got '" + text + "')");
-  }
-  return v;
-}
-
-int parse_int_option(const std::string& field, const std::string& text) {
-  const double v = parse_double_option(field, text);
-  if (std::floor(v) != v || std::abs(v) > 2e9) {
-    throw core::ValidationError(field, "must be an integer (got '" + text + "')");
-  }
-  return static_cast<int>(v);
-}
-
-bool parse_bool_option(const std::string& field, const std::string& text) {
-  if (text == "true" || text == "yes") return true;
-  if (text == "false" || text == "no") return false;
-  throw core::ValidationError(field, "must be true or false (got '" + text + "')");
-}
-
 }  // namespace ocplab::backends

@@ -64,9 +64,4 @@ class OcpSolver {
 std::unique_ptr<OcpSolver> make_solver(const std::string& id, const SolverConfig& config = {});
 std::vector<std::string> solver_ids();
 
-/// Parses a text option ("1e-8", "200", "true") or throws ValidationError(field, ...).
-double parse_double_option(const std::string& field, const std::string& text);
-int parse_int_option(const std::string& field, const std::string& text);
-bool parse_bool_option(const std::string& field, const std::string& text);
-
 }  // namespace ocplab::backends

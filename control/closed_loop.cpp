@@ -10,14 +10,7 @@
 
 namespace ocplab::control {
 
-const char* to_string(DelayMode mode) {
-  switch (mode) {
-    case DelayMode::measured: return "measured";
-    case DelayMode::constant: return "constant";
-    case DelayMode::zero: return "zero";
-  }
-  return "?";
-}
+const char* to_string(DelayMode mode) { return problems::delay_table().name(mode).c_str(); }
 
 const char* to_string(Fault::Kind kind) {
   switch (kind) {

@@ -37,11 +37,12 @@
 #include "control/tracking.hpp"
 #include "core/manifold.hpp"
 #include "core/status.hpp"
+#include "problems/delay_mode.hpp"
 #include "sim/system.hpp"
 
 namespace ocplab::control {
 
-enum class DelayMode { measured, constant, zero };
+using problems::DelayMode;  // one enum for the scenario and the loop
 const char* to_string(DelayMode mode);
 
 /// Standard deviations of the measurement noise, per state group (by its

@@ -88,10 +88,7 @@ ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   o.ts = s.controller.ts;
   o.deadline_s = s.controller.deadline_s;
   o.faults = pert.faults;
-  using D = Scenario::Simulation::Delay;
-  o.delay = s.simulation.delay == D::measured   ? DelayMode::measured
-            : s.simulation.delay == D::constant ? DelayMode::constant
-                                                : DelayMode::zero;
+  o.delay = s.simulation.delay;
   o.delay_s = s.simulation.delay_s;
   o.noise = {s.simulation.noise_p, s.simulation.noise_v, s.simulation.noise_theta, s.simulation.noise_w};
   o.seed = s.simulation.seed;

@@ -1,6 +1,5 @@
 #include "control/plan_cache.hpp"
 
-#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,78 +9,20 @@
 
 #include "control/plan_output.hpp"
 #include "control/run_files.hpp"
+#include "core/option_table.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::control {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr const char* kCacheFormat = "ocplab-plan-cache v1";
-
-struct Hasher {
-  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a 64
-  void bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ULL;
-    }
-  }
-  void text(const std::string& s) {
-    bytes(s.data(), s.size());
-    bytes("\0", 1);
-  }
-  void number(double v) { bytes(&v, sizeof v); }
-  void vector(const Eigen::VectorXd& v) {
-    const auto n = static_cast<std::int64_t>(v.size());
-    bytes(&n, sizeof n);
-    for (Eigen::Index i = 0; i < v.size(); ++i) number(v[i]);
-  }
-};
+// v2: the key hashes planning_yaml() (v1 hashed a hand-kept list of fields).
+constexpr const char* kCacheFormat = "ocplab-plan-cache v2";
 
 }  // namespace
 
 std::string plan_key(const problems::Scenario& s) {
-  Hasher h;
-  h.text(kCacheFormat);
-  h.text(s.model_family);
-  h.text(s.model.properties.dump());
-  for (double p : s.model.parameters) h.number(p);
-  h.number(s.model.clearance_radius);
-  h.number(static_cast<double>(s.knots));
-  h.number(s.dt);
-  h.vector(s.initial_state);
-  h.vector(s.goal_state);
-  for (bool b : s.goal_mask) h.text(b ? "1" : "0");
-  h.text(s.cost.type == problems::ScenarioCost::Type::nmpc ? "nmpc" : "lqr");
-  h.text(s.cost.attitude == core::AttitudeResidual::raw ? "raw" : "dtheta");
-  for (const auto* segs : {&s.cost.stage, &s.cost.terminal}) {
-    h.text("segments");
-    for (const core::ResidualSegment& g : *segs) {
-      h.text(g.group);
-      h.number(g.weight);
-    }
-  }
-  h.vector(s.cost.reference);
-  h.vector(s.bounds.state_lower);
-  h.vector(s.bounds.state_upper);
-  h.vector(s.bounds.input_lower);
-  h.vector(s.bounds.input_upper);
-  for (const core::SphereObstacle& o : s.obstacles) {
-    h.vector(o.center);
-    h.number(o.radius);
-    h.number(o.margin);
-    h.number(o.clearance);
-  }
-  h.text(s.planner.backend);
-  h.text(s.planner.transcription);
-  for (const auto& [k, v] : s.planner.options) {
-    h.text(k);
-    h.text(v);
-  }
-  char buf[20];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h.h));
-  return buf;
+  return core::hex64(core::fnv1a(std::string(kCacheFormat) + "\n" + problems::planning_yaml(s)));
 }
 
 core::Trajectory read_plan_csv(const std::string& path, const core::Model& model) {

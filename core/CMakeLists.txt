@@ -8,6 +8,7 @@ add_library(ocplab_core
   nlp.cpp
   ocp.cpp
   costs.cpp
+  option_table.cpp
 )
 target_include_directories(ocplab_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ocplab_core PUBLIC Eigen3::Eigen PRIVATE ocplab_warnings)

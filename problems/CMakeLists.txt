@@ -22,6 +22,7 @@ add_library(ocplab_problems
   model_family.cpp
   scenario.cpp
   scenario_yaml.cpp
+  scenario_schema.cpp
   ${OCPLAB_MODEL_FAMILY_FILES}
   ${CMAKE_CURRENT_BINARY_DIR}/model_families.cpp
 )

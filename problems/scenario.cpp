@@ -20,10 +20,6 @@ using io::YamlReader;
 namespace fs = std::filesystem;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kUnitTolerance = 1e-9;
-// Upper limits of the horizons (docs/scenarios.md): the OCPs store every knot, so
-// an absurd count (knots: 999999999) would be an allocation of gigabytes, not a plan.
-constexpr int kMaxKnots = 100000;
-constexpr int kMaxControllerN = 10000;
 
 const std::vector<std::string> kTopLevelKeys = {"name", "description", "model",     "horizon",    "initial", "goal",
                                                 "cost", "bounds",      "obstacles", "controller", "planner",
@@ -71,15 +67,6 @@ double optional_value(const YamlReader& parent, const std::string& key, double f
                       double (*check)(const YamlReader&)) {
   const auto c = parent.optional(key);
   return c ? check(*c) : fallback;
-}
-
-int optional_int(const YamlReader& parent, const std::string& key, int fallback, int minimum, int maximum) {
-  const auto c = parent.optional(key);
-  if (!c) return fallback;
-  const int v = c->as_int();
-  if (v < minimum) c->fail("must be at least " + std::to_string(minimum) + " (got " + std::to_string(v) + ")");
-  if (v > maximum) c->fail("must be at most " + std::to_string(maximum) + " (got " + std::to_string(v) + ")");
-  return v;
 }
 
 std::vector<std::string> group_names(const core::Model& model) {
@@ -155,16 +142,10 @@ void read_cost(const YamlReader& c, Scenario& s) {
   require_known_keys(c, {"type", "attitude", "weights", "terminal_factor", "terminal_weights", "reference"});
   const core::Model& model = *s.model.model;
   ScenarioCost& cost = s.cost;
-  if (const auto t = c.optional("type")) {
-    cost.type =
-        t->as_enum({"lqr_tracking", "nmpc"}) == "nmpc" ? ScenarioCost::Type::nmpc : ScenarioCost::Type::lqr_tracking;
-  }
+  if (const auto t = c.optional("type")) cost.type = cost_type_table().parse(t->where(), t->as_string());
   const bool lqr = cost.type == ScenarioCost::Type::lqr_tracking;
   cost.attitude = lqr ? core::AttitudeResidual::raw : core::AttitudeResidual::dtheta;
-  if (const auto a = c.optional("attitude")) {
-    cost.attitude =
-        a->as_enum({"raw", "dtheta"}) == "raw" ? core::AttitudeResidual::raw : core::AttitudeResidual::dtheta;
-  }
+  if (const auto a = c.optional("attitude")) cost.attitude = attitude_residual_table().parse(a->where(), a->as_string());
   cost.stage = read_weights(c["weights"], model, cost.attitude, true);
   const auto factor = c.optional("terminal_factor");
   if (const auto tw = c.optional("terminal_weights")) {
@@ -275,42 +256,25 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
 
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
-  require_known_keys(c, {"N", "ts", "W_p", "W_theta", "W_u", "W_pN", "W_thetaN", "bounds", "obstacles", "qp_solver",
-                         "formation", "deadline_s", "scheme", "obstacle_backoff"});
-  if (const auto d = c.optional("deadline_s")) {
-    ctl.deadline_s = nonnegative(*d);
-    if (!(ctl.deadline_s < optional_value(c, "ts", ctl.ts, positive))) d->fail("must be shorter than controller.ts");
-  }
+  io::read_table(c, controller_table(), ctl, {"bounds"});
   if (const auto b = c.optional("bounds")) {
     ctl.bounds = unbounded(*s.model.model);
     s.locations["controller.bounds"] = b->where();
     read_bounds(*b, s, family, ctl.bounds);
   }
-  ctl.obstacles = c.get_bool("obstacles", ctl.obstacles);
-  ctl.obstacle_backoff = optional_value(c, "obstacle_backoff", ctl.obstacle_backoff, nonnegative);
-  if (const auto q = c.optional("qp_solver")) ctl.qp_solver = q->as_enum({"structured", "condensed"});
-  if (const auto f = c.optional("formation")) ctl.formation = f->as_enum({"distributed", "central"});
-  if (const auto m = c.optional("scheme")) {
-    ctl.scheme = m->as_enum({"rti", "sqp", "ipopt", "altro", "nlopt-slsqp"});
-    if (ctl.scheme == "sqp" && ctl.deadline_s > 0.0)
-      m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
+  // The terminal weights default to the stage weights.
+  if (!c.has("W_pN")) ctl.W_pN = ctl.W_p;
+  if (!c.has("W_thetaN")) ctl.W_thetaN = ctl.W_theta;
+  if (const auto d = c.optional("deadline_s"); d && !(ctl.deadline_s < ctl.ts)) d->fail("must be shorter than controller.ts");
+  if (const auto m = c.optional("scheme"); m && ctl.scheme == "sqp" && ctl.deadline_s > 0.0) {
+    m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
   }
-  ctl.N = optional_int(c, "N", ctl.N, 1, kMaxControllerN);
-  ctl.ts = optional_value(c, "ts", ctl.ts, positive);
-  ctl.W_p = optional_value(c, "W_p", ctl.W_p, nonnegative);
-  ctl.W_theta = optional_value(c, "W_theta", ctl.W_theta, nonnegative);
-  ctl.W_u = optional_value(c, "W_u", ctl.W_u, nonnegative);
-  ctl.W_pN = optional_value(c, "W_pN", ctl.W_p, nonnegative);
-  ctl.W_thetaN = optional_value(c, "W_thetaN", ctl.W_theta, nonnegative);
 }
 
 void read_planner(const YamlReader& p, Scenario::Planner& planner) {
-  require_known_keys(p, {"backend", "transcription", "options"});
-  if (const auto b = p.optional("backend")) planner.backend = b->as_enum({"ipopt", "altro", "rti", "nlopt-slsqp"});
-  if (const auto t = p.optional("transcription")) {
-    planner.transcription = t->as_enum({"multiple_shooting", "collocation", "single_shooting"});
-  } else {
-    // SLSQP is dense: its default is the condensed NLP over the inputs.
+  io::read_table(p, planner_table(), planner, {"options"});
+  // SLSQP is dense: its default is the condensed NLP over the inputs.
+  if (!p.has("transcription")) {
     planner.transcription = planner.backend == "nlopt-slsqp" ? "single_shooting" : "multiple_shooting";
   }
   if (const auto o = p.optional("options")) {
@@ -324,16 +288,10 @@ void read_planner(const YamlReader& p, Scenario::Planner& planner) {
 }
 
 void read_simulation(const YamlReader& r, Scenario& s) {
-  require_known_keys(r, {"duration", "reference", "waypoints", "delay", "delay_s", "noise", "seed", "plant", "then",
-                         "grasp"});
   Scenario::Simulation& sim = s.simulation;
+  io::read_table(r, simulation_table(), sim, {"waypoints", "noise", "plant", "then", "grasp"});
   const core::Model& model = *s.model.model;
   s.locations["simulation"] = r.where();
-  sim.duration = optional_value(r, "duration", 0.0, nonnegative);
-  if (const auto ref = r.optional("reference")) {
-    sim.reference = ref->as_enum({"plan", "setpoint"}) == "plan" ? Scenario::Simulation::Reference::plan
-                                                                 : Scenario::Simulation::Reference::setpoint;
-  }
   if (const auto w = r.optional("waypoints")) {
     if (sim.reference != Scenario::Simulation::Reference::setpoint) {
       w->fail("waypoints need simulation.reference: setpoint");
@@ -360,40 +318,17 @@ void read_simulation(const YamlReader& r, Scenario& s) {
       sim.waypoints.push_back(std::move(point));
     }
   }
-  if (const auto d = r.optional("delay")) {
-    const std::string mode = d->as_enum({"measured", "constant", "zero"});
-    sim.delay = mode == "measured"   ? Scenario::Simulation::Delay::measured
-                : mode == "constant" ? Scenario::Simulation::Delay::constant
-                                     : Scenario::Simulation::Delay::zero;
-  }
   if (const auto ds = r.optional("delay_s")) {
     if (sim.delay != Scenario::Simulation::Delay::constant) ds->fail("only with simulation.delay: constant");
-    sim.delay_s = nonnegative(*ds);
     if (!(sim.delay_s < s.controller.ts)) {
       ds->fail("must be shorter than controller.ts (" + core::format_number(s.controller.ts) + " s)");
     }
   } else if (sim.delay == Scenario::Simulation::Delay::constant) {
     r.fail("simulation.delay: constant needs delay_s");
   }
-  if (const auto n = r.optional("noise")) {
-    require_known_keys(*n, {"p", "v", "theta", "w"});
-    sim.noise_p = optional_value(*n, "p", 0.0, nonnegative);
-    sim.noise_v = optional_value(*n, "v", 0.0, nonnegative);
-    sim.noise_theta = optional_value(*n, "theta", 0.0, nonnegative);
-    sim.noise_w = optional_value(*n, "w", 0.0, nonnegative);
-  }
-  if (const auto seed = r.optional("seed")) {
-    const int v = seed->as_int();
-    if (v < 0) seed->fail("must be non-negative");
-    sim.seed = static_cast<unsigned long long>(v);
-  }
+  if (const auto n = r.optional("noise")) io::read_table(*n, noise_table(), sim);
   if (const auto p = r.optional("plant")) {
-    require_known_keys(*p, {"configuration", "drag", "motor_lag"});
-    if (const auto c = p->optional("configuration")) {
-      sim.plant_configuration = c->as_enum({"single", "payload", "formation", "pair"});
-    }
-    sim.drag = p->get_bool("drag", sim.drag);
-    sim.motor_lag = p->get_bool("motor_lag", sim.motor_lag);
+    io::read_table(*p, plant_table(), sim);
     s.locations["simulation.plant"] = p->where();
   }
   if (const auto t = r.optional("then")) {
@@ -403,10 +338,7 @@ void read_simulation(const YamlReader& r, Scenario& s) {
   }
   if (const auto g = r.optional("grasp")) {
     if (sim.then.empty()) g->fail("a grasp needs simulation.then (the phase after it)");
-    require_known_keys(*g, {"tolerance_p", "tolerance_v", "timeout"});
-    sim.grasp_tolerance_p = optional_value(*g, "tolerance_p", sim.grasp_tolerance_p, positive);
-    sim.grasp_tolerance_v = optional_value(*g, "tolerance_v", sim.grasp_tolerance_v, positive);
-    sim.grasp_timeout = optional_value(*g, "timeout", sim.grasp_timeout, positive);
+    io::read_table(*g, grasp_table(), sim);
   }
 }
 
@@ -447,9 +379,7 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
   const core::Model& model = *s.model.model;
 
   if (const auto h = root.optional("horizon")) {
-    require_known_keys(*h, {"knots", "dt"});
-    s.knots = optional_int(*h, "knots", s.knots, 2, kMaxKnots);
-    s.dt = optional_value(*h, "dt", s.dt, positive);
+    io::read_table(*h, horizon_table(), s);
     s.locations["horizon"] = h->where();
   }
 

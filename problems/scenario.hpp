@@ -13,6 +13,8 @@
 
 #include "core/costs.hpp"
 #include "core/ocp.hpp"
+#include "core/option_table.hpp"
+#include "problems/delay_mode.hpp"
 #include "problems/model_family.hpp"
 
 namespace ocplab::problems {
@@ -84,7 +86,7 @@ struct Scenario {
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.
   struct Simulation {
     enum class Reference { plan, setpoint };
-    enum class Delay { measured, constant, zero };
+    using Delay = DelayMode;
     struct Waypoint {
       double t = 0.0;           // from this time on [s]
       Eigen::VectorXd state;    // nx: the set point (groups not given: the previous set point)
@@ -127,6 +129,19 @@ struct Scenario {
   [[nodiscard]] std::string where(const std::string& field) const;
 };
 
+// The declarative tables of the scenario's scalar sections (docs/scenarios.md):
+// the reader, scenario_yaml() and the docs test use them.
+const core::EnumTable<ScenarioCost::Type>& cost_type_table();
+const core::EnumTable<core::AttitudeResidual>& attitude_residual_table();
+const core::EnumTable<Scenario::Simulation::Reference>& reference_table();
+const core::OptionTable<Scenario>& horizon_table();                    // horizon
+const core::OptionTable<Scenario::Controller>& controller_table();     // controller (but bounds)
+const core::OptionTable<Scenario::Planner>& planner_table();           // planner (but options)
+const core::OptionTable<Scenario::Simulation>& simulation_table();     // simulation's scalars
+const core::OptionTable<Scenario::Simulation>& noise_table();          // simulation.noise
+const core::OptionTable<Scenario::Simulation>& plant_table();          // simulation.plant
+const core::OptionTable<Scenario::Simulation>& grasp_table();          // simulation.grasp
+
 /// Reads a scenario file (throws core::ValidationError "<file>:<line>: <path>: <reason>").
 Scenario load_scenario(const std::string& path);
 /// The same from text; `name` stands in for the file in messages and is the default name.
@@ -137,6 +152,12 @@ Scenario load_scenario_from_string(const std::string& yaml, const std::string& n
 /// section as it was read).  Throws ValidationError("model") for a scenario built
 /// in code without model_yaml.
 std::string scenario_yaml(const Scenario& scenario);
+
+/// The canonical YAML of every input of the offline plan: the model (as read and as
+/// resolved), horizon, initial, goal, cost, bounds, obstacles and planner sections of
+/// scenario_yaml() -- everything but name, description, controller and simulation.
+/// The plan cache's key is its hash.
+std::string planning_yaml(const Scenario& scenario);
 
 /// The offline problem: horizon knots - 1 intervals of dt, the initial state, the
 /// cost with its reference, the bounds, terminal equality on the goal's groups and

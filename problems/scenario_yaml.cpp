@@ -1,26 +1,16 @@
 // scenario_yaml(): the resolved scenario written back as a scenario file.
 #include <yaml-cpp/yaml.h>
 
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
+#include <algorithm>
 
+#include "core/option_table.hpp"
 #include "core/validation.hpp"
 #include "problems/scenario.hpp"
 
 namespace ocplab::problems {
 namespace {
 
-/// Round-trip exact numbers; infinities as YAML's .inf.
-std::string number(double v) {
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  char buf[32];
-  for (int digits = 15; digits <= 17; ++digits) {  // the shortest that reads back exactly
-    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
+std::string number(double v) { return core::format_real(v); }
 
 void emit_vector(YAML::Emitter& e, const Eigen::Ref<const Eigen::VectorXd>& v) {
   e << YAML::Flow << YAML::BeginSeq;
@@ -66,20 +56,25 @@ void emit_bounds(YAML::Emitter& e, const core::Model& model, const ScenarioBound
   e << YAML::EndMap;
 }
 
-}  // namespace
-
-std::string scenario_yaml(const Scenario& s) {
-  if (s.model_yaml.empty() || !s.model.model) {
-    throw core::ValidationError("model", "the scenario has no model section to write (built in code)");
-  }
-  const core::Model& model = *s.model.model;
-  YAML::Emitter e;
+/// The rows of a table as a map (rows whose text is empty, such as an unset plant
+/// configuration, are left out: absent reads back as that default).
+template <class S>
+void emit_table(YAML::Emitter& e, const core::OptionTable<S>& table, const S& s, bool flow = false) {
+  if (flow) e << YAML::Flow;
   e << YAML::BeginMap;
-  e << YAML::Key << "name" << YAML::Value << s.name;
-  e << YAML::Key << "description" << YAML::Value << s.description;
-  e << YAML::Key << "model" << YAML::Value << YAML::Load(s.model_yaml);
-  e << YAML::Key << "horizon" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "knots" << YAML::Value
-    << s.knots << YAML::Key << "dt" << YAML::Value << number(s.dt) << YAML::EndMap;
+  for (const auto& row : table.rows()) {
+    const std::string text = row.text(s);
+    if (!text.empty()) e << YAML::Key << row.key << YAML::Value << text;
+  }
+}
+
+/// model, horizon, initial, goal, cost, bounds, obstacles and planner: what the plan depends on.
+void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
+  const core::Model& model = *s.model.model;
+  if (!s.model_yaml.empty()) e << YAML::Key << "model" << YAML::Value << YAML::Load(s.model_yaml);
+  e << YAML::Key << "horizon" << YAML::Value;
+  emit_table(e, horizon_table(), s, true);
+  e << YAML::EndMap;
   e << YAML::Key << "initial" << YAML::Value;
   emit_state(e, model, s.initial_state, nullptr);
   if (std::find(s.goal_mask.begin(), s.goal_mask.end(), true) != s.goal_mask.end()) {
@@ -87,8 +82,8 @@ std::string scenario_yaml(const Scenario& s) {
     emit_state(e, model, s.goal_state, &s.goal_mask);
   }
   e << YAML::Key << "cost" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "type" << YAML::Value << (s.cost.type == ScenarioCost::Type::nmpc ? "nmpc" : "lqr_tracking");
-  e << YAML::Key << "attitude" << YAML::Value << (s.cost.attitude == core::AttitudeResidual::raw ? "raw" : "dtheta");
+  e << YAML::Key << "type" << YAML::Value << cost_type_table().name(s.cost.type);
+  e << YAML::Key << "attitude" << YAML::Value << attitude_residual_table().name(s.cost.attitude);
   e << YAML::Key << "weights" << YAML::Value;
   emit_weights(e, s.cost.stage);
   e << YAML::Key << "terminal_weights" << YAML::Value;
@@ -113,35 +108,42 @@ std::string scenario_yaml(const Scenario& s) {
     }
     e << YAML::EndSeq;
   }
-  const Scenario::Controller& c = s.controller;
-  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "N" << YAML::Value << c.N << YAML::Key << "ts" << YAML::Value << number(c.ts);
-  e << YAML::Key << "W_p" << YAML::Value << number(c.W_p) << YAML::Key << "W_theta" << YAML::Value
-    << number(c.W_theta) << YAML::Key << "W_u" << YAML::Value << number(c.W_u) << YAML::Key << "W_pN"
-    << YAML::Value << number(c.W_pN) << YAML::Key << "W_thetaN" << YAML::Value << number(c.W_thetaN);
-  e << YAML::Key << "bounds" << YAML::Value;
-  emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
-  e << YAML::Key << "obstacles" << YAML::Value << c.obstacles << YAML::Key << "obstacle_backoff" << YAML::Value
-    << number(c.obstacle_backoff);
-  e << YAML::Key << "qp_solver" << YAML::Value << c.qp_solver << YAML::Key << "scheme" << YAML::Value << c.scheme
-    << YAML::Key << "formation" << YAML::Value
-    << c.formation << YAML::Key << "deadline_s" << YAML::Value << number(c.deadline_s);
-  e << YAML::EndMap;
-  e << YAML::Key << "planner" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "backend" << YAML::Value << s.planner.backend << YAML::Key << "transcription" << YAML::Value
-    << s.planner.transcription;
+  e << YAML::Key << "planner" << YAML::Value;
+  emit_table(e, planner_table(), s.planner);
   if (!s.planner.options.empty()) {
     e << YAML::Key << "options" << YAML::Value << YAML::BeginMap;
     for (const auto& [k, v] : s.planner.options) e << YAML::Key << k << YAML::Value << v;
     e << YAML::EndMap;
   }
   e << YAML::EndMap;
+}
+
+std::string finish(const YAML::Emitter& e) {
+  if (!e.good()) throw core::ValidationError("scenario", std::string("YAML emitter: ") + e.GetLastError());
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace
+
+std::string scenario_yaml(const Scenario& s) {
+  if (s.model_yaml.empty() || !s.model.model) {
+    throw core::ValidationError("model", "the scenario has no model section to write (built in code)");
+  }
+  const core::Model& model = *s.model.model;
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << s.name;
+  e << YAML::Key << "description" << YAML::Value << s.description;
+  emit_planning_sections(e, s);
+  const Scenario::Controller& c = s.controller;
+  e << YAML::Key << "controller" << YAML::Value;
+  emit_table(e, controller_table(), c);
+  e << YAML::Key << "bounds" << YAML::Value;
+  emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
+  e << YAML::EndMap;
   const Scenario::Simulation& m = s.simulation;
-  using R = Scenario::Simulation::Reference;
-  using D = Scenario::Simulation::Delay;
-  e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "duration" << YAML::Value << number(m.duration);
-  e << YAML::Key << "reference" << YAML::Value << (m.reference == R::plan ? "plan" : "setpoint");
+  e << YAML::Key << "simulation" << YAML::Value;
+  emit_table(e, simulation_table(), m);
   if (!m.waypoints.empty()) {
     e << YAML::Key << "waypoints" << YAML::Value << YAML::BeginSeq;
     for (const auto& w : m.waypoints) {
@@ -154,28 +156,37 @@ std::string scenario_yaml(const Scenario& s) {
     }
     e << YAML::EndSeq;
   }
-  e << YAML::Key << "delay" << YAML::Value
-    << (m.delay == D::measured ? "measured" : m.delay == D::constant ? "constant" : "zero");
-  if (m.delay == D::constant) e << YAML::Key << "delay_s" << YAML::Value << number(m.delay_s);
-  e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "p" << YAML::Value
-    << number(m.noise_p) << YAML::Key << "v" << YAML::Value << number(m.noise_v) << YAML::Key << "theta"
-    << YAML::Value << number(m.noise_theta) << YAML::Key << "w" << YAML::Value << number(m.noise_w) << YAML::EndMap;
-  e << YAML::Key << "seed" << YAML::Value << m.seed;
-  e << YAML::Key << "plant" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  if (!m.plant_configuration.empty()) e << YAML::Key << "configuration" << YAML::Value << m.plant_configuration;
-  e << YAML::Key << "drag" << YAML::Value << m.drag << YAML::Key << "motor_lag" << YAML::Value << m.motor_lag
-    << YAML::EndMap;
+  e << YAML::Key << "noise" << YAML::Value;
+  emit_table(e, noise_table(), m, true);
+  e << YAML::EndMap;
+  e << YAML::Key << "plant" << YAML::Value;
+  emit_table(e, plant_table(), m, true);
+  e << YAML::EndMap;
   if (!m.then.empty()) {
     e << YAML::Key << "then" << YAML::Value << m.then;
-    e << YAML::Key << "grasp" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "tolerance_p"
-      << YAML::Value << number(m.grasp_tolerance_p) << YAML::Key << "tolerance_v" << YAML::Value
-      << number(m.grasp_tolerance_v) << YAML::Key << "timeout" << YAML::Value << number(m.grasp_timeout)
-      << YAML::EndMap;
+    e << YAML::Key << "grasp" << YAML::Value;
+    emit_table(e, grasp_table(), m, true);
+    e << YAML::EndMap;
   }
   e << YAML::EndMap;
   e << YAML::EndMap;
-  if (!e.good()) throw core::ValidationError("scenario", std::string("YAML emitter: ") + e.GetLastError());
-  return std::string(e.c_str()) + "\n";
+  return finish(e);
+}
+
+std::string planning_yaml(const Scenario& s) {
+  if (!s.model.model) throw core::ValidationError("model", "the scenario has no model");
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  // The model as resolved too: a family default that changes changes the plan.
+  e << YAML::Key << "model_family" << YAML::Value << s.model_family;
+  e << YAML::Key << "model_properties" << YAML::Value << s.model.properties.dump();
+  e << YAML::Key << "model_parameters" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double p : s.model.parameters) e << number(p);
+  e << YAML::EndSeq;
+  e << YAML::Key << "clearance_radius" << YAML::Value << number(s.model.clearance_radius);
+  emit_planning_sections(e, s);
+  e << YAML::EndMap;
+  return finish(e);
 }
 
 }  // namespace ocplab::problems

@@ -32,34 +32,62 @@ AlTerm al_term(double c, double lambda, double mu, bool equality) {
 
 }  // namespace
 
+const core::EnumTable<AltroOptions::InfeasibleStart>& infeasible_start_table() {
+  using M = AltroOptions::InfeasibleStart;
+  static const core::EnumTable<M> table("infeasible start", {{M::automatic, "auto"}, {M::yes, "yes"}, {M::no, "no"}},
+                                        {{M::yes, "true"}, {M::no, "false"}});
+  return table;
+}
+
+const core::OptionTable<AltroOptions>& altro_option_table() {
+  using T = core::OptionTable<AltroOptions>;
+  using R = core::RealRange;
+  using O = AltroOptions;
+  constexpr int kMany = 1000000000;
+  static const T table(
+      "backend altro",
+      {T::integer("max_iterations_inner", &O::max_iterations_inner, 1, kMany, "iLQR iterations per AL iteration"),
+       T::integer("max_iterations_outer", &O::max_iterations_outer, 1, kMany, "AL iterations"),
+       T::integer("max_iterations_total", &O::max_iterations_total, 1, kMany, "iLQR iterations over the solve"),
+       T::real("constraint_tolerance", &O::constraint_tolerance, R::positive(),
+               "c_max of the returned trajectory (defects included)"),
+       T::real("cost_tolerance", &O::cost_tolerance, R::positive(), "|J_prev - J| that ends an iLQR solve"),
+       T::real("cost_tolerance_intermediate", &O::cost_tolerance_intermediate, R::positive(),
+               "relative cost change that ends the early AL iterations' iLQR solves"),
+       T::real("gradient_tolerance", &O::gradient_tolerance, R::positive(), "iLQR gradient measure"),
+       T::real("penalty_initial", &O::penalty_initial, R::positive(), "mu_0"),
+       T::real("penalty_scaling", &O::penalty_scaling, R::greater_than(1.0), "phi: penalty growth per AL iteration"),
+       T::real("penalty_max", &O::penalty_max, R::positive(), "largest penalty (>= penalty_initial)"),
+       T::flag("penalty_per_row", &O::penalty_per_row, "raise only the rows violated beyond the target"),
+       T::flag("projection", &O::projection, "active-set projection after the AL stage"),
+       T::real("projection_switch", &O::projection_switch, R::positive(), "c_max that hands over to the projection"),
+       T::integer("max_projection_iterations", &O::max_projection_iterations, 1, kMany, "projection Newton steps"),
+       T::enumeration("infeasible_start", &O::infeasible_start, infeasible_start_table(),
+                      "slack inputs from the guess's states (auto: when the OCP has path constraints)"),
+       T::real("slack_weight", &O::slack_weight, R::positive(), "R_s = slack_weight I"),
+       T::real("slack_tolerance", &O::slack_tolerance, R::positive(), "slacks below this end the infeasible phase"),
+       T::real("regularization_min", &O::regularization_min, R::positive(), "smallest rho added to Q_uu"),
+       T::real("regularization_max", &O::regularization_max, R::positive(), "largest rho (> regularization_min)"),
+       T::real("regularization_scaling", &O::regularization_scaling, R::greater_than(1.0), "rho's update factor"),
+       T::integer("max_line_search", &O::max_line_search, 1, kMany, "line search halvings"),
+       T::real("line_search_lower", &O::line_search_lower, R::nonnegative(),
+               "accepted ratio of actual to expected improvement, lower end"),
+       T::real("line_search_upper", &O::line_search_upper, R::positive(), "upper end (> line_search_lower)"),
+       T::real("max_time_s", &O::max_time_s, R::nonnegative(), "wall-time limit [s] (0 = none)"),
+       T::integer("substeps", [](auto& o) -> auto& { return o.rk4.substeps; }, 1, kMany, "RK4 steps per interval"),
+       T::flag("verbose", &O::verbose, "one line per iLQR iteration on stdout")});
+  return table;
+}
+
 bool AltroOptions::is_valid(std::string* error) const {
+  if (!altro_option_table().is_valid(*this, error)) return false;
   auto fail = [&](const std::string& what) {
     if (error) *error = what;
     return false;
   };
-  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
-  if (max_iterations_inner < 1) return fail("max_iterations_inner: must be >= 1");
-  if (max_iterations_outer < 1) return fail("max_iterations_outer: must be >= 1");
-  if (max_iterations_total < 1) return fail("max_iterations_total: must be >= 1");
-  if (!positive(constraint_tolerance)) return fail("constraint_tolerance: must be positive");
-  if (!positive(cost_tolerance)) return fail("cost_tolerance: must be positive");
-  if (!positive(cost_tolerance_intermediate)) return fail("cost_tolerance_intermediate: must be positive");
-  if (!positive(gradient_tolerance)) return fail("gradient_tolerance: must be positive");
-  if (!positive(penalty_initial)) return fail("penalty_initial: must be positive");
-  if (!(penalty_scaling > 1.0) || !std::isfinite(penalty_scaling)) return fail("penalty_scaling: must be > 1");
-  if (!(penalty_max >= penalty_initial) || !std::isfinite(penalty_max))
-    return fail("penalty_max: must be >= penalty_initial and finite");
-  if (!positive(projection_switch)) return fail("projection_switch: must be positive");
-  if (max_projection_iterations < 1) return fail("max_projection_iterations: must be >= 1");
-  if (!positive(slack_weight)) return fail("slack_weight: must be positive");
-  if (!positive(slack_tolerance)) return fail("slack_tolerance: must be positive");
-  if (!positive(regularization_min) || !(regularization_max > regularization_min))
-    return fail("regularization_min/max: need 0 < min < max");
-  if (!(regularization_scaling > 1.0)) return fail("regularization_scaling: must be > 1");
-  if (max_line_search < 1) return fail("max_line_search: must be >= 1");
-  if (!(line_search_lower >= 0.0 && line_search_upper > line_search_lower))
-    return fail("line_search_lower/upper: need 0 <= lower < upper");
-  if (!(max_time_s >= 0.0)) return fail("max_time_s: must be >= 0");
+  if (!(penalty_max >= penalty_initial)) return fail("penalty_max: must be >= penalty_initial");
+  if (!(regularization_max > regularization_min)) return fail("regularization_max: must be > regularization_min");
+  if (!(line_search_upper > line_search_lower)) return fail("line_search_upper: must be > line_search_lower");
   std::string sub;
   if (!rk4.is_valid(&sub)) return fail("rk4." + sub);
   return true;

@@ -44,6 +44,7 @@
 #include "backends/altro/altro_workspace.hpp"
 #include "backends/altro/stage_functions.hpp"
 #include "backends/nlp_summary.hpp"
+#include "core/option_table.hpp"
 #include "core/manifold.hpp"
 #include "core/ocp.hpp"
 #include "integrators/rk4.hpp"
@@ -90,8 +91,12 @@ struct AltroOptions {
   /// Called after every iLQR iteration (progress display); may be empty.
   std::function<void(const IterationRecord&)> progress{};
   integrators::Rk4Options rk4{};
+  /// The table's checks, then the cross-field rules.
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
+
+/// The text options of altro (docs/altro.md), by member name; substeps is rk4.substeps.
+const core::OptionTable<AltroOptions>& altro_option_table();
 
 struct AltroResult {
   core::StatusCode status = core::StatusCode::success;

@@ -3,69 +3,72 @@
 #include <algorithm>
 
 #include "backends/transcription/transcription.hpp"
+#include "core/transcription_kind.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends {
 
 IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config)
-    : transcription_(config.transcription.empty() ? "multiple_shooting" : config.transcription) {
-  // Resolve aliases and reject unknown transcriptions up front.
-  if (transcription_ == "ms") transcription_ = "multiple_shooting";
-  if (transcription_ == "hermite_simpson") transcription_ = "collocation";
-  if (transcription_ == "ss") transcription_ = "single_shooting";
-  if (transcription_ != "multiple_shooting" && transcription_ != "collocation" && transcription_ != "single_shooting") {
-    throw core::ValidationError("transcription", "unknown transcription '" + config.transcription +
-                                                     "' (expected multiple_shooting, collocation or single_shooting)");
-  }
+    : transcription_(config.transcription.empty()
+                         ? "multiple_shooting"
+                         : core::transcription_table().canonical("transcription", config.transcription)) {
+  IpoptOcpOptions o;
+  const core::OptionTable<IpoptOcpOptions>& table = ipopt_option_table();
   for (const auto& [key, text] : config.options) {
     const std::string field = config.option_prefix + "." + key;
-    if (key == "tol") {
-      options_.tol = parse_double_option(field, text);
-    } else if (key == "constr_viol_tol") {
-      options_.constr_viol_tol = parse_double_option(field, text);
-    } else if (key == "acceptable_tol") {
-      options_.acceptable_tol = parse_double_option(field, text);
-    } else if (key == "acceptable_constr_viol_tol") {
-      options_.acceptable_constr_viol_tol = parse_double_option(field, text);
-    } else if (key == "max_iter") {
-      options_.max_iter = parse_int_option(field, text);
-    } else if (key == "max_wall_time_s") {
-      options_.max_wall_time_s = parse_double_option(field, text);
-    } else if (key == "linear_solver") {
-      options_.linear_solver = text;
-    } else if (key == "hessian_approximation") {
-      // gauss-newton is ours: Ipopt gets it as a user Hessian ("exact" to Ipopt).
-      auto_ = text == "auto";
-      if (text == "gauss-newton") {
-        hessian_mode_ = transcription::HessianMode::gauss_newton;
-        options_.hessian_approximation = "exact";
-      } else if (auto_) {
-        hessian_mode_ = transcription::HessianMode::exact;
-        options_.hessian_approximation = "exact";
-      } else {
-        hessian_mode_ = transcription::HessianMode::exact;
-        options_.hessian_approximation = text;
-      }
-    } else if (key == "auto_switch_tol") {
-      auto_switch_tol_ = parse_double_option(field, text);
-      if (!(auto_switch_tol_ > 0.0)) throw core::ValidationError(field, "must be positive (got " + text + ")");
-    } else if (key == "warm_start") {
-      options_.warm_start = parse_bool_option(field, text);
-    } else if (key == "print_level") {
-      options_.print_level = parse_int_option(field, text);
-    } else if (key == "derivative_test") {
-      options_.derivative_test = text;
+    if (table.find(key) != nullptr) {
+      table.set(o, key, text, config.option_prefix);
     } else if (text.find_first_not_of("+-0123456789") == std::string::npos && !text.empty()) {
-      options_.extra.emplace_back(key, parse_int_option(field, text));
+      o.ipopt.extra.emplace_back(key, core::parse_integer(field, text));
     } else if (text.find_first_of(".eE") != std::string::npos &&
                text.find_first_not_of("+-0123456789.eE") == std::string::npos) {
-      options_.extra.emplace_back(key, parse_double_option(field, text));
+      o.ipopt.extra.emplace_back(key, core::parse_real(field, text));
     } else {
-      options_.extra.emplace_back(key, text);
+      o.ipopt.extra.emplace_back(key, text);
     }
   }
+  // gauss-newton is ours: Ipopt gets it as a user Hessian ("exact" to Ipopt); auto
+  // starts limited-memory and switches to exact (do_solve).
+  auto_ = o.hessian == "auto";
+  auto_switch_tol_ = o.auto_switch_tol;
+  hessian_mode_ = o.hessian == "gauss-newton" ? transcription::HessianMode::gauss_newton
+                                              : transcription::HessianMode::exact;
+  o.ipopt.hessian_approximation = o.hessian == "limited-memory" ? "limited-memory" : "exact";
+  options_ = std::move(o.ipopt);
   core::require_valid(config.option_prefix, options_);
   options_.progress = config.progress;
+}
+
+const core::OptionTable<IpoptOcpOptions>& ipopt_option_table() {
+  using T = core::OptionTable<IpoptOcpOptions>;
+  using R = core::RealRange;
+  static const T table(
+      "backend ipopt",
+      {T::real("tol", [](auto& o) -> auto& { return o.ipopt.tol; }, R::positive(), "Ipopt's scaled optimality tolerance"),
+       T::real("constr_viol_tol", [](auto& o) -> auto& { return o.ipopt.constr_viol_tol; }, R::positive(),
+               "absolute constraint violation for success"),
+       T::real("acceptable_tol", [](auto& o) -> auto& { return o.ipopt.acceptable_tol; }, R::positive(),
+               "scaled tolerance of an acceptable point"),
+       T::real("acceptable_constr_viol_tol", [](auto& o) -> auto& { return o.ipopt.acceptable_constr_viol_tol; },
+               R::positive(), "constraint violation allowed at an acceptable point"),
+       T::integer("max_iter", [](auto& o) -> auto& { return o.ipopt.max_iter; }, 0, 1000000000, "iteration limit"),
+       T::real("max_wall_time_s", [](auto& o) -> auto& { return o.ipopt.max_wall_time_s; }, R::nonnegative(),
+               "wall-clock limit [s] (0 = none)"),
+       T::text("linear_solver", [](auto& o) -> auto& { return o.ipopt.linear_solver; },
+               "linear solver (the Debian Ipopt has mumps only)"),
+       T::choice("hessian_approximation", &IpoptOcpOptions::hessian,
+                 {"auto", "exact", "gauss-newton", "limited-memory"},
+                 "auto: limited-memory to auto_switch_tol, then exact Newton warm-started"),
+       T::real("auto_switch_tol", &IpoptOcpOptions::auto_switch_tol, R::positive(),
+               "where auto switches from limited-memory to exact"),
+       T::flag("warm_start", [](auto& o) -> auto& { return o.ipopt.warm_start; },
+               "start from the warm point's multipliers too"),
+       T::integer("print_level", [](auto& o) -> auto& { return o.ipopt.print_level; }, 0, 12,
+                  "Ipopt's own output to stdout (0 = none)"),
+       T::choice("derivative_test", [](auto& o) -> auto& { return o.ipopt.derivative_test; },
+                 {"none", "first-order", "second-order", "only-second-order"},
+                 "Ipopt's derivative checker at the start")});
+  return table;
 }
 
 OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {

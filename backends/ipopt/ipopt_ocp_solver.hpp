@@ -4,8 +4,19 @@
 #include "backends/ipopt/ipopt_solver.hpp"
 #include "backends/solver.hpp"
 #include "backends/transcription/transcription.hpp"
+#include "core/option_table.hpp"
 
 namespace ocplab::backends {
+
+/// The text options of the ipopt backend: IpoptOptions' typed fields and the
+/// backend's Hessian choice.
+struct IpoptOcpOptions {
+  IpoptOptions ipopt;
+  std::string hessian = "auto";  // auto | exact | gauss-newton | limited-memory
+  double auto_switch_tol = 1e-3;
+};
+/// Their table (docs/backends.md); any other key is passed to Ipopt verbatim.
+const core::OptionTable<IpoptOcpOptions>& ipopt_option_table();
 
 class IpoptOcpSolver : public OcpSolver {
  public:

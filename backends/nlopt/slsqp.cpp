@@ -13,21 +13,24 @@
 
 namespace ocplab::backends::nlopt {
 
-bool SlsqpOptions::is_valid(std::string* error) const {
-  auto fail = [&](const char* field, const std::string& why) {
-    if (error != nullptr) *error = std::string(field) + ": " + why;
-    return false;
-  };
-  if (max_iter < 1) return fail("max_iter", "must be >= 1");
-  if (!(ftol_rel >= 0.0) || !std::isfinite(ftol_rel)) return fail("ftol_rel", "must be a finite number >= 0");
-  if (!(xtol_rel >= 0.0) || !std::isfinite(xtol_rel)) return fail("xtol_rel", "must be a finite number >= 0");
-  if (!(constraint_tol > 0.0) || !std::isfinite(constraint_tol)) return fail("constraint_tol", "must be > 0");
-  if (!(constr_viol_tol > 0.0) || !std::isfinite(constr_viol_tol)) return fail("constr_viol_tol", "must be > 0");
-  if (!(max_wall_time_s >= 0.0) || !std::isfinite(max_wall_time_s))
-    return fail("max_wall_time_s", "must be a finite number >= 0");
-  if (max_variables < 1) return fail("max_variables", "must be >= 1");
-  return true;
+const core::OptionTable<SlsqpOptions>& slsqp_option_table() {
+  using T = core::OptionTable<SlsqpOptions>;
+  using R = core::RealRange;
+  static const T table(
+      "backend nlopt-slsqp",
+      {T::integer("max_iter", &SlsqpOptions::max_iter, 1, 1000000000, "major iterations (gradient evaluations)"),
+       T::real("ftol_rel", &SlsqpOptions::ftol_rel, R::nonnegative(), "stop: relative change of the objective"),
+       T::real("xtol_rel", &SlsqpOptions::xtol_rel, R::nonnegative(), "stop: relative change of the variables"),
+       T::real("constraint_tol", &SlsqpOptions::constraint_tol, R::positive(), "NLopt's per-constraint tolerance"),
+       T::real("constr_viol_tol", &SlsqpOptions::constr_viol_tol, R::positive(),
+               "success needs the final c_max below this"),
+       T::real("max_wall_time_s", &SlsqpOptions::max_wall_time_s, R::nonnegative(), "wall-clock limit [s] (0 = none)"),
+       T::integer("max_variables", &SlsqpOptions::max_variables, 1, 1000000000,
+                  "larger NLPs are refused (dense: memory n^2, time n^3 per iteration)")});
+  return table;
 }
+
+bool SlsqpOptions::is_valid(std::string* error) const { return slsqp_option_table().is_valid(*this, error); }
 
 namespace {
 

@@ -11,6 +11,7 @@
 
 #include "backends/nlp_summary.hpp"
 #include "core/nlp.hpp"
+#include "core/option_table.hpp"
 
 namespace ocplab::backends::nlopt {
 
@@ -22,9 +23,12 @@ struct SlsqpOptions {
   double constr_viol_tol = 1e-6;      // our c_max at the end must be below this for success, > 0
   double max_wall_time_s = 0.0;       // 0 = none
   int max_variables = 2000;           // larger NLPs are refused (memory n^2, time n^3 per iteration)
-  /// Ceres-style check: false and *error = "<field>: <reason>" for the first bad field.
+  /// Ceres-style check (slsqp_option_table()): false and *error = "<field>: <reason>".
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
+
+/// The text options of nlopt-slsqp, by member name (docs/backends.md).
+const core::OptionTable<SlsqpOptions>& slsqp_option_table();
 
 /// Minimizes nlp from warm->z (when it fits) or nlp.initial_guess(), clamped into
 /// the variable bounds.  `solution.z` receives the last point (multipliers empty).

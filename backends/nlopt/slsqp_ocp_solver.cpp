@@ -1,41 +1,17 @@
 #include "backends/nlopt/slsqp_ocp_solver.hpp"
 
 #include "backends/transcription/transcription.hpp"
+#include "core/transcription_kind.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends {
 
 SlsqpOcpSolver::SlsqpOcpSolver(const SolverConfig& config)
-    : transcription_(config.transcription.empty() ? "single_shooting" : config.transcription),
+    : transcription_(config.transcription.empty()
+                         ? "single_shooting"
+                         : core::transcription_table().canonical("transcription", config.transcription)),
       progress_(config.progress) {
-  if (transcription_ == "ss") transcription_ = "single_shooting";
-  if (transcription_ == "ms") transcription_ = "multiple_shooting";
-  if (transcription_ != "single_shooting" && transcription_ != "multiple_shooting" &&
-      transcription_ != "collocation") {
-    throw core::ValidationError("transcription", "unknown transcription '" + config.transcription +
-                                                     "' (expected single_shooting, multiple_shooting or collocation)");
-  }
-  for (const auto& [key, value] : config.options) {
-    const std::string field = config.option_prefix + "." + key;
-    if (key == "max_iter") {
-      options_.max_iter = parse_int_option(field, value);
-    } else if (key == "ftol_rel") {
-      options_.ftol_rel = parse_double_option(field, value);
-    } else if (key == "xtol_rel") {
-      options_.xtol_rel = parse_double_option(field, value);
-    } else if (key == "constraint_tol") {
-      options_.constraint_tol = parse_double_option(field, value);
-    } else if (key == "constr_viol_tol") {
-      options_.constr_viol_tol = parse_double_option(field, value);
-    } else if (key == "max_wall_time_s") {
-      options_.max_wall_time_s = parse_double_option(field, value);
-    } else if (key == "max_variables") {
-      options_.max_variables = parse_int_option(field, value);
-    } else {
-      throw core::ValidationError(field, "unknown option of backend nlopt-slsqp (known: max_iter, ftol_rel, xtol_rel, "
-                                         "constraint_tol, constr_viol_tol, max_wall_time_s, max_variables)");
-    }
-  }
+  nlopt::slsqp_option_table().set_all(options_, config.options, config.option_prefix);
   core::require_valid(config.option_prefix, options_);
 }
 

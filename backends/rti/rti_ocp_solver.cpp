@@ -8,29 +8,8 @@
 namespace ocplab::backends {
 
 RtiOcpSolver::RtiOcpSolver(const SolverConfig& config) : progress_(config.progress) {
-  for (const auto& [key, value] : config.options) {
-    const std::string field = config.option_prefix + "." + key;
-    if (key == "qp_solver") {
-      options_.qp_solver = value;
-    } else if (key == "max_iter") {
-      options_.sqp_max_iterations = parse_int_option(field, value);
-    } else if (key == "tol") {
-      options_.sqp_tolerance = parse_double_option(field, value);
-    } else if (key == "levenberg") {
-      options_.levenberg = parse_double_option(field, value);
-    } else if (key == "substeps") {
-      options_.rk4.substeps = parse_int_option(field, value);
-    } else if (key == "qp_tol") {
-      options_.qp.tolerance = parse_double_option(field, value);
-    } else if (key == "qp_max_iter") {
-      options_.qp.max_iterations = parse_int_option(field, value);
-    } else {
-      throw core::ValidationError(field, "unknown option of backend rti (known: qp_solver, max_iter, tol, levenberg, "
-                                         "substeps, qp_tol, qp_max_iter)");
-    }
-  }
-  std::string error;
-  if (!options_.is_valid(&error)) throw core::ValidationError(config.option_prefix, error);
+  rti::rti_option_table().set_all(options_, config.options, config.option_prefix);
+  core::require_valid(config.option_prefix, options_);
 }
 
 Support RtiOcpSolver::supports(const core::Ocp& ocp) const {

@@ -32,25 +32,43 @@ const char* to_string(ControlSource source) {
   return "?";
 }
 
+const core::OptionTable<RtiOptions>& rti_option_table() {
+  using T = core::OptionTable<RtiOptions>;
+  using R = core::RealRange;
+  static const T table(
+      "backend rti",
+      {T::choice("qp_solver", &RtiOptions::qp_solver, {"structured", "condensed"},
+                 "QP solver: the Riccati interior point method or the condensed dense baseline"),
+       T::integer("max_iter", &RtiOptions::sqp_max_iterations, 1, 1000000000, "SQP iterations of a full solve"),
+       T::real("tol", &RtiOptions::sqp_tolerance, R::positive(), "SQP stop: step and constraint violation (inf-norm)"),
+       T::real("levenberg", &RtiOptions::levenberg, R::nonnegative(), "added to the Gauss-Newton Hessian's diagonal"),
+       T::integer("substeps", [](auto& o) -> auto& { return o.rk4.substeps; }, 1, 1000000000, "RK4 steps per interval"),
+       T::real("qp_tol", [](auto& o) -> auto& { return o.qp.tolerance; }, R::positive(),
+               "QP residual tolerance (absolute, inf-norm)"),
+       T::integer("qp_max_iter", [](auto& o) -> auto& { return o.qp.max_iterations; }, 1, 1000000000,
+                  "interior point iterations per QP"),
+       T::flag("predict_active_set", &RtiOptions::predict_active_set,
+               "feedback by one Riccati sweep on the predicted active set (structured only)"),
+       T::integer("max_active_set_iterations", &RtiOptions::max_active_set_iterations, 1, 1000000000,
+                  "active-set corrections before the interior point fallback"),
+       T::real("fast_path_kkt_tolerance", &RtiOptions::fast_path_kkt_tolerance, R::positive(),
+               "KKT residual the fast path must reach, else the interior point method solves"),
+       T::real("feedback_deadline_s", &RtiOptions::feedback_deadline_s, R::nonnegative(),
+               "feedback deadline [s] (0 = none)"),
+       T::real("armijo", &RtiOptions::armijo, R::open(0.0, 0.5), "line search sufficient decrease"),
+       T::integer("max_line_search", &RtiOptions::max_line_search, 1, 1000000000, "line search halvings")});
+  return table;
+}
+
 bool RtiOptions::is_valid(std::string* error) const {
-  auto fail = [&](const std::string& what) {
+  if (!rti_option_table().is_valid(*this, error)) return false;
+  std::string sub;
+  const auto fail = [&](const std::string& what) {
     if (error) *error = what;
     return false;
   };
-  if (qp_solver != "structured" && qp_solver != "condensed")
-    return fail("qp_solver: '" + qp_solver + "' is not one of structured, condensed");
-  std::string sub;
   if (!qp.is_valid(&sub)) return fail("qp." + sub);
   if (!rk4.is_valid(&sub)) return fail("rk4." + sub);
-  if (!(levenberg >= 0.0) || !std::isfinite(levenberg)) return fail("levenberg: must be >= 0 and finite");
-  if (!(feedback_deadline_s >= 0.0) || !std::isfinite(feedback_deadline_s))
-    return fail("feedback_deadline_s: must be >= 0 and finite");
-  if (sqp_max_iterations < 1) return fail("sqp_max_iterations: must be >= 1");
-  if (!(sqp_tolerance > 0.0)) return fail("sqp_tolerance: must be > 0");
-  if (!(armijo > 0.0 && armijo < 0.5)) return fail("armijo: must be in (0, 0.5)");
-  if (max_line_search < 1) return fail("max_line_search: must be >= 1");
-  if (max_active_set_iterations < 1) return fail("max_active_set_iterations: must be >= 1");
-  if (!(fast_path_kkt_tolerance > 0.0)) return fail("fast_path_kkt_tolerance: must be > 0");
   return true;
 }
 

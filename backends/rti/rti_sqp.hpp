@@ -27,6 +27,7 @@
 #include "backends/qp/active_set_riccati.hpp"
 #include "core/manifold.hpp"
 #include "core/ocp.hpp"
+#include "core/option_table.hpp"
 #include "integrators/rk4.hpp"
 
 namespace ocplab::backends::rti {
@@ -53,8 +54,13 @@ struct RtiOptions {
   double sqp_tolerance = 1e-9;  // on the step (inf-norm) and the constraint violation
   double armijo = 1e-4;
   int max_line_search = 30;
+  /// The table's checks, then qp and rk4's own, then the cross-field rules.
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
+
+/// The text options of rti (`planner.options`, `--option rti.key=value`): every
+/// member that a user sets, by its option name (docs/backends.md).
+const core::OptionTable<RtiOptions>& rti_option_table();
 
 /// Where a returned control came from (DESIGN.md status taxonomy).
 enum class ControlSource { optimal, shifted_previous, safe_fallback };

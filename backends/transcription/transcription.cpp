@@ -5,6 +5,7 @@
 #include "backends/transcription/collocation.hpp"
 #include "backends/transcription/multiple_shooting.hpp"
 #include "backends/transcription/single_shooting.hpp"
+#include "core/transcription_kind.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends::transcription {
@@ -43,14 +44,13 @@ void add_dense_block(core::SparsityPattern& pattern, int row0, int col0, int row
   }
 }
 
-std::vector<std::string> transcription_names() { return {"multiple_shooting", "collocation"}; }
-
 std::unique_ptr<Transcription> make_transcription(const std::string& name, const core::Ocp& ocp) {
-  if (name == "multiple_shooting" || name == "ms") return std::make_unique<MultipleShootingNlp>(ocp);
-  if (name == "collocation" || name == "hermite_simpson") return std::make_unique<HermiteSimpsonNlp>(ocp);
-  if (name == "single_shooting" || name == "ss") return std::make_unique<SingleShootingNlp>(ocp);
-  throw core::ValidationError("transcription", "unknown transcription '" + name +
-                                                   "' (expected multiple_shooting, collocation or single_shooting)");
+  switch (core::transcription_table().parse("transcription", name)) {
+    case core::TranscriptionKind::multiple_shooting: return std::make_unique<MultipleShootingNlp>(ocp);
+    case core::TranscriptionKind::collocation: return std::make_unique<HermiteSimpsonNlp>(ocp);
+    case core::TranscriptionKind::single_shooting: return std::make_unique<SingleShootingNlp>(ocp);
+  }
+  throw core::ValidationError("transcription", "unknown transcription '" + name + "'");
 }
 
 }  // namespace ocplab::backends::transcription

@@ -48,11 +48,9 @@ void add_lower_triangle(core::SparsityPattern& pattern, int offset, int n);
 /// Appends a dense rows x cols block at (row0, col0), row by row.
 void add_dense_block(core::SparsityPattern& pattern, int row0, int col0, int rows, int cols);
 
-/// The transcriptions by name: "multiple_shooting" (alias "ms"), "collocation"
-/// (Hermite-Simpson) and "single_shooting" (alias "ss", the condensed NLP over the
+/// The transcriptions by name or alias (core::transcription_table()): multiple_shooting,
+/// collocation (Hermite-Simpson) and single_shooting (the condensed NLP over the
 /// inputs); ValidationError("transcription", ...) otherwise.
 std::unique_ptr<Transcription> make_transcription(const std::string& name, const core::Ocp& ocp);
-/// The full-space transcriptions (states and inputs are variables).
-std::vector<std::string> transcription_names();
 
 }  // namespace ocplab::backends::transcription

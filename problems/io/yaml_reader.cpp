@@ -103,33 +103,17 @@ std::vector<std::string> YamlReader::keys() const {
 
 double YamlReader::as_double() const {
   if (!node_.IsScalar()) fail("must be a number");
-  const std::string s = node_.Scalar();
-  if (s == ".inf" || s == "inf") return std::numeric_limits<double>::infinity();
-  if (s == "-.inf" || s == "-inf") return -std::numeric_limits<double>::infinity();
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    fail("must be a number (got '" + s + "')");
-  }
-  if (used != s.size()) fail("must be a number (got '" + s + "')");
-  if (std::isnan(v)) fail("must not be NaN");
-  return v;
+  return core::parse_real(where(), node_.Scalar());
 }
 
 int YamlReader::as_int() const {
-  const double v = as_double();
-  if (std::floor(v) != v || std::abs(v) > 1e9) fail("must be an integer (got " + core::format_number(v) + ")");
-  return static_cast<int>(v);
+  if (!node_.IsScalar()) fail("must be a number");
+  return core::parse_integer(where(), node_.Scalar());
 }
 
 bool YamlReader::as_bool() const {
   if (!node_.IsScalar()) fail("must be true or false");
-  const std::string s = node_.Scalar();
-  if (s == "true") return true;
-  if (s == "false") return false;
-  fail("must be true or false (got '" + s + "')");
+  return core::parse_flag(where(), node_.Scalar());
 }
 
 std::string YamlReader::as_string() const {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/option_table.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::problems::io {
@@ -81,5 +82,24 @@ class YamlReader {
   std::shared_ptr<std::set<std::string>> seen_;  // paths of keys asked for, shared by the whole document
   int line_ = 0;                                // 1-based line of this node (0 = unknown)
 };
+
+/// Reads the rows of `table` present in the map `section` into s: each value one
+/// scalar, parsed and checked by its row, errors located at its line.  Keys that are
+/// neither rows nor in `others` (keys the caller reads itself) are rejected first,
+/// so a misspelt key is reported as unknown.
+template <class S>
+void read_table(const YamlReader& section, const core::OptionTable<S>& table, S& s,
+                const std::vector<std::string>& others = {}) {
+  if (!section.is_map()) section.fail("must be a map");
+  for (const std::string& key : table.keys()) (void)section.optional(key);
+  for (const std::string& key : others) (void)section.optional(key);
+  section.reject_unknown_keys();
+  for (const auto& row : table.rows()) {
+    if (const auto value = section.optional(row.key)) {
+      if (!value->is_scalar()) value->fail("must be a single value");
+      row.set(s, value->as_string(), value->where());
+    }
+  }
+}
 
 }  // namespace ocplab::problems::io

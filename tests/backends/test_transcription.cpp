@@ -15,6 +15,7 @@
 
 #include "core/costs.hpp"
 #include "core/manifold.hpp"
+#include "core/transcription_kind.hpp"
 #include "core/validation.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"
@@ -23,6 +24,10 @@
 
 namespace ocplab::backends::transcription {
 namespace {
+
+/// The transcriptions whose variables are the states and inputs of every knot (single
+/// shooting condenses the states out, so these layout checks do not apply to it).
+const std::vector<std::string> kFullSpace = {"multiple_shooting", "collocation"};
 
 using problems::freeflyer::FreeFlyerModel;
 
@@ -435,7 +440,7 @@ TEST(TranscriptionConstraints, PathRowsCarryTheObstacleAndUserConstraintValues) 
   const Problem p = make_freeflyer_problem("single", 4, CostSet::nmpc);
   const core::Ocp& ocp = *p.ocp;
   std::mt19937 rng(7);
-  for (const std::string& name : transcription_names()) {
+  for (const std::string& name : kFullSpace) {
     auto t = make_transcription(name, ocp);
     const std::vector<double> z = random_point(*t, p, rng, 0.05);
     const std::vector<double> g = constraint_values(*t, z);
@@ -520,7 +525,7 @@ TEST(TranscriptionPacking, CollocationKeepsTheKnotsExactly) {
 
 TEST(TranscriptionPacking, InitialGuessIsThePackedGuess) {
   const Problem p = make_freeflyer_problem("single", 4, CostSet::nmpc);
-  for (const std::string& name : transcription_names()) {
+  for (const std::string& name : kFullSpace) {
     auto t = make_transcription(name, *p.ocp);
     std::vector<double> z(static_cast<std::size_t>(t->num_variables()), -7.0);
     // Default: the initial state held with zero inputs.
@@ -667,7 +672,7 @@ TEST(TranscriptionLargeModel, NoExactHessianAboveTheDualLimitButJacobianChecks) 
   }
   const core::Trajectory nominal = simulate(ocp, x0, u);
   std::mt19937 rng(99);
-  for (const std::string& name : transcription_names()) {
+  for (const std::string& name : core::transcription_table().names()) {
     auto t = make_transcription(name, ocp);
     EXPECT_FALSE(t->has_hessian()) << name;
     std::vector<double> z = t->pack(nominal);
@@ -775,7 +780,7 @@ TEST(NlpCheck, CatchesCorruptedDerivativesAndStructures) {
   using Fault = CorruptedNlp::Fault;
   const Problem p = make_freeflyer_problem("single", 4, CostSet::lqr_dtheta);
   std::mt19937 rng(5);
-  for (const std::string& name : transcription_names()) {
+  for (const std::string& name : kFullSpace) {
     auto t = make_transcription(name, *p.ocp);
     const std::vector<double> z = random_point(*t, p, rng, 0.03);
     const std::vector<double> lambda = random_multipliers(t->num_constraints(), rng);

@@ -1,0 +1,159 @@
+// The declarative tables of the scenario's scalar sections: one row per key
+// (member, parser, check, default from the struct, one-line doc).  The reader
+// (scenario.cpp), the writer (scenario_yaml.cpp) and the docs test use them.
+#include "core/transcription_kind.hpp"
+#include "problems/scenario.hpp"
+
+namespace ocplab::problems {
+namespace {
+
+// Upper limits of the horizons (docs/scenarios.md): the OCPs store every knot, so
+// an absurd count (knots: 999999999) would be an allocation of gigabytes, not a plan.
+constexpr int kMaxKnots = 100000;
+constexpr int kMaxControllerN = 10000;
+using R = core::RealRange;
+
+}  // namespace
+
+const core::EnumTable<DelayMode>& delay_table() {
+  static const core::EnumTable<DelayMode> table(
+      "delay mode", {{DelayMode::measured, "measured"}, {DelayMode::constant, "constant"}, {DelayMode::zero, "zero"}});
+  return table;
+}
+
+const core::EnumTable<ScenarioCost::Type>& cost_type_table() {
+  using T = ScenarioCost::Type;
+  static const core::EnumTable<T> table("cost type", {{T::lqr_tracking, "lqr_tracking"}, {T::nmpc, "nmpc"}});
+  return table;
+}
+
+const core::EnumTable<core::AttitudeResidual>& attitude_residual_table() {
+  using A = core::AttitudeResidual;
+  static const core::EnumTable<A> table("attitude residual", {{A::raw, "raw"}, {A::dtheta, "dtheta"}});
+  return table;
+}
+
+const core::EnumTable<Scenario::Simulation::Reference>& reference_table() {
+  using Ref = Scenario::Simulation::Reference;
+  static const core::EnumTable<Ref> table("reference", {{Ref::plan, "plan"}, {Ref::setpoint, "setpoint"}});
+  return table;
+}
+
+const core::OptionTable<Scenario>& horizon_table() {
+  using T = core::OptionTable<Scenario>;
+  static const T table("horizon", {T::integer("knots", &Scenario::knots, 2, kMaxKnots, "N + 1 knots (Table 6.2)"),
+                                   T::real("dt", &Scenario::dt, R::positive(), "interval length [s]")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Controller>& controller_table() {
+  using C = Scenario::Controller;
+  using T = core::OptionTable<C>;
+  static const T table(
+      "controller",
+      {T::integer("N", &C::N, 1, kMaxControllerN, "prediction intervals"),
+       T::real("ts", &C::ts, R::positive(), "sample time [s]"),
+       T::real("W_p", &C::W_p, R::nonnegative(), "eq. 5.33: position weight"),
+       T::real("W_theta", &C::W_theta, R::nonnegative(), "attitude (Delta Theta) weight"),
+       T::real("W_u", &C::W_u, R::nonnegative(), "input weight"),
+       T::real("W_pN", &C::W_pN, R::nonnegative(), "terminal position weight (default W_p)"),
+       T::real("W_thetaN", &C::W_thetaN, R::nonnegative(), "terminal attitude weight (default W_theta)"),
+       T::flag("obstacles", &C::obstacles, "impose the obstacles in the NMPC"),
+       T::real("obstacle_backoff", &C::obstacle_backoff, R::nonnegative(),
+               "added to every obstacle's margin in the NMPC only [m]"),
+       T::choice("qp_solver", &C::qp_solver, {"structured", "condensed"}, "the RTI's QP solver"),
+       T::choice("scheme", &C::scheme, {"rti", "sqp", "ipopt", "altro", "nlopt-slsqp"},
+                 "how a control step solves the OCP"),
+       T::choice("formation", &C::formation, {"distributed", "central"}, "one NMPC per vehicle or one for all"),
+       T::real("deadline_s", &C::deadline_s, R::nonnegative(), "feedback deadline [s] (0 = none), < ts")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Planner>& planner_table() {
+  using P = Scenario::Planner;
+  using T = core::OptionTable<P>;
+  static const T table("planner",
+                       {T::choice("backend", &P::backend, {"ipopt", "altro", "rti", "nlopt-slsqp"}, "the offline solver"),
+                        T::name_in("transcription", &P::transcription, core::transcription_table(),
+                                   "OCP to NLP (default single_shooting with nlopt-slsqp)")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Simulation>& simulation_table() {
+  using S = Scenario::Simulation;
+  using T = core::OptionTable<S>;
+  static const T table(
+      "simulation",
+      {T::real("duration", &S::duration, R::nonnegative(), "simulated time [s] (0 = the plan's duration)"),
+       T::enumeration("reference", &S::reference, reference_table(), "track the offline plan, or set points"),
+       T::enumeration("delay", &S::delay, delay_table(), "when a new command takes effect after its tick"),
+       // Written only with delay: constant (elsewhere it is an error).
+       T::custom(
+           "delay_s",
+           [](S& s, std::string_view text, const std::string& field) {
+             const double v = core::parse_real(field, text);
+             if (const std::string why = R::nonnegative().check(v); !why.empty()) throw core::ValidationError(field, why);
+             s.delay_s = v;
+           },
+           [](const S& s) { return s.delay == DelayMode::constant ? core::format_real(s.delay_s) : std::string(); },
+           [](const S& s) { return R::nonnegative().check(s.delay_s); }, "[0, controller.ts)",
+           "with (and only with) delay: constant [s]"),
+       T::custom(
+           "seed",
+           [](S& s, std::string_view text, const std::string& field) {
+             const int v = core::parse_integer(field, text);
+             if (v < 0) throw core::ValidationError(field, "must be non-negative");
+             s.seed = static_cast<unsigned long long>(v);
+           },
+           [](const S& s) { return std::to_string(s.seed); }, [](const S&) { return std::string(); }, ">= 0",
+           "noise seed")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Simulation>& noise_table() {
+  using S = Scenario::Simulation;
+  using T = core::OptionTable<S>;
+  static const T table("simulation.noise",
+                       {T::real("p", &S::noise_p, R::nonnegative(), "position noise std [m]"),
+                        T::real("v", &S::noise_v, R::nonnegative(), "velocity noise std [m/s]"),
+                        T::real("theta", &S::noise_theta, R::nonnegative(), "attitude noise std [rad]"),
+                        T::real("w", &S::noise_w, R::nonnegative(), "angular rate noise std [rad/s]")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Simulation>& plant_table() {
+  using S = Scenario::Simulation;
+  using T = core::OptionTable<S>;
+  static const T table(
+      "simulation.plant",
+      {T::custom(
+           "configuration",
+           [](S& s, std::string_view text, const std::string& field) {
+             for (const char* n : {"single", "payload", "formation", "pair"}) {
+               if (text == n) {
+                 s.plant_configuration = n;
+                 return;
+               }
+             }
+             throw core::ValidationError(field, "unknown value '" + std::string(text) +
+                                                    "' (expected one of: single, payload, formation, pair)");
+           },
+           [](const S& s) { return s.plant_configuration; }, [](const S&) { return std::string(); },
+           "single \\| payload \\| formation \\| pair", "the simulated configuration (default: the model's)"),
+       T::flag("drag", &S::drag, "rotor drag in the plant"),
+       T::flag("motor_lag", &S::motor_lag, "motor lag in the plant")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Simulation>& grasp_table() {
+  using S = Scenario::Simulation;
+  using T = core::OptionTable<S>;
+  static const T table("simulation.grasp",
+                       {T::real("tolerance_p", &S::grasp_tolerance_p, R::positive(), "arrival distance [m]"),
+                        T::real("tolerance_v", &S::grasp_tolerance_v, R::positive(), "arrival speed [m/s]"),
+                        T::real("timeout", &S::grasp_timeout, R::positive(),
+                                "after the approach plan's end [s]")});
+  return table;
+}
+
+}  // namespace ocplab::problems
