@@ -11,7 +11,7 @@ add_library(ocplab_apps
   sweep_command.cpp
   tune_command.cpp
 )
-target_link_libraries(ocplab_apps PUBLIC ocplab_control ocplab_nlopt ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(ocplab_apps PUBLIC ocplab_control ocplab_sim ocplab_backends ocplab_qp ocplab_problems nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE ocplab_warnings)
 
 add_executable(ocplab main.cpp)

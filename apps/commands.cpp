@@ -10,45 +10,52 @@
 #include "problems/scenario.hpp"
 
 namespace ocplab::apps {
-namespace {
-int g_exit_code = 0;
-}  // namespace
 
-void set_exit_code(int code) { g_exit_code = code; }
+void register_commands(CLI::App& app) {
+  register_model_command(app);
+  register_verify_plant_command(app);
+  register_plan_command(app);
+  register_qp_command(app);
+  register_run_command(app);
+  register_montecarlo_command(app);
+  register_report_command(app);
+  register_sweep_commands(app);
+  register_tune_command(app);
+}
 
-int last_exit_code() { return g_exit_code; }
+int run_model(const ModelArgs& args) {
+  return run_guarded([&] {
+    const std::string& configuration = args.configuration;
+    const auto names = problems::freeflyer::configuration_names();
+    if (std::find(names.begin(), names.end(), configuration) != names.end()) {
+      const auto assembly = problems::freeflyer::configuration_by_name(configuration);
+      std::cout << (args.json ? model_json(configuration, assembly).dump(2) + "\n" : model_text(configuration, assembly));
+      return 0;
+    }
+    std::string path;
+    try {
+      path = problems::resolve_scenario(configuration);
+    } catch (const core::ValidationError& e) {
+      throw core::ValidationError("configuration", "unknown configuration '" + configuration +
+                                                       "' (expected single, payload, formation or a scenario; " +
+                                                       e.what() + ")");
+    }
+    const problems::Scenario s = problems::load_scenario(path);
+    const nlohmann::json j = scenario_model_json(s);
+    std::cout << (args.json ? j.dump(2) + "\n" : scenario_model_text(j));
+    return 0;
+  });
+}
 
 void register_model_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "model", "Derived model of a configuration (mass, CoM, inertia, actuation matrices) or of a scenario's model");
-  static std::string configuration;
-  static bool json = false;
-  cmd->add_option("configuration", configuration,
-                  "single | payload | formation, or a scenario (file or shipped name)")
-      ->required();
-  cmd->add_flag("--json", json, "Print JSON instead of text");
-  cmd->callback([] {
-    run_guarded([] {
-      const auto names = problems::freeflyer::configuration_names();
-      if (std::find(names.begin(), names.end(), configuration) != names.end()) {
-        const auto assembly = problems::freeflyer::configuration_by_name(configuration);
-        std::cout << (json ? model_json(configuration, assembly).dump(2) + "\n" : model_text(configuration, assembly));
-        return 0;
-      }
-      std::string path;
-      try {
-        path = problems::resolve_scenario(configuration);
-      } catch (const core::ValidationError& e) {
-        throw core::ValidationError("configuration", "unknown configuration '" + configuration +
-                                                         "' (expected single, payload, formation or a scenario; " +
-                                                         e.what() + ")");
-      }
-      const problems::Scenario s = problems::load_scenario(path);
-      const nlohmann::json j = scenario_model_json(s);
-      std::cout << (json ? j.dump(2) + "\n" : scenario_model_text(j));
-      return 0;
-    });
-  });
+  add_command(app, "model",
+              "Derived model of a configuration (mass, CoM, inertia, actuation matrices) or of a scenario's model",
+              run_model, [](CLI::App& cmd, ModelArgs& args) {
+                cmd.add_option("configuration", args.configuration,
+                               "single | payload | formation, or a scenario (file or shipped name)")
+                    ->required();
+                cmd.add_flag("--json", args.json, "Print JSON instead of text");
+              });
 }
 
 }  // namespace ocplab::apps

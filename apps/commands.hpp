@@ -1,11 +1,115 @@
 #pragma once
-// Subcommand registration.  Each register_* adds a CLI11 subcommand whose
-// callback runs the command and stores its exit code.
+// The subcommands of `ocplab`.  Each is a plain struct of its options, with the
+// CLI's defaults, and a function run_<command>(args) that does the command's work
+// and returns its exit code: 0 success, 1 runtime failure, 2 bad input (one
+// "ocplab: error: <field>: ..." line on stderr).  register_<command>_command adds
+// the CLI11 subcommand that only fills the struct and calls the function, so the
+// binary exits with the code the function returns; tests call the functions in process.
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "control/montecarlo.hpp"
+#include "control/plan_cache.hpp"
+#include "control/tune.hpp"
+
 namespace ocplab::apps {
+
+/// `ocplab model CONFIGURATION [--json]`.
+struct ModelArgs {
+  std::string configuration;  // single | payload | formation, or a scenario (file or shipped name); required
+  bool json = false;
+};
+int run_model(const ModelArgs& args);
+
+/// `ocplab verify-plant [--config C] [--drag] [--csv FILE]`.
+struct VerifyPlantArgs {
+  std::string configuration = "single";
+  bool drag = false;
+  std::string csv;  // "": no CSV file
+};
+int run_verify_plant(const VerifyPlantArgs& args);
+
+/// `ocplab plan SCENARIO [--backend ID] [--transcription T] [--out DIR]`.
+struct PlanArgs {
+  std::string scenario;       // required
+  std::string backend;        // "": the scenario's planner.backend
+  std::string transcription;  // "": the scenario's (or the other backend's default)
+  std::string out;            // "": results/plan_<scenario>
+};
+int run_plan(const PlanArgs& args);
+
+/// `ocplab qp FILE [--solver S] [--json] [--out FILE]`.
+struct QpArgs {
+  std::string file;  // required
+  std::string solver = "structured";
+  bool json = false;
+  std::string out;  // "": no solution file
+};
+int run_qp(const QpArgs& args);
+
+/// `ocplab run [SCENARIO] [--out DIR] [--plan-cache DIR] [--no-cache] [--plan FILE]`.
+struct RunArgs {
+  std::string scenario;  // "": the one-obstacle experiment
+  std::string out;       // "": results/run_<scenario>
+  std::string plan_cache = control::PlanCacheOptions{}.directory;
+  bool no_cache = false;
+  std::string plan;  // "": plan the first phase
+};
+int run_run(const RunArgs& args);
+
+/// `ocplab montecarlo SCENARIO [--runs N] [--seed S] ... [--replay K]`.
+struct MonteCarloArgs {
+  std::string scenario;  // required
+  int runs = control::MonteCarloOptions{}.runs;
+  unsigned long long seed = control::MonteCarloOptions{}.seed;
+  int jobs = control::MonteCarloOptions{}.jobs;
+  double deadline_s = control::MonteCarloOptions{}.deadline_s;  // 0: the scenario's, else ts / 4
+  double fault_probability = control::MonteCarloOptions{}.fault_probability;
+  std::string out;  // "": results/montecarlo_<scenario> (a replay: .../replay_<seed>_<K>)
+  std::string plan_cache = control::PlanCacheOptions{}.directory;
+  std::optional<int> replay;  // run only this run of the campaign
+};
+int run_montecarlo(const MonteCarloArgs& args);
+
+/// `ocplab report DIR`.
+struct ReportArgs {
+  std::string dir;  // required
+};
+int run_report(const ReportArgs& args);
+
+/// `ocplab sweep SCENARIO --set KEY=V1,V2,... [--set ...] [--jobs N] [--out DIR] [--shard K/M] [--plan-cache DIR]`.
+struct SweepArgs {
+  std::string scenario;           // required
+  std::vector<std::string> sets;  // required: one axis each
+  int jobs = 1;
+  std::string out;  // "": results/sweep_<scenario>
+  std::string shard = "1/1";
+  std::string plan_cache = control::PlanCacheOptions{}.directory;
+};
+int run_sweep(const SweepArgs& args);
+
+/// `ocplab sweep-merge DIR... --out DIR`.
+struct SweepMergeArgs {
+  std::vector<std::string> dirs;  // required
+  std::string out;                // required
+};
+int run_sweep_merge(const SweepMergeArgs& args);
+
+/// `ocplab tune SCENARIO --param KEY [--param ...] [--algorithm A] [--metric M] ...`.
+struct TuneArgs {
+  std::string scenario;             // required
+  std::vector<std::string> params;  // required
+  std::string algorithm = control::TuneOptions{}.algorithm;
+  std::string metric = control::TuneOptions{}.metric;
+  int max_evals = control::TuneOptions{}.max_evaluations;
+  double lower = control::TuneOptions{}.lower;
+  double upper = control::TuneOptions{}.upper;
+  std::string out;  // "": results/tune_<scenario>
+  std::string plan_cache = control::PlanCacheOptions{}.directory;
+};
+int run_tune(const TuneArgs& args);
 
 void register_model_command(CLI::App& app);
 void register_verify_plant_command(CLI::App& app);
@@ -14,11 +118,12 @@ void register_qp_command(CLI::App& app);
 void register_run_command(CLI::App& app);
 void register_montecarlo_command(CLI::App& app);
 void register_report_command(CLI::App& app);
-void register_sweep_commands(CLI::App& app);
+void register_sweep_commands(CLI::App& app);  // sweep and sweep-merge
 void register_tune_command(CLI::App& app);
+/// Every subcommand, in the order of `ocplab --help`.
+void register_commands(CLI::App& app);
+
 /// A Python 3 with matplotlib and numpy for the report ("" if none; tried lists the candidates).
 std::string find_report_python(std::vector<std::string>* tried = nullptr);
-/// Exit code of the subcommand that ran (0 success, 1 runtime failure, 2 bad input).
-int last_exit_code();
 
 }  // namespace ocplab::apps

@@ -1,6 +1,5 @@
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
@@ -14,18 +13,16 @@ namespace {
 
 /// --replay K: run K alone, with the files of `ocplab run` plus perturbation.json
 /// (what was drawn) and run.json (the campaign's figures of the run).
-int replay_run(const problems::Scenario& scenario, const control::PlanProvider& planner, const control::MonteCarloOptions& options,
-               int index, const std::string& dir) {
+int replay_run(const problems::Scenario& scenario, const control::PlanProvider& planner,
+               const control::MonteCarloOptions& options, int index, const std::string& dir) {
   if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0, got " + std::to_string(index));
   // Drawn here as well as in the replay (the draw is cheap and deterministic): this checks the
   // deadline and fault probability before the directory is touched, and perturbation.json is
   // on disk before the run, so a replay that crashes still says what it was flying.
-  const control::Perturbation drawn = control::draw_perturbation(scenario, options.seed, index, control::campaign_deadline(scenario, options),
-                                                    options.fault_probability);
-  control::make_directory(dir);
-  control::clear_run_directory(dir);
+  const control::Perturbation drawn = control::draw_perturbation(
+      scenario, options.seed, index, control::campaign_deadline(scenario, options), options.fault_probability);
+  start_run_directory(dir, scenario);
   for (const char* f : {"perturbation.json", "run.json"}) std::filesystem::remove(dir + "/" + f);
-  control::write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
   control::write_file_atomically(dir + "/perturbation.json", control::perturbation_json(drawn).dump(2) + "\n");
   std::printf("montecarlo %s: replay of run %d, seed %llu -> %s\n", scenario.name.c_str(), index, options.seed,
               dir.c_str());
@@ -44,73 +41,79 @@ int replay_run(const problems::Scenario& scenario, const control::PlanProvider& 
 
 }  // namespace
 
-void register_montecarlo_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "montecarlo", "Seeded closed-loop runs under random perturbations and injected faults: writes "
-                    "DIR/montecarlo_summary.json and DIR/runs.csv");
-  static std::string scenario_arg;
-  static std::string out;
-  static std::string cache = "results/.plan_cache";
-  static control::MonteCarloOptions options;
-  static int replay = -1;
-  cmd->add_option("scenario", scenario_arg, "Scenario file or shipped name")->required();
-  cmd->add_option("--runs", options.runs, "Number of runs (default 100)");
-  cmd->add_option("--seed", options.seed, "Seed of the run generator (default 1)");
-  cmd->add_option("--jobs", options.jobs, "Runs in parallel, each in its own process (default 1)");
-  cmd->add_option("--deadline", options.deadline_s,
-                  "Feedback deadline [s] (default: the scenario's controller.deadline_s, else ts/4)");
-  cmd->add_option("--fault-probability", options.fault_probability, "Probability of one injected fault per run (0.5)");
-  cmd->add_option("--out", out, "Output directory (default: results/montecarlo_<scenario>)");
-  cmd->add_option("--plan-cache", cache, "Directory of cached plans (default: results/.plan_cache)");
-  auto* replay_option = cmd->add_option("--replay", replay,
-                  "Run only run K of the campaign (same seed, deadline and fault probability), in this process, "
-                  "and write its whole run directory (default DIR: results/montecarlo_<scenario>/replay_<seed>_<K>)");
-  cmd->callback([replay_option] {
-    run_guarded([replay_option] {
-      const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(scenario_arg));
-      control::PlanCacheOptions cache_options;
-      cache_options.directory = cache;
-      const control::PlanProvider planner = [&](const problems::Scenario& s) {
-        return control::cached_plan(s, cache_options);
-      };
-      if (replay_option->count() > 0) {
-        const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
-                                                  std::to_string(options.seed) + "_" + std::to_string(replay)
-                                            : out;
-        return replay_run(scenario, planner, options, replay, dir);
+int run_montecarlo(const MonteCarloArgs& args) {
+  return run_guarded([&] {
+    const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(args.scenario));
+    control::PlanCacheOptions cache_options;
+    cache_options.directory = args.plan_cache;
+    const control::PlanProvider planner = [&](const problems::Scenario& s) {
+      return control::cached_plan(s, cache_options);
+    };
+    control::MonteCarloOptions options;
+    options.runs = args.runs;
+    options.seed = args.seed;
+    options.jobs = args.jobs;
+    options.deadline_s = args.deadline_s;
+    options.fault_probability = args.fault_probability;
+    if (args.replay) {
+      const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
+                                                     std::to_string(options.seed) + "_" + std::to_string(*args.replay)
+                                               : args.out;
+      return replay_run(scenario, planner, options, *args.replay, dir);
+    }
+    const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name : args.out;
+    control::make_directory(dir);
+    for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
+    const bool tty = stdout_is_terminal();
+    options.progress = [tty](int done, int total) {
+      if (tty) {
+        std::printf("\r  %d / %d runs", done, total);
+      } else if (done == total || (total >= 10 && done % (total / 10) == 0)) {
+        // A log (a long campaign's output in a file): a line every tenth.
+        std::printf("  %d / %d runs\n", done, total);
+      } else {
+        return;
       }
-      const std::string dir = out.empty() ? "results/montecarlo_" + scenario.name : out;
-      control::make_directory(dir);
-      for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
-      const bool tty = ::isatty(STDOUT_FILENO) != 0;
-      options.progress = [tty](int done, int total) {
-        if (tty) {
-          std::printf("\r  %d / %d runs", done, total);
-        } else if (done == total || (total >= 10 && done % (total / 10) == 0)) {
-          // A log (a long campaign's output in a file): a line every tenth.
-          std::printf("  %d / %d runs\n", done, total);
-        } else {
-          return;
-        }
-        std::fflush(stdout);
-      };
-      std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
-                  options.seed, options.jobs, dir.c_str());
       std::fflush(stdout);
-      std::vector<control::MonteCarloRun> runs;
-      const nlohmann::json summary = control::run_monte_carlo(scenario, planner, options, &runs);
-      if (tty) std::printf("\n");
-      control::write_file_atomically(dir + "/runs.csv", control::monte_carlo_csv(runs));
-      control::write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
-      std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
-                  "(not recovered %d)\nwrote %s/montecarlo_summary.json and runs.csv\n",
-                  summary["status_counts"].dump().c_str(), summary["crashes"].get<int>(),
-                  summary["silent_nan"].get<int>(), summary["fallback_steps"]["median"].dump().c_str(),
-                  summary["recovery_steps"]["median"].dump().c_str(), summary["recovery_steps"]["p99"].dump().c_str(),
-                  summary["recovery_steps"]["not_recovered"].get<int>(), dir.c_str());
-      return summary["crashes"].get<int>() == 0 && summary["silent_nan"].get<int>() == 0 ? 0 : 1;
-    });
+    };
+    std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
+                options.seed, options.jobs, dir.c_str());
+    std::fflush(stdout);
+    std::vector<control::MonteCarloRun> runs;
+    const nlohmann::json summary = control::run_monte_carlo(scenario, planner, options, &runs);
+    if (tty) std::printf("\n");
+    control::write_file_atomically(dir + "/runs.csv", control::monte_carlo_csv(runs));
+    control::write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
+    std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
+                "(not recovered %d)\nwrote %s/montecarlo_summary.json and runs.csv\n",
+                summary["status_counts"].dump().c_str(), summary["crashes"].get<int>(),
+                summary["silent_nan"].get<int>(), summary["fallback_steps"]["median"].dump().c_str(),
+                summary["recovery_steps"]["median"].dump().c_str(), summary["recovery_steps"]["p99"].dump().c_str(),
+                summary["recovery_steps"]["not_recovered"].get<int>(), dir.c_str());
+    return summary["crashes"].get<int>() == 0 && summary["silent_nan"].get<int>() == 0 ? 0 : 1;
   });
+}
+
+void register_montecarlo_command(CLI::App& app) {
+  add_command(app, "montecarlo",
+              "Seeded closed-loop runs under random perturbations and injected faults: writes "
+              "DIR/montecarlo_summary.json and DIR/runs.csv",
+              run_montecarlo, [](CLI::App& cmd, MonteCarloArgs& args) {
+                add_scenario_argument(cmd, args.scenario);
+                cmd.add_option("--runs", args.runs, "Number of runs (default 100)");
+                cmd.add_option("--seed", args.seed, "Seed of the run generator (default 1)");
+                cmd.add_option("--jobs", args.jobs, "Runs in parallel, each in its own process (default 1)");
+                cmd.add_option("--deadline", args.deadline_s,
+                               "Feedback deadline [s] (default: the scenario's controller.deadline_s, else ts/4)");
+                cmd.add_option("--fault-probability", args.fault_probability,
+                               "Probability of one injected fault per run (0.5)");
+                cmd.add_option("--out", args.out, "Output directory (default: results/montecarlo_<scenario>)");
+                add_plan_cache_option(cmd, args.plan_cache);
+                cmd.add_option("--replay", args.replay,
+                               "Run only run K of the campaign (same seed, deadline and fault probability), in this "
+                               "process, and write its whole run directory (default DIR: "
+                               "results/montecarlo_<scenario>/replay_<seed>_<K>)");
+              });
 }
 
 }  // namespace ocplab::apps

@@ -40,56 +40,57 @@ void require_uniform_dims(const qp::OcpQpDims& dims, const std::string& path) {
 
 }  // namespace
 
-void register_qp_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("qp", "Replay a stage-wise QP dumped by the controller (JSON) with a QP solver");
-  static std::string file;
-  static std::string solver_id = "structured";
-  static bool json = false;
-  static std::string out;
-  cmd->add_option("file", file, "QP file (format ocplab-ocp-qp, see backends/qp/qp_json.hpp)")
-      ->required()
-      ->type_name("FILE");
-  cmd->add_option("--solver", solver_id, "structured | condensed (default: structured)");
-  cmd->add_flag("--json", json, "Print JSON instead of one line of text");
-  cmd->add_option("--out", out, "Write the full solution (x, u, pi and multipliers per stage) as JSON to FILE")
-      ->type_name("FILE");
-  cmd->callback([] {
-    run_guarded([] {
-      std::unique_ptr<qp::QpSolver> solver;
-      if (solver_id == "structured") {
-        solver = std::make_unique<qp::StructuredIpm>();
-      } else if (solver_id == "condensed") {
-        solver = std::make_unique<qp::CondensedQp>();
-      } else {
-        throw core::ValidationError("--solver", "unknown solver '" + solver_id + "' (expected structured or condensed)");
+int run_qp(const QpArgs& args) {
+  return run_guarded([&] {
+    const std::string& file = args.file;
+    std::unique_ptr<qp::QpSolver> solver;
+    if (args.solver == "structured") {
+      solver = std::make_unique<qp::StructuredIpm>();
+    } else if (args.solver == "condensed") {
+      solver = std::make_unique<qp::CondensedQp>();
+    } else {
+      throw core::ValidationError("--solver", "unknown solver '" + args.solver + "' (expected structured or condensed)");
+    }
+    // read_qp_json names the path (unreadable file, JSON syntax) or the field.
+    const qp::OcpQp problem = [&] {
+      try {
+        return qp::read_qp_json(file);
+      } catch (const core::ValidationError& e) {
+        if (e.field() == file) throw;
+        throw core::ValidationError(file + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
       }
-      // read_qp_json names the path (unreadable file, JSON syntax) or the field.
-      const qp::OcpQp problem = [] {
-        try {
-          return qp::read_qp_json(file);
-        } catch (const core::ValidationError& e) {
-          if (e.field() == file) throw;
-          throw core::ValidationError(file + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
-        }
-      }();
-      if (solver_id == "condensed") require_uniform_dims(problem.dims, file);
+    }();
+    if (args.solver == "condensed") require_uniform_dims(problem.dims, file);
 
-      QpReplay replay;
-      replay.solver = solver->name();
-      solver->setup(problem.dims);
-      replay.solution.resize(problem.dims);
-      const auto t0 = std::chrono::steady_clock::now();
-      replay.stats = solver->solve(problem, replay.solution);
-      replay.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    QpReplay replay;
+    replay.solver = solver->name();
+    solver->setup(problem.dims);
+    replay.solution.resize(problem.dims);
+    const auto t0 = std::chrono::steady_clock::now();
+    replay.stats = solver->solve(problem, replay.solution);
+    replay.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-      // The result first, so a failure to write --out still shows it.
-      std::cout << (json ? qp_replay_json(replay).dump(2) : qp_replay_text(replay)) << "\n" << std::flush;
-      if (!out.empty()) control::write_file_atomically(out, qp_solution_json(replay).dump(2) + "\n");
-      const bool ok = replay.stats.status == core::StatusCode::success ||
-                      replay.stats.status == core::StatusCode::acceptable;
-      return ok ? 0 : 1;
-    });
+    // The result first, so a failure to write --out still shows it.
+    std::cout << (args.json ? qp_replay_json(replay).dump(2) : qp_replay_text(replay)) << "\n" << std::flush;
+    if (!args.out.empty()) control::write_file_atomically(args.out, qp_solution_json(replay).dump(2) + "\n");
+    const bool ok =
+        replay.stats.status == core::StatusCode::success || replay.stats.status == core::StatusCode::acceptable;
+    return ok ? 0 : 1;
   });
+}
+
+void register_qp_command(CLI::App& app) {
+  add_command(app, "qp", "Replay a stage-wise QP dumped by the controller (JSON) with a QP solver", run_qp,
+              [](CLI::App& cmd, QpArgs& args) {
+                cmd.add_option("file", args.file, "QP file (format ocplab-ocp-qp, see backends/qp/qp_json.hpp)")
+                    ->required()
+                    ->type_name("FILE");
+                cmd.add_option("--solver", args.solver, "structured | condensed (default: structured)");
+                cmd.add_flag("--json", args.json, "Print JSON instead of one line of text");
+                cmd.add_option("--out", args.out,
+                               "Write the full solution (x, u, pi and multipliers per stage) as JSON to FILE")
+                    ->type_name("FILE");
+              });
 }
 
 }  // namespace ocplab::apps

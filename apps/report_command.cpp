@@ -42,29 +42,34 @@ std::string find_report_python(std::vector<std::string>* tried) {
   return "";
 }
 
-void register_report_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("report", "Figures (PNG, PDF) and DIR/report/index.html for a run or plan directory");
-  static std::string dir;
-  cmd->add_option("dir", dir, "A directory written by `ocplab run` (steps.csv) or `ocplab plan` (plan.csv)")->required();
-  cmd->callback([] {
-    run_guarded([] {
-      std::vector<std::string> tried;
-      const std::string py = find_report_python(&tried);
-      if (py.empty()) {
-        std::string list;
-        for (const std::string& t : tried) list += (list.empty() ? "" : ", ") + t;
-        std::fprintf(stderr,
-                     "ocplab: error: report needs Python 3 with matplotlib and numpy (Debian: apt-get install "
-                     "python3-matplotlib python3-numpy; or set OCPLAB_PYTHON); tried: %s\n",
-                     list.c_str());
-        return 1;
-      }
-      const std::string script = std::string(OCPLAB_SOURCE_DIR) + "/reports/ocplab_report.py";
-      std::fflush(stdout);
-      const int code = exit_status(std::system((shell_quote(py) + " " + shell_quote(script) + " " + shell_quote(dir)).c_str()));
-      return code == 0 ? 0 : (code == 2 ? 2 : 1);
-    });
+int run_report(const ReportArgs& args) {
+  return run_guarded([&] {
+    std::vector<std::string> tried;
+    const std::string py = find_report_python(&tried);
+    if (py.empty()) {
+      std::string list;
+      for (const std::string& t : tried) list += (list.empty() ? "" : ", ") + t;
+      std::fprintf(stderr,
+                   "ocplab: error: report needs Python 3 with matplotlib and numpy (Debian: apt-get install "
+                   "python3-matplotlib python3-numpy; or set OCPLAB_PYTHON); tried: %s\n",
+                   list.c_str());
+      return 1;
+    }
+    const std::string script = std::string(OCPLAB_SOURCE_DIR) + "/reports/ocplab_report.py";
+    std::fflush(stdout);
+    const int code =
+        exit_status(std::system((shell_quote(py) + " " + shell_quote(script) + " " + shell_quote(args.dir)).c_str()));
+    return code == 0 ? 0 : (code == 2 ? 2 : 1);
   });
+}
+
+void register_report_command(CLI::App& app) {
+  add_command(app, "report", "Figures (PNG, PDF) and DIR/report/index.html for a run or plan directory", run_report,
+              [](CLI::App& cmd, ReportArgs& args) {
+                cmd.add_option("dir", args.dir,
+                               "A directory written by `ocplab run` (steps.csv) or `ocplab plan` (plan.csv)")
+                    ->required();
+              });
 }
 
 }  // namespace ocplab::apps

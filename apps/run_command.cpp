@@ -1,15 +1,13 @@
 #include <cstdio>
-#include <filesystem>
 #include <optional>
-#include <unistd.h>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/experiment.hpp"
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
 #include "control/run_output.hpp"
 #include "problems/scenario.hpp"
-#include "control/experiment.hpp"
 
 namespace ocplab::apps {
 
@@ -17,97 +15,95 @@ namespace {
 constexpr const char* kDefaultScenario = "obstacle";  // the one-obstacle experiment (Sec. 6.5.1)
 }
 
-void register_run_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "run", "Closed-loop experiment of a scenario: plans (cached), flies the NMPC on the plant, writes DIR/steps.csv, "
-             "DIR/summary.json and DIR/run.yaml");
-  static std::string scenario_arg;
-  static std::string out;
-  static std::string cache = "results/.plan_cache";
-  static bool no_cache = false;
-  static std::string plan_file;
-  cmd->add_option("scenario", scenario_arg,
-                  std::string("Scenario file or shipped name (default: ") + kDefaultScenario + ")");
-  cmd->add_option("--out", out, "Output directory (default: results/run_<scenario>)");
-  cmd->add_option("--plan-cache", cache, "Directory of cached plans (default: results/.plan_cache)");
-  cmd->add_flag("--no-cache", no_cache, "Solve the plans again (the cache entries are refreshed)");
-  cmd->add_option("--plan", plan_file,
-                  "Track this plan.csv (e.g. from `ocplab plan`, any backend) instead of planning the first phase");
-  cmd->callback([] {
-    run_guarded([] {
-      const std::string name = scenario_arg.empty() ? kDefaultScenario : scenario_arg;
-      const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
-      const std::string dir = out.empty() ? "results/run_" + scenario.name : out;
-      const bool tty = ::isatty(STDOUT_FILENO) != 0;
-      control::PlanCacheOptions cache_options;
-      cache_options.directory = cache;
-      cache_options.use_cache = !no_cache;
-      cache_options.progress = tty;
-      // A given plan is read (and checked against the model) before anything is written.
-      std::optional<backends::OcpResult> given;
-      if (!plan_file.empty()) {
-        given.emplace();
-        given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
-        given->summary.backend = "file";
+int run_run(const RunArgs& args) {
+  return run_guarded([&] {
+    const std::string name = args.scenario.empty() ? kDefaultScenario : args.scenario;
+    const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
+    const std::string dir = args.out.empty() ? "results/run_" + scenario.name : args.out;
+    const bool tty = stdout_is_terminal();
+    control::PlanCacheOptions cache_options;
+    cache_options.directory = args.plan_cache;
+    cache_options.use_cache = !args.no_cache;
+    cache_options.progress = tty;
+    const std::string& plan_file = args.plan;
+    // A given plan is read (and checked against the model) before anything is written.
+    std::optional<backends::OcpResult> given;
+    if (!plan_file.empty()) {
+      given.emplace();
+      given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
+      given->summary.backend = "file";
+    }
+    nlohmann::json plans = nlohmann::json::array();
+    const control::PlanProvider planner = [&](const problems::Scenario& s) {
+      bool hit = false;
+      backends::OcpResult r;
+      if (given && s.name == scenario.name) {
+        std::printf("plan %s: %s (%ld knots)\n", s.name.c_str(), plan_file.c_str(),
+                    static_cast<long>(given->trajectory.x.cols()));
+        plans.push_back({{"scenario", s.name}, {"file", plan_file}, {"status", "success"}, {"cached", false}});
+        return *given;
       }
-      nlohmann::json plans = nlohmann::json::array();
-      const control::PlanProvider planner = [&](const problems::Scenario& s) {
-        bool hit = false;
-        backends::OcpResult r;
-        if (given && s.name == scenario.name) {
-          std::printf("plan %s: %s (%ld knots)\n", s.name.c_str(), plan_file.c_str(),
-                      static_cast<long>(given->trajectory.x.cols()));
-          plans.push_back({{"scenario", s.name}, {"file", plan_file}, {"status", "success"}, {"cached", false}});
-          return *given;
-        }
-        std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
-        std::fflush(stdout);
-        r = control::cached_plan(s, cache_options, &hit);
-        std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
-                    std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
-                    r.summary.solve_time_s);
-        plans.push_back({{"scenario", s.name},
-                         {"key", control::plan_key(s)},
-                         {"backend", s.planner.backend},
-                         {"status", std::string(core::to_string(r.summary.status.code))},
-                         {"cached", hit},
-                         {"iterations", r.summary.iterations},
-                         {"cost", r.summary.cost},
-                         {"c_max", r.summary.c_max},
-                         {"solve_time_s", r.summary.solve_time_s}});
-        return r;
-      };
-      control::ExperimentOptions options;
-      if (tty) {
-        options.progress = [](double t, double t_end, const control::LoopRecord& last) {
-          std::printf("\r  t %7.2f / %.2f s  e_p %.4f m  e_att %.4f  fd %6.1f us  %-10s", t, t_end, last.e_p,
-                      last.e_att, 1e6 * last.step.feedback_s, backends::rti::to_string(last.step.source));
-          std::fflush(stdout);
-        };
-      }
-      control::make_directory(dir);
-      // No result file of an earlier run survives into this one.
-      control::clear_run_directory(dir);
-      control::write_file_atomically(dir + "/run.yaml", problems::scenario_yaml(scenario));
-      std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
+      std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
       std::fflush(stdout);
-      const control::ExperimentResult result = control::run_experiment(scenario, planner, options);
-      if (tty) std::printf("\n");
-      const bool ok = result.status.ok();
-      const nlohmann::json summary = control::write_run_directory(dir, scenario, result, plans);
-      const control::ExperimentSummary& s = result.summary;
-      std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
-                  "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",
-                  std::string(core::to_string(result.status.code)).c_str(), s.steps,
-                  summary["simulated_s"].is_number() ? summary["simulated_s"].get<double>() : 0.0, result.wall_time_s,
-                  s.error("p").rms, s.error("p").max, s.error(control::kAttitudeLabel).rms, s.error(control::kAttitudeLabel).max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
-                  s.min_obstacle_clearance_m, s.non_optimal_steps);
-      if (!ok) std::printf("message: %s\n", result.status.message.c_str());
-      std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),
-                  ok ? "steps.csv, predictions.csv" : "steps_partial.csv");
-      return ok ? 0 : 1;
-    });
+      r = control::cached_plan(s, cache_options, &hit);
+      std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
+                  std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
+                  r.summary.solve_time_s);
+      plans.push_back({{"scenario", s.name},
+                       {"key", control::plan_key(s)},
+                       {"backend", s.planner.backend},
+                       {"status", std::string(core::to_string(r.summary.status.code))},
+                       {"cached", hit},
+                       {"iterations", r.summary.iterations},
+                       {"cost", r.summary.cost},
+                       {"c_max", r.summary.c_max},
+                       {"solve_time_s", r.summary.solve_time_s}});
+      return r;
+    };
+    control::ExperimentOptions options;
+    if (tty) {
+      options.progress = [](double t, double t_end, const control::LoopRecord& last) {
+        std::printf("\r  t %7.2f / %.2f s  e_p %.4f m  e_att %.4f  fd %6.1f us  %-10s", t, t_end, last.e_p,
+                    last.e_att, 1e6 * last.step.feedback_s, backends::rti::to_string(last.step.source));
+        std::fflush(stdout);
+      };
+    }
+    start_run_directory(dir, scenario);
+    std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
+    std::fflush(stdout);
+    const control::ExperimentResult result = control::run_experiment(scenario, planner, options);
+    if (tty) std::printf("\n");
+    const bool ok = result.status.ok();
+    const nlohmann::json summary = control::write_run_directory(dir, scenario, result, plans);
+    const control::ExperimentSummary& s = result.summary;
+    std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
+                "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",
+                std::string(core::to_string(result.status.code)).c_str(), s.steps,
+                summary["simulated_s"].is_number() ? summary["simulated_s"].get<double>() : 0.0, result.wall_time_s,
+                s.error("p").rms, s.error("p").max, s.error(control::kAttitudeLabel).rms,
+                s.error(control::kAttitudeLabel).max, 1e6 * s.delay.mean, 1e6 * s.delay.max,
+                s.min_obstacle_clearance_m, s.non_optimal_steps);
+    if (!ok) std::printf("message: %s\n", result.status.message.c_str());
+    std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),
+                ok ? "steps.csv, predictions.csv" : "steps_partial.csv");
+    return ok ? 0 : 1;
   });
+}
+
+void register_run_command(CLI::App& app) {
+  add_command(app, "run",
+              "Closed-loop experiment of a scenario: plans (cached), flies the NMPC on the plant, writes "
+              "DIR/steps.csv, DIR/summary.json and DIR/run.yaml",
+              run_run, [](CLI::App& cmd, RunArgs& args) {
+                cmd.add_option("scenario", args.scenario,
+                               std::string("Scenario file or shipped name (default: ") + kDefaultScenario + ")");
+                cmd.add_option("--out", args.out, "Output directory (default: results/run_<scenario>)");
+                add_plan_cache_option(cmd, args.plan_cache);
+                cmd.add_flag("--no-cache", args.no_cache, "Solve the plans again (the cache entries are refreshed)");
+                cmd.add_option("--plan", args.plan,
+                               "Track this plan.csv (e.g. from `ocplab plan`, any backend) instead of planning the "
+                               "first phase");
+              });
 }
 
 }  // namespace ocplab::apps

@@ -1,5 +1,5 @@
 # The control layer: the NMPC controller and its schemes, the closed loop, the
-# experiments built from scenarios, the plan cache, Monte Carlo and sweep drivers
+# experiments built from scenarios, the plan cache, Monte Carlo, sweep and tune drivers
 # and their result files.  Library code that the CLI (apps/) only parses and prints for.
 add_library(ocplab_control STATIC
   mpc_controller.cpp
@@ -15,7 +15,8 @@ add_library(ocplab_control STATIC
   process_pool.cpp
   montecarlo.cpp
   sweep.cpp
+  tune.cpp
 )
 target_link_libraries(ocplab_control
-  PUBLIC ocplab_sim ocplab_backends ocplab_problems nlohmann_json::nlohmann_json
+  PUBLIC ocplab_sim ocplab_backends ocplab_nlopt ocplab_problems nlohmann_json::nlohmann_json
   PRIVATE ocplab_warnings)
