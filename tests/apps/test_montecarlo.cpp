@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 
+#include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
 
 #include "control/montecarlo.hpp"
@@ -137,15 +140,33 @@ TEST(MonteCarlo, BadOptionsNameTheField) {
   }
 }
 
+/// `ocplab montecarlo SCENARIO --seed SEED --out OUT` with the campaign options given.
+testing::CommandCall montecarlo(const std::string& scenario, unsigned long long seed, const std::string& out,
+                                int runs, int jobs, double fault_probability = 0.5,
+                                std::optional<int> replay = std::nullopt) {
+  apps::MonteCarloArgs a;
+  a.scenario = scenario;
+  a.seed = seed;
+  a.out = out;
+  a.runs = runs;
+  a.jobs = jobs;
+  a.fault_probability = fault_probability;
+  a.replay = replay;
+  return testing::call(apps::run_montecarlo, a);
+}
+
 TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
   // Two 3-run campaigns (seeds 1 and 2) of a 2 s set-point step, joined by
   // reports/montecarlo_merge.py; a repeated seed is refused.
   const std::string root = ocplab::testing::fresh_directory("mc_chunks");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2");
-  for (const char* seed : {"1", "2"}) {
-    const auto r = ocplab::testing::run_cli("montecarlo " + scenario + " --runs 3 --jobs 2 --seed " + seed + " --out " +
-                                            root + "/s" + seed);
-    ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const unsigned long long seed : {1ULL, 2ULL}) {
+    const std::string out = root + "/s" + std::to_string(seed);
+    const auto r = montecarlo(scenario, seed, out, 3, 2);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_EQ(r.out.rfind("montecarlo tiny: 3 runs, seed " + std::to_string(seed) + ", 2 jobs -> " + out + "\n", 0), 0u)
+        << r.out;
+    EXPECT_NE(r.out.find("\nwrote " + out + "/montecarlo_summary.json and runs.csv\n"), std::string::npos) << r.out;
   }
   const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const std::string script = std::string(OCPLAB_TEST_SOURCE_DIR) + "/reports/montecarlo_merge.py";
@@ -183,11 +204,11 @@ TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
   namespace fs = std::filesystem;
   const std::string root = ocplab::testing::fresh_directory("mc_replay");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2, delay: zero");
-  const std::string common = "montecarlo " + scenario + " --seed 5 --fault-probability 1";
-  const auto campaign = ocplab::testing::run_cli(common + " --runs 3 --jobs 2 --out " + root + "/campaign");
-  ASSERT_EQ(campaign.exit_code, 0) << campaign.output;
-  const auto replay = ocplab::testing::run_cli(common + " --replay 1 --out " + root + "/run1");
-  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  const auto campaign = montecarlo(scenario, 5, root + "/campaign", 3, 2, 1.0);
+  ASSERT_EQ(campaign.exit_code, 0) << campaign.out << campaign.err;
+  const auto replay = montecarlo(scenario, 5, root + "/run1", 3, 2, 1.0, 1);
+  ASSERT_EQ(replay.exit_code, 0) << replay.out << replay.err;
+  EXPECT_EQ(replay.out.rfind("montecarlo tiny: replay of run 1, seed 5 -> " + root + "/run1\n", 0), 0u) << replay.out;
   for (const char* f : {"run.yaml", "summary.json", "steps.csv", "perturbation.json", "run.json"}) {
     EXPECT_TRUE(fs::exists(root + "/run1/" + f)) << f;
   }
@@ -211,10 +232,25 @@ TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
   EXPECT_EQ(pert["faults"][0]["t_start"].get<double>(), drawn.faults[0].t_start);
   EXPECT_EQ(pert["initial_error"][4].get<double>(), drawn.initial_error[4]);
 
-  const auto bad = ocplab::testing::run_cli(common + " --replay -1 --out " + root + "/bad");
-  EXPECT_EQ(bad.exit_code, 2) << bad.output;
-  EXPECT_NE(bad.output.find("replay"), std::string::npos) << bad.output;
+  EXPECT_TRUE(testing::IsBadInput(montecarlo(scenario, 5, root + "/bad", 3, 2, 1.0, -1), "replay"));
   EXPECT_FALSE(fs::exists(root + "/bad"));
+}
+
+TEST(MonteCarloCommand, BadInputIsRejectedWithTheFieldNamedBeforeAnythingIsWritten) {
+  namespace fs = std::filesystem;
+  const std::string root = ocplab::testing::fresh_directory("mc_bad");
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2");
+  const testing::CommandCall unknown = montecarlo("no_such_scenario", 1, root + "/out", 3, 1);
+  EXPECT_TRUE(testing::IsBadInput(unknown, "scenario"));
+  EXPECT_NE(unknown.err.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos) << unknown.err;
+  EXPECT_TRUE(testing::IsBadInput(montecarlo(scenario + ".missing", 1, root + "/out", 3, 1), "scenario"));
+  apps::MonteCarloArgs a;
+  a.scenario = scenario;
+  a.out = root + "/out";
+  a.replay = 0;
+  a.deadline_s = -1.0;
+  EXPECT_TRUE(testing::IsBadInput(testing::call(apps::run_montecarlo, a), "deadline"));
+  EXPECT_FALSE(fs::exists(root + "/out"));
 }
 
 }  // namespace

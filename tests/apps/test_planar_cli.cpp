@@ -1,7 +1,7 @@
 // A model family other than the free-flyer flies every closed-loop command end to
 // end (issue: any family flies): the planar air-bearing slalom by name through
-// `ocplab run`, a 2-point `sweep`, a 10-run `montecarlo` and a short `tune`, with
-// its files named by its own state groups and inputs.
+// `ocplab run`, a 2-point `sweep`, a 10-run `montecarlo` and a short `tune` (called
+// in process), with its files named by its own state groups and inputs.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -9,12 +9,15 @@
 #include <sstream>
 #include <string>
 
+#include "problems/scenario.hpp"
+#include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
 
 namespace {
 
+using ocplab::testing::call;
+using ocplab::testing::CommandCall;
 using ocplab::testing::fresh_directory;
-using ocplab::testing::run_cli;
 
 std::string read(const std::string& path) {
   std::ifstream in(path);
@@ -32,12 +35,16 @@ int data_rows(const std::string& csv) {
 }
 
 // Each test in its own directory with its own plan cache: ctest runs them in parallel.
-std::string cache(const std::string& dir) { return " --plan-cache " + dir + "/cache"; }
+std::string cache(const std::string& dir) { return dir + "/cache"; }
 
 TEST(PlanarCli, RunFliesTheSlalomByNameWithItsOwnColumns) {
   const std::string dir = fresh_directory("planar_run"), out = dir + "/run";
-  const auto r = run_cli("run planar_slalom --out " + out + cache(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ocplab::apps::RunArgs a;
+  a.scenario = "planar_slalom";
+  a.out = out;
+  a.plan_cache = cache(dir);
+  const CommandCall r = call(ocplab::apps::run_run, a);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const nlohmann::json s = json_file(out + "/summary.json");
   EXPECT_EQ(s["status"], "success");
   EXPECT_EQ(s["steps"], 200);
@@ -56,8 +63,14 @@ TEST(PlanarCli, RunFliesTheSlalomByNameWithItsOwnColumns) {
 
 TEST(PlanarCli, TwoPointSweepRunsBothHorizons) {
   const std::string dir = fresh_directory("planar_sweep"), out = dir + "/sweep";
-  const auto r = run_cli("sweep planar_slalom --set controller.N=10,30 --jobs 2 --out " + out + cache(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ocplab::apps::SweepArgs a;
+  a.scenario = "planar_slalom";
+  a.sets = {"controller.N=10,30"};
+  a.jobs = 2;
+  a.out = out;
+  a.plan_cache = cache(dir);
+  const CommandCall r = call(ocplab::apps::run_sweep, a);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const std::string csv = read(out + "/sweep.csv");
   EXPECT_EQ(data_rows(csv), 2) << csv;
   EXPECT_EQ(csv.find("failed"), std::string::npos) << csv;
@@ -68,8 +81,19 @@ TEST(PlanarCli, TwoPointSweepRunsBothHorizons) {
 
 TEST(PlanarCli, TenRunMonteCarloEndsEveryRunWithoutCrashOrSilentNan) {
   const std::string dir = fresh_directory("planar_montecarlo"), out = dir + "/montecarlo";
-  const auto r = run_cli("montecarlo planar_slalom --runs 10 --jobs 2 --seed 3 --out " + out + cache(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ocplab::apps::MonteCarloArgs a;
+  a.scenario = "planar_slalom";
+  a.runs = 10;
+  a.jobs = 2;
+  a.seed = 3;
+  a.out = out;
+  a.plan_cache = cache(dir);
+  const CommandCall r = call(ocplab::apps::run_montecarlo, a);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  // Without a terminal, a progress line every tenth of the campaign.
+  for (int done = 1; done <= 10; ++done) {
+    EXPECT_NE(r.out.find("  " + std::to_string(done) + " / 10 runs\n"), std::string::npos) << done << r.out;
+  }
   const nlohmann::json s = json_file(out + "/montecarlo_summary.json");
   EXPECT_EQ(s["runs"], 10);
   EXPECT_EQ(s["crashes"], 0);
@@ -82,12 +106,28 @@ TEST(PlanarCli, TenRunMonteCarloEndsEveryRunWithoutCrashOrSilentNan) {
 
 TEST(PlanarCli, TuneImprovesOrKeepsTheTrackingMetric) {
   const std::string dir = fresh_directory("planar_tune"), out = dir + "/tune";
-  const auto r = run_cli("tune planar_slalom --param controller.W_p --max-evals 4 --out " + out + cache(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ocplab::apps::TuneArgs a;
+  a.scenario = "planar_slalom";
+  a.params = {"controller.W_p"};
+  a.max_evals = 4;
+  a.out = out;
+  a.plan_cache = cache(dir);
+  const CommandCall r = call(ocplab::apps::run_tune, a);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out.rfind("tune planar_slalom: 1 weights, bobyqa, metric tracking, at most 4 closed-loop runs\n", 0), 0u)
+      << r.out;
+  EXPECT_NE(r.out.find("\n    0  J "), std::string::npos) << r.out;
   const nlohmann::json t = json_file(out + "/tune.json");
   ASSERT_TRUE(t["best_metric"].is_number()) << t.dump();
   EXPECT_LE(t["best_metric"].get<double>(), t["baseline_metric"].get<double>());
   EXPECT_LT(t["baseline_metric"].get<double>(), 1e6);  // the baseline run flew (a failed run scores 1e6)
+  // tune.csv: a row per evaluation; tuned.yaml: the scenario with the best weight.
+  const std::string csv = read(out + "/tune.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "evaluation,controller.W_p,metric,status,p_rms,att_rms,energy");
+  EXPECT_EQ(data_rows(csv), t["evaluations"].get<int>());
+  EXPECT_LE(t["evaluations"].get<int>(), 4);
+  const double best = t["params"][0]["best"].get<double>();
+  EXPECT_NEAR(ocplab::problems::load_scenario(out + "/tuned.yaml").controller.W_p, best, 1e-9 * best);
 }
 
 }  // namespace

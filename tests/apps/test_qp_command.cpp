@@ -1,24 +1,31 @@
-// End-to-end checks of `ocplab qp` (binary path injected by CMake as OCPLAB_CLI).
+// `ocplab qp` end to end, called in process (run_qp); the exit code 1 of a solver
+// failure also through the binary (path injected by CMake as OCPLAB_CLI).
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <sys/wait.h>
 
 #include "backends/qp/ocp_qp.hpp"
 #include "backends/qp/qp_json.hpp"
+#include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
 
 namespace {
 
-using QpCliRun = ocplab::testing::CliRun;
+using ocplab::testing::CommandCall;
+using ocplab::testing::IsBadInput;
 
-QpCliRun run_cli(const std::string& args, bool with_stderr = true) {
-  return ocplab::testing::run_cli(args, "", with_stderr);
+CommandCall replay(const std::string& file, const std::string& solver = "structured", bool json = false,
+               const std::string& out = "") {
+  ocplab::apps::QpArgs a;
+  a.file = file;
+  a.solver = solver;
+  a.json = json;
+  a.out = out;
+  return ocplab::testing::call(ocplab::apps::run_qp, a);
 }
 
 std::string temp_path(const std::string& name) { return ::testing::TempDir() + "/" + name; }
@@ -67,9 +74,10 @@ TEST(CliQp, BothSolversAgreeOnTheSmallQp) {
   nlohmann::json results[2];
   const char* solvers[2] = {"structured", "condensed"};
   for (int i = 0; i < 2; ++i) {
-    const QpCliRun r = run_cli("qp " + path + " --json --solver " + solvers[i], false);
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    results[i] = nlohmann::json::parse(r.output);
+    const CommandCall r = replay(path, solvers[i], true);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_EQ(r.err, "");
+    results[i] = nlohmann::json::parse(r.out);
     const auto& j = results[i];
     for (const char* key : {"solver", "status", "message", "iterations", "objective", "kkt", "u0", "solve_time_s"})
       EXPECT_TRUE(j.contains(key)) << key;
@@ -89,12 +97,13 @@ TEST(CliQp, BothSolversAgreeOnTheSmallQp) {
 }
 
 TEST(CliQp, DefaultOutputIsOneHumanLine) {
-  const QpCliRun r = run_cli("qp " + write_small_qp("qp_text.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+  const CommandCall r = replay(write_small_qp("qp_text.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;
   for (const char* part : {"structured: success", "iterations", "objective", "stationarity", "equality", "inequality",
                            "complementarity", "u0 [-0.5"}) {
-    EXPECT_NE(r.output.find(part), std::string::npos) << part << " in " << r.output;
+    EXPECT_NE(r.out.find(part), std::string::npos) << part << " in " << r.out;
   }
 }
 
@@ -102,8 +111,9 @@ TEST(CliQp, OutWritesTheFullSolution) {
   const std::string path = write_small_qp("qp_out.json");
   const std::string out = temp_path("qp_solution.json");
   std::remove(out.c_str());
-  const QpCliRun r = run_cli("qp " + path + " --solver condensed --out " + out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CommandCall r = replay(path, "condensed", false, out);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out.rfind("condensed: success", 0), 0u) << r.out;
   const auto j = read_json(out);
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["horizon"], 3);
@@ -126,9 +136,10 @@ TEST(CliQp, OutWritesTheFullSolution) {
 
 TEST(CliQp, MissingFileIsABadInputError) {
   const std::string path = temp_path("qp_does_not_exist.json");
-  const QpCliRun r = run_cli("qp " + path);
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find(path + ": cannot open the file"), std::string::npos) << r.output;
+  const CommandCall r = replay(path);
+  EXPECT_TRUE(IsBadInput(r, path));
+  EXPECT_NE(r.err.find(path + ": cannot open the file"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
 }
 
 TEST(CliQp, MalformedFileNamesTheField) {
@@ -137,21 +148,21 @@ TEST(CliQp, MalformedFileNamesTheField) {
   const std::string path = temp_path("qp_malformed.json");
   std::ofstream(path) << j.dump();
   for (const char* solver : {"structured", "condensed"}) {
-    const QpCliRun r = run_cli("qp " + path + " --json --solver " + solver);
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find("stages[1].B: expected 2 x 1, got 2 x 2"), std::string::npos) << r.output;
+    const CommandCall r = replay(path, solver, true);
+    EXPECT_TRUE(IsBadInput(r, path + ": stages[1].B"));
+    EXPECT_NE(r.err.find("stages[1].B: expected 2 x 1, got 2 x 2"), std::string::npos) << r.err;
   }
   const std::string syntax = temp_path("qp_syntax.json");
   std::ofstream(syntax) << "{\"format\": ";
-  const QpCliRun r = run_cli("qp " + syntax);
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find(syntax + ": JSON syntax error"), std::string::npos) << r.output;
+  const CommandCall r = replay(syntax);
+  EXPECT_TRUE(IsBadInput(r, syntax));
+  EXPECT_NE(r.err.find(syntax + ": JSON syntax error"), std::string::npos) << r.err;
 }
 
 TEST(CliQp, UnknownSolverIsABadInputError) {
-  const QpCliRun r = run_cli("qp " + write_small_qp("qp_solver.json") + " --solver dense");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("--solver: unknown solver 'dense'"), std::string::npos) << r.output;
+  const CommandCall r = replay(write_small_qp("qp_solver.json"), "dense");
+  EXPECT_TRUE(IsBadInput(r, "--solver"));
+  EXPECT_NE(r.err.find("--solver: unknown solver 'dense'"), std::string::npos) << r.err;
 }
 
 TEST(CliQp, CondensedRejectsNonUniformStages) {
@@ -172,13 +183,13 @@ TEST(CliQp, CondensedRejectsNonUniformStages) {
   }
   const std::string path = temp_path("qp_nonuniform.json");
   ocplab::qp::write_qp_json_file(qp, path);
-  const QpCliRun ok = run_cli("qp " + path + " --solver structured --json", false);
-  ASSERT_EQ(ok.exit_code, 0) << ok.output;
-  EXPECT_EQ(nlohmann::json::parse(ok.output)["status"], "success");
-  const QpCliRun r = run_cli("qp " + path + " --solver condensed");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("stages[1].nx: the condensed solver needs the same nx at every stage"), std::string::npos)
-      << r.output;
+  const CommandCall ok = replay(path, "structured", true);
+  ASSERT_EQ(ok.exit_code, 0) << ok.out << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["status"], "success");
+  const CommandCall r = replay(path, "condensed");
+  EXPECT_TRUE(IsBadInput(r, path + ": stages[1].nx"));
+  EXPECT_NE(r.err.find("stages[1].nx: the condensed solver needs the same nx at every stage"), std::string::npos)
+      << r.err;
 }
 
 TEST(CliQp, SolverFailureExitsOneAndStillPrintsTheResult) {
@@ -188,11 +199,19 @@ TEST(CliQp, SolverFailureExitsOneAndStillPrintsTheResult) {
   qp.ubx[1] << 5.0, 5.0;
   const std::string path = temp_path("qp_infeasible.json");
   ocplab::qp::write_qp_json_file(qp, path);
-  const QpCliRun r = run_cli("qp " + path + " --json", false);
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  const auto j = nlohmann::json::parse(r.output);
+  const CommandCall r = replay(path, "structured", true);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
   EXPECT_NE(j["status"], "success");
   EXPECT_TRUE(j.contains("kkt"));
+  // The binary exits with the same code and prints the same result (all but the solve time).
+  const ocplab::testing::CliRun bin = ocplab::testing::run_cli("qp " + path + " --json", "", false);
+  EXPECT_EQ(bin.exit_code, 1) << bin.output;
+  auto jb = nlohmann::json::parse(bin.output);
+  auto ji = j;
+  jb.erase("solve_time_s");
+  ji.erase("solve_time_s");
+  EXPECT_EQ(jb, ji);
 }
 
 }  // namespace

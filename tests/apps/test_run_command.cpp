@@ -1,17 +1,18 @@
-// `ocplab run` end to end: the files of a run, the plan cache, a failed run, bad input.
+// `ocplab run` and `ocplab report` end to end, called in process (run_run, run_report):
+// the files of a run, the plan cache, a failed run, bad input.
 #include <gtest/gtest.h>
 
-#include "tests/support/cli_run.hpp"
-
-#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
+
+#include "tests/apps/command_call.hpp"
 
 #include "control/plan_cache.hpp"
 #include "control/run_output.hpp"
@@ -21,9 +22,34 @@ namespace {
 
 namespace fs = std::filesystem;
 
-using ocplab::testing::CliRun;
+using ocplab::testing::call;
+using ocplab::testing::CommandCall;
+using ocplab::testing::IsBadInput;
 
-CliRun run(const std::string& args) { return ocplab::testing::run_cli(args); }
+/// `ocplab run SCENARIO --out OUT [--plan-cache CACHE] [--plan PLAN]`.
+CommandCall run(const std::string& scenario, const std::string& out, const std::string& cache = "",
+                const std::string& plan = "") {
+  ocplab::apps::RunArgs a;
+  a.scenario = scenario;
+  a.out = out;
+  if (!cache.empty()) a.plan_cache = cache;
+  a.plan = plan;
+  return call(ocplab::apps::run_run, a);
+}
+
+/// `ocplab plan SCENARIO --out OUT`.
+CommandCall plan(const std::string& scenario, const std::string& out) {
+  ocplab::apps::PlanArgs a;
+  a.scenario = scenario;
+  a.out = out;
+  return call(ocplab::apps::run_plan, a);
+}
+
+CommandCall report(const std::string& dir) {
+  ocplab::apps::ReportArgs a;
+  a.dir = dir;
+  return call(ocplab::apps::run_report, a);
+}
 
 /// A 4 s single-vehicle step of 0.2 m (fast to plan), with extra simulation and planner text.
 std::string write_scenario(const std::string& name, const std::string& extra, const std::string& planner_options = "") {
@@ -55,9 +81,11 @@ TEST(RunCommand, WritesStepsSummaryAndTheResolvedScenario) {
   const std::string dir = ::testing::TempDir() + "/run_ok", cache = ::testing::TempDir() + "/run_cache";
   fs::remove_all(cache);
   const std::string path = write_scenario("tiny_run", "simulation: {delay: zero}\n");
-  const CliRun r = run("run " + path + " --out " + dir + " --plan-cache " + cache);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(r.output.find("cached"), std::string::npos) << r.output;
+  const CommandCall r = run(path, dir, cache);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(r.out.find("cached"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("run tiny_run -> " + dir + "\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nsuccess: 40 steps, "), std::string::npos) << r.out;
   const nlohmann::json j = read_json(dir + "/summary.json");
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["steps"], 40);
@@ -83,9 +111,9 @@ TEST(RunCommand, WritesStepsSummaryAndTheResolvedScenario) {
   EXPECT_NE(steps[1].find(",cobot1,"), std::string::npos);
   EXPECT_NE(steps[1].find(",success,optimal"), std::string::npos) << steps[1];
   // run.yaml is a scenario: running it again takes the plan from the cache and flies the same (zero delay).
-  const CliRun again = run("run " + dir + "/run.yaml --out " + dir + "2 --plan-cache " + cache);
-  ASSERT_EQ(again.exit_code, 0) << again.output;
-  EXPECT_NE(again.output.find("cached success"), std::string::npos) << again.output;
+  const CommandCall again = run(dir + "/run.yaml", dir + "2", cache);
+  ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
+  EXPECT_NE(again.out.find("cached success"), std::string::npos) << again.out;
   EXPECT_EQ(lines_of(dir + "2/steps.csv")[40].substr(0, 200), steps[40].substr(0, 200));
 }
 
@@ -138,11 +166,11 @@ TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
   const std::string dir = ::testing::TempDir() + "/run_fail", cache = ::testing::TempDir() + "/run_cache_fail";
   fs::remove_all(cache);
   // A successful run first, so that stale files exist.
-  ASSERT_EQ(run("run " + write_scenario("tiny_ok", "") + " --out " + dir + " --plan-cache " + cache).exit_code, 0);
+  ASSERT_EQ(run(write_scenario("tiny_ok", ""), dir, cache).exit_code, 0);
   ASSERT_TRUE(fs::exists(dir + "/steps.csv"));
-  const CliRun r = run("run " + write_scenario("tiny_fail", "", "max_iter: 2, hessian_approximation: exact") +
-                       " --out " + dir + " --plan-cache " + cache);
-  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const CommandCall r = run(write_scenario("tiny_fail", "", "max_iter: 2, hessian_approximation: exact"), dir, cache);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("message: plan of tiny_fail failed"), std::string::npos) << r.out;
   const nlohmann::json j = read_json(dir + "/summary.json");
   EXPECT_EQ(j["status"], "max_iterations");
   EXPECT_NE(j["message"].get<std::string>().find("plan of tiny_fail failed"), std::string::npos);
@@ -156,23 +184,27 @@ TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
 }
 
 TEST(RunCommand, BadScenarioIsRejectedWithTheFieldNamed) {
-  const CliRun r = run("run " + write_scenario("tiny_bad", "simulation: {delay: sometimes}\n") + " --out " +
-                       ::testing::TempDir() + "/run_bad");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("simulation.delay: unknown value 'sometimes'"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(::testing::TempDir() + "/run_bad/summary.json"));
-  const CliRun missing = run("run no_such_scenario");
-  EXPECT_EQ(missing.exit_code, 2);
-  EXPECT_NE(missing.output.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos);
+  const std::string bad_dir = ::testing::TempDir() + "/run_bad";
+  fs::remove_all(bad_dir);
+  const CommandCall r = run(write_scenario("tiny_bad", "simulation: {delay: sometimes}\n"), bad_dir);
+  EXPECT_TRUE(IsBadInput(r, "tiny_bad.yaml:10: simulation.delay"));
+  EXPECT_NE(r.err.find("simulation.delay: unknown value 'sometimes'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_FALSE(fs::exists(bad_dir));
+  const CommandCall missing = run("no_such_scenario", bad_dir);
+  EXPECT_TRUE(IsBadInput(missing, "scenario"));
+  EXPECT_NE(missing.err.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos) << missing.err;
+  EXPECT_FALSE(fs::exists(bad_dir));
 }
 
 TEST(RunCommand, TracksAGivenPlanFileAndRejectsAMismatchedOne) {
   const std::string plan_dir = ::testing::TempDir() + "/given_plan";
   const std::string path = write_scenario("tiny_given", "simulation: {delay: zero}\n");
-  ASSERT_EQ(run("plan " + path + " --out " + plan_dir).exit_code, 0);
+  ASSERT_EQ(plan(path, plan_dir).exit_code, 0);
   const std::string dir = ::testing::TempDir() + "/run_given";
-  const CliRun r = run("run " + path + " --plan " + plan_dir + "/plan.csv --out " + dir);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CommandCall r = run(path, dir, "", plan_dir + "/plan.csv");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("\nplan tiny_given: " + plan_dir + "/plan.csv (41 knots)\n"), std::string::npos) << r.out;
   const nlohmann::json j = read_json(dir + "/summary.json");
   EXPECT_EQ(j["plans"][0]["file"], plan_dir + "/plan.csv");
   EXPECT_LT(j["tracking"]["p_max"].get<double>(), 0.05);
@@ -180,9 +212,8 @@ TEST(RunCommand, TracksAGivenPlanFileAndRejectsAMismatchedOne) {
   std::ofstream(plan_dir + "/wrong.csv") << "t,px\n0,0\n";
   const std::string bad_dir = ::testing::TempDir() + "/run_given_bad";
   fs::remove_all(bad_dir);
-  const CliRun bad = run("run " + path + " --plan " + plan_dir + "/wrong.csv --out " + bad_dir);
-  EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.output.find("wrong.csv:1"), std::string::npos) << bad.output;
+  const CommandCall bad = run(path, bad_dir, "", plan_dir + "/wrong.csv");
+  EXPECT_TRUE(IsBadInput(bad, plan_dir + "/wrong.csv:1"));
   EXPECT_FALSE(fs::exists(bad_dir));
 }
 
@@ -196,9 +227,9 @@ bool is_png(const std::string& path) {
 TEST(ReportCommand, RunAndPlanDirectoriesGetEveryFigure) {
   const std::string dir = ::testing::TempDir() + "/report_run", plan_dir = ::testing::TempDir() + "/report_plan";
   const std::string path = write_scenario("tiny_report", "simulation: {delay: measured}\n");
-  ASSERT_EQ(run("run " + path + " --out " + dir + " --plan-cache " + ::testing::TempDir() + "/report_cache").exit_code, 0);
-  const CliRun r = run("report " + dir);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(run(path, dir, ::testing::TempDir() + "/report_cache").exit_code, 0);
+  const CommandCall r = report(dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   std::ifstream in(dir + "/report/index.html");
   std::stringstream page;
   page << in.rdbuf();
@@ -210,20 +241,30 @@ TEST(ReportCommand, RunAndPlanDirectoriesGetEveryFigure) {
     EXPECT_GT(fs::file_size(dir + "/report/" + stem + ".pdf"), 1000u);
   }
   EXPECT_NE(page.str().find("feedback_delay_s.mean"), std::string::npos);
-  ASSERT_EQ(run("plan " + path + " --out " + plan_dir).exit_code, 0);
-  ASSERT_EQ(run("report " + plan_dir).exit_code, 0);
+  ASSERT_EQ(plan(path, plan_dir).exit_code, 0);
+  ASSERT_EQ(report(plan_dir).exit_code, 0);
   EXPECT_TRUE(is_png(plan_dir + "/report/plan_states.png"));
   EXPECT_TRUE(is_png(plan_dir + "/report/plan_controls.png"));
 }
 
 TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
-  const CliRun none = run("report " + ::testing::TempDir());
-  EXPECT_EQ(none.exit_code, 2) << none.output;
-  EXPECT_NE(none.output.find("not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory"), std::string::npos) << none.output;
-  const CliRun nopy = ocplab::testing::run_cli("report " + ::testing::TempDir(), "OCPLAB_PYTHON=/nonexistent/python ");
+  const CommandCall none = report(::testing::TempDir());
+  EXPECT_EQ(none.exit_code, 2) << none.out << none.err;
+  EXPECT_NE(none.err.find("not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory"), std::string::npos)
+      << none.err;
+  // OCPLAB_PYTHON for this call only.
+  const char* was = std::getenv("OCPLAB_PYTHON");
+  const std::optional<std::string> saved = was ? std::optional<std::string>(was) : std::nullopt;
+  ::setenv("OCPLAB_PYTHON", "/nonexistent/python", 1);
+  const CommandCall nopy = report(::testing::TempDir());
+  if (saved) {
+    ::setenv("OCPLAB_PYTHON", saved->c_str(), 1);
+  } else {
+    ::unsetenv("OCPLAB_PYTHON");
+  }
   EXPECT_EQ(nopy.exit_code, 1);
-  EXPECT_NE(nopy.output.find("report needs Python 3 with matplotlib"), std::string::npos) << nopy.output;
-  EXPECT_NE(nopy.output.find("tried: /nonexistent/python"), std::string::npos) << nopy.output;
+  EXPECT_EQ(nopy.err.rfind("ocplab: error: report needs Python 3 with matplotlib", 0), 0u) << nopy.err;
+  EXPECT_NE(nopy.err.find("tried: /nonexistent/python\n"), std::string::npos) << nopy.err;
 }
 
 TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
@@ -250,7 +291,7 @@ TEST(PlanCache, KeyFollowsEveryPlanningInputButNotTheController) {
 
 TEST(PlanCache, PlanCsvReadsBackAndBadFilesNameTheLine) {
   const std::string dir = ::testing::TempDir() + "/plan_read";
-  ASSERT_EQ(run("plan " + write_scenario("tiny_plan", "") + " --out " + dir).exit_code, 0);
+  ASSERT_EQ(plan(write_scenario("tiny_plan", ""), dir).exit_code, 0);
   const ocplab::problems::Scenario s = ocplab::problems::load_scenario(::testing::TempDir() + "/tiny_plan.yaml");
   const ocplab::core::Trajectory t = ocplab::control::read_plan_csv(dir + "/plan.csv", *s.model.model);
   EXPECT_EQ(t.x.cols(), 41);

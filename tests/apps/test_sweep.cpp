@@ -1,15 +1,14 @@
 // ocplab sweep: grid expansion, overrides through the strict loader, shards and their merge.
 #include <gtest/gtest.h>
 
+#include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sys/wait.h>
 
 #include "control/sweep.hpp"
 #include "core/validation.hpp"
@@ -78,9 +77,34 @@ TEST(Sweep, OverridesGoThroughTheStrictLoader) {
   EXPECT_EQ(field_of([] { (void)parse_sets({"a=1", "a=2"}); }), "--set a");
 }
 
-using ocplab::testing::CliRun;
+using testing::call;
+using testing::CommandCall;
+using testing::IsBadInput;
 
-CliRun run(const std::string& args) { return ocplab::testing::run_cli(args); }
+/// `ocplab sweep SCENARIO --set ... [--shard K/M] --jobs JOBS --out OUT`.
+CommandCall sweep(const std::string& scenario, const std::vector<std::string>& sets, const std::string& out,
+                  int jobs = 1, const std::string& shard = "1/1") {
+  apps::SweepArgs a;
+  a.scenario = scenario;
+  a.sets = sets;
+  a.out = out;
+  a.jobs = jobs;
+  a.shard = shard;
+  return call(apps::run_sweep, a);
+}
+
+CommandCall merge(const std::vector<std::string>& dirs, const std::string& out) {
+  apps::SweepMergeArgs a;
+  a.dirs = dirs;
+  a.out = out;
+  return call(apps::run_sweep_merge, a);
+}
+
+CommandCall report(const std::string& dir) {
+  apps::ReportArgs a;
+  a.dir = dir;
+  return call(apps::run_report, a);
+}
 
 std::vector<std::string> lines(const std::string& path) {
   std::ifstream in(path);
@@ -108,18 +132,21 @@ TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
                              "horizon: {knots: 21, dt: 0.1}\ninitial: {p: [0, 0, 5]}\n"
                              "cost: {weights: {p: 1, u: 1}}\n"
                              "simulation: {reference: setpoint, duration: 1, delay: zero}\n";
-  const std::string set = " --set controller.N=5,10,20 --set controller.W_p=1,20 ";
+  const std::vector<std::string> sets = {"controller.N=5,10,20", "controller.W_p=1,20"};
   for (int k = 1; k <= 2; ++k) {
-    const CliRun r = run("sweep " + scenario + set + "--shard " + std::to_string(k) + "/2 --jobs 2 --out " + root +
-                         "/shard" + std::to_string(k));
-    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string out = root + "/shard" + std::to_string(k);
+    const CommandCall r = sweep(scenario, sets, out, 2, std::to_string(k) + "/2");
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_EQ(r.out, "sweep tiny: 6 points (shard " + std::to_string(k) + "/2: 3 here), 2 jobs -> " + out +
+                         "\n3 points run, 0 not successful; wrote " + out + "/sweep.csv and sweep.json\n");
   }
   EXPECT_EQ(lines(root + "/shard1/sweep.csv").size(), 1u + 3u);  // points 0, 2, 4
   EXPECT_EQ(lines(root + "/shard2/sweep.csv").size(), 1u + 3u);  // points 1, 3, 5
   EXPECT_TRUE(fs::exists(root + "/shard1/point_4/summary.json"));
   EXPECT_FALSE(fs::exists(root + "/shard1/point_1"));
-  const CliRun m = run("sweep-merge " + root + "/shard1 " + root + "/shard2 --out " + root + "/all");
-  ASSERT_EQ(m.exit_code, 0) << m.output;
+  const CommandCall m = merge({root + "/shard1", root + "/shard2"}, root + "/all");
+  ASSERT_EQ(m.exit_code, 0) << m.out << m.err;
+  EXPECT_EQ(m.out, "merged 2 shards (6 points) into " + root + "/all/sweep.csv\n");
   const std::vector<std::string> all = lines(root + "/all/sweep.csv");
   ASSERT_EQ(all.size(), 7u);
   EXPECT_EQ(all[0].rfind("index,controller.N,controller.W_p,status,", 0), 0u) << all[0];
@@ -130,25 +157,38 @@ TEST(SweepCommand, ShardsRunEachPointOnceAndMergeIntoTheWholeGrid) {
   EXPECT_NE(all[6].find("20,20,success"), std::string::npos);  // the last point: N 20, W_p 20
   // The sweep report: the figures against N, one line per W_p, and (where the
   // points' run directories are) their responses.
-  const CliRun rep = run("report " + root + "/shard1");
-  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  const CommandCall rep = report(root + "/shard1");
+  ASSERT_EQ(rep.exit_code, 0) << rep.out << rep.err;
   for (const char* f : {"sweep_figures.png", "sweep_figures.pdf", "sweep_responses.png", "index.html"})
     EXPECT_TRUE(fs::exists(root + "/shard1/report/" + f)) << f;
-  ASSERT_EQ(run("report " + root + "/all").exit_code, 0);
+  ASSERT_EQ(report(root + "/all").exit_code, 0);
   EXPECT_TRUE(fs::exists(root + "/all/report/sweep_figures.png"));
   EXPECT_FALSE(fs::exists(root + "/all/report/sweep_responses.png"));  // the merge holds no point directories
   // One shard alone, or a shard twice, is not the whole grid.
-  const CliRun half = run("sweep-merge " + root + "/shard1 --out " + root + "/half");
+  const CommandCall half = merge({root + "/shard1"}, root + "/half");
   EXPECT_EQ(half.exit_code, 2);
-  EXPECT_NE(half.output.find("3 of 6 points missing (1, 3, 5)"), std::string::npos) << half.output;
-  const CliRun twice = run("sweep-merge " + root + "/shard1 " + root + "/shard1 " + root + "/shard2 --out " + root + "/x");
+  EXPECT_NE(half.err.find("3 of 6 points missing (1, 3, 5)"), std::string::npos) << half.err;
+  const CommandCall twice = merge({root + "/shard1", root + "/shard1", root + "/shard2"}, root + "/x");
   EXPECT_EQ(twice.exit_code, 2);
-  EXPECT_NE(twice.output.find("was also run in"), std::string::npos) << twice.output;
-  // A bad key is rejected before anything runs, with the key named.
-  const CliRun bad = run("sweep " + scenario + " --set controller.NN=1 --out " + root + "/bad");
-  EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.output.find("--set controller.NN"), std::string::npos) << bad.output;
-  EXPECT_FALSE(fs::exists(root + "/bad"));
+  EXPECT_NE(twice.err.find("was also run in"), std::string::npos) << twice.err;
+  EXPECT_FALSE(fs::exists(root + "/half"));
+  EXPECT_FALSE(fs::exists(root + "/x"));
+}
+
+TEST(SweepCommand, BadInputIsRejectedWithTheFieldNamedBeforeAnythingRuns) {
+  const std::string root = ocplab::testing::fresh_directory("sweep_bad");
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 1, delay: zero");
+  const std::string out = root + "/out";
+  // A bad key, or a bad value at any point of the shard: every point is built before any runs.
+  EXPECT_TRUE(IsBadInput(sweep(scenario, {"controller.NN=1"}, out), "--set controller.NN"));
+  EXPECT_TRUE(IsBadInput(sweep(scenario, {"controller.N=5,0"}, out), "--set controller.N"));
+  EXPECT_TRUE(IsBadInput(sweep(scenario, {"controller.N"}, out), "--set"));
+  EXPECT_TRUE(IsBadInput(sweep(scenario, {"controller.N=5"}, out, 1, "3/2"), "--shard"));
+  EXPECT_TRUE(IsBadInput(sweep(scenario, {"controller.N=5"}, out, 0), "--jobs"));
+  const CommandCall unknown = sweep("no_such_scenario", {"controller.N=5"}, out);
+  EXPECT_TRUE(IsBadInput(unknown, "scenario"));
+  EXPECT_NE(unknown.err.find("no file or shipped scenario 'no_such_scenario'"), std::string::npos) << unknown.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
@@ -157,8 +197,8 @@ TEST(SweepCommand, SchemesCompareOnTheSameScenario) {
   // closed loop (they solve the same OCP at the same states).
   const std::string root = ocplab::testing::fresh_directory("sweep_schemes");
   const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.3", "duration: 2, delay: zero");
-  const CliRun r = run("sweep " + scenario + " --set controller.scheme=rti,sqp,ipopt --jobs 2 --out " + root + "/out");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CommandCall r = sweep(scenario, {"controller.scheme=rti,sqp,ipopt"}, root + "/out", 2);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const std::vector<std::string> rows = lines(root + "/out/sweep.csv");
   ASSERT_EQ(rows.size(), 4u);
   auto field = [&](const std::string& row, const std::string& name) {
