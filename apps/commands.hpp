@@ -5,7 +5,6 @@
 // "ocplab: error: <field>: ..." line on stderr).  register_<command>_command adds
 // the CLI11 subcommand that only fills the struct and calls the function, so the
 // binary exits with the code the function returns; tests call the functions in process.
-#include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,6 +12,10 @@
 #include "control/montecarlo.hpp"
 #include "control/plan_cache.hpp"
 #include "control/tune.hpp"
+
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace ocplab::apps {
 
