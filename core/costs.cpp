@@ -79,35 +79,10 @@ SphereObstacleConstraint::SphereObstacleConstraint(const Model& model, const std
   radius2_ = r * r;
 }
 
-namespace {
-
-CostTerm tracking_term(const Model& model, const std::string& name, const std::vector<ResidualSegment>& segments) {
+CostTerm tracking_cost(const Model& model, const std::string& name, const std::vector<ResidualSegment>& segments) {
   auto residual = std::make_shared<TrackingResidual>(model, segments);
   Eigen::VectorXd w = residual->weights();
   return CostTerm{name, std::move(residual), std::move(w)};
-}
-
-}  // namespace
-
-void add_nmpc_cost(Ocp& ocp, double w_p, double w_theta, double w_u, double w_p_terminal, double w_theta_terminal) {
-  const Model& m = ocp.model();
-  ocp.add_stage_cost(tracking_term(
-      m, "nmpc_stage", {{"p", w_p}, {"q", w_theta, AttitudeResidual::dtheta}, {"u", w_u}}));
-  ocp.add_terminal_cost(tracking_term(
-      m, "nmpc_terminal", {{"p", w_p_terminal}, {"q", w_theta_terminal, AttitudeResidual::dtheta}}));
-}
-
-void add_lqr_tracking_cost(Ocp& ocp, double q_p, double q_theta, double r, double terminal_factor,
-                           AttitudeResidual attitude) {
-  const Model& m = ocp.model();
-  const std::vector<ResidualSegment> state = {
-      {"p", q_p}, {"v", q_p}, {"q", q_theta, attitude}, {"w", q_theta}};
-  std::vector<ResidualSegment> stage = state;
-  stage.push_back({"u", r});
-  ocp.add_stage_cost(tracking_term(m, "lqr_stage", stage));
-  std::vector<ResidualSegment> terminal = state;
-  for (ResidualSegment& s : terminal) s.weight *= terminal_factor;
-  ocp.add_terminal_cost(tracking_term(m, "lqr_terminal", terminal));
 }
 
 }  // namespace ocplab::core

@@ -113,15 +113,9 @@ class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
   double radius2_;
 };
 
-/// The thesis's NMPC cost (eq. 5.33): stage [p - p_ref, Delta Theta, u] with
-/// weights (W_p, W_theta, W_u); terminal [p - p_ref, Delta Theta] with (W_pN, W_thetaN).
-void add_nmpc_cost(Ocp& ocp, double w_p, double w_theta, double w_u, double w_p_terminal, double w_theta_terminal);
-
-/// ALTRO's LQR tracking cost (eqs. 5.36-5.39) towards the state reference: stage
-/// Q_p on p and v, Q_theta on q and w, R on u; terminal the same times
-/// `terminal_factor`.  `attitude` chooses raw quaternion components (as the
-/// thesis) or Delta Theta.
-void add_lqr_tracking_cost(Ocp& ocp, double q_p, double q_theta, double r, double terminal_factor,
-                           AttitudeResidual attitude);
+/// The cost term r^T W r of a TrackingResidual over `segments` (state groups by
+/// name, "u" for the input), W its weights().  A model's own cost builders
+/// supply the group names (e.g. problems/freeflyer/costs.hpp).
+CostTerm tracking_cost(const Model& model, const std::string& name, const std::vector<ResidualSegment>& segments);
 
 }  // namespace ocplab::core

@@ -22,8 +22,8 @@ enum class GroupKind {
   angle,       // a scalar angle in rad (differences wrap to (-pi, pi])
 };
 
-/// A named slice of the state ("p", "q", ...); costs, bounds and obstacles refer
-/// to state components by these names, so they work for every model.
+/// A named slice of the state (a position, an attitude, ...); costs, bounds and
+/// obstacles refer to state components by these names, so they work for every model.
 struct StateGroup {
   std::string name;
   int offset = 0;

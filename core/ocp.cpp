@@ -183,8 +183,10 @@ void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& positi
 void Ocp::validate() const {
   model_->validate_parameters(parameters_);
   require_finite("initial_state", x0_);
-  for (int o : model_->quaternion_offsets()) {
-    require_unit_quaternion("initial_state.q", x0_.segment<4>(o), 1e-6);
+  for (const StateGroup& g : model_->state_groups()) {
+    if (g.kind == GroupKind::quaternion) {
+      require_unit_quaternion("initial_state." + g.name, x0_.segment<4>(g.offset), 1e-6);
+    }
   }
   const auto names = model_->state_names();
   if (has_goal()) {

@@ -112,9 +112,10 @@ class Ocp {
   // Nonlinear inequality constraints g <= 0.
   void add_path_constraint(PathConstraint constraint);
   [[nodiscard]] const std::vector<PathConstraint>& path_constraints() const { return constraints_; }
-  /// Adds a sphere obstacle on the state group `position_group` (default "p") as a
-  /// path constraint at k = 1..N, and records it for clearance reporting.
-  void add_obstacle(const SphereObstacle& obstacle, const std::string& position_group = "p");
+  /// Adds a sphere obstacle on the state group `position_group` (a 2- or 3-D
+  /// vector group) as a path constraint at k = 1..N, and records it for
+  /// clearance reporting.
+  void add_obstacle(const SphereObstacle& obstacle, const std::string& position_group);
   [[nodiscard]] const std::vector<SphereObstacle>& obstacles() const { return obstacles_; }
   [[nodiscard]] int position_offset() const { return position_offset_; }
 

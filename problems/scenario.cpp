@@ -602,15 +602,9 @@ core::Ocp build_planning_ocp(const Scenario& s) {
     ocp.set_initial_state(s.initial_state);
     ocp.set_state_reference(s.cost.reference);
     const core::Model& model = ocp.model();
-    if (!s.cost.stage.empty()) {
-      auto r = std::make_shared<core::TrackingResidual>(model, s.cost.stage);
-      Eigen::VectorXd w = r->weights();
-      ocp.add_stage_cost({"scenario_stage", std::move(r), std::move(w)});
-    }
+    if (!s.cost.stage.empty()) ocp.add_stage_cost(core::tracking_cost(model, "scenario_stage", s.cost.stage));
     if (!s.cost.terminal.empty()) {
-      auto r = std::make_shared<core::TrackingResidual>(model, s.cost.terminal);
-      Eigen::VectorXd w = r->weights();
-      ocp.add_terminal_cost({"scenario_terminal", std::move(r), std::move(w)});
+      ocp.add_terminal_cost(core::tracking_cost(model, "scenario_terminal", s.cost.terminal));
     }
     ocp.set_state_bounds(s.bounds.state_lower, s.bounds.state_upper);
     ocp.set_input_bounds(s.bounds.input_lower, s.bounds.input_upper);
@@ -659,13 +653,8 @@ void add_nmpc_cost(core::Ocp& ocp, const Scenario::Controller& c) {
     terminal.push_back({orientation->name, c.W_thetaN, core::AttitudeResidual::dtheta});
   }
   stage.push_back({"u", c.W_u});
-  const auto term = [&](const char* name, const std::vector<core::ResidualSegment>& segments) {
-    auto r = std::make_shared<core::TrackingResidual>(model, segments);
-    Eigen::VectorXd w = r->weights();
-    return core::CostTerm{name, std::move(r), std::move(w)};
-  };
-  ocp.add_stage_cost(term("nmpc_stage", stage));
-  ocp.add_terminal_cost(term("nmpc_terminal", terminal));
+  ocp.add_stage_cost(core::tracking_cost(model, "nmpc_stage", stage));
+  ocp.add_terminal_cost(core::tracking_cost(model, "nmpc_terminal", terminal));
 }
 
 }  // namespace

@@ -27,7 +27,9 @@ add_subdirectory(control)
 add_subdirectory(apps)
 
 # The include layering of docs/design.md (core <- integrators <- problems <- backends <- control <- apps;
-# sim beside control, below it), and the checker's own self-test.
+# sim beside control, below it), core/ naming no model's state group (problems/freeflyer/ names p, v, q, w),
+# and the checkers' own self-test.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME Layering.IncludesRunDownTheHouse COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
 add_test(NAME Layering.CheckerCatchesAnUpwardInclude COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering.py --self-test)
+add_test(NAME Layering.CoreNamesNoModelStateGroup COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering.py --core-group-names ${PROJECT_SOURCE_DIR})

@@ -9,9 +9,9 @@
 #include "tests/support/step_bounds.hpp"
 #include "backends/nlopt/slsqp.hpp"
 #include "backends/solver.hpp"
-#include "core/costs.hpp"
 #include "core/validation.hpp"
 #include "problems/freeflyer/configurations.hpp"
+#include "problems/freeflyer/costs.hpp"
 #include "problems/freeflyer/freeflyer_model.hpp"
 #include "problems/freeflyer/vehicle.hpp"
 
@@ -138,9 +138,9 @@ core::Ocp step_ocp(int horizon) {
   goal[1] = 0.5;
   ocp.set_initial_state(x0);
   ocp.set_state_reference(goal);
-  core::add_nmpc_cost(ocp, 20.0, 20.0, 1.0, 20.0, 20.0);
+  problems::freeflyer::add_nmpc_cost(ocp, 20.0, 20.0, 1.0, 20.0, 20.0);
   ocplab::testing::set_step_bounds(ocp, assembly);
-  ocp.add_obstacle({Eigen::Vector3d(0.05, 0.25, 0.0), 0.02, 0.01, 0.02});
+  ocp.add_obstacle({Eigen::Vector3d(0.05, 0.25, 0.0), 0.02, 0.01, 0.02}, "p");
   return ocp;
 }
 

@@ -18,6 +18,7 @@
 #include "core/validation.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/freeflyer/configurations.hpp"
+#include "problems/freeflyer/costs.hpp"
 #include "problems/freeflyer/freeflyer_model.hpp"
 #include "tests/support/nlp_check.hpp"
 
@@ -157,13 +158,13 @@ Problem make_freeflyer_problem(const std::string& configuration, int horizon, Co
 
   switch (costs) {
     case CostSet::lqr_raw:
-      core::add_lqr_tracking_cost(ocp, 10.0, 5.0, 0.1, 10.0, core::AttitudeResidual::raw);
+      problems::freeflyer::add_lqr_tracking_cost(ocp, 10.0, 5.0, 0.1, 10.0, core::AttitudeResidual::raw);
       break;
     case CostSet::lqr_dtheta:
-      core::add_lqr_tracking_cost(ocp, 10.0, 5.0, 0.1, 10.0, core::AttitudeResidual::dtheta);
+      problems::freeflyer::add_lqr_tracking_cost(ocp, 10.0, 5.0, 0.1, 10.0, core::AttitudeResidual::dtheta);
       break;
     case CostSet::nmpc:
-      core::add_nmpc_cost(ocp, 20.0, 8.0, 0.5, 50.0, 30.0);
+      problems::freeflyer::add_nmpc_cost(ocp, 20.0, 8.0, 0.5, 50.0, 30.0);
       break;
   }
 
@@ -191,7 +192,7 @@ Problem make_freeflyer_problem(const std::string& configuration, int horizon, Co
   obstacle.clearance = 0.02;
   p.barrier_radius = obstacle.barrier_radius();
   obstacle.center = p.nominal.x.col(horizon).head<3>() + Eigen::Vector3d(0.0, 0.0, 1.05 * p.barrier_radius);
-  ocp.add_obstacle(obstacle);
+  ocp.add_obstacle(obstacle, "p");
   p.obstacle_row = 0;
   ocp.add_path_constraint({"speed", std::make_shared<SpeedLimit>(kNx, nu), core::StageRange{false, true, true}});
   ocp.validate();
