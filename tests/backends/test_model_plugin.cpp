@@ -6,6 +6,7 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "backends/solver.hpp"
@@ -42,9 +43,10 @@ TEST(ModelPlugin, NoFileOutsideTheFamilyKnowsThePlanarModel) {
       std::ifstream in(entry.path());
       std::stringstream text;
       text << in.rdbuf();
-      std::string lower = text.str();
-      std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
-      EXPECT_EQ(lower.find("planar"), std::string::npos) << entry.path();
+      // "planar" (also in planar_slalom) in any case; "PlanArgs" is not the family.
+      static const std::regex word("\\bplanar(?!gs)", std::regex::icase);
+      const std::string body = text.str();
+      EXPECT_FALSE(std::regex_search(body, word)) << entry.path();
     }
   }
 }
