@@ -23,7 +23,7 @@ def stats(values, low=False):
     v = sorted(x for x in values if math.isfinite(x))  # inf: a run without obstacles has no clearance
     if not v:
         return None
-    # The order statistics of ocplab montecarlo (apps/montecarlo.cpp): the value at rank ceil(q n).
+    # The order statistics of ocplab montecarlo (control/montecarlo.cpp): the value at rank ceil(q n).
     def at(q):
         return v[min(len(v) - 1, math.ceil(q * len(v)) - 1)]
 
