@@ -16,9 +16,9 @@ namespace {
 int replay_run(const problems::Scenario& scenario, const control::PlanProvider& planner,
                const control::MonteCarloOptions& options, int index, const std::string& dir) {
   if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0, got " + std::to_string(index));
-  // Drawn here as well as in the replay (the draw is cheap and deterministic): this checks the
-  // deadline and fault probability before the directory is touched, and perturbation.json is
-  // on disk before the run, so a replay that crashes still says what it was flying.
+  // The options are checked before the directory is touched; the run's draw is made here as
+  // well as in the replay (cheap and deterministic) so that perturbation.json is on disk
+  // before the run and a replay that crashes still says what it was flying.
   const control::Perturbation drawn = control::draw_perturbation(
       scenario, options.seed, index, control::campaign_deadline(scenario, options), options.fault_probability);
   start_run_directory(dir, scenario);
@@ -55,6 +55,7 @@ int run_montecarlo(const MonteCarloArgs& args) {
     options.jobs = args.jobs;
     options.deadline_s = args.deadline_s;
     options.fault_probability = args.fault_probability;
+    control::check_campaign(scenario, options);  // before any directory is made
     if (args.replay) {
       const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
                                                      std::to_string(options.seed) + "_" + std::to_string(*args.replay)

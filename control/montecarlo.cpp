@@ -213,12 +213,19 @@ nlohmann::json perturbation_json(const Perturbation& p) {
   return j;
 }
 
-MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const PlanProvider& planner,
-                                        const MonteCarloOptions& o, int index) {
-  if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0");
+void check_campaign(const problems::Scenario& scenario, const MonteCarloOptions& o) {
+  if (o.runs < 1) throw core::ValidationError("runs", "must be >= 1");
+  if (o.jobs < 1) throw core::ValidationError("jobs", "must be >= 1");
   if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
     throw core::ValidationError("fault_probability", "must lie in [0, 1]");
   }
+  (void)campaign_deadline(scenario, o);
+}
+
+MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, const PlanProvider& planner,
+                                        const MonteCarloOptions& o, int index) {
+  if (index < 0) throw core::ValidationError("replay", "must be a run index >= 0");
+  check_campaign(scenario, o);
   MonteCarloReplay out;
   out.perturbation = draw_perturbation(scenario, o.seed, index, campaign_deadline(scenario, o), o.fault_probability);
   control::ExperimentOptions eo;
@@ -230,11 +237,7 @@ MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, cons
 
 nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanProvider& planner,
                                const MonteCarloOptions& o, std::vector<MonteCarloRun>* runs_out) {
-  if (o.runs < 1) throw core::ValidationError("runs", "must be >= 1");
-  if (o.jobs < 1) throw core::ValidationError("jobs", "must be >= 1");
-  if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
-    throw core::ValidationError("fault_probability", "must lie in [0, 1]");
-  }
+  check_campaign(scenario, o);
   const double deadline = campaign_deadline(scenario, o);
   // Plans are solved (or read) once, here, before any fork.
   std::map<std::string, backends::OcpResult> plans;

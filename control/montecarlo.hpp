@@ -58,6 +58,9 @@ struct MonteCarloRun {
 /// The feedback deadline of a campaign: options.deadline_s, else the scenario's
 /// controller.deadline_s, else ts / 4 (checked: positive and below ts).
 double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOptions& options);
+/// Throws ValidationError naming runs, jobs, fault_probability or deadline when the options
+/// cannot run a campaign on this scenario (called before anything is written).
+void check_campaign(const problems::Scenario& scenario, const MonteCarloOptions& options);
 
 /// The perturbation as JSON (perturbation.json of a replayed run).
 nlohmann::json perturbation_json(const Perturbation& perturbation);

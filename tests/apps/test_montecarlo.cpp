@@ -251,6 +251,16 @@ TEST(MonteCarloCommand, BadInputIsRejectedWithTheFieldNamedBeforeAnythingIsWritt
   a.deadline_s = -1.0;
   EXPECT_TRUE(testing::IsBadInput(testing::call(apps::run_montecarlo, a), "deadline"));
   EXPECT_FALSE(fs::exists(root + "/out"));
+  // Campaign options are checked before the header is printed or a directory made,
+  // for a campaign and for a replay alike.
+  const testing::CommandCall no_runs = montecarlo(scenario, 1, root + "/out", 0, 1);
+  EXPECT_TRUE(testing::IsBadInput(no_runs, "runs"));
+  EXPECT_EQ(no_runs.out, "");
+  EXPECT_TRUE(testing::IsBadInput(montecarlo(scenario, 1, root + "/out", 3, 0), "jobs"));
+  const testing::CommandCall replay = montecarlo(scenario, 1, root + "/out", 3, 1, 2.0, 0);
+  EXPECT_TRUE(testing::IsBadInput(replay, "fault_probability"));
+  EXPECT_EQ(replay.out, "");
+  EXPECT_FALSE(fs::exists(root + "/out"));
 }
 
 }  // namespace
