@@ -89,13 +89,21 @@ OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
     NlpSolution first;
     const NlpSummary s1 = solve_with_ipopt(*nlp, loose, first, start);
     const bool usable = s1.status.ok() || s1.status.code == core::StatusCode::max_iterations;
-    if (!usable || first.z.empty()) {
+    // One time limit for both phases: the exact phase gets what the first left.
+    const double limit = options_.max_wall_time_s;
+    const double left = limit - s1.solve_time_s;
+    if (!usable || first.z.empty() || (limit > 0.0 && !(left > 0.0))) {
       result.summary = s1;
+      if (usable && !first.z.empty()) {
+        result.summary.status.code = core::StatusCode::timeout;
+        result.summary.status.message = "the limited-memory phase used the whole max_wall_time_s";
+      }
       result.nlp = std::move(first);
     } else {
       // Phase 2: exact Newton from there (primal and dual), quadratic near the optimum.
       IpoptOptions refine = options_;
       refine.warm_start = true;
+      if (limit > 0.0) refine.max_wall_time_s = left;
       if (options_.progress) {  // number the exact phase's iterations after the first phase's
         refine.progress = [&, offset = s1.iterations, t0 = s1.solve_time_s](IterationRecord r) {
           r.iteration += offset;

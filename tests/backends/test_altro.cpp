@@ -389,7 +389,10 @@ TEST(Altro, InnerIterationAllocatesNothing) {
   ASSERT_TRUE(solver.expand());
   ASSERT_TRUE(solver.backward_pass(1e-6));
   const double j = solver.rollout(0.5);
-  EXPECT_EQ(scope.count(), 0);
+  // Sanitizer builds own operator new: there the count means nothing (the iteration still runs).
+  if (testing::allocation_counting_available()) {
+    EXPECT_EQ(scope.count(), 0);
+  }
   EXPECT_TRUE(std::isfinite(j));
 }
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "core/validation.hpp"
 #include "problems/freeflyer/configurations.hpp"
@@ -334,7 +335,8 @@ FaultRun fly_with(const std::vector<Fault>& faults, double deadline = 0.0) {
 }
 
 /// Ticks after the fault window until the controller is back on its QP solution.
-int recovery_ticks(const std::vector<LoopRecord>& recs, double t_end) {
+/// Ticks from t_end until the first optimal control; nullopt when none comes.
+std::optional<int> recovery_ticks(const std::vector<LoopRecord>& recs, double t_end) {
   for (std::size_t k = 0; k < recs.size(); ++k) {
     if (recs[k].t + 1e-9 < t_end) continue;
     if (recs[k].step.source == backends::rti::ControlSource::optimal) {
@@ -343,7 +345,7 @@ int recovery_ticks(const std::vector<LoopRecord>& recs, double t_end) {
       return n;
     }
   }
-  return -1;
+  return std::nullopt;
 }
 
 void expect_in_window(const FaultRun& r, double t0, double t1, core::StatusCode status,
@@ -360,7 +362,9 @@ void expect_in_window(const FaultRun& r, double t0, double t1, core::StatusCode 
     EXPECT_STREQ(rec.fault, fault);
   }
   EXPECT_EQ(inside, 3);
-  EXPECT_LE(recovery_ticks(r.records, t1), 1);
+  const std::optional<int> ticks = recovery_ticks(r.records, t1);
+  ASSERT_TRUE(ticks.has_value()) << "never recovered after the fault window";
+  EXPECT_LE(*ticks, 1);
   EXPECT_LT(r.records.back().e_p, 0.1);
 }
 
