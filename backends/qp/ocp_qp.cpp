@@ -15,24 +15,66 @@ void resize_vectors(std::vector<V>& v, int count) {
   v.resize(static_cast<std::size_t>(std::max(count, 0)));
 }
 
-/// Adds the bound terms of a box-bounded vector to the stationarity residual and
-/// accumulates violation and complementarity.
+/// Walks a stage's soft rows in increasing row order: the slacks of row r (0 when hard).
+struct SoftCursor {
+  const std::vector<int>* rows = nullptr;
+  const Eigen::VectorXd* sl = nullptr;
+  const Eigen::VectorXd* su = nullptr;
+  std::size_t next = 0;
+  std::pair<double, double> at(int r) {
+    if (rows == nullptr || next >= rows->size() || (*rows)[next] != r) return {0.0, 0.0};
+    const auto j = static_cast<Eigen::Index>(next++);
+    return {(*sl)[j], (*su)[j]};
+  }
+};
+
+/// One row v with bounds [lb - sl, ub + su]: its multipliers' gradient term, violation and complementarity.
+void row_terms(double v, double lb, double ub, double lam_lb, double lam_ub, std::pair<double, double> slack,
+               double& grad, KktResiduals& res) {
+  if (std::isfinite(lb)) {
+    grad -= lam_lb;
+    const double gap = v - lb + slack.first;
+    res.inequality = std::max(res.inequality, -gap);
+    res.complementarity = std::max({res.complementarity, std::abs(lam_lb * gap), -lam_lb});
+  }
+  if (std::isfinite(ub)) {
+    grad += lam_ub;
+    const double gap = ub + slack.second - v;
+    res.inequality = std::max(res.inequality, -gap);
+    res.complementarity = std::max({res.complementarity, std::abs(lam_ub * gap), -lam_ub});
+  }
+}
+
+/// Adds the bound terms of a box-bounded vector (rows offset.. of the stage).
 void box_terms(const Eigen::VectorXd& v, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub,
                const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub, Eigen::Ref<Eigen::VectorXd> grad,
-               KktResiduals& res) {
+               KktResiduals& res, SoftCursor& soft, int offset) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (std::isfinite(lb[i])) {
-      grad[i] -= lam_lb[i];
-      const double slack = v[i] - lb[i];
+    row_terms(v[i], lb[i], ub[i], lam_lb[i], lam_ub[i], soft.at(offset + static_cast<int>(i)), grad[i], res);
+  }
+}
+
+/// The slacks' own conditions: stationarity zl + Zl sl - lam_lb - lam_sl = 0 (and upper),
+/// sl >= 0, lam_sl >= 0, lam_sl sl = 0; sides with an infinite bound are not checked.
+void slack_terms(const OcpQp& qp, const OcpQpSolution& sol, std::size_t s, KktResiduals& res) {
+  const int nx = qp.dims.nx[s], nu = qp.dims.nu[s];
+  for (std::size_t j = 0; j < qp.idxs[s].size(); ++j) {
+    const int r = qp.idxs[s][j];
+    const auto e = static_cast<Eigen::Index>(j);
+    const bool is_x = r < nx, is_u = !is_x && r < nx + nu;
+    const int i = is_x ? r : is_u ? r - nx : r - nx - nu;
+    const double lb = is_x ? qp.lbx[s][i] : is_u ? qp.lbu[s][i] : qp.lg[s][i];
+    const double ub = is_x ? qp.ubx[s][i] : is_u ? qp.ubu[s][i] : qp.ug[s][i];
+    const double lam_lb = is_x ? sol.lam_lbx[s][i] : is_u ? sol.lam_lbu[s][i] : sol.lam_lg[s][i];
+    const double lam_ub = is_x ? sol.lam_ubx[s][i] : is_u ? sol.lam_ubu[s][i] : sol.lam_ug[s][i];
+    const auto side = [&](double bound, double slack, double lam_row, double lam_slack, double z, double zz) {
+      if (!std::isfinite(bound)) return;
+      res.stationarity = std::max(res.stationarity, std::abs(z + zz * slack - lam_row - lam_slack));
       res.inequality = std::max(res.inequality, -slack);
-      res.complementarity = std::max({res.complementarity, std::abs(lam_lb[i] * slack), -lam_lb[i]});
-    }
-    if (std::isfinite(ub[i])) {
-      grad[i] += lam_ub[i];
-      const double slack = ub[i] - v[i];
-      res.inequality = std::max(res.inequality, -slack);
-      res.complementarity = std::max({res.complementarity, std::abs(lam_ub[i] * slack), -lam_ub[i]});
-    }
+      res.complementarity = std::max({res.complementarity, std::abs(lam_slack * slack), -lam_slack});
+    };
+    side(lb, sol.sl[s][e], lam_lb, sol.lam_sl[s][e], qp.zl[s][e], qp.Zl[s][e]);
+    side(ub, sol.su[s][e], lam_ub, sol.lam_su[s][e], qp.zu[s][e], qp.Zu[s][e]);
   }
 }
 
@@ -56,11 +98,15 @@ void OcpQpDims::validate() const {
   if (nx.size() < 2) throw core::ValidationError("qp.dims.nx", "need at least two stages (N >= 1)");
   if (nu.size() != nx.size() || ng.size() != nx.size())
     throw core::ValidationError("qp.dims", "nx, nu and ng must have N + 1 entries each");
+  if (!ns.empty() && ns.size() != nx.size())
+    throw core::ValidationError("qp.dims.ns", "must have N + 1 entries (or none: no soft rows)");
   for (std::size_t k = 0; k < nx.size(); ++k) {
     const std::string at = "[" + std::to_string(k) + "]";
     if (nx[k] < 0) throw core::ValidationError("qp.dims.nx" + at, "must be >= 0");
     if (nu[k] < 0) throw core::ValidationError("qp.dims.nu" + at, "must be >= 0");
     if (ng[k] < 0) throw core::ValidationError("qp.dims.ng" + at, "must be >= 0");
+    if (!ns.empty() && (ns[k] < 0 || ns[k] > nx[k] + nu[k] + ng[k]))
+      throw core::ValidationError("qp.dims.ns" + at, "must be in [0, nx + nu + ng] (got " + std::to_string(ns[k]) + ")");
   }
   if (nu.back() != 0) throw core::ValidationError("qp.dims.nu[N]", "the last stage has no input (must be 0)");
 }
@@ -73,8 +119,12 @@ void OcpQp::resize(const OcpQpDims& d) {
   for (auto* v : {&A, &B}) resize_vectors(*v, n);
   resize_vectors(b, n);
   for (auto* v : {&Q, &S, &R, &C, &D}) resize_vectors(*v, n + 1);
-  for (auto* v : {&q, &r, &lbx, &ubx, &lbu, &ubu, &lg, &ug}) resize_vectors(*v, n + 1);
+  for (auto* v : {&q, &r, &lbx, &ubx, &lbu, &ubu, &lg, &ug, &zl, &zu, &Zl, &Zu}) resize_vectors(*v, n + 1);
+  resize_vectors(idxs, n + 1);
   for (int k = 0; k <= n; ++k) {
+    const int ns = d.soft(k);
+    idxs[idx(k)].assign(idx(ns), -1);  // to be filled: -1 is rejected by soft_rows_error()
+    zl[idx(k)] = zu[idx(k)] = Zl[idx(k)] = Zu[idx(k)] = Eigen::VectorXd::Zero(ns);
     const int nx = d.nx[idx(k)], nu = d.nu[idx(k)], ng = d.ng[idx(k)];
     if (k < n) {
       const int nx1 = d.nx[idx(k + 1)];
@@ -101,9 +151,11 @@ void OcpQp::resize(const OcpQpDims& d) {
 void OcpQpSolution::resize(const OcpQpDims& d) {
   d.validate();
   const int n = d.horizon();
-  for (auto* v : {&x, &u, &lam_lbx, &lam_ubx, &lam_lbu, &lam_ubu, &lam_lg, &lam_ug}) resize_vectors(*v, n + 1);
+  for (auto* v : {&x, &u, &lam_lbx, &lam_ubx, &lam_lbu, &lam_ubu, &lam_lg, &lam_ug, &sl, &su, &lam_sl, &lam_su})
+    resize_vectors(*v, n + 1);
   resize_vectors(pi, n);
   for (int k = 0; k <= n; ++k) {
+    sl[idx(k)] = su[idx(k)] = lam_sl[idx(k)] = lam_su[idx(k)] = Eigen::VectorXd::Zero(d.soft(k));
     const int nx = d.nx[idx(k)], nu = d.nu[idx(k)], ng = d.ng[idx(k)];
     x[idx(k)] = lam_lbx[idx(k)] = lam_ubx[idx(k)] = Eigen::VectorXd::Zero(nx);
     u[idx(k)] = lam_lbu[idx(k)] = lam_ubu[idx(k)] = Eigen::VectorXd::Zero(nu);
@@ -156,36 +208,27 @@ KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol) {
       }
       res.equality = std::max(res.equality, defect);
     }
+    SoftCursor soft;
+    if (qp.dims.soft(k) > 0) soft = {&qp.idxs[s], &sol.sl[s], &sol.su[s]};
     if (k > 0) {
       gx -= sol.pi[s - 1];
-      box_terms(sol.x[s], qp.lbx[s], qp.ubx[s], sol.lam_lbx[s], sol.lam_ubx[s], gx, res);
+      box_terms(sol.x[s], qp.lbx[s], qp.ubx[s], sol.lam_lbx[s], sol.lam_ubx[s], gx, res, soft, 0);
     }
-    box_terms(sol.u[s], qp.lbu[s], qp.ubu[s], sol.lam_lbu[s], sol.lam_ubu[s], gu, res);
+    box_terms(sol.u[s], qp.lbu[s], qp.ubu[s], sol.lam_lbu[s], sol.lam_ubu[s], gu, res, soft, nx);
     if (ng > 0) {
       gv.noalias() = qp.C[s] * sol.x[s];
       gv.noalias() += qp.D[s] * sol.u[s];
       lgm.setZero();
       for (int i = 0; i < ng; ++i) {
-        if (std::isfinite(qp.lg[s][i])) {
-          lgm[i] -= sol.lam_lg[s][i];
-          const double slack = gv[i] - qp.lg[s][i];
-          res.inequality = std::max(res.inequality, -slack);
-          res.complementarity =
-              std::max({res.complementarity, std::abs(sol.lam_lg[s][i] * slack), -sol.lam_lg[s][i]});
-        }
-        if (std::isfinite(qp.ug[s][i])) {
-          lgm[i] += sol.lam_ug[s][i];
-          const double slack = qp.ug[s][i] - gv[i];
-          res.inequality = std::max(res.inequality, -slack);
-          res.complementarity =
-              std::max({res.complementarity, std::abs(sol.lam_ug[s][i] * slack), -sol.lam_ug[s][i]});
-        }
+        row_terms(gv[i], qp.lg[s][i], qp.ug[s][i], sol.lam_lg[s][i], sol.lam_ug[s][i], soft.at(nx + nu + i), lgm[i],
+                  res);
       }
       gx.noalias() += qp.C[s].transpose() * lgm;
       gu.noalias() += qp.D[s].transpose() * lgm;
     }
     if (k > 0) res.stationarity = std::max(res.stationarity, gx.lpNorm<Eigen::Infinity>());
     if (nu > 0) res.stationarity = std::max(res.stationarity, gu.lpNorm<Eigen::Infinity>());
+    if (qp.dims.soft(k) > 0) slack_terms(qp, sol, s, res);
   }
   return res;
 }
@@ -200,6 +243,11 @@ double objective(const OcpQp& qp, const OcpQpSolution& sol) {
     for (Eigen::Index j = 0; j < x.size(); ++j) f += x[j] * (0.5 * qp.Q[s].col(j).dot(x) + qp.S[s].col(j).dot(u));
     for (Eigen::Index j = 0; j < u.size(); ++j) f += 0.5 * u[j] * qp.R[s].col(j).dot(u);
     f += qp.q[s].dot(x) + qp.r[s].dot(u);
+    if (qp.dims.soft(k) > 0) {
+      const auto& a = sol.sl[s];
+      const auto& b = sol.su[s];
+      f += qp.zl[s].dot(a) + qp.zu[s].dot(b) + 0.5 * (qp.Zl[s].cwiseProduct(a).dot(a) + qp.Zu[s].cwiseProduct(b).dot(b));
+    }
   }
   return f;
 }
@@ -211,7 +259,38 @@ bool all_finite(const OcpQp& qp) {
   auto no_nan = [](const auto& list) { return std::all_of(list.begin(), list.end(), finite_or_inf); };
   return qp.x0.allFinite() && finite(qp.A) && finite(qp.B) && finite(qp.b) && finite(qp.Q) && finite(qp.S) &&
          finite(qp.R) && finite(qp.q) && finite(qp.r) && finite(qp.C) && finite(qp.D) && no_nan(qp.lbx) &&
-         no_nan(qp.ubx) && no_nan(qp.lbu) && no_nan(qp.ubu) && no_nan(qp.lg) && no_nan(qp.ug);
+         no_nan(qp.ubx) && no_nan(qp.lbu) && no_nan(qp.ubu) && no_nan(qp.lg) && no_nan(qp.ug) && finite(qp.zl) &&
+         finite(qp.zu) && finite(qp.Zl) && finite(qp.Zu);
+}
+
+std::string OcpQp::soft_rows_error() const {
+  const int n = horizon();
+  if (idxs.size() != static_cast<std::size_t>(n + 1)) return "idxs: must have N + 1 entries";
+  for (int k = 0; k <= n; ++k) {
+    const std::size_t s = idx(k);
+    const int ns = dims.soft(k), rows = dims.nx[s] + dims.nu[s] + dims.ng[s];
+    const std::string at = "[" + std::to_string(k) + "]";
+    if (static_cast<int>(idxs[s].size()) != ns) return "idxs" + at + ": must have ns = " + std::to_string(ns) + " entries";
+    for (const auto* w : {&zl, &zu, &Zl, &Zu}) {
+      if ((*w)[s].size() != ns) return "zl/zu/Zl/Zu" + at + ": must have ns = " + std::to_string(ns) + " entries";
+    }
+    for (int j = 0; j < ns; ++j) {
+      const int r = idxs[s][idx(j)];
+      const std::string e = at + "[" + std::to_string(j) + "]";
+      if (r < 0 || r >= rows)
+        return "idxs" + e + ": row " + std::to_string(r) + " out of range (stage has " + std::to_string(rows) + " rows)";
+      if (k == 0 && r < dims.nx[s]) return "idxs" + e + ": stage 0 has no state bounds (x_0 is given)";
+      if (j > 0 && r <= idxs[s][idx(j - 1)]) return "idxs" + e + ": rows must be strictly increasing";
+      const auto i = static_cast<Eigen::Index>(j);
+      const char* names[] = {"zl", "zu", "Zl", "Zu"};
+      const Eigen::VectorXd* w[] = {&zl[s], &zu[s], &Zl[s], &Zu[s]};
+      for (int t = 0; t < 4; ++t) {
+        if (!((*w[t])[i] >= 0.0) || !std::isfinite((*w[t])[i]))
+          return std::string(names[t]) + e + ": must be finite and >= 0 (got " + core::format_number((*w[t])[i]) + ")";
+      }
+    }
+  }
+  return "";
 }
 
 bool QpSolverOptions::is_valid(std::string* error) const {

@@ -9,6 +9,14 @@
 //              lbu_k <= u_k <= ubu_k                         k = 0..N-1
 //              lg_k <= C_k x_k + D_k u_k <= ug_k             k = 0..N
 //
+// Soft rows (acados' idxs, zl, zu, Zl, Zu): any of a stage's rows -- state bound i
+// (row i), input bound i (row nx + i), general row i (row nx + nu + i) -- may be
+// soft.  Its bounds then hold up to slacks sl, su >= 0,
+//              lb - sl <= v <= ub + su,
+// priced  zl sl + 1/2 Zl sl^2 + zu su + 1/2 Zu su^2  (L1 and L2 weights >= 0).  With
+// zl, zu above the hard QP's multipliers (exact penalty) the soft QP returns the hard
+// QP's solution whenever that is feasible, and otherwise the least violation.
+//
 // Stage N has no input (nu_N = 0).  Dimensions may differ per stage.  Infinite
 // bounds (+-inf) mean "unbounded"; lower = upper is an equality.  Every matrix is
 // sized by the constructor (or resize()); solvers never allocate.
@@ -28,7 +36,10 @@ struct OcpQpDims {
   std::vector<int> nx;  // N + 1 entries
   std::vector<int> nu;  // N + 1 entries (nu[N] = 0)
   std::vector<int> ng;  // N + 1 entries: general constraint rows per stage
+  std::vector<int> ns;  // N + 1 entries: soft rows per stage (empty: none anywhere)
   [[nodiscard]] int horizon() const { return static_cast<int>(nx.size()) - 1; }
+  /// Soft rows of stage k (0 when ns is empty).
+  [[nodiscard]] int soft(int k) const { return ns.empty() ? 0 : ns[static_cast<std::size_t>(k)]; }
   /// Same nx, nu at every stage; ng general rows at stages 1..N (ng0 at stage 0).
   static OcpQpDims uniform(int horizon, int nx, int nu, int ng = 0, int ng0 = 0);
   /// Throws core::ValidationError naming the offending entry.
@@ -53,6 +64,14 @@ struct OcpQp {
   std::vector<Eigen::VectorXd> lbu, ubu;
   std::vector<Eigen::MatrixXd> C, D;  // ng x nx, ng x nu
   std::vector<Eigen::VectorXd> lg, ug;
+  /// Soft rows per stage (ns entries each): row indices into [x bounds; u bounds;
+  /// general rows] (strictly increasing; no state row at stage 0), and their weights.
+  std::vector<std::vector<int>> idxs;
+  std::vector<Eigen::VectorXd> zl, zu, Zl, Zu;
+
+  /// The soft rows' layout and weights are consistent; "" or the reason naming the
+  /// entry ("idxs[3][1]: row 14 out of range (stage has 12 rows)").
+  [[nodiscard]] std::string soft_rows_error() const;
 };
 
 /// Primal and dual solution.  Multipliers of inequalities are >= 0; the
@@ -66,11 +85,15 @@ struct OcpQpSolution {
   std::vector<Eigen::VectorXd> x, u;
   std::vector<Eigen::VectorXd> pi;  // k < N, size nx[k+1]
   std::vector<Eigen::VectorXd> lam_lbx, lam_ubx, lam_lbu, lam_ubu, lam_lg, lam_ug;
+  /// Slacks of the soft rows (ns per stage, >= 0) and the multipliers of sl, su >= 0.
+  std::vector<Eigen::VectorXd> sl, su, lam_sl, lam_su;
 };
 
 /// The first-order optimality residuals of a candidate solution (infinity norms).
+/// With soft rows the Lagrangian has  lam_lb (lb - sl - v) + lam_ub (v - ub - su)
+/// - lam_sl sl - lam_su su  and the slacks' stationarity, bounds and complementarity count.
 struct KktResiduals {
-  double stationarity = 0.0;    // gradient of the Lagrangian w.r.t. x_1..x_N, u_0..u_{N-1}
+  double stationarity = 0.0;    // gradient of the Lagrangian w.r.t. x_1..x_N, u_0..u_{N-1} (and the slacks)
   double equality = 0.0;        // dynamics
   double inequality = 0.0;      // bound and constraint violation (max(0, .))
   double complementarity = 0.0; // max |lam * slack|, and negative multipliers
@@ -80,7 +103,7 @@ struct KktResiduals {
 /// Residuals of (qp, sol); never allocates.  Values are relative to nothing:
 /// absolute, in the units of the QP.
 KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol);
-/// The QP objective at sol.
+/// The QP objective at sol (the slacks' prices included).
 double objective(const OcpQp& qp, const OcpQpSolution& sol);
 /// True when every entry of the QP data is finite (bounds may be +-inf, not NaN).
 bool all_finite(const OcpQp& qp);

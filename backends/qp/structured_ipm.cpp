@@ -41,7 +41,9 @@ void StructuredIpm::setup(const OcpQpDims& dims) {
     st.index.resize(cap);
     st.sigma.resize(cap);
     st.bound.resize(cap);
-    for (auto* v : {&st.s, &st.lam, &st.ds, &st.dlam, &st.rs, &st.rc, &st.w})
+    st.soft.assign(cap, -1);
+    for (auto* v : {&st.s, &st.lam, &st.ds, &st.dlam, &st.rs, &st.rc, &st.w, &st.z, &st.zz, &st.xi, &st.eta, &st.dxi,
+                    &st.deta, &st.rxi, &st.rcxi, &st.dd, &st.gg})
       *v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cap));
     st.gv = st.gw = st.gr = Eigen::VectorXd::Zero(ng);
     st.wc = Eigen::MatrixXd::Zero(ng, nx);
@@ -54,25 +56,39 @@ void StructuredIpm::setup(const OcpQpDims& dims) {
 
 void StructuredIpm::collect_constraints(const OcpQp& qp) {
   total_m_ = 0;
+  total_soft_ = 0;
   for (int k = 0; k <= qp.horizon(); ++k) {
     Stage& st = stages_[idx(k)];
+    const std::size_t s = idx(k);
+    const int nx = qp.dims.nx[s], nu = qp.dims.nu[s];
+    const int ns = qp.dims.soft(k);
     int m = 0;
-    auto add = [&](Kind kind, int i, double sigma, double bound) {
+    int next_soft = 0;  // soft rows are strictly increasing: walk them with the rows
+    auto add = [&](Kind kind, int i, double sigma, double bound, int soft) {
       st.kind[idx(m)] = kind;
       st.index[idx(m)] = i;
       st.sigma[idx(m)] = sigma;
       st.bound[idx(m)] = bound;
+      st.soft[idx(m)] = soft;
+      if (soft >= 0) {
+        const auto j = static_cast<Eigen::Index>(soft);
+        st.z[m] = sigma > 0 ? qp.zl[s][j] : qp.zu[s][j];
+        st.zz[m] = sigma > 0 ? qp.Zl[s][j] : qp.Zu[s][j];
+        ++total_soft_;
+      }
       ++m;
     };
-    auto add_box = [&](Kind kind, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub) {
+    auto add_box = [&](Kind kind, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub, int offset) {
       for (int i = 0; i < lb.size(); ++i) {
-        if (std::isfinite(lb[i])) add(kind, i, 1.0, lb[i]);
-        if (std::isfinite(ub[i])) add(kind, i, -1.0, ub[i]);
+        int soft = -1;
+        if (next_soft < ns && qp.idxs[s][idx(next_soft)] == offset + i) soft = next_soft++;
+        if (std::isfinite(lb[i])) add(kind, i, 1.0, lb[i], soft);
+        if (std::isfinite(ub[i])) add(kind, i, -1.0, ub[i], soft);
       }
     };
-    if (k > 0) add_box(Kind::x, qp.lbx[idx(k)], qp.ubx[idx(k)]);
-    add_box(Kind::u, qp.lbu[idx(k)], qp.ubu[idx(k)]);
-    add_box(Kind::g, qp.lg[idx(k)], qp.ug[idx(k)]);
+    if (k > 0) add_box(Kind::x, qp.lbx[s], qp.ubx[s], 0);
+    add_box(Kind::u, qp.lbu[s], qp.ubu[s], nx);
+    add_box(Kind::g, qp.lg[s], qp.ug[s], nx + nu);
     st.m = m;
     total_m_ += m;
   }
@@ -103,7 +119,12 @@ void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_st
       const std::size_t jj = idx(j);
       const int i = st.index[jj];
       const double v = st.kind[jj] == Kind::x ? sol.x[s][i] : (st.kind[jj] == Kind::u ? sol.u[s][i] : st.gv[i]);
-      st.s[j] = std::max(st.sigma[jj] * (v - st.bound[jj]), kInitialSlack);
+      const double gap = st.sigma[jj] * (v - st.bound[jj]);
+      const bool soft = st.soft[jj] >= 0;
+      // A soft side starts with the slack that makes its row feasible (plus a margin).
+      st.xi[j] = soft ? std::max(kInitialSlack, kInitialSlack - gap) : 0.0;
+      st.eta[j] = soft ? 1.0 : 0.0;
+      st.s[j] = std::max(gap + st.xi[j], kInitialSlack);
       double lam = 1.0;
       if (warm_start) {
         const double prev = st.sigma[jj] > 0
@@ -114,6 +135,12 @@ void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_st
                                    : st.kind[jj] == Kind::u ? sol.lam_ubu[s][i]
                                                             : sol.lam_ug[s][i]);
         lam = std::max(prev, 1e-2);
+        if (soft) {
+          const auto e = static_cast<Eigen::Index>(st.soft[jj]);
+          st.xi[j] = std::max(st.sigma[jj] > 0 ? sol.sl[s][e] : sol.su[s][e], kInitialSlack);
+          st.eta[j] = std::max(st.sigma[jj] > 0 ? sol.lam_sl[s][e] : sol.lam_su[s][e], 1e-2);
+          st.s[j] = std::max(gap + st.xi[j], kInitialSlack);
+        }
       }
       st.lam[j] = lam;
     }
@@ -169,15 +196,19 @@ double StructuredIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
           st.gr[i] += sl;
           break;
       }
-      st.rs[j] = st.s[j] - st.sigma[jj] * (v - st.bound[jj]);
+      st.rs[j] = st.s[j] - st.sigma[jj] * (v - st.bound[jj]) - st.xi[j];
       comp += st.s[j] * st.lam[j];
+      if (st.soft[jj] >= 0) {
+        st.rxi[j] = st.zz[j] * st.xi[j] + st.z[j] - st.lam[j] - st.eta[j];
+        comp += st.xi[j] * st.eta[j];
+      }
     }
     if (ng > 0) {
       rx.noalias() -= qp.C[s].transpose() * st.gr;
       ru.noalias() -= qp.D[s].transpose() * st.gr;
     }
   }
-  return total_m_ > 0 ? comp / total_m_ : 0.0;
+  return total_m_ > 0 ? comp / (total_m_ + total_soft_) : 0.0;
 }
 
 void StructuredIpm::build_newton(const OcpQp& qp, double sigma_mu, bool corrector) {
@@ -208,8 +239,18 @@ void StructuredIpm::build_newton(const OcpQp& qp, double sigma_mu, bool correcto
       // rc: predictor s*lam; corrector s*lam + ds_aff*dlam_aff - sigma*mu.
       const double rc = corrector ? st.s[j] * st.lam[j] + st.ds[j] * st.dlam[j] - sigma_mu : st.s[j] * st.lam[j];
       st.rc[j] = rc;
-      const double w = st.lam[j] / st.s[j];
-      const double t = st.sigma[jj] * (-rc + st.lam[j] * st.rs[j]) / st.s[j];
+      double w = st.lam[j] / st.s[j];
+      double t = st.sigma[jj] * (-rc + st.lam[j] * st.rs[j]) / st.s[j];
+      if (st.soft[jj] >= 0) {
+        // Eliminate (dxi, deta): (zz + eta/xi + w) dxi = gg - w (sigma dv - rs).
+        const double rcxi = corrector ? st.xi[j] * st.eta[j] + st.dxi[j] * st.deta[j] - sigma_mu : st.xi[j] * st.eta[j];
+        st.rcxi[j] = rcxi;
+        const double wxi = st.zz[j] + st.eta[j] / st.xi[j];
+        st.dd[j] = wxi + w;
+        st.gg[j] = -st.rxi[j] - rc / st.s[j] - rcxi / st.xi[j];
+        t = st.sigma[jj] * (-rc / st.s[j] + w * st.rs[j] * wxi / st.dd[j] - w * st.gg[j] / st.dd[j]);
+        w = w * wxi / st.dd[j];
+      }
       switch (st.kind[jj]) {
         case Kind::x:
           if (!corrector) riccati_.Q[s](i, i) += w;
@@ -251,7 +292,14 @@ void StructuredIpm::recover_steps(const OcpQp& qp) {
       const std::size_t jj = idx(j);
       const int i = st.index[jj];
       const double dv = st.kind[jj] == Kind::x ? dx_[s][i] : (st.kind[jj] == Kind::u ? du_[s][i] : st.gv[i]);
-      st.ds[j] = st.sigma[jj] * dv - st.rs[j];
+      if (st.soft[jj] >= 0) {
+        const double w = st.lam[j] / st.s[j];
+        st.dxi[j] = (st.gg[j] - w * (st.sigma[jj] * dv - st.rs[j])) / st.dd[j];
+        st.deta[j] = (-st.rcxi[j] - st.eta[j] * st.dxi[j]) / st.xi[j];
+      } else {
+        st.dxi[j] = st.deta[j] = 0.0;
+      }
+      st.ds[j] = st.sigma[jj] * dv + st.dxi[j] - st.rs[j];
       st.dlam[j] = (-st.rc[j] - st.lam[j] * st.ds[j]) / st.s[j];
     }
   }
@@ -263,6 +311,10 @@ double StructuredIpm::max_step() const {
     for (int j = 0; j < st.m; ++j) {
       if (st.ds[j] < 0.0) alpha = std::min(alpha, -st.s[j] / st.ds[j]);
       if (st.dlam[j] < 0.0) alpha = std::min(alpha, -st.lam[j] / st.dlam[j]);
+      if (st.soft[idx(j)] >= 0) {
+        if (st.dxi[j] < 0.0) alpha = std::min(alpha, -st.xi[j] / st.dxi[j]);
+        if (st.deta[j] < 0.0) alpha = std::min(alpha, -st.eta[j] / st.deta[j]);
+      }
     }
   }
   return alpha;
@@ -271,7 +323,8 @@ double StructuredIpm::max_step() const {
 void StructuredIpm::write_multipliers(OcpQpSolution& sol) const {
   for (int k = 0; k <= dims_.horizon(); ++k) {
     const std::size_t s = idx(k);
-    for (auto* v : {&sol.lam_lbx[s], &sol.lam_ubx[s], &sol.lam_lbu[s], &sol.lam_ubu[s], &sol.lam_lg[s], &sol.lam_ug[s]})
+    for (auto* v : {&sol.lam_lbx[s], &sol.lam_ubx[s], &sol.lam_lbu[s], &sol.lam_ubu[s], &sol.lam_lg[s], &sol.lam_ug[s],
+                    &sol.sl[s], &sol.su[s], &sol.lam_sl[s], &sol.lam_su[s]})
       v->setZero();
     const Stage& st = stages_[s];
     for (int j = 0; j < st.m; ++j) {
@@ -284,6 +337,11 @@ void StructuredIpm::write_multipliers(OcpQpSolution& sol) const {
         case Kind::g: target = lower ? &sol.lam_lg[s] : &sol.lam_ug[s]; break;
       }
       (*target)[st.index[jj]] = st.lam[j];
+      if (st.soft[jj] >= 0) {
+        const auto e = static_cast<Eigen::Index>(st.soft[jj]);
+        (lower ? sol.sl[s] : sol.su[s])[e] = st.xi[j];
+        (lower ? sol.lam_sl[s] : sol.lam_su[s])[e] = st.eta[j];
+      }
     }
   }
 }
@@ -298,6 +356,11 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
   if (!all_finite(qp)) {
     stats.status = core::StatusCode::nan_detected;
     stats.message = "non-finite QP data";
+    return stats;
+  }
+  if (!qp.dims.ns.empty() && !qp.soft_rows_error().empty()) {
+    stats.status = core::StatusCode::invalid_input;
+    stats.message = "inconsistent soft rows (OcpQp::soft_rows_error names the entry)";
     return stats;
   }
   for (int k = 0; k <= qp.horizon(); ++k) {
@@ -335,6 +398,11 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
         slack = std::max(slack, st.rs.head(st.m).lpNorm<Eigen::Infinity>());
         lam_max = std::max(lam_max, st.lam.head(st.m).maxCoeff());
         comp_max = std::max(comp_max, (st.lam.head(st.m).array() * st.s.head(st.m).array()).maxCoeff());
+        for (int j = 0; j < st.m; ++j) {
+          if (st.soft[idx(j)] < 0) continue;
+          stat = std::max(stat, std::abs(st.rxi[j]));
+          comp_max = std::max(comp_max, st.xi[j] * st.eta[j]);
+        }
       }
     }
     stats.iterations = it;
@@ -379,8 +447,11 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
     if (total_m_ > 0) {
       double mu_aff = 0.0;
       for (const Stage& st : stages_)
-        for (int j = 0; j < st.m; ++j) mu_aff += (st.s[j] + alpha * st.ds[j]) * (st.lam[j] + alpha * st.dlam[j]);
-      mu_aff /= total_m_;
+        for (int j = 0; j < st.m; ++j) {
+          mu_aff += (st.s[j] + alpha * st.ds[j]) * (st.lam[j] + alpha * st.dlam[j]);
+          if (st.soft[idx(j)] >= 0) mu_aff += (st.xi[j] + alpha * st.dxi[j]) * (st.eta[j] + alpha * st.deta[j]);
+        }
+      mu_aff /= total_m_ + total_soft_;
       const double centering = std::pow(mu_aff / mu, 3);
       // Corrector (same factorization).
       // Aiming below the complementarity tolerance only ill-conditions the
@@ -400,6 +471,10 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       for (int j = 0; j < st.m; ++j) {
         st.s[j] += alpha * st.ds[j];
         st.lam[j] += alpha * st.dlam[j];
+        if (st.soft[idx(j)] >= 0) {
+          st.xi[j] += alpha * st.dxi[j];
+          st.eta[j] += alpha * st.deta[j];
+        }
       }
     }
   }

@@ -6,6 +6,12 @@
 // diagonal; general rows add C^T W C, C^T W D, D^T W D.  Bounds or rows with
 // lower == upper (equalities) are rejected with invalid_input: a barrier has no
 // interior there (they would need the active-set Riccati's equality rows).
+//
+// Soft rows (OcpQp::idxs): a soft side is s = sigma (v - bound) + xi >= 0 with its
+// slack xi >= 0 (multiplier eta) priced z xi + Z/2 xi^2.  The Newton step
+// eliminates (dxi, deta) row by row, as HPIPM does: the row's barrier weight
+// lam/s becomes w (Z + eta/xi) / (Z + eta/xi + w) and its right-hand side changes,
+// so the Riccati recursion and its cost per iteration are those of the hard QP.
 #include <vector>
 
 #include "backends/qp/ocp_qp.hpp"
@@ -34,6 +40,11 @@ class StructuredIpm final : public QpSolver {
     std::vector<int> index;
     std::vector<double> sigma, bound;
     Eigen::VectorXd s, lam, ds, dlam, rs, rc, w;  // per constraint
+    // Soft sides: the soft row's index in idxs (-1: hard), price z xi + zz/2 xi^2,
+    // slack xi >= 0 with multiplier eta, their residuals and the eliminated step's
+    // denominator dd and right-hand side gg (build_newton -> recover_steps).
+    std::vector<int> soft;
+    Eigen::VectorXd z, zz, xi, eta, dxi, deta, rxi, rcxi, dd, gg;
     Eigen::VectorXd gv;                           // C x + D u (ng)
     Eigen::VectorXd gw, gr;                       // per general row: summed weight and rhs
     Eigen::MatrixXd wc, wd;                       // diag(gw) C, diag(gw) D
@@ -56,6 +67,7 @@ class StructuredIpm final : public QpSolver {
   bool report_kkt_ = true;
   Eigen::VectorXd zero_x0_;  // the step of the given x_0
   int total_m_ = 0;
+  int total_soft_ = 0;  // soft sides (complementarity pairs xi * eta)
 };
 
 }  // namespace ocplab::qp

@@ -5,7 +5,7 @@ ocplab_add_test(test_backends
 target_compile_definitions(test_backends PRIVATE OCPLAB_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 ocplab_add_test(test_qp
-  SOURCES test_qp_structured.cpp test_qp_condensed.cpp test_qp_json.cpp ../support/qp_samples.cpp
+  SOURCES test_qp_structured.cpp test_qp_condensed.cpp test_qp_json.cpp test_qp_soft.cpp ../support/qp_samples.cpp
   LIBS ocplab_qp)
 
 ocplab_add_test(test_rti
