@@ -80,6 +80,11 @@ json qp_solution_json(const QpReplay& r) {
   j["lam_ubu"] = stages_json(sol.lam_ubu);
   j["lam_lg"] = stages_json(sol.lam_lg);
   j["lam_ug"] = stages_json(sol.lam_ug);
+  // Slacks of the soft rows (empty per stage without them) and their multipliers.
+  j["sl"] = stages_json(sol.sl);
+  j["su"] = stages_json(sol.su);
+  j["lam_sl"] = stages_json(sol.lam_sl);
+  j["lam_su"] = stages_json(sol.lam_su);
   return j;
 }
 

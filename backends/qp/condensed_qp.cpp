@@ -46,10 +46,14 @@ void CondensedQp::setup(const OcpQpDims& dims) {
     max_ng = std::max(max_ng, ng);
   }
 
+  int total_soft = 0;
+  for (int k = 0; k <= n; ++k) total_soft += dims.soft(k);
   OcpQpDims dense_dims;
   dense_dims.nx = {0, 0};
   dense_dims.nu = {nU_, 0};
   dense_dims.ng = {capacity, 0};
+  if (total_soft > 0) dense_dims.ns = {total_soft, 0};
+  soft_.assign(idx(total_soft), SoftSource{});
   dense_.resize(dense_dims);
   dense_sol_.resize(dense_dims);
   inner_.setup(dense_dims);
@@ -142,26 +146,57 @@ void CondensedQp::build_rows(const OcpQp& qp) {
   Eigen::MatrixXd& rows = dense_.D[0];
   Eigen::VectorXd& lg = dense_.lg[0];
   Eigen::VectorXd& ug = dense_.ug[0];
+  const bool any_soft = !soft_.empty();
+  int d = 0;  // dense soft rows so far (inputs first: they are the dense stage's rows 0..nU-1)
+  // Each stage's soft rows in increasing order: x rows, then u rows, then general rows.
+  const auto add_soft = [&](int k, int j, int dense_row) {
+    const std::size_t s = idx(k);
+    const auto e = static_cast<Eigen::Index>(j);
+    dense_.idxs[0][idx(d)] = dense_row;
+    dense_.zl[0][d] = qp.zl[s][e];
+    dense_.zu[0][d] = qp.zu[s][e];
+    dense_.Zl[0][d] = qp.Zl[s][e];
+    dense_.Zu[0][d] = qp.Zu[s][e];
+    soft_[idx(d)] = SoftSource{k, j};
+    ++d;
+  };
+  const auto soft_index = [&](int k, int row) {  // index into idxs[k] of `row`, or -1
+    if (!any_soft) return -1;
+    const std::vector<int>& list = qp.idxs[idx(k)];
+    const auto it = std::lower_bound(list.begin(), list.end(), row);
+    return it != list.end() && *it == row ? static_cast<int>(it - list.begin()) : -1;
+  };
+  if (any_soft) {
+    for (int k = 0; k < n_; ++k) {
+      for (int i = 0; i < nu_; ++i) {
+        if (const int j = soft_index(k, nx_ + i); j >= 0) add_soft(k, j, k * nu_ + i);
+      }
+    }
+  }
   int r = 0;
   // State bounds of stages 1..N: row k nx + i of gamma, shifted by the free response.
   for (int k = 1; k <= n_; ++k) {
     const std::size_t s = idx(k);
     for (int i = 0; i < nx_; ++i) {
       const double lb = qp.lbx[s][i], ub = qp.ubx[s][i];
-      if (!std::isfinite(lb) && !std::isfinite(ub)) continue;
+      const int j = soft_index(k, i);
+      if (!std::isfinite(lb) && !std::isfinite(ub) && j < 0) continue;
       rows.row(r) = gamma_.row(k * nx_ + i);
       lg[r] = lb - xf_[s][i];
       ug[r] = ub - xf_[s][i];
       rows_[idx(r)] = RowSource{RowKind::state, k, i};
+      if (j >= 0) add_soft(k, j, nU_ + r);
       ++r;
     }
   }
   // General rows: C_k (gamma block row k) + D_k in column block k.
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
+    const int nu_k = k < n_ ? nu_ : 0;
     for (int i = 0; i < qp.dims.ng[s]; ++i) {
       const double lb = qp.lg[s][i], ub = qp.ug[s][i];
-      if (!std::isfinite(lb) && !std::isfinite(ub)) continue;
+      const int j = soft_index(k, nx_ + nu_k + i);
+      if (!std::isfinite(lb) && !std::isfinite(ub) && j < 0) continue;
       rows.row(r).setZero();
       if (k > 0) {
         rowtmp_.head(k * nu_).noalias() = gamma_.block(k * nx_, 0, nx_, k * nu_).transpose() * qp.C[s].row(i).transpose();
@@ -172,6 +207,7 @@ void CondensedQp::build_rows(const OcpQp& qp) {
       lg[r] = lb - offset;
       ug[r] = ub - offset;
       rows_[idx(r)] = RowSource{RowKind::general, k, i};
+      if (j >= 0) add_soft(k, j, nU_ + r);
       ++r;
     }
   }
@@ -198,6 +234,14 @@ void CondensedQp::warm_start_dense(const OcpQpSolution& sol) {
     const bool state = src.kind == RowKind::state;
     dense_sol_.lam_lg[0][r] = state ? sol.lam_lbx[s][src.index] : sol.lam_lg[s][src.index];
     dense_sol_.lam_ug[0][r] = state ? sol.lam_ubx[s][src.index] : sol.lam_ug[s][src.index];
+  }
+  for (std::size_t d = 0; d < soft_.size(); ++d) {
+    const std::size_t s = idx(soft_[d].stage);
+    const auto e = static_cast<Eigen::Index>(soft_[d].j), de = static_cast<Eigen::Index>(d);
+    dense_sol_.sl[0][de] = sol.sl[s][e];
+    dense_sol_.su[0][de] = sol.su[s][e];
+    dense_sol_.lam_sl[0][de] = sol.lam_sl[s][e];
+    dense_sol_.lam_su[0][de] = sol.lam_su[s][e];
   }
 }
 
@@ -243,6 +287,15 @@ void CondensedQp::expand(const OcpQp& qp, OcpQpSolution& sol) {
     }
   }
 
+  for (std::size_t d = 0; d < soft_.size(); ++d) {
+    const std::size_t s = idx(soft_[d].stage);
+    const auto e = static_cast<Eigen::Index>(soft_[d].j), de = static_cast<Eigen::Index>(d);
+    sol.sl[s][e] = dense_sol_.sl[0][de];
+    sol.su[s][e] = dense_sol_.su[0][de];
+    sol.lam_sl[s][e] = dense_sol_.lam_sl[0][de];
+    sol.lam_su[s][e] = dense_sol_.lam_su[0][de];
+  }
+
   // Dynamics multipliers from the stationarity in x_k (k = N..1):
   //   pi_{k-1} = Q_k x_k + S_k^T u_k + q_k + A_k^T pi_k + lam_ubx - lam_lbx + C_k^T (lam_ug - lam_lg).
   for (int k = n_; k >= 1; --k) {
@@ -278,6 +331,11 @@ QpStats CondensedQp::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_start)
     stats.message = "non-finite QP data";
     stats.objective = kNaN;
     stats.kkt = KktResiduals{kNaN, kNaN, kNaN, kNaN};
+    return stats;
+  }
+  if (!qp.dims.ns.empty() && !qp.soft_rows_error().empty()) {
+    stats.status = core::StatusCode::invalid_input;
+    stats.message = "inconsistent soft rows (OcpQp::soft_rows_error names the entry)";
     return stats;
   }
   condense(qp);

@@ -28,6 +28,11 @@
 // at least one finite bound and pads the rest with zero rows without bounds
 // (the padding costs flops in the inner solver, not correctness).
 //
+// Soft rows: a soft input bound stays a soft box of U, a soft state bound or
+// general row a soft dense row (emitted even without a finite bound, so that every
+// soft row has its dense row); the inner solver prices the slacks and they are
+// mapped back one to one.
+//
 // Accuracy: the tolerance applies to the dense QP.  The inner solver scales its
 // stationarity test by the dense gradient, which accumulates the free response
 // over the horizon and is typically 10-30x larger than the stage-wise q, r, so
@@ -89,6 +94,12 @@ class CondensedQp final : public QpSolver {
   Eigen::VectorXd lambda_, lambda_next_;  // adjoint of the gradient sweep
   Eigen::MatrixXd y_, y_next_;        // nx x nu: Hessian column sweep
   std::vector<RowSource> rows_;       // capacity N nx + sum ng
+  /// The source (stage, index into idxs) of every dense soft row, in dense order.
+  struct SoftSource {
+    int stage = 0;
+    int j = 0;
+  };
+  std::vector<SoftSource> soft_;
   Eigen::VectorXd gtmp_;              // max ng: general-row multiplier differences
   Eigen::VectorXd rowtmp_;            // N nu: one dense general row
 };

@@ -1,5 +1,6 @@
 #include "backends/qp/qp_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -35,9 +36,9 @@ json matrix_json(const Eigen::MatrixXd& m) {
 }
 
 // Key order of a stage in the written file (json objects sort their keys).
-constexpr std::initializer_list<const char*> kStageKeys = {"k", "nx", "nu", "ng", "A", "B", "b",   "Q",   "S",
-                                                           "R", "q",  "r",  "lbx", "ubx", "lbu", "ubu", "C", "D",
-                                                           "lg", "ug"};
+constexpr std::initializer_list<const char*> kStageKeys = {
+    "k",   "nx",  "nu", "ng", "A",  "B",  "b",    "Q",  "S",  "R",  "q",  "r", "lbx",
+    "ubx", "lbu", "ubu", "C", "D",  "lg", "ug",   "ns", "idxs", "zl", "zu", "Zl", "Zu"};
 
 // ---- reading ---------------------------------------------------------------
 
@@ -186,6 +187,14 @@ json qp_to_json(const OcpQp& qp) {
     st["D"] = matrix_json(qp.D[s]);
     st["lg"] = vector_json(qp.lg[s]);
     st["ug"] = vector_json(qp.ug[s]);
+    if (qp.dims.soft(k) > 0) {  // soft rows: only where a stage has them (older dumps have none)
+      st["ns"] = qp.dims.soft(k);
+      st["idxs"] = qp.idxs[s];
+      st["zl"] = vector_json(qp.zl[s]);
+      st["zu"] = vector_json(qp.zu[s]);
+      st["Zl"] = vector_json(qp.Zl[s]);
+      st["Zu"] = vector_json(qp.Zu[s]);
+    }
     stages.push_back(std::move(st));
   }
   j["stages"] = std::move(stages);
@@ -221,7 +230,13 @@ OcpQp qp_from_json(const json& j) {
     dims.nx.push_back(read_int(st, "nx", stage_field(k, "nx"), 0));
     dims.nu.push_back(read_int(st, "nu", stage_field(k, "nu"), 0));
     dims.ng.push_back(read_int(st, "ng", stage_field(k, "ng"), 0));
+    dims.ns.push_back(st.contains("ns") ? read_int(st, "ns", stage_field(k, "ns"), 0) : 0);
+    const int rows = dims.nx.back() + dims.nu.back() + dims.ng.back();
+    if (dims.ns.back() > rows)
+      throw core::ValidationError(stage_field(k, "ns"), "must be <= nx + nu + ng = " + std::to_string(rows) + " (got " +
+                                                            std::to_string(dims.ns.back()) + ")");
   }
+  if (std::all_of(dims.ns.begin(), dims.ns.end(), [](int v) { return v == 0; })) dims.ns.clear();
   if (dims.nu.back() != 0)
     throw core::ValidationError(stage_field(n, "nu"), "the last stage has no input (must be 0, got " +
                                                           std::to_string(dims.nu.back()) + ")");
@@ -235,7 +250,9 @@ OcpQp qp_from_json(const json& j) {
   for (auto* v : {&qp.A, &qp.B}) v->resize(idx(n));
   qp.b.resize(idx(n));
   for (auto* v : {&qp.Q, &qp.S, &qp.R, &qp.C, &qp.D}) v->resize(idx(n + 1));
-  for (auto* v : {&qp.q, &qp.r, &qp.lbx, &qp.ubx, &qp.lbu, &qp.ubu, &qp.lg, &qp.ug}) v->resize(idx(n + 1));
+  for (auto* v : {&qp.q, &qp.r, &qp.lbx, &qp.ubx, &qp.lbu, &qp.ubu, &qp.lg, &qp.ug, &qp.zl, &qp.zu, &qp.Zl, &qp.Zu})
+    v->resize(idx(n + 1));
+  qp.idxs.resize(idx(n + 1));
   qp.x0 = read_vector(require_key(j, "x0", "x0"), "x0", dims.nx[0], false);
   for (int k = 0; k <= n; ++k) {
     const std::size_t s = idx(k);
@@ -275,7 +292,35 @@ OcpQp qp_from_json(const json& j) {
     check_bounds(qp.lbx[s], qp.ubx[s], stage_field(k, "lbx"), stage_field(k, "ubx"));
     check_bounds(qp.lbu[s], qp.ubu[s], stage_field(k, "lbu"), stage_field(k, "ubu"));
     check_bounds(qp.lg[s], qp.ug[s], stage_field(k, "lg"), stage_field(k, "ug"));
+    const int ns = dims.soft(k);
+    for (const char* key : {"idxs", "zl", "zu", "Zl", "Zu"}) {
+      if (ns == 0 && st.contains(key)) throw core::ValidationError(stage_field(k, key), "needs ns > 0");
+    }
+    if (ns > 0) {
+      const json& list = require_key(st, "idxs", stage_field(k, "idxs"));
+      if (!list.is_array() || static_cast<int>(list.size()) != ns)
+        throw core::ValidationError(stage_field(k, "idxs"), "expected an array of ns = " + std::to_string(ns) + " rows");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string f = stage_field(k, "idxs") + "[" + std::to_string(i) + "]";
+        if (!list[i].is_number_integer()) throw core::ValidationError(f, "expected an integer row index");
+        const auto row = list[i].get<long long>();
+        const int rows = nx + nu + ng;
+        if (row < (k == 0 ? nx : 0) || row >= rows)
+          throw core::ValidationError(f, "row " + std::to_string(row) + " out of range [" +
+                                             std::to_string(k == 0 ? nx : 0) + ", " + std::to_string(rows) + ")");
+        if (i > 0 && row <= qp.idxs[s].back()) throw core::ValidationError(f, "rows must be strictly increasing");
+        qp.idxs[s].push_back(static_cast<int>(row));
+      }
+      for (auto [key, target] : {std::pair{"zl", &qp.zl[s]}, std::pair{"zu", &qp.zu[s]}, std::pair{"Zl", &qp.Zl[s]},
+                                 std::pair{"Zu", &qp.Zu[s]}}) {
+        *target = vector(key, ns, false);
+        if ((target->array() < 0.0).any()) throw core::ValidationError(stage_field(k, key), "weights must be >= 0");
+      }
+    } else {
+      qp.zl[s] = qp.zu[s] = qp.Zl[s] = qp.Zu[s] = Eigen::VectorXd();
+    }
   }
+  if (const std::string error = qp.soft_rows_error(); !error.empty()) throw core::ValidationError("stages", error);
   return qp;
 }
 

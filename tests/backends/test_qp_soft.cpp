@@ -7,9 +7,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
+#include "backends/qp/condensed_qp.hpp"
 #include "backends/qp/ocp_qp.hpp"
+#include "backends/qp/qp_json.hpp"
 #include "backends/qp/structured_ipm.hpp"
+#include "core/validation.hpp"
 #include "tests/support/qp_samples.hpp"
 
 namespace ocplab::qp {
@@ -263,6 +267,76 @@ TEST(SoftQp, AgreesWithTheSlacksWrittenAsVariables) {
       }
     }
   }
+}
+
+TEST(SoftQp, CondensedAndStructuredAgreeOnSoftQps) {
+  // Soft input bounds, state bounds (terminal stage too) and general rows, some of them violated.
+  const OcpQpDims dims = OcpQpDims::uniform(8, 4, 2, 2, 1);
+  for (unsigned seed : {6u, 7u}) {
+    const OcpQp hard = testing::random_feasible_qp(dims, seed);
+    std::vector<std::vector<int>> rows;
+    for (int k = 0; k <= dims.horizon(); ++k) {
+      const std::vector<int> r = bounded_rows(hard, k);
+      std::vector<int> keep;
+      for (std::size_t i = 0; i < r.size(); i += 2) keep.push_back(r[i]);
+      rows.push_back(keep);
+    }
+    const OcpQp soft = soften(hard, rows, 0.4, 0.2);
+    OcpQpSolution ss, cs;
+    ASSERT_EQ(solve(soft, ss).status, core::StatusCode::success) << seed;
+    EXPECT_GT(max_slack(ss), 1e-3) << seed;
+    CondensedQp condensed;
+    condensed.setup(soft.dims);
+    cs.resize(soft.dims);
+    const QpStats st = condensed.solve(soft, cs);
+    ASSERT_EQ(st.status, core::StatusCode::success) << seed << ": " << st.message;
+    // The condensed tolerance holds on the dense QP (see condensed_qp.hpp): 1e-6 here.
+    EXPECT_LE(st.kkt.max(), 1e-6) << seed;
+    EXPECT_NEAR(st.objective, objective(soft, ss), 1e-7 * (1.0 + std::abs(st.objective))) << seed;
+    for (int k = 0; k <= dims.horizon(); ++k) {
+      EXPECT_LE((cs.x[at(k)] - ss.x[at(k)]).lpNorm<Eigen::Infinity>(), 1e-6) << seed << " k " << k;
+      EXPECT_LE((cs.sl[at(k)] - ss.sl[at(k)]).lpNorm<Eigen::Infinity>(), 1e-6) << seed << " k " << k;
+      EXPECT_LE((cs.su[at(k)] - ss.su[at(k)]).lpNorm<Eigen::Infinity>(), 1e-6) << seed << " k " << k;
+    }
+  }
+}
+
+TEST(SoftQp, JsonRoundTripKeepsTheSoftRows) {
+  const OcpQp soft = unreachable(100.0, 0.5);
+  std::ostringstream out;
+  write_qp_json(soft, out);
+  const OcpQp back = read_qp_json_string(out.str(), "soft.json");
+  EXPECT_EQ(back.dims.ns, (std::vector<int>{0, 0, 1}));
+  EXPECT_EQ(back.idxs[2], std::vector<int>{0});
+  EXPECT_EQ(back.zl[2][0], 100.0);
+  EXPECT_EQ(back.Zu[2][0], 0.5);
+  OcpQpSolution a, b;
+  ASSERT_EQ(solve(soft, a).status, core::StatusCode::success);
+  ASSERT_EQ(solve(back, b).status, core::StatusCode::success);
+  EXPECT_EQ(a.sl[2][0], b.sl[2][0]);
+  EXPECT_EQ(objective(soft, a), objective(back, b));
+  // A QP without soft rows is written without the keys, and reads back without them.
+  OcpQp hard(OcpQpDims::uniform(2, 1, 1));
+  std::ostringstream plain;
+  write_qp_json(hard, plain);
+  EXPECT_EQ(plain.str().find("idxs"), std::string::npos);
+  EXPECT_TRUE(read_qp_json_string(plain.str(), "hard.json").dims.ns.empty());
+  // Bad soft entries are named.
+  const auto error_of = [&](const std::string& from, const std::string& to) {
+    std::string text = out.str();
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    try {
+      (void)read_qp_json_string(text, "bad.json");
+    } catch (const core::ValidationError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error_of("\"zl\":[100.0]", "\"zl\":[-1]"), "stages[2].zl: weights must be >= 0");
+  EXPECT_EQ(error_of("\"idxs\":[0]", "\"idxs\":[5]"), "stages[2].idxs[0]: row 5 out of range [0, 1)");
+  EXPECT_EQ(error_of("\"ns\":1", "\"ns\":2"), "stages[2].ns: must be <= nx + nu + ng = 1 (got 2)");
 }
 
 TEST(SoftQp, BadSoftRowsAreNamed) {
