@@ -47,6 +47,10 @@ class OcpSolver {
   [[nodiscard]] virtual bool available() const { return true; }
   /// Whether this backend handles every feature of the OCP, and if not, why.
   [[nodiscard]] virtual Support supports(const core::Ocp& ocp) const;
+  /// Whether soft constraints (core::SoftPenalty on path constraints or state
+  /// bounds) are priced as such; solve() refuses an OCP with them otherwise,
+  /// rather than treating them as hard.
+  [[nodiscard]] virtual bool handles_soft_constraints() const { return false; }
 
   /// Validates the OCP (a ValidationError becomes status invalid_input with the
   /// message), checks support, solves from `guess` (x: nx x (N+1), u: nu x N),

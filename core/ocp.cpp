@@ -1,5 +1,6 @@
 #include "core/ocp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -162,8 +163,27 @@ void Ocp::add_path_constraint(PathConstraint constraint) {
   constraints_.push_back(std::move(constraint));
 }
 
-void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& position_group) {
+namespace {
+void require_penalty(const std::string& where, const SoftPenalty& p) {
+  require_nonnegative(where + ".l1", p.l1);  // finite too
+  require_nonnegative(where + ".l2", p.l2);
+}
+}  // namespace
+
+void Ocp::set_state_bounds_soft(std::optional<SoftPenalty> penalty) {
+  if (penalty) require_penalty("state_bounds.soft", *penalty);
+  x_soft_ = penalty;
+}
+
+bool Ocp::has_soft_constraints() const {
+  return x_soft_.has_value() ||
+         std::any_of(constraints_.begin(), constraints_.end(), [](const PathConstraint& c) { return c.soft.has_value(); });
+}
+
+void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& position_group,
+                       std::optional<SoftPenalty> soft) {
   const std::string where = "obstacles[" + std::to_string(obstacles_.size()) + "]";
+  if (soft) require_penalty(where + ".soft", *soft);
   require_finite(where + ".center", obstacle.center);
   require_positive(where + ".radius", obstacle.radius);
   require_nonnegative(where + ".margin", obstacle.margin);
@@ -176,8 +196,9 @@ void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& positi
   position_dim_ = model_->group(position_group).size;
   auto g = std::make_shared<SphereObstacleConstraint>(*model_, position_group, obstacle);
   constraints_.push_back(PathConstraint{"obstacle" + std::to_string(obstacles_.size()), std::move(g),
-                                        StageRange{false, true, true}});
+                                        StageRange{false, true, true}, soft});
   obstacles_.push_back(obstacle);
+  obstacle_soft_.push_back(soft.has_value());
 }
 
 void Ocp::validate() const {
@@ -200,7 +221,7 @@ void Ocp::validate() const {
   }
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
     const double d = clearance_to(obstacles_[i], x0_);
-    if (d < 0.0) {
+    if (d < 0.0 && !obstacle_soft_[i]) {
       throw ValidationError("obstacles[" + std::to_string(i) + "]",
                             "the initial position is inside the safety barrier (" + format_number(-d) + " m deep)");
     }

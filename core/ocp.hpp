@@ -17,6 +17,7 @@
 // model switch) rebuilds nothing.
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,10 +41,22 @@ struct StageRange {
   }
 };
 
+/// The exact-penalty price of a soft constraint's violation v >= 0:
+/// l1 v + l2/2 v^2 (an L1 weight above the constraint's multiplier keeps the
+/// constraint exact whenever it can be met).  Both finite and >= 0.
+struct SoftPenalty {
+  double l1 = 0.0;
+  double l2 = 0.0;
+  bool operator==(const SoftPenalty&) const = default;
+};
+
 struct PathConstraint {
   std::string name;
   std::shared_ptr<const VectorFunction> function;  // g(x, u; ref) <= 0, componentwise
   StageRange stages;
+  /// Soft (priced) instead of hard; honoured by the backends that say so
+  /// (OcpSolver::handles_soft_constraints), refused by the others.
+  std::optional<SoftPenalty> soft{};
 };
 
 /// Sphere obstacle with the eq. 6.12 barrier (sign corrected):
@@ -95,6 +108,11 @@ class Ocp {
 
   // Bounds (infinite = unbounded).  State bounds apply at k = 1..N, input bounds at k = 0..N-1.
   void set_state_bounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
+  /// Every finite state bound soft with this price (nullopt: hard, the default).
+  void set_state_bounds_soft(std::optional<SoftPenalty> penalty);
+  [[nodiscard]] const std::optional<SoftPenalty>& state_bounds_soft() const { return x_soft_; }
+  /// Any soft path constraint or soft state bounds.
+  [[nodiscard]] bool has_soft_constraints() const;
   void set_input_bounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
   [[nodiscard]] const Eigen::VectorXd& state_lower() const { return x_lower_; }
   [[nodiscard]] const Eigen::VectorXd& state_upper() const { return x_upper_; }
@@ -115,7 +133,10 @@ class Ocp {
   /// Adds a sphere obstacle on the state group `position_group` (a 2- or 3-D
   /// vector group) as a path constraint at k = 1..N, and records it for
   /// clearance reporting.
-  void add_obstacle(const SphereObstacle& obstacle, const std::string& position_group);
+  /// A soft obstacle may hold the initial position inside its barrier (the
+  /// controller is to steer out of it); a hard one may not.
+  void add_obstacle(const SphereObstacle& obstacle, const std::string& position_group,
+                    std::optional<SoftPenalty> soft = std::nullopt);
   [[nodiscard]] const std::vector<SphereObstacle>& obstacles() const { return obstacles_; }
   [[nodiscard]] int position_offset() const { return position_offset_; }
 
@@ -149,6 +170,8 @@ class Ocp {
   std::vector<bool> goal_mask_;
   std::vector<PathConstraint> constraints_;
   std::vector<SphereObstacle> obstacles_;
+  std::vector<bool> obstacle_soft_;
+  std::optional<SoftPenalty> x_soft_;
   int position_offset_ = -1;
   int position_dim_ = 0;
 };

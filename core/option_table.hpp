@@ -186,7 +186,9 @@ class OptionTable {
   [[nodiscard]] std::string markdown(const S& d = S{}) const {
     std::string out = "| key | default | allowed | meaning |\n|---|---|---|---|\n";
     for (const Row& r : rows_) {
-      out += "| `" + r.key + "` | `" + r.text(d) + "` | " + r.allowed + " | " + r.doc + " |\n";
+      const std::string value = r.text(d);
+      out += "| `" + r.key + "` | " + (value.empty() ? std::string("—") : "`" + value + "`") + " | " + r.allowed +
+             " | " + r.doc + " |\n";
     }
     return out;
   }

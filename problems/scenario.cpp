@@ -256,7 +256,21 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
 
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
-  io::read_table(c, controller_table(), ctl, {"bounds"});
+  io::read_table(c, controller_table(), ctl, {"bounds", "soft"});
+  if (const auto soft = c.optional("soft")) {
+    if (!soft->is_map()) soft->fail("must be a map of constraint families (obstacles, state_bounds)");
+    for (const std::string& key : soft->keys()) {
+      const YamlReader family = (*soft)[key];
+      std::optional<core::SoftPenalty>* target = key == "obstacles"      ? &ctl.soft_obstacles
+                                                 : key == "state_bounds" ? &ctl.soft_state_bounds
+                                                                         : nullptr;
+      if (target == nullptr) family.fail("unknown constraint family (expected obstacles or state_bounds)");
+      SoftSetting setting;
+      io::read_table(family, soft_setting_table(), setting);  // {} for the defaults
+      *target = core::SoftPenalty{setting.l1, setting.l2};
+    }
+    soft->reject_unknown_keys();
+  }
   if (const auto b = c.optional("bounds")) {
     ctl.bounds = unbounded(*s.model.model);
     s.locations["controller.bounds"] = b->where();
@@ -268,6 +282,9 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
   if (const auto d = c.optional("deadline_s"); d && !(ctl.deadline_s < ctl.ts)) d->fail("must be shorter than controller.ts");
   if (const auto m = c.optional("scheme"); m && ctl.scheme == "sqp" && ctl.deadline_s > 0.0) {
     m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
+  }
+  if (const auto soft = c.optional("soft"); soft && ctl.scheme != "rti" && ctl.scheme != "sqp") {
+    soft->fail("soft constraints are priced by the rti and sqp schemes only (controller.scheme is " + ctl.scheme + ")");
   }
 }
 
@@ -608,9 +625,10 @@ core::Ocp build_nmpc_ocp(const Scenario& s) {
   if (c.obstacles) {
     for (core::SphereObstacle o : s.obstacles) {
       o.margin += c.obstacle_backoff;
-      ocp.add_obstacle(o, "p");
+      ocp.add_obstacle(o, "p", c.soft_obstacles);
     }
   }
+  ocp.set_state_bounds_soft(c.soft_state_bounds);
   ocp.validate();
   return ocp;
 }

@@ -7,6 +7,7 @@
 // Scenario; build_planning_ocp() turns it into the core::Ocp the planners solve.
 #include <Eigen/Core>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -81,6 +82,10 @@ struct Scenario {
     std::string scheme = "rti";
     std::string formation = "distributed";   // distributed (one NMPC per vehicle) | central
     double deadline_s = 0.0;                 // feedback deadline [s] (0 = none): late -> shifted previous
+    /// controller.soft: the NMPC's obstacles and state bounds as exact-penalty soft
+    /// constraints (nullopt: hard), so that a state measured inside a barrier is
+    /// steered out instead of making the QP infeasible.  rti and sqp only.
+    std::optional<core::SoftPenalty> soft_obstacles, soft_state_bounds;
   } controller;
 
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.
@@ -135,7 +140,15 @@ const core::EnumTable<ScenarioCost::Type>& cost_type_table();
 const core::EnumTable<core::AttitudeResidual>& attitude_residual_table();
 const core::EnumTable<Scenario::Simulation::Reference>& reference_table();
 const core::OptionTable<Scenario>& horizon_table();                    // horizon
-const core::OptionTable<Scenario::Controller>& controller_table();     // controller (but bounds)
+const core::OptionTable<Scenario::Controller>& controller_table();     // controller (but bounds, soft)
+/// controller.soft.<family>: its prices as read (defaults: an L1 price well above the
+/// NMPC's obstacle multipliers, tens on the thesis's problems, so that the penalty is
+/// exact; an L2 price that keeps the slack's Newton step well scaled).
+struct SoftSetting {
+  double l1 = 1000.0;
+  double l2 = 100.0;
+};
+const core::OptionTable<SoftSetting>& soft_setting_table();
 const core::OptionTable<Scenario::Planner>& planner_table();           // planner (but options)
 const core::OptionTable<Scenario::Simulation>& simulation_table();     // simulation's scalars
 const core::OptionTable<Scenario::Simulation>& noise_table();          // simulation.noise

@@ -69,6 +69,14 @@ const core::OptionTable<Scenario::Controller>& controller_table() {
   return table;
 }
 
+const core::OptionTable<SoftSetting>& soft_setting_table() {
+  using T = core::OptionTable<SoftSetting>;
+  static const T table("controller.soft",
+                       {T::real("l1", &SoftSetting::l1, R::nonnegative(), "price per unit of violation (exact above the multipliers)"),
+                        T::real("l2", &SoftSetting::l2, R::nonnegative(), "price of the squared violation / 2")});
+  return table;
+}
+
 const core::OptionTable<Scenario::Planner>& planner_table() {
   using P = Scenario::Planner;
   using T = core::OptionTable<P>;

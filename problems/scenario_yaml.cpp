@@ -140,6 +140,16 @@ std::string scenario_yaml(const Scenario& s) {
   emit_table(e, controller_table(), c);
   e << YAML::Key << "bounds" << YAML::Value;
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
+  if (c.soft_obstacles || c.soft_state_bounds) {
+    e << YAML::Key << "soft" << YAML::Value << YAML::BeginMap;
+    for (const auto& [key, p] : {std::pair{"obstacles", &c.soft_obstacles}, std::pair{"state_bounds", &c.soft_state_bounds}}) {
+      if (!*p) continue;
+      e << YAML::Key << key << YAML::Value;
+      emit_table(e, soft_setting_table(), SoftSetting{(*p)->l1, (*p)->l2}, true);
+      e << YAML::EndMap;
+    }
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
   const Scenario::Simulation& m = s.simulation;
   e << YAML::Key << "simulation" << YAML::Value;

@@ -51,7 +51,7 @@ const core::OptionTable<AltroOptions>& altro_option_table() {
        T::integer("max_iterations_total", &O::max_iterations_total, 1, kMany, "iLQR iterations over the solve"),
        T::real("constraint_tolerance", &O::constraint_tolerance, R::positive(),
                "c_max of the returned trajectory (defects included)"),
-       T::real("cost_tolerance", &O::cost_tolerance, R::positive(), "|J_prev - J| that ends an iLQR solve"),
+       T::real("cost_tolerance", &O::cost_tolerance, R::positive(), "abs(J_prev - J) that ends an iLQR solve"),
        T::real("cost_tolerance_intermediate", &O::cost_tolerance_intermediate, R::positive(),
                "relative cost change that ends the early AL iterations' iLQR solves"),
        T::real("gradient_tolerance", &O::gradient_tolerance, R::positive(), "iLQR gradient measure"),

@@ -9,12 +9,12 @@ namespace ocplab::backends {
 
 class RtiOcpSolver : public OcpSolver {
  public:
-  /// Options (text): qp_solver (structured | condensed), max_iter (SQP
-  /// iterations, default 100), tol (step and violation, default 1e-9),
-  /// levenberg (>= 0), substeps (RK4 steps per interval), qp_tol, qp_max_iter.
+  /// Options (text): rti::rti_option_table() (docs/options.md).
   explicit RtiOcpSolver(const SolverConfig& config);
   [[nodiscard]] std::string id() const override { return "rti"; }
   [[nodiscard]] Support supports(const core::Ocp& ocp) const override;
+  /// Soft rows go into the QP with their prices (both QP solvers price them).
+  [[nodiscard]] bool handles_soft_constraints() const override { return true; }
   [[nodiscard]] const rti::RtiOptions& options() const { return options_; }
 
  protected:

@@ -101,7 +101,47 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
       if (c.stages.contains(k, n_)) path_rows_[idx(k)] += c.function->size();
   qp::OcpQpDims dims = qp::OcpQpDims::uniform(n_, ndx_, nu_);
   dims.ng = path_rows_;
+  // Soft rows (ascending per stage: state bounds, then path rows) and their prices;
+  // soft_price_x_/g_ hold the L1 price of each row, -1 for a hard one.
+  std::vector<std::vector<std::pair<int, core::SoftPenalty>>> soft(idx(n_ + 1));
+  soft_price_x_.assign(idx(n_ + 1), Eigen::VectorXd::Constant(ndx_, -1.0));
+  soft_price_g_.assign(idx(n_ + 1), Eigen::VectorXd());
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    soft_price_g_[s] = Eigen::VectorXd::Constant(path_rows_[s], -1.0);
+    if (const auto& p = ocp.state_bounds_soft(); p && k > 0) {
+      for (int i = 0; i < nx_; ++i) {
+        const int j = tangent_.tangent_index(i);
+        if (j < 0 || !(std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i]))) continue;
+        soft[s].emplace_back(j, *p);
+        soft_price_x_[s][j] = p->l1;
+      }
+      std::sort(soft[s].begin(), soft[s].end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    }
+    int row = 0;
+    for (const core::PathConstraint& c : ocp.path_constraints()) {
+      if (!c.stages.contains(k, n_)) continue;
+      for (int r = 0; r < c.function->size(); ++r, ++row) {
+        if (!c.soft) continue;
+        soft[s].emplace_back(ndx_ + (k < n_ ? nu_ : 0) + row, *c.soft);
+        soft_price_g_[s][row] = c.soft->l1;
+      }
+    }
+  }
+  if (ocp.has_soft_constraints()) {
+    dims.ns.clear();
+    for (const auto& list : soft) dims.ns.push_back(static_cast<int>(list.size()));
+  }
   qp_.resize(dims);
+  for (int k = 0; k <= n_ && !dims.ns.empty(); ++k) {
+    const std::size_t s = idx(k);
+    for (std::size_t j = 0; j < soft[s].size(); ++j) {
+      const auto e = static_cast<Eigen::Index>(j);
+      qp_.idxs[s][j] = soft[s][j].first;
+      qp_.zl[s][e] = qp_.zu[s][e] = soft[s][j].second.l1;
+      qp_.Zl[s][e] = qp_.Zu[s][e] = soft[s][j].second.l2;
+    }
+  }
   sol_.resize(dims);
   riccati_.setup(dims);
   if (options.qp_solver == "condensed") {
@@ -362,6 +402,12 @@ RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
         if (wrong(active, row.index, 0)) return verdict;
         continue;
       }
+      // A soft row priced below its multiplier gives way in the soft QP: a solution
+      // with a positive slack, which an active set of equalities cannot express.
+      if (row.kind != qp::RowKind::u) {
+        const double price = row.kind == qp::RowKind::x ? soft_price_x_[s][row.index] : soft_price_g_[s][row.index];
+        if (price >= 0.0 && lam > price + kVerifyTolerance) return Verdict::soft_active;
+      }
       Eigen::VectorXd& target = row.kind == qp::RowKind::u ? (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])
                                 : row.kind == qp::RowKind::x ? (lower ? sol_.lam_lbx[s] : sol_.lam_ubx[s])
                                                              : (lower ? sol_.lam_lg[s] : sol_.lam_ug[s]);
@@ -388,6 +434,21 @@ RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
       for (int i = 0; i < rows; ++i)
         if (check(active_g_[s], i, v[i], qp_.lg[s][i], qp_.ug[s][i])) return verdict;
     }
+    // Soft rows at zero slack: the slacks' multipliers from their stationarity,
+    // lam_sl = zl - lam_lb (>= 0: the active rows' multipliers are below the price).
+    for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
+      const int r = qp_.idxs[s][j];
+      const auto e = static_cast<Eigen::Index>(j);
+      const bool is_x = r < ndx_;
+      const int i = is_x ? r : r - ndx_ - qp_.dims.nu[s];
+      const double lam_lb = is_x ? sol_.lam_lbx[s][i] : sol_.lam_lg[s][i];
+      const double lam_ub = is_x ? sol_.lam_ubx[s][i] : sol_.lam_ug[s][i];
+      const double lb = is_x ? qp_.lbx[s][i] : qp_.lg[s][i];
+      const double ub = is_x ? qp_.ubx[s][i] : qp_.ug[s][i];
+      sol_.sl[s][e] = sol_.su[s][e] = 0.0;
+      sol_.lam_sl[s][e] = std::isfinite(lb) ? qp_.zl[s][e] - lam_lb : 0.0;
+      sol_.lam_su[s][e] = std::isfinite(ub) ? qp_.zu[s][e] - lam_ub : 0.0;
+    }
   }
   return verdict;
 }
@@ -399,7 +460,9 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
     if (count != nullptr) ++*count;
     if (!factorize_predicted()) return false;
     if (!riccati_.forward(qp_, dx0, sol_)) return false;  // the active set does not fit x_0
-    if (verify_fast_solution(true) == Verdict::confirmed) return true;
+    const Verdict v = verify_fast_solution(true);
+    if (v == Verdict::confirmed) return true;
+    if (v == Verdict::soft_active) return false;
   }
   return false;
 }
@@ -518,7 +581,7 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   if (fast_ready_ && !(has_deadline && Clock::now() >= deadline)) {
     const bool fits = riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
-    if (v == Verdict::confirmed || (fits && active_set_iterations(dx0_))) {
+    if (v == Verdict::confirmed || (fits && v != Verdict::soft_active && active_set_iterations(dx0_))) {
       // Rounding in long chains of carried-back rows can cost accuracy: the
       // sweep counts as the QP solution only if its KKT residual says so.
       info.kkt = qp::kkt_residuals(qp_, sol_).max();

@@ -153,7 +153,9 @@ class RtiSqp {
   bool linearize();
   void set_bounds();
   bool factorize_predicted();
-  enum class Verdict { confirmed, changed };
+  // soft_active: a soft row's multiplier exceeds its price, so the soft QP's
+  // solution has a positive slack there: the interior point method solves it.
+  enum class Verdict { confirmed, changed, soft_active };
   Verdict verify_fast_solution(bool update);
   bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
   void record_active_set();
@@ -183,6 +185,8 @@ class RtiSqp {
   // Predicted active set, per stage: -1 (lower bound active), 0, +1 (upper) for
   // every input, tangent state component and path row.
   std::vector<Eigen::VectorXi> active_u_, active_x_, active_g_;
+  // L1 price of each soft state-bound and path row per stage (-1: hard), for the fast path.
+  std::vector<Eigen::VectorXd> soft_price_x_, soft_price_g_;
   void clear_active_set();
 
   // Linearization workspace.

@@ -6,7 +6,6 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "backends/solver.hpp"
@@ -43,10 +42,16 @@ TEST(ModelPlugin, NoFileOutsideTheFamilyKnowsThePlanarModel) {
       std::ifstream in(entry.path());
       std::stringstream text;
       text << in.rdbuf();
-      // "planar" (also in planar_slalom) in any case; "PlanArgs" is not the family.
-      static const std::regex word("\\bplanar(?!gs)", std::regex::icase);
-      const std::string body = text.str();
-      EXPECT_FALSE(std::regex_search(body, word)) << entry.path();
+      // "planar" at the start of a word (also planar_slalom), in any case; "PlanArgs" is
+      // not the family.  (No std::regex: GCC 12 warns inside it under the sanitizers.)
+      std::string lower = text.str();
+      std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+      bool named = false;
+      for (auto at = lower.find("planar"); at != std::string::npos && !named; at = lower.find("planar", at + 1)) {
+        const bool word_start = at == 0 || !(std::isalnum(static_cast<unsigned char>(lower[at - 1])) || lower[at - 1] == '_');
+        named = word_start && lower.compare(at + 6, 2, "gs") != 0;
+      }
+      EXPECT_FALSE(named) << entry.path();
     }
   }
 }

@@ -34,6 +34,8 @@ std::string generated() {
   };
   section("`horizon`", problems::horizon_table().markdown());
   section("`controller` (and `bounds`, a bounds map)", problems::controller_table().markdown());
+  section("`controller.soft.obstacles`, `controller.soft.state_bounds` (`{}`: the defaults)",
+          problems::soft_setting_table().markdown());
   section("`planner` (and `options`, the backend's options below)", problems::planner_table().markdown());
   section("`simulation` (and `waypoints`, `then`)", problems::simulation_table().markdown());
   section("`simulation.noise`", problems::noise_table().markdown());

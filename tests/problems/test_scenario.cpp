@@ -429,6 +429,14 @@ TEST(Scenario, MalformedFilesNameTheField) {
        "bad.yaml:2: controller.qp_solver: unknown value 'osqp' (expected one of: structured, condensed)"},
       {"controller bounds group", "name: base", "name: base\ncontroller: {bounds: {x: [0, 1]}}",
        "bad.yaml:2: controller.bounds.x: unknown state group 'x'"},
+      {"soft family", "name: base", "name: base\ncontroller: {soft: {walls: {}}}",
+       "bad.yaml:2: controller.soft.walls: unknown constraint family (expected obstacles or state_bounds)"},
+      {"soft weight", "name: base", "name: base\ncontroller: {soft: {obstacles: {l1: -1}}}",
+       "bad.yaml:2: controller.soft.obstacles.l1: must be non-negative (got -1)"},
+      {"soft key", "name: base", "name: base\ncontroller: {soft: {obstacles: {L1: 5}}}",
+       "bad.yaml:2: controller.soft.obstacles.L1: unknown key"},
+      {"soft scheme", "name: base", "name: base\ncontroller: {scheme: ipopt, soft: {obstacles: {}}}",
+       "bad.yaml:2: controller.soft: soft constraints are priced by the rti and sqp schemes only"},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.what);
@@ -440,6 +448,30 @@ TEST(Scenario, MalformedFilesNameTheField) {
 // Regression (fuzz_scenario): a list, a map or null as a map key is valid YAML,
 // but yaml-cpp's key conversion threw YAML::TypedBadConversion out of the loader.
 // It is a ValidationError at the key's line now.
+TEST(Scenario, SoftConstraintsReachTheNmpcOcpAndReadBack) {
+  const Scenario hard = load_scenario(resolve_scenario("obstacle"));
+  EXPECT_FALSE(hard.controller.soft_obstacles.has_value());
+  EXPECT_FALSE(build_nmpc_ocp(hard).has_soft_constraints());
+  std::string text = scenario_yaml(hard);
+  const auto at = text.find("controller:\n");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at + 12, "  soft: {obstacles: {}, state_bounds: {l1: 50, l2: 0}}\n");
+  const Scenario soft = load_scenario_from_string(text, "soft.yaml");
+  ASSERT_TRUE(soft.controller.soft_obstacles.has_value());
+  EXPECT_EQ(*soft.controller.soft_obstacles, (core::SoftPenalty{1000.0, 100.0}));  // the documented defaults
+  EXPECT_EQ(*soft.controller.soft_state_bounds, (core::SoftPenalty{50.0, 0.0}));
+  const core::Ocp ocp = build_nmpc_ocp(soft);
+  EXPECT_TRUE(ocp.has_soft_constraints());
+  EXPECT_EQ(ocp.path_constraints().at(0).soft, soft.controller.soft_obstacles);
+  EXPECT_EQ(ocp.state_bounds_soft(), soft.controller.soft_state_bounds);
+  // Planning stays hard, and the soft section is not a planning input.
+  EXPECT_FALSE(build_planning_ocp(soft).has_soft_constraints());
+  const Scenario back = load_scenario_from_string(scenario_yaml(soft), "back.yaml");
+  EXPECT_EQ(back.controller.soft_obstacles, soft.controller.soft_obstacles);
+  EXPECT_EQ(back.controller.soft_state_bounds, soft.controller.soft_state_bounds);
+  EXPECT_EQ(scenario_yaml(back), scenario_yaml(soft));
+}
+
 TEST(Scenario, NonScalarMapKeysAreValidationErrors) {
   EXPECT_EQ(load_error(edited("{p: 10, v: 10,", "{p: 10, [0, 2.5]: 10,")),
             "bad.yaml:9: cost.weights: map keys must be names, not a list");
