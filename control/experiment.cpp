@@ -141,6 +141,8 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
       if (rec.step.source != backends::rti::ControlSource::optimal) ++sm.non_optimal_steps;
       if (rec.overrun) ++sm.overruns;
       sm.max_qp_iterations = std::max(sm.max_qp_iterations, rec.step.qp_iterations);
+      sm.max_slack = std::max(sm.max_slack, rec.step.max_slack);
+      if (rec.step.max_slack > kSoftActiveSlack) ++sm.soft_active_steps;
     }
     ++sm.steps;
     i = j;

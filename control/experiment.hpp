@@ -60,7 +60,15 @@ struct ExperimentSummary {
   int non_optimal_steps = 0;          // records whose control source was not the QP solution
   int overruns = 0;
   int max_qp_iterations = 0;
+  /// Soft constraints (controller.soft): the largest slack any step's QP accepted, and
+  /// the steps where one exceeded kSoftActiveSlack (a soft row gave way).
+  double max_slack = 0.0;
+  int soft_active_steps = 0;
 };
+
+/// A slack above this counts as a soft row that gave way (the interior point method
+/// leaves slacks of the order of its complementarity tolerance on rows that hold).
+inline constexpr double kSoftActiveSlack = 1e-6;
 
 struct ExperimentResult {
   core::Status status;  // success, or why the run stopped

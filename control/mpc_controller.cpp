@@ -267,6 +267,7 @@ const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::V
   step_.qp_iterations = info.qp_iterations;
   step_.kkt = info.kkt;
   step_.objective = info.objective;
+  step_.max_slack = info.max_slack;
   step_.message = info.message;
   return step_;
 }

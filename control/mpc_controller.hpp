@@ -65,6 +65,7 @@ struct MpcStep {
   int active_set_iterations = 0;
   double kkt = 0.0;
   double objective = 0.0;
+  double max_slack = 0.0;  // largest slack of a soft constraint in the step's QP (controller.soft)
   const char* message = "";
 };
 

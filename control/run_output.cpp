@@ -73,7 +73,8 @@ std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult
   if (!unit.empty()) {
     for (Eigen::Index i = 0; i < m; ++i) out += "," + unit + std::to_string(i + 1);
   }
-  out += ",delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,active_set_iterations,fast_path,status,source\n";
+  out += ",delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,active_set_iterations,fast_path,status,source,"
+         "max_slack\n";
   char buf[48];
   auto add = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.10g", v);
@@ -109,7 +110,9 @@ std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult
     add(rec.step.objective);
     out += "," + std::to_string(rec.step.qp_iterations) + "," + std::to_string(rec.step.active_set_iterations) + "," +
            (rec.step.fast_path ? "1" : "0") + "," + std::string(core::to_string(rec.step.status)) + "," +
-           backends::rti::to_string(rec.step.source) + "\n";
+           backends::rti::to_string(rec.step.source);
+    add(rec.step.max_slack);
+    out += "\n";
   }
   return out;
 }
@@ -157,6 +160,8 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
   j["non_optimal_steps"] = s.non_optimal_steps;
   j["overruns"] = s.overruns;
   j["max_qp_iterations"] = s.max_qp_iterations;
+  j["max_slack"] = number(s.max_slack);
+  j["soft_active_steps"] = s.soft_active_steps;
   const sim::PlantCounters& pc = r.plant;
   j["plant"] = {{"advances", pc.advances},           {"restarts", pc.restarts},
                 {"lag_switches", pc.lag_switches},   {"steps", pc.steps},

@@ -601,6 +601,10 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     info.qp_iterations = st.iterations;
     info.kkt = st.kkt.max();
     info.objective = st.objective;
+    for (int k = 0; k <= n_; ++k) {
+      for (const Eigen::VectorXd* v : {&sol_.sl[idx(k)], &sol_.su[idx(k)]})
+        if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
+    }
     if (st.status != core::StatusCode::success) {
       return fall_back(st.status, st.status == core::StatusCode::nan_detected ? core::NanOrigin::qp : core::NanOrigin::none,
                        st.message);

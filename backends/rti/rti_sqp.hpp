@@ -85,6 +85,7 @@ struct FeedbackInfo {
   int qp_iterations = 0;     // interior point iterations (0 on the fast path)
   double kkt = 0.0;          // QP KKT residual (inf-norm)
   double objective = 0.0;    // QP objective
+  double max_slack = 0.0;    // largest slack of a soft row in the QP solution (0 on the fast path)
   const char* message = "";
 };
 

@@ -72,6 +72,13 @@ TEST(SoftConstraints, AStartInsideTheBarrierIsSteeredOutOnTheOptimalPath) {
     ++after;
   }
   EXPECT_GE(fast, after * 9 / 10) << fast << " of " << after << " ticks after the exit on the fast path";
+  // The summary counts the ticks whose QP let the barrier give way, and the deepest slack.
+  const ExperimentSummary& sm = soft.result.summary;
+  EXPECT_GE(sm.soft_active_steps, 1);
+  EXPECT_LE(sm.soft_active_steps, first_out + 1);
+  EXPECT_GT(sm.max_slack, kSoftActiveSlack);
+  EXPECT_GT(soft.result.records.front().step.max_slack, kSoftActiveSlack);
+  EXPECT_EQ(soft.result.records.back().step.max_slack, 0.0);  // on the fast path: zero slack
   // The same start with the hard barrier: infeasible QPs, the shifted previous solution flown.
   const Flown hard = fly(std::nullopt);
   int open_loop = 0;
