@@ -164,6 +164,21 @@ def run_report(d, figs):
     axes[0].legend(fontsize=8)
     figs.save(fig, "solver", "KKT residual and objective of each step's QP (Figs. 6.5, 6.13).")
 
+    # Soft constraints (controller.soft): the largest slack each step's QP accepted.
+    if "max_slack" in cols:
+        slack = floats(cols["max_slack"])
+        if np.nanmax(slack) > 0:
+            fig, ax = plt.subplots(figsize=(10, 3.5))
+            for name, ix in groups.items():
+                ax.semilogy(t[ix], np.maximum(slack[ix], 1e-12), lw=0.8, label=name)
+            ax.axhline(1e-6, color="0.5", lw=0.6, ls="--")
+            ax.set_ylabel("largest slack")
+            ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+            figs.save(fig, "soft_slack", f"Largest slack of a soft constraint in each step's QP; "
+                                         f"{summary.get('soft_active_steps', 0)} steps above 1e-6 (dashed).")
+
     # Feedback delay histogram.
     delay = floats(cols["delay_s"]) * 1e6
     fig, ax = plt.subplots(figsize=(8, 4))
