@@ -139,6 +139,7 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
       prep.push_back(rec.step.preparation_s);
       sm.energy += s.controller.ts * rec.u.squaredNorm();
       if (rec.step.source != backends::rti::ControlSource::optimal) ++sm.non_optimal_steps;
+      if (rec.step.source == backends::rti::ControlSource::relaxed) ++sm.relaxed_steps;
       if (rec.overrun) ++sm.overruns;
       sm.max_qp_iterations = std::max(sm.max_qp_iterations, rec.step.qp_iterations);
       sm.max_slack = std::max(sm.max_slack, rec.step.max_slack);

@@ -58,6 +58,7 @@ struct ExperimentSummary {
   double min_obstacle_clearance_m = 0.0;  // +inf without obstacles
   double energy = 0.0;                // integral of sum_i f_i^2 dt over every applied input [N^2 s]
   int non_optimal_steps = 0;          // records whose control source was not the QP solution
+  int relaxed_steps = 0;              // of which the QP was infeasible and solved relaxed (closed loop)
   int overruns = 0;
   int max_qp_iterations = 0;
   /// Soft constraints (controller.soft): the largest slack any step's QP accepted, and

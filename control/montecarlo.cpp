@@ -132,7 +132,7 @@ MonteCarloRun summarize_run(int index, const Perturbation& pert, const Experimen
   out.clearance = r.summary.min_obstacle_clearance_m;
   out.wall_time_s = r.wall_time_s;
   for (const LoopRecord& rec : r.records) {
-    if (rec.step.source != backends::rti::ControlSource::optimal) ++out.fallback_steps;
+    if (backends::rti::is_open_loop(rec.step.source)) ++out.fallback_steps;
     if (!rec.u.allFinite() || !rec.x.allFinite()) ++out.silent_nan;
   }
   if (r.status.ok() && !(std::isfinite(out.p_rms) && std::isfinite(out.p_max) && std::isfinite(out.att_max))) {

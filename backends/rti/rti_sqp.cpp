@@ -28,6 +28,7 @@ const char* to_string(ControlSource source) {
     case ControlSource::optimal: return "optimal";
     case ControlSource::shifted_previous: return "shifted_previous";
     case ControlSource::safe_fallback: return "safe_fallback";
+    case ControlSource::relaxed: return "relaxed";
   }
   return "?";
 }
@@ -150,6 +151,48 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
     qp_solver_ = std::make_unique<qp::StructuredIpm>(options.qp);
   }
   qp_solver_->setup(dims);
+  // Elastic mode's QP: the state-bound rows (k >= 1) with a finite bound and every path row.
+  {
+    qp::OcpQpDims ed = dims;
+    ed.ns.assign(idx(n_ + 1), 0);
+    std::vector<std::vector<int>> rows(idx(n_ + 1));
+    for (int k = 0; k <= n_; ++k) {
+      const std::size_t s = idx(k);
+      if (k > 0) {
+        for (int i = 0; i < nx_; ++i) {
+          const int j = tangent_.tangent_index(i);
+          if (j >= 0 && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i]))) rows[s].push_back(j);
+        }
+        std::sort(rows[s].begin(), rows[s].end());
+      }
+      for (int r = 0; r < path_rows_[s]; ++r) rows[s].push_back(ndx_ + dims.nu[s] + r);
+      ed.ns[s] = static_cast<int>(rows[s].size());
+    }
+    if (std::any_of(ed.ns.begin(), ed.ns.end(), [](int v) { return v > 0; })) {
+      elastic_qp_.resize(ed);
+      elastic_sol_.resize(ed);
+      for (int k = 0; k <= n_; ++k) {
+        const std::size_t s = idx(k);
+        elastic_qp_.idxs[s] = rows[s];
+        for (std::size_t j = 0; j < rows[s].size(); ++j) {
+          const auto e = static_cast<Eigen::Index>(j);
+          // A row soft in qp_ keeps its price.
+          const auto& own = qp_.idxs[s];
+          const auto it = std::find(own.begin(), own.end(), rows[s][j]);
+          const bool soft = it != own.end();
+          const auto o = static_cast<Eigen::Index>(it - own.begin());
+          elastic_qp_.zl[s][e] = elastic_qp_.zu[s][e] = soft ? qp_.zl[s][o] : kRelaxedL1;
+          elastic_qp_.Zl[s][e] = elastic_qp_.Zu[s][e] = soft ? qp_.Zl[s][o] : kRelaxedL2;
+        }
+      }
+      if (options.qp_solver == "condensed") {
+        elastic_solver_ = std::make_unique<qp::CondensedQp>(options.qp);
+      } else {
+        elastic_solver_ = std::make_unique<qp::StructuredIpm>(options.qp);
+      }
+      elastic_solver_->setup(ed);
+    }
+  }
 
   auto make_terms = [&](const std::vector<core::CostTerm>& costs, std::vector<std::unique_ptr<Term>>& out) {
     for (const core::CostTerm& c : costs) {
@@ -605,7 +648,14 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
       for (const Eigen::VectorXd* v : {&sol_.sl[idx(k)], &sol_.su[idx(k)]})
         if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
     }
-    if (st.status != core::StatusCode::success) {
+    if (st.status == core::StatusCode::qp_infeasible && elastic_solver_ && !(has_deadline && Clock::now() >= deadline)) {
+      // No open loop for an infeasible QP: the same QP with its state and path rows
+      // relaxed at a high price gives the least-violation control.
+      elastic_solver_->set_deadline(deadline);
+      if (!solve_relaxed(info)) {
+        return fall_back(st.status, core::NanOrigin::none, "QP infeasible, and its relaxed form failed too");
+      }
+    } else if (st.status != core::StatusCode::success) {
       return fall_back(st.status, st.status == core::StatusCode::nan_detected ? core::NanOrigin::qp : core::NanOrigin::none,
                        st.message);
     }
@@ -617,8 +667,58 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   record_active_set();
   has_solution_ = true;
   u0 = us_.col(0);
-  info.message = info.fast_path ? "predicted active set confirmed" : "interior point solve";
+  if (info.source != ControlSource::relaxed)
+    info.message = info.fast_path ? "predicted active set confirmed" : "interior point solve";
   return info;
+}
+
+bool RtiSqp::solve_relaxed(FeedbackInfo& info) {
+  qp::OcpQp& e = elastic_qp_;
+  e.x0 = qp_.x0;
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    if (k < n_) {
+      e.A[s] = qp_.A[s];
+      e.B[s] = qp_.B[s];
+      e.b[s] = qp_.b[s];
+    }
+    e.Q[s] = qp_.Q[s];
+    e.S[s] = qp_.S[s];
+    e.R[s] = qp_.R[s];
+    e.q[s] = qp_.q[s];
+    e.r[s] = qp_.r[s];
+    e.lbx[s] = qp_.lbx[s];
+    e.ubx[s] = qp_.ubx[s];
+    e.lbu[s] = qp_.lbu[s];
+    e.ubu[s] = qp_.ubu[s];
+    e.C[s] = qp_.C[s];
+    e.D[s] = qp_.D[s];
+    e.lg[s] = qp_.lg[s];
+    e.ug[s] = qp_.ug[s];
+  }
+  const qp::QpStats st = elastic_solver_->solve(e, elastic_sol_);
+  info.qp_iterations += st.iterations;
+  if (st.status != core::StatusCode::success) return false;
+  for (int k = 0; k <= n_; ++k) {
+    const std::size_t s = idx(k);
+    sol_.x[s] = elastic_sol_.x[s];
+    sol_.u[s] = elastic_sol_.u[s];
+    if (k < n_) sol_.pi[s] = elastic_sol_.pi[s];
+    sol_.lam_lbx[s] = elastic_sol_.lam_lbx[s];
+    sol_.lam_ubx[s] = elastic_sol_.lam_ubx[s];
+    sol_.lam_lbu[s] = elastic_sol_.lam_lbu[s];
+    sol_.lam_ubu[s] = elastic_sol_.lam_ubu[s];
+    sol_.lam_lg[s] = elastic_sol_.lam_lg[s];
+    sol_.lam_ug[s] = elastic_sol_.lam_ug[s];
+    for (const Eigen::VectorXd* v : {&elastic_sol_.sl[s], &elastic_sol_.su[s]})
+      if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
+  }
+  info.status = core::StatusCode::success;
+  info.source = ControlSource::relaxed;
+  info.kkt = st.kkt.max();
+  info.objective = st.objective;
+  info.message = "QP infeasible: solved with its state and path rows relaxed";
+  return true;
 }
 
 core::Trajectory RtiSqp::trajectory() const {

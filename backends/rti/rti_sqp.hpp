@@ -59,12 +59,23 @@ struct RtiOptions {
 };
 
 /// The text options of rti (`planner.options`, `--option rti.key=value`): every
-/// member that a user sets, by its option name (docs/backends.md).
+/// member that a user sets, by its option name (docs/options.md).
 const core::OptionTable<RtiOptions>& rti_option_table();
 
-/// Where a returned control came from (DESIGN.md status taxonomy).
-enum class ControlSource { optimal, shifted_previous, safe_fallback };
+/// Where a returned control came from (DESIGN.md status taxonomy).  relaxed: the
+/// QP was infeasible and its state-bound and path rows were made soft at a high
+/// price (elastic mode), so the control is the least-violation solution, still in
+/// closed loop; shifted_previous and safe_fallback are open loop.
+enum class ControlSource { optimal, shifted_previous, safe_fallback, relaxed };
 const char* to_string(ControlSource source);
+/// shifted_previous or safe_fallback: the control is not a solution at the measured state.
+[[nodiscard]] inline bool is_open_loop(ControlSource s) {
+  return s == ControlSource::shifted_previous || s == ControlSource::safe_fallback;
+}
+/// The price of the rows relaxed after an infeasible QP (L1, L2): far above the
+/// multipliers of the thesis's problems, so the relaxed QP violates as little as it can.
+inline constexpr double kRelaxedL1 = 1e4;
+inline constexpr double kRelaxedL2 = 1e2;
 
 struct PrepareInfo {
   core::StatusCode status = core::StatusCode::success;
@@ -172,6 +183,13 @@ class RtiSqp {
   integrators::Rk4 rk4_;
   int n_, nx_, ndx_, nu_;
   std::unique_ptr<qp::QpSolver> qp_solver_;
+  // Elastic mode: every state-bound and path row soft (soft rows at their own price,
+  // the others at kRelaxedL1/L2), solved when qp_ is infeasible.  Sized once.
+  qp::OcpQp elastic_qp_;
+  qp::OcpQpSolution elastic_sol_;
+  std::unique_ptr<qp::QpSolver> elastic_solver_;
+  /// Solves the elastic copy of qp_ into sol_ (slacks left in elastic_sol_); false if it fails too.
+  bool solve_relaxed(FeedbackInfo& info);
   InjectedFault fault_{};
   qp::ActiveSetRiccati riccati_;
   qp::OcpQp qp_;

@@ -256,7 +256,7 @@ TEST(RtiSqp, NanStateGivesFallbackAndTheNextStepSucceeds) {
   EXPECT_EQ(loop.rti.feedback(loop.x, loop.u).status, core::StatusCode::success);
 }
 
-TEST(RtiSqp, InfeasibleQpGivesFallbackAndRecovers) {
+TEST(RtiSqp, InfeasibleQpIsSolvedRelaxedAndRecovers) {
   problems::Scenario s = with_plan_bounds("step");
   core::Ocp ocp = problems::build_nmpc_ocp(s);
   RtiSqp rti(ocp);
@@ -272,9 +272,13 @@ TEST(RtiSqp, InfeasibleQpGivesFallbackAndRecovers) {
   x[v] = ocp.state_upper()[v] + 5.0;
   rti.prepare();
   const FeedbackInfo info = rti.feedback(x, u);
-  EXPECT_EQ(info.status, core::StatusCode::qp_infeasible) << info.message;
-  EXPECT_EQ(info.source, ControlSource::shifted_previous);
+  // Not open loop: the QP with its state rows relaxed (elastic mode) gives the control.
+  EXPECT_EQ(info.status, core::StatusCode::success) << info.message;
+  EXPECT_EQ(info.source, ControlSource::relaxed);
+  EXPECT_STREQ(info.message, "QP infeasible: solved with its state and path rows relaxed");
+  EXPECT_GT(info.max_slack, 1.0);  // the velocity bound is 5 m/s away
   EXPECT_TRUE(u.allFinite());
+  EXPECT_TRUE(u.cwiseAbs().maxCoeff() > 0.0);
   rti.prepare();
   EXPECT_EQ(rti.feedback(ocp.initial_state(), u).status, core::StatusCode::success);
 }

@@ -1,7 +1,8 @@
 // controller.soft on the plant: a free-flyer whose true start lies 5 cm inside the
 // obstacle's barrier (the NMPC is asked to hold that position) is steered out by
-// the soft barrier, on the optimal path at every tick; with the hard barrier the
-// same start makes the QP infeasible and the controller flies open loop.
+// the soft barrier, on the optimal path at every tick.  With the hard barrier the
+// same start makes the QP infeasible; the RTI then solves it with its state and
+// path rows relaxed (source relaxed) and steers out as well, never open loop.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -79,11 +80,21 @@ TEST(SoftConstraints, AStartInsideTheBarrierIsSteeredOutOnTheOptimalPath) {
   EXPECT_GT(sm.max_slack, kSoftActiveSlack);
   EXPECT_GT(soft.result.records.front().step.max_slack, kSoftActiveSlack);
   EXPECT_EQ(soft.result.records.back().step.max_slack, 0.0);  // on the fast path: zero slack
-  // The same start with the hard barrier: infeasible QPs, the shifted previous solution flown.
+  // The same start with the hard barrier: infeasible QPs, solved relaxed (closed loop).
   const Flown hard = fly(std::nullopt);
-  int open_loop = 0;
-  for (const LoopRecord& r : hard.result.records) open_loop += r.step.source != backends::rti::ControlSource::optimal;
-  EXPECT_GT(open_loop, 0) << "the hard barrier should have made the QP infeasible";
+  ASSERT_TRUE(hard.result.status.ok()) << hard.result.status.message;
+  int relaxed = 0, hard_out = -1;
+  for (std::size_t k = 0; k < hard.result.records.size(); ++k) {
+    const LoopRecord& r = hard.result.records[k];
+    EXPECT_FALSE(backends::rti::is_open_loop(r.step.source)) << "t " << r.t << ": " << r.step.message;
+    relaxed += r.step.source == backends::rti::ControlSource::relaxed;
+    if (hard_out < 0 && clearance(s, r) >= -1e-3) hard_out = static_cast<int>(k);
+  }
+  EXPECT_GE(relaxed, 1) << "the hard barrier should have made the QP infeasible";
+  EXPECT_EQ(hard.result.summary.relaxed_steps, relaxed);
+  ASSERT_GE(hard_out, 0) << "never left the barrier";
+  EXPECT_LE(hard_out, 6);
+  EXPECT_LE(relaxed, hard_out + 1);  // relaxed only while the start is inside
 }
 
 }  // namespace
