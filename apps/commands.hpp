@@ -59,6 +59,9 @@ struct RunArgs {
   std::string plan_cache = control::PlanCacheOptions{}.directory;
   bool no_cache = false;
   std::string plan;  // "": plan the first phase
+  /// --dump-qp: "" (none), rows of steps.csv ("0,17,250"), or "fallback" (every step
+  /// whose feedback left the fast path): their QPs as DIR/qp_<row>.json for `ocplab qp`.
+  std::string dump_qp;
 };
 int run_run(const RunArgs& args);
 

@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <cstdio>
 #include <optional>
+#include <set>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
@@ -7,19 +9,56 @@
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
 #include "control/run_output.hpp"
+#include "backends/qp/qp_json.hpp"
 #include "problems/scenario.hpp"
 
 namespace ocplab::apps {
 
 namespace {
 constexpr const char* kDefaultScenario = "obstacle";  // the one-obstacle experiment (Sec. 6.5.1)
+
+/// Which steps' QPs --dump-qp writes: listed rows of steps.csv, or every step off the fast path.
+struct QpDumpSelection {
+  bool fallback = false;
+  std::set<std::size_t> rows;
+  [[nodiscard]] bool empty() const { return !fallback && rows.empty(); }
+};
+
+QpDumpSelection parse_dump_qp(const std::string& text) {
+  QpDumpSelection sel;
+  if (text.empty()) return sel;
+  if (text == "fallback") {
+    sel.fallback = true;
+    return sel;
+  }
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    std::size_t used = 0;
+    long long v = -1;
+    try {
+      v = std::stoll(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || v < 0) {
+      throw core::ValidationError("--dump-qp", "expected rows of steps.csv (0-based, comma-separated) or 'fallback', got '" +
+                                                   item + "'");
+    }
+    sel.rows.insert(static_cast<std::size_t>(v));
+    at = comma + 1;
+  }
+  return sel;
 }
+}  // namespace
 
 int run_run(const RunArgs& args) {
   return run_guarded([&] {
     const std::string name = args.scenario.empty() ? kDefaultScenario : args.scenario;
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
     const std::string dir = args.out.empty() ? "results/run_" + scenario.name : args.out;
+    const QpDumpSelection dump = parse_dump_qp(args.dump_qp);  // checked before anything is written
     const bool tty = stdout_is_terminal();
     control::PlanCacheOptions cache_options;
     cache_options.directory = args.plan_cache;
@@ -68,6 +107,14 @@ int run_run(const RunArgs& args) {
         std::fflush(stdout);
       };
     }
+    int dumped = 0;
+    if (!dump.empty()) {
+      options.after_feedback = [&](std::size_t row, int, const control::MpcStep& step, const control::MpcController& mpc) {
+        if (!mpc.solves_qp() || !(dump.rows.count(row) || (dump.fallback && !step.fast_path))) return;
+        qp::write_qp_json_file(mpc.solver().qp(), dir + "/qp_" + std::to_string(row) + ".json");
+        ++dumped;
+      };
+    }
     start_run_directory(dir, scenario);
     std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
     std::fflush(stdout);
@@ -86,6 +133,7 @@ int run_run(const RunArgs& args) {
     if (!ok) std::printf("message: %s\n", result.status.message.c_str());
     std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),
                 ok ? "steps.csv, predictions.csv" : "steps_partial.csv");
+    if (!dump.empty()) std::printf("wrote %d QPs as %s/qp_<row>.json (ocplab qp FILE)\n", dumped, dir.c_str());
     return ok ? 0 : 1;
   });
 }
@@ -103,6 +151,9 @@ void register_run_command(CLI::App& app) {
                 cmd.add_option("--plan", args.plan,
                                "Track this plan.csv (e.g. from `ocplab plan`, any backend) instead of planning the "
                                "first phase");
+                cmd.add_option("--dump-qp", args.dump_qp,
+                               "Write the QPs of these steps.csv rows (0-based, comma-separated) or of every step off "
+                               "the fast path ('fallback') as DIR/qp_<row>.json, for `ocplab qp`");
               });
 }
 

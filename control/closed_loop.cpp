@@ -201,6 +201,7 @@ core::Status ClosedLoop::step() {
       }
     }
     r.step = lc.mpc->feedback(t, measured, b.u);
+    if (options_.after_feedback) options_.after_feedback(records_.size(), static_cast<int>(c), r.step, *lc.mpc);
     r.prediction = Eigen::Matrix3Xd::Zero(3, lc.mpc->solver().states().cols());
     if (b.position.size > 0) {
       const int rows = std::min(3, b.position.size);

@@ -29,6 +29,7 @@
 // for a numerical failure: a plant integration failure comes back as a Status
 // and leaves the plant where it was.
 #include <Eigen/Core>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -91,6 +92,10 @@ struct ClosedLoopOptions {
   MeasurementNoise noise{};
   unsigned long long seed = 1;
   std::vector<Fault> faults{};
+  /// Called right after each controller's feedback, with the record's index, the
+  /// controller's index and the controller (its QP as solved: `ocplab run --dump-qp`).
+  std::function<void(std::size_t record, int controller, const MpcStep& step, const MpcController& mpc)>
+      after_feedback{};
   /// Throws core::ValidationError naming the field.
   void validate() const;
 };

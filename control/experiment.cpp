@@ -237,7 +237,14 @@ class Experiment {
     if (!prepare_phase(ph, info)) return false;
     flight_.make_controllers(ph, *plant_);
     for (const LoopController& c : ph.controllers) info.controllers.push_back(c.name);
-    ClosedLoop loop(*plant_, loop_options(ph.scenario, options_.perturbation));
+    ClosedLoopOptions lo = loop_options(ph.scenario, options_.perturbation);
+    if (options_.after_feedback) {
+      const std::size_t offset = result_.records.size();
+      lo.after_feedback = [this, offset](std::size_t record, int controller, const MpcStep& step, const MpcController& mpc) {
+        options_.after_feedback(offset + record, controller, step, mpc);
+      };
+    }
+    ClosedLoop loop(*plant_, lo);
     loop.bind(ph.controllers, true);
     result_.record_labels.push_back(loop.errors(0).labels());
     const double ts = loop.options().ts;

@@ -104,6 +104,9 @@ struct ExperimentOptions {
   /// Called after every tick (progress display); may be empty.
   std::function<void(double t, double t_end, const LoopRecord& last)> progress{};
   Perturbation perturbation{};
+  /// ClosedLoopOptions::after_feedback of every phase (the record index counts over the whole run).
+  std::function<void(std::size_t record, int controller, const MpcStep& step, const MpcController& mpc)>
+      after_feedback{};
 };
 
 /// Runs the experiment of `scenario` (validated: errors name the field).

@@ -78,6 +78,8 @@ class MpcController {
 
   [[nodiscard]] const core::Ocp& ocp() const { return *ocp_; }
   [[nodiscard]] const RtiSqp& solver() const { return *rti_; }
+  /// Whether a step solves solver().qp() (schemes rti and sqp; an NLP backend does not).
+  [[nodiscard]] bool solves_qp() const { return options_.scheme != Scheme::nlp; }
   [[nodiscard]] int nu() const { return ocp_->nu(); }
   [[nodiscard]] int nx() const { return ocp_->nx(); }
 

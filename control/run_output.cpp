@@ -228,6 +228,12 @@ void clear_run_directory(const std::string& dir) {
   for (const char* f : {"steps.csv", "steps_partial.csv", "predictions.csv", "summary.json", "run.yaml"}) {
     std::filesystem::remove(dir + "/" + f);
   }
+  // QP dumps of an earlier run (`--dump-qp`).
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.starts_with("qp_") && name.ends_with(".json")) std::filesystem::remove(entry.path(), ec);
+  }
 }
 
 nlohmann::json write_run_directory(const std::string& dir, const problems::Scenario& scenario,

@@ -123,9 +123,12 @@ void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_st
       const bool soft = st.soft[jj] >= 0;
       // A soft side starts with the slack that makes its row feasible (plus a margin).
       st.xi[j] = soft ? std::max(kInitialSlack, kInitialSlack - gap) : 0.0;
-      st.eta[j] = soft ? 1.0 : 0.0;
       st.s[j] = std::max(gap + st.xi[j], kInitialSlack);
       double lam = 1.0;
+      // eta from the slack's stationarity (Z xi + z - lam - eta = 0) at the start: with a
+      // high price (z = 1e3 and more) a start at eta = 1 leaves a dual residual of z
+      // that the iterations close only slowly (the iteration limit on a loose row).
+      st.eta[j] = soft ? std::max(st.zz[j] * st.xi[j] + st.z[j] - lam, 1.0) : 0.0;
       if (warm_start) {
         const double prev = st.sigma[jj] > 0
                                 ? (st.kind[jj] == Kind::x   ? sol.lam_lbx[s][i]

@@ -2,6 +2,7 @@
 // the files of a run, the plan cache, a failed run, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +15,8 @@
 
 #include "tests/apps/command_call.hpp"
 
+#include "backends/qp/qp_json.hpp"
+#include "backends/qp/structured_ipm.hpp"
 #include "control/plan_cache.hpp"
 #include "control/run_output.hpp"
 #include "problems/scenario.hpp"
@@ -315,3 +318,93 @@ TEST(PlanCache, PlanCsvReadsBackAndBadFilesNameTheLine) {
 }
 
 }  // namespace
+
+namespace dump_qp_test {
+
+/// The tiny step with a far obstacle made soft in the NMPC: its QPs carry soft rows.
+std::string write_soft_scenario(const std::string& name, const std::string& qp_solver = "structured") {
+  const std::string path = ::testing::TempDir() + "/" + name + ".yaml";
+  std::ofstream f(path);
+  f << "name: " << name << "\nmodel: {family: freeflyer, configuration: single, clearance_radius: 0.5}\n"
+    << "horizon: {knots: 41, dt: 0.1}\ninitial: {p: [0, 0, 5]}\n"
+    << "goal: {p: [0, 0.2, 5], v: [0, 0, 0], q: [1, 0, 0, 0], w: [0, 0, 0]}\n"
+    << "cost: {weights: {p: 10, v: 10, q: 400, w: 400, u: 100}}\n"
+    << "bounds: {u: {lower: -4000, upper: 4000, unit: rpm}}\n"
+    << "obstacles: [{center: [0, 4, 5], radius: 0.3}]\n"
+    << "controller: {bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}, soft: {obstacles: {}}, qp_solver: "
+    << qp_solver << "}\n"
+    << "planner: {backend: ipopt}\nsimulation: {delay: zero, duration: 2}\n";
+  return path;
+}
+
+CommandCall run_dump(const std::string& scenario, const std::string& out, const std::string& cache,
+                     const std::string& dump) {
+  ocplab::apps::RunArgs a;
+  a.scenario = scenario;
+  a.out = out;
+  a.plan_cache = cache;
+  a.dump_qp = dump;
+  return call(ocplab::apps::run_run, a);
+}
+
+/// Column `name` of steps.csv, row by row.
+std::vector<std::string> column(const std::string& dir, const std::string& name) {
+  const std::vector<std::string> lines = lines_of(dir + "/steps.csv");
+  std::vector<std::string> header;
+  std::stringstream h(lines.at(0));
+  for (std::string c; std::getline(h, c, ',');) header.push_back(c);
+  const auto at = static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  std::vector<std::string> out;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    std::stringstream row(lines[i]);
+    std::vector<std::string> cells;
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    out.push_back(cells.at(at));
+  }
+  return out;
+}
+
+TEST(RunCommand, DumpQpWritesTheStepsQpsForReplay) {
+  const std::string scenario = write_soft_scenario("tiny_soft");
+  const std::string cache = ::testing::TempDir() + "/dump_cache";
+  const std::string dir = ::testing::TempDir() + "/dump_rows";
+  const CommandCall r = run_dump(scenario, dir, cache, "0,5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote 2 QPs as"), std::string::npos) << r.out;
+  const std::vector<std::string> objective = column(dir, "objective");
+  for (const int row : {0, 5}) {
+    const std::string file = dir + "/qp_" + std::to_string(row) + ".json";
+    ASSERT_TRUE(fs::exists(file)) << file;
+    const ocplab::qp::OcpQp qp = ocplab::qp::read_qp_json(file);
+    ASSERT_FALSE(qp.dims.ns.empty()) << "the soft obstacle's rows are in the dump";
+    ocplab::qp::StructuredIpm ipm;
+    ipm.setup(qp.dims);
+    ocplab::qp::OcpQpSolution sol(qp.dims);
+    const ocplab::qp::QpStats st = ipm.solve(qp, sol);
+    ASSERT_EQ(st.status, ocplab::core::StatusCode::success) << st.message;
+    // The replayed QP has the optimum the step reported.
+    const double want = std::stod(objective.at(static_cast<std::size_t>(row)));
+    EXPECT_NEAR(st.objective, want, 1e-6 * (1.0 + std::abs(want))) << "row " << row;
+  }
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.path().filename().string().starts_with("qp_");
+  EXPECT_EQ(files, 2u);
+  // "fallback": one file per step off the fast path, and an earlier run's dumps are gone.
+  // (With the condensed solver there is no fast path: every step is dumped.)
+  const CommandCall f = run_dump(write_soft_scenario("tiny_soft_condensed", "condensed"), dir, cache, "fallback");
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const std::vector<std::string> fast = column(dir, "fast_path");
+  std::size_t off = 0;
+  for (std::size_t i = 0; i < fast.size(); ++i) {
+    const bool dumped = fs::exists(dir + "/qp_" + std::to_string(i) + ".json");
+    EXPECT_EQ(dumped, fast[i] == "0") << "row " << i;
+    off += fast[i] == "0";
+  }
+  EXPECT_EQ(off, fast.size());
+  // A bad list is named before anything is written.
+  const std::string bad = ::testing::TempDir() + "/dump_bad";
+  EXPECT_TRUE(IsBadInput(run_dump(scenario, bad, cache, "1,x"), "--dump-qp"));
+  EXPECT_FALSE(fs::exists(bad));
+}
+
+}  // namespace dump_qp_test

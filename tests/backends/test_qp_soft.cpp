@@ -113,6 +113,40 @@ TEST(SoftQp, AboveTheMultipliersTheSoftQpIsTheHardQp) {
   }
 }
 
+TEST(SoftQp, AHighPriceOnALooseRowCostsNoExtraIterations) {
+  // The controller's defaults (l1 1000, l2 100) on an obstacle-like row far from
+  // active (the dumped NMPC QP that hit the iteration limit): the slack's multiplier
+  // must reach the price at once, not climb to it from 1.
+  OcpQpDims dims = OcpQpDims::uniform(20, 2, 1, 1, 0);
+  OcpQp qp(dims);
+  qp.x0 << 1.0, 0.0;
+  for (int k = 0; k <= 20; ++k) {
+    const std::size_t s = at(k);
+    if (k < 20) {
+      qp.A[s] << 1.0, 0.1, 0.0, 1.0;
+      qp.B[s] << 0.005, 0.1;
+      qp.R[s](0, 0) = 1.0;
+      qp.lbu[s][0] = -1.0;
+      qp.ubu[s][0] = 1.0;
+    }
+    qp.Q[s] = Eigen::Matrix2d::Identity();
+    if (k > 0) {
+      qp.C[s](0, 0) = 1.0;
+      qp.ug[s][0] = 14.0;  // x_0 never gets near it
+    }
+  }
+  std::vector<std::vector<int>> rows(21);
+  for (int k = 1; k <= 20; ++k) rows[at(k)] = {2 + (k < 20 ? 1 : 0)};
+  OcpQpSolution hs, ss;
+  const QpStats h = solve(qp, hs);
+  ASSERT_EQ(h.status, core::StatusCode::success);
+  const QpStats st = solve(soften(qp, rows, 1000.0, 100.0), ss);
+  ASSERT_EQ(st.status, core::StatusCode::success) << st.message << " after " << st.iterations;
+  EXPECT_LE(st.iterations, h.iterations + 3) << st.iterations << " against " << h.iterations;
+  EXPECT_NEAR(st.objective, h.objective, 1e-8 * (1.0 + std::abs(h.objective)));
+  EXPECT_LE(max_slack(ss), 1e-9);
+}
+
 /// x_{k+1} = x_k + u_k from x_0 = 0, |u| <= 1, cost 1/2 u^2 + 1/2 w x^2: the state
 /// cannot reach x_N >= 3 in N = 2 steps (at most 2).
 OcpQp unreachable(double l1, double l2) {
