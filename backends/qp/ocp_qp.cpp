@@ -57,16 +57,9 @@ void box_terms(const Eigen::VectorXd& v, const Eigen::VectorXd& lb, const Eigen:
 /// The slacks' own conditions: stationarity zl + Zl sl - lam_lb - lam_sl = 0 (and upper),
 /// sl >= 0, lam_sl >= 0, lam_sl sl = 0; sides with an infinite bound are not checked.
 void slack_terms(const OcpQp& qp, const OcpQpSolution& sol, std::size_t s, KktResiduals& res) {
-  const int nx = qp.dims.nx[s], nu = qp.dims.nu[s];
   for (std::size_t j = 0; j < qp.idxs[s].size(); ++j) {
-    const int r = qp.idxs[s][j];
     const auto e = static_cast<Eigen::Index>(j);
-    const bool is_x = r < nx, is_u = !is_x && r < nx + nu;
-    const int i = is_x ? r : is_u ? r - nx : r - nx - nu;
-    const double lb = is_x ? qp.lbx[s][i] : is_u ? qp.lbu[s][i] : qp.lg[s][i];
-    const double ub = is_x ? qp.ubx[s][i] : is_u ? qp.ubu[s][i] : qp.ug[s][i];
-    const double lam_lb = is_x ? sol.lam_lbx[s][i] : is_u ? sol.lam_lbu[s][i] : sol.lam_lg[s][i];
-    const double lam_ub = is_x ? sol.lam_ubx[s][i] : is_u ? sol.lam_ubu[s][i] : sol.lam_ug[s][i];
+    const auto [lb, ub, lam_lb, lam_ub] = row_sides(qp, sol, static_cast<int>(s), qp.idxs[s][j]);
     const auto side = [&](double bound, double slack, double lam_row, double lam_slack, double z, double zz) {
       if (!std::isfinite(bound)) return;
       res.stationarity = std::max(res.stationarity, std::abs(z + zz * slack - lam_row - lam_slack));
@@ -231,6 +224,15 @@ KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     if (qp.dims.soft(k) > 0) slack_terms(qp, sol, s, res);
   }
   return res;
+}
+
+RowSides row_sides(const OcpQp& qp, const OcpQpSolution& sol, int k, int r) {
+  const std::size_t s = idx(k);
+  const int nx = qp.dims.nx[s], nu = qp.dims.nu[s];
+  if (r < nx) return {qp.lbx[s][r], qp.ubx[s][r], sol.lam_lbx[s][r], sol.lam_ubx[s][r]};
+  if (r < nx + nu) return {qp.lbu[s][r - nx], qp.ubu[s][r - nx], sol.lam_lbu[s][r - nx], sol.lam_ubu[s][r - nx]};
+  const int i = r - nx - nu;
+  return {qp.lg[s][i], qp.ug[s][i], sol.lam_lg[s][i], sol.lam_ug[s][i]};
 }
 
 double objective(const OcpQp& qp, const OcpQpSolution& sol) {

@@ -103,6 +103,14 @@ struct KktResiduals {
 /// Residuals of (qp, sol); never allocates.  Values are relative to nothing:
 /// absolute, in the units of the QP.
 KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol);
+/// Bounds and multipliers of row r of stage k (indexed as OcpQp::idxs: x bounds,
+/// then u bounds, then general rows).
+struct RowSides {
+  double lb = -kInf, ub = kInf;
+  double lam_lb = 0.0, lam_ub = 0.0;
+};
+RowSides row_sides(const OcpQp& qp, const OcpQpSolution& sol, int k, int r);
+
 /// The QP objective at sol (the slacks' prices included).
 double objective(const OcpQp& qp, const OcpQpSolution& sol);
 /// True when every entry of the QP data is finite (bounds may be +-inf, not NaN).

@@ -102,6 +102,13 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
       if (c.stages.contains(k, n_)) path_rows_[idx(k)] += c.function->size();
   qp::OcpQpDims dims = qp::OcpQpDims::uniform(n_, ndx_, nu_);
   dims.ng = path_rows_;
+  // The tangent rows of the finite state bounds, ascending (soft rows and elastic mode).
+  std::vector<int> bounded_x;
+  for (int i = 0; i < nx_; ++i) {
+    const int j = tangent_.tangent_index(i);
+    if (j >= 0 && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i]))) bounded_x.push_back(j);
+  }
+  std::sort(bounded_x.begin(), bounded_x.end());
   // Soft rows (ascending per stage: state bounds, then path rows) and their prices;
   // soft_price_x_/g_ hold the L1 price of each row, -1 for a hard one.
   std::vector<std::vector<std::pair<int, core::SoftPenalty>>> soft(idx(n_ + 1));
@@ -111,13 +118,10 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
     const std::size_t s = idx(k);
     soft_price_g_[s] = Eigen::VectorXd::Constant(path_rows_[s], -1.0);
     if (const auto& p = ocp.state_bounds_soft(); p && k > 0) {
-      for (int i = 0; i < nx_; ++i) {
-        const int j = tangent_.tangent_index(i);
-        if (j < 0 || !(std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i]))) continue;
+      for (const int j : bounded_x) {
         soft[s].emplace_back(j, *p);
         soft_price_x_[s][j] = p->l1;
       }
-      std::sort(soft[s].begin(), soft[s].end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     }
     int row = 0;
     for (const core::PathConstraint& c : ocp.path_constraints()) {
@@ -145,12 +149,17 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
   }
   sol_.resize(dims);
   riccati_.setup(dims);
-  if (options.qp_solver == "condensed") {
-    qp_solver_ = std::make_unique<qp::CondensedQp>(options.qp);
-  } else {
-    qp_solver_ = std::make_unique<qp::StructuredIpm>(options.qp);
-  }
-  qp_solver_->setup(dims);
+  const auto make_qp_solver = [&](const qp::OcpQpDims& d) -> std::unique_ptr<qp::QpSolver> {
+    std::unique_ptr<qp::QpSolver> solver;
+    if (options.qp_solver == "condensed") {
+      solver = std::make_unique<qp::CondensedQp>(options.qp);
+    } else {
+      solver = std::make_unique<qp::StructuredIpm>(options.qp);
+    }
+    solver->setup(d);
+    return solver;
+  };
+  qp_solver_ = make_qp_solver(dims);
   // Elastic mode's QP: the state-bound rows (k >= 1) with a finite bound and every path row.
   {
     qp::OcpQpDims ed = dims;
@@ -158,13 +167,7 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
     std::vector<std::vector<int>> rows(idx(n_ + 1));
     for (int k = 0; k <= n_; ++k) {
       const std::size_t s = idx(k);
-      if (k > 0) {
-        for (int i = 0; i < nx_; ++i) {
-          const int j = tangent_.tangent_index(i);
-          if (j >= 0 && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i]))) rows[s].push_back(j);
-        }
-        std::sort(rows[s].begin(), rows[s].end());
-      }
+      if (k > 0) rows[s] = bounded_x;
       for (int r = 0; r < path_rows_[s]; ++r) rows[s].push_back(ndx_ + dims.nu[s] + r);
       ed.ns[s] = static_cast<int>(rows[s].size());
     }
@@ -185,12 +188,7 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
           elastic_qp_.Zl[s][e] = elastic_qp_.Zu[s][e] = soft ? qp_.Zl[s][o] : kRelaxedL2;
         }
       }
-      if (options.qp_solver == "condensed") {
-        elastic_solver_ = std::make_unique<qp::CondensedQp>(options.qp);
-      } else {
-        elastic_solver_ = std::make_unique<qp::StructuredIpm>(options.qp);
-      }
-      elastic_solver_->setup(ed);
+      elastic_solver_ = make_qp_solver(ed);
     }
   }
 
@@ -480,14 +478,8 @@ RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
     // Soft rows at zero slack: the slacks' multipliers from their stationarity,
     // lam_sl = zl - lam_lb (>= 0: the active rows' multipliers are below the price).
     for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
-      const int r = qp_.idxs[s][j];
       const auto e = static_cast<Eigen::Index>(j);
-      const bool is_x = r < ndx_;
-      const int i = is_x ? r : r - ndx_ - qp_.dims.nu[s];
-      const double lam_lb = is_x ? sol_.lam_lbx[s][i] : sol_.lam_lg[s][i];
-      const double lam_ub = is_x ? sol_.lam_ubx[s][i] : sol_.lam_ug[s][i];
-      const double lb = is_x ? qp_.lbx[s][i] : qp_.lg[s][i];
-      const double ub = is_x ? qp_.ubx[s][i] : qp_.ug[s][i];
+      const auto [lb, ub, lam_lb, lam_ub] = qp::row_sides(qp_, sol_, k, qp_.idxs[s][j]);
       sol_.sl[s][e] = sol_.su[s][e] = 0.0;
       sol_.lam_sl[s][e] = std::isfinite(lb) ? qp_.zl[s][e] - lam_lb : 0.0;
       sol_.lam_su[s][e] = std::isfinite(ub) ? qp_.zu[s][e] - lam_ub : 0.0;
