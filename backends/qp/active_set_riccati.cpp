@@ -28,6 +28,8 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
   st_.assign(idx(n + 1), Stage{});
   rows_.assign(idx(n + 1), {});
   count_.assign(idx(n + 1), 0);
+  penalties_.assign(idx(n + 1), {});
+  penalty_count_.assign(idx(n + 1), 0);
   nu_.assign(idx(n + 1), Eigen::VectorXd());
   int max_nu = 0;
   for (int k = 0; k <= n; ++k) {
@@ -49,6 +51,7 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
     s.gs = s.srnu = Eigen::VectorXd::Zero(scap);
     s.state_index.assign(idx(scap), -1);
     s.derived_t.assign(idx(scap), -1);
+    s.depth.assign(idx(scap), 0);
     s.qr = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>(cap, nu);
     s.qr.setThreshold(kRankThreshold);
     s.aug = Eigen::MatrixXd::Zero(cap, nu + nx + 1);
@@ -76,12 +79,54 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
     s.hu = Eigen::VectorXd::Zero(nu);
     s.t1 = Eigen::VectorXd::Zero(nx1);
     rows_[idx(k)].resize(idx(nx + nu + ng));
+    penalties_[idx(k)].resize(idx(nx + nu + ng));
     nu_[idx(k)] = Eigen::VectorXd::Zero(nx + nu + ng);
   }
   gu_ = Eigen::VectorXd::Zero(max_nu);
 }
 
-void ActiveSetRiccati::clear() { std::fill(count_.begin(), count_.end(), 0); }
+void ActiveSetRiccati::clear() {
+  std::fill(count_.begin(), count_.end(), 0);
+  std::fill(penalty_count_.begin(), penalty_count_.end(), 0);
+}
+
+bool ActiveSetRiccati::add_penalty(int k, const PenaltyRow& row) {
+  std::vector<PenaltyRow>& r = penalties_[idx(k)];
+  int& c = penalty_count_[idx(k)];
+  if (c >= static_cast<int>(r.size())) return false;
+  r[idx(c++)] = row;
+  return true;
+}
+
+void ActiveSetRiccati::add_penalties(const OcpQp& qp, int k, Eigen::MatrixXd* hxx, Eigen::MatrixXd* hux,
+                                     Eigen::MatrixXd* huu, Eigen::VectorXd* hx, Eigen::VectorXd* hu) const {
+  const std::size_t s = idx(k);
+  for (int j = 0; j < penalty_count_[s]; ++j) {
+    const PenaltyRow& p = penalties_[s][idx(j)];
+    switch (p.kind) {
+      case RowKind::x:
+        if (hxx) (*hxx)(p.index, p.index) += p.hess;
+        if (hx) (*hx)[p.index] += p.grad;
+        break;
+      case RowKind::u:
+        if (huu) (*huu)(p.index, p.index) += p.hess;
+        if (hu) (*hu)[p.index] += p.grad;
+        break;
+      case RowKind::g: {
+        const auto c = qp.C[s].row(p.index);
+        if (hxx) hxx->noalias() += p.hess * c.transpose() * c;
+        if (hx) *hx += p.grad * c.transpose();
+        if (qp.dims.nu[s] > 0) {
+          const auto d = qp.D[s].row(p.index);
+          if (hux) hux->noalias() += p.hess * d.transpose() * c;
+          if (huu) huu->noalias() += p.hess * d.transpose() * d;
+          if (hu) *hu += p.grad * d.transpose();
+        }
+        break;
+      }
+    }
+  }
+}
 
 bool ActiveSetRiccati::add(int k, const ActiveRow& row) {
   std::vector<ActiveRow>& r = rows_[idx(k)];
@@ -93,6 +138,7 @@ bool ActiveSetRiccati::add(int k, const ActiveRow& row) {
 
 bool ActiveSetRiccati::factorize(const OcpQp& qp) {
   const int n = dims_.horizon();
+  dropped_ = 0;
   // Classify the rows of every stage: input part (eliminated here) or state-only (carried back).
   for (int k = 0; k <= n; ++k) {
     Stage& s = st_[idx(k)];
@@ -129,12 +175,14 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
         s.gs[j] = r.value;
         s.state_index[idx(j)] = i;
         s.derived_t[idx(j)] = -1;
+        s.depth[idx(j)] = 0;
       }
     }
   }
   Stage& last = st_[idx(n)];
   last.P = qp.Q[idx(n)];
   last.p = qp.q[idx(n)];
+  add_penalties(qp, n, &last.P, nullptr, nullptr, &last.p, nullptr);
   for (int k = n - 1; k >= 0; --k) {
     Stage& s = st_[idx(k)];
     const Stage& nx1 = st_[idx(k + 1)];
@@ -143,7 +191,9 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     const int nu = dims_.nu[idx(k)];
     const int nx = dims_.nx[idx(k)];
     // Every state row of k+1 through the dynamics.
+    int depth = 0;  // deepest row of the stack
     for (int j = 0; j < nx1.state_rows; ++j) {
+      depth = std::max(depth, nx1.depth[idx(j)]);
       if (s.stacked >= s.mu.rows()) return false;
       const int r = s.stacked++;
       s.mx.row(r).noalias() = nx1.cs.row(j) * A;
@@ -163,6 +213,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     s.t1.noalias() += nx1.P * qp.b[idx(k)];
     s.hu = qp.r[idx(k)];
     s.hu.noalias() += B.transpose() * s.t1;
+    add_penalties(qp, k, nullptr, &s.Hux, &s.Huu, nullptr, &s.hu);
     s.L = s.Huu;
     if (!cholesky(s.L)) return false;
     const auto chol = s.L.triangularView<Eigen::Lower>();
@@ -210,6 +261,10 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       for (Eigen::Index t = rank2; t < cap; ++t)
         if (std::abs(s.aug2(t, nx)) > kDependentRhs * (1.0 + s.aug2.col(nx).lpNorm<Eigen::Infinity>())) return false;
       for (int t = 0; t < rank2; ++t) {
+        if (depth + 1 > kMaxDerivations) {
+          ++dropped_;
+          continue;
+        }
         // At k = 0 such a row is a condition on the given x_0 (checked by forward()).
         if (s.state_rows >= s.cs.rows()) return false;
         const int j = s.state_rows++;
@@ -217,6 +272,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
         s.gs[j] = s.aug2(t, nx);
         s.state_index[idx(j)] = -1;
         s.derived_t[idx(j)] = t;
+        s.depth[idx(j)] = depth + 1;
       }
       s.rank = rank;
       s.mu.topRows(rank) = s.aug.topLeftCorner(rank, nu);
@@ -253,6 +309,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.p = qp.q[idx(k)];
       s.p.noalias() += A.transpose() * s.t1;
       s.p.noalias() += s.Hux.transpose() * s.kv;
+      add_penalties(qp, k, &s.P, nullptr, nullptr, &s.p, nullptr);
       if (r > 0) {
         s.T.noalias() = s.mu.topRows(r).transpose() * s.Nx.topRows(r);
         s.P.noalias() -= s.K.transpose() * s.T;

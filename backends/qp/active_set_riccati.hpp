@@ -10,6 +10,13 @@
 // a column-pivoted QR of their input part splits them: the range part is
 // eliminated here, the rest (rows on x_k alone) is carried one stage further
 // back; rows that reach x_0 become conditions on it, checked by forward().
+// A row derived that way is carried through at most kMaxDerivations rank
+// reductions: beyond, it is dropped with multiplier 0 (dropped_rows() counts
+// them).  This is what makes degenerate active sets factorizable: with every
+// input of a stretch of stages at a bound, a state row active there is implied
+// by the fixed inputs, and carrying it to x_0 would stack one Krylov row per
+// stage (p, v, a, ... of the row), numerically dependent long before x_0.  A
+// dropped row is an inequality again: the caller checks it is met.
 // factorize() returns false only when the workspace is exceeded or a reduced
 // Hessian is not positive definite.  Everything depends on the QP and the active set only, not on
 // x_0: after factorize(), forward(x0) is one sweep of matrix-vector products,
@@ -31,12 +38,22 @@ struct ActiveRow {
   double value = 0.0;  // v = value
 };
 
+/// A row priced instead of constrained: hess/2 v^2 + grad v added to the stage
+/// cost (a soft row whose slack is positive: its exact penalty is smooth there).
+struct PenaltyRow {
+  RowKind kind = RowKind::x;
+  int index = 0;
+  double hess = 0.0;  // >= 0
+  double grad = 0.0;
+};
+
 class ActiveSetRiccati {
  public:
   void setup(const OcpQpDims& dims);
   /// The active rows of stage k (state rows at k = 0 are ignored: x_0 is given).
   void clear();
   bool add(int k, const ActiveRow& row);  // false when the stage's capacity is exhausted
+  bool add_penalty(int k, const PenaltyRow& row);  // false when the stage's capacity is exhausted
   [[nodiscard]] int rows(int k) const { return count_[static_cast<std::size_t>(k)]; }
   [[nodiscard]] const ActiveRow& row(int k, int i) const {
     return rows_[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)];
@@ -53,6 +70,9 @@ class ActiveSetRiccati {
   [[nodiscard]] double multiplier(int k, int i) const {
     return nu_[static_cast<std::size_t>(k)][i];
   }
+  /// Derived rows dropped by the last factorize() (see above); 0 unless the active set is degenerate.
+  [[nodiscard]] int dropped_rows() const { return dropped_; }
+  static constexpr int kMaxDerivations = 2;
 
  private:
   struct Stage {
@@ -71,6 +91,7 @@ class ActiveSetRiccati {
     Eigen::MatrixXd cs;
     Eigen::VectorXd gs, srnu;
     std::vector<int> state_index, derived_t;
+    std::vector<int> depth;  // rank reductions a state row went through (0: an original row)
     int state_rows = 0;
     // Rank reduction of a degenerate stack: Q^T [Mu Mx m] with Mu P = Q R.
     // Its input-free rows are reduced again on x_k: Q2^T [X m] with X P2 = Q2 R2.
@@ -86,8 +107,14 @@ class ActiveSetRiccati {
   std::vector<Stage> st_;
   std::vector<std::vector<ActiveRow>> rows_;
   std::vector<int> count_;
+  std::vector<std::vector<PenaltyRow>> penalties_;
+  std::vector<int> penalty_count_;
+  /// The penalty rows of stage k added to its Q-function blocks (any may be null).
+  void add_penalties(const OcpQp& qp, int k, Eigen::MatrixXd* hxx, Eigen::MatrixXd* hux, Eigen::MatrixXd* huu,
+                     Eigen::VectorXd* hx, Eigen::VectorXd* hu) const;
   std::vector<Eigen::VectorXd> nu_;
   Eigen::VectorXd gu_;
+  int dropped_ = 0;
 };
 
 }  // namespace ocplab::qp

@@ -14,6 +14,7 @@ namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 constexpr double kActiveMultiplier = 1e-7;  // a multiplier above this marks its constraint active
 constexpr double kVerifyTolerance = 1e-9;   // primal and dual feasibility of the predicted solution
+constexpr double kActiveSlack = 1e-7;       // a soft row's slack above this marks its side violated
 
 }  // namespace
 
@@ -110,17 +111,17 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
   }
   std::sort(bounded_x.begin(), bounded_x.end());
   // Soft rows (ascending per stage: state bounds, then path rows) and their prices;
-  // soft_price_x_/g_ hold the L1 price of each row, -1 for a hard one.
+  // soft_row_x_/g_ hold each row's entry in idxs, -1 for a hard one.
   std::vector<std::vector<std::pair<int, core::SoftPenalty>>> soft(idx(n_ + 1));
-  soft_price_x_.assign(idx(n_ + 1), Eigen::VectorXd::Constant(ndx_, -1.0));
-  soft_price_g_.assign(idx(n_ + 1), Eigen::VectorXd());
+  soft_row_x_.assign(idx(n_ + 1), Eigen::VectorXi::Constant(ndx_, -1));
+  soft_row_g_.assign(idx(n_ + 1), Eigen::VectorXi());
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
-    soft_price_g_[s] = Eigen::VectorXd::Constant(path_rows_[s], -1.0);
+    soft_row_g_[s] = Eigen::VectorXi::Constant(path_rows_[s], -1);
     if (const auto& p = ocp.state_bounds_soft(); p && k > 0) {
       for (const int j : bounded_x) {
+        soft_row_x_[s][j] = static_cast<int>(soft[s].size());
         soft[s].emplace_back(j, *p);
-        soft_price_x_[s][j] = p->l1;
       }
     }
     int row = 0;
@@ -128,8 +129,8 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
       if (!c.stages.contains(k, n_)) continue;
       for (int r = 0; r < c.function->size(); ++r, ++row) {
         if (!c.soft) continue;
+        soft_row_g_[s][row] = static_cast<int>(soft[s].size());
         soft[s].emplace_back(ndx_ + (k < n_ ? nu_ : 0) + row, *c.soft);
-        soft_price_g_[s][row] = c.soft->l1;
       }
     }
   }
@@ -397,92 +398,135 @@ void RtiSqp::set_bounds() {
 
 bool RtiSqp::factorize_predicted() {
   riccati_.clear();
-  auto add = [&](int k, qp::RowKind kind, int i, int a, double lower, double upper) {
+  auto add = [&](int k, qp::RowKind kind, int i, int a, double lower, double upper, int soft) {
     const double bound = a < 0 ? lower : upper;
     if (a == 0 || !std::isfinite(bound)) return true;
+    if (a == -2 || a == 2) {
+      // A violated soft side: its exact penalty z t + Z/2 t^2 of the violation t
+      // (t = lower - v or v - upper) is smooth here.
+      if (soft < 0) return true;  // a hard row cannot be violated: dropped, the checks decide
+      const std::size_t s = idx(k);
+      const auto e = static_cast<Eigen::Index>(soft);
+      const double z = a < 0 ? qp_.zl[s][e] : qp_.zu[s][e];
+      const double zz = a < 0 ? qp_.Zl[s][e] : qp_.Zu[s][e];
+      return riccati_.add_penalty(k, {kind, i, zz, a < 0 ? -z - zz * bound : z - zz * bound});
+    }
     return riccati_.add(k, {kind, i, bound});
   };
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
     for (int i = 0; i < qp_.dims.nu[s]; ++i)
-      if (!add(k, qp::RowKind::u, i, active_u_[s][i], qp_.lbu[s][i], qp_.ubu[s][i])) return false;
+      if (!add(k, qp::RowKind::u, i, active_u_[s][i], qp_.lbu[s][i], qp_.ubu[s][i], -1)) return false;
     if (k > 0) {
       for (int j = 0; j < ndx_; ++j)
-        if (!add(k, qp::RowKind::x, j, active_x_[s][j], qp_.lbx[s][j], qp_.ubx[s][j])) return false;
+        if (!add(k, qp::RowKind::x, j, active_x_[s][j], qp_.lbx[s][j], qp_.ubx[s][j], soft_row_x_[s][j])) return false;
     }
     for (int i = 0; i < path_rows_[s]; ++i)
-      if (!add(k, qp::RowKind::g, i, active_g_[s][i], qp_.lg[s][i], qp_.ug[s][i])) return false;
+      if (!add(k, qp::RowKind::g, i, active_g_[s][i], qp_.lg[s][i], qp_.ug[s][i], soft_row_g_[s][i])) return false;
   }
   return riccati_.factorize(qp_);
 }
 
 RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
-  // Dual feasibility of the active rows (their multipliers), primal feasibility
-  // of everything else.  With update, wrong guesses are corrected (a primal-dual
-  // active-set step) over every stage; without, the first one ends the check.
+  // Dual feasibility of the active rows (their multipliers, at most the price on
+  // a soft row), primal feasibility of the inactive ones, a positive violation on
+  // the priced soft sides.  With update, wrong guesses are corrected (a
+  // primal-dual active-set step) over every stage; without, the first one ends
+  // the check.
   Verdict verdict = Verdict::confirmed;
-  auto wrong = [&](Eigen::VectorXi& active, int i, int value) {
+  auto wrong = [&](int& state, int value) {
     verdict = Verdict::changed;
-    if (update) active[i] = value;
+    if (update) state = value;
     return !update;
   };
+  const bool dropped = riccati_.dropped_rows() > 0;
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
     for (auto* v : {&sol_.lam_lbx[s], &sol_.lam_ubx[s], &sol_.lam_lbu[s], &sol_.lam_ubu[s], &sol_.lam_lg[s],
-                    &sol_.lam_ug[s]})
+                    &sol_.lam_ug[s], &sol_.sl[s], &sol_.su[s]})
       v->setZero();
+    const int rows = path_rows_[s];
+    auto gv = gc_.head(rows);
+    if (rows > 0) {
+      gv.noalias() = qp_.C[s] * sol_.x[s];
+      if (qp_.dims.nu[s] > 0) gv.noalias() += qp_.D[s] * sol_.u[s];
+    }
+    auto state_of = [&](qp::RowKind kind, int i) -> int& {
+      return kind == qp::RowKind::u ? active_u_[s][i] : (kind == qp::RowKind::x ? active_x_[s][i] : active_g_[s][i]);
+    };
+    auto value_of = [&](qp::RowKind kind, int i) {
+      return kind == qp::RowKind::u ? sol_.u[s][i] : (kind == qp::RowKind::x ? sol_.x[s][i] : gc_[i]);
+    };
+    auto soft_of = [&](qp::RowKind kind, int i) {
+      return kind == qp::RowKind::u ? -1 : (kind == qp::RowKind::x ? soft_row_x_[s][i] : soft_row_g_[s][i]);
+    };
+    auto multipliers = [&](qp::RowKind kind, bool lower) -> Eigen::VectorXd& {
+      return kind == qp::RowKind::u   ? (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])
+             : kind == qp::RowKind::x ? (lower ? sol_.lam_lbx[s] : sol_.lam_ubx[s])
+                                      : (lower ? sol_.lam_lg[s] : sol_.lam_ug[s]);
+    };
     // Active rows: the multiplier sign (nu multiplies v - bound: lower needs nu <= 0).
     for (int r = 0; r < riccati_.rows(k); ++r) {
       const qp::ActiveRow& row = riccati_.row(k, r);
+      int& state = state_of(row.kind, row.index);
+      const bool lower = state < 0;
+      // A row the factorization dropped holds only if the sweep meets it.
+      if (dropped) {
+        const double v = value_of(row.kind, row.index);
+        if (lower ? v < row.value - kVerifyTolerance : v > row.value + kVerifyTolerance) return Verdict::degenerate;
+      }
       const double nu = riccati_.multiplier(k, r);
-      Eigen::VectorXi& active =
-          row.kind == qp::RowKind::u ? active_u_[s] : (row.kind == qp::RowKind::x ? active_x_[s] : active_g_[s]);
-      const bool lower = active[row.index] < 0;
       const double lam = lower ? -nu : nu;
       if (lam < -kVerifyTolerance) {
-        if (wrong(active, row.index, 0)) return verdict;
+        if (wrong(state, 0)) return verdict;
         continue;
       }
-      // A soft row priced below its multiplier gives way in the soft QP: a solution
-      // with a positive slack, which an active set of equalities cannot express.
-      if (row.kind != qp::RowKind::u) {
-        const double price = row.kind == qp::RowKind::x ? soft_price_x_[s][row.index] : soft_price_g_[s][row.index];
-        if (price >= 0.0 && lam > price + kVerifyTolerance) return Verdict::soft_active;
+      // A soft row priced below its multiplier gives way: a positive slack.
+      if (const int e = soft_of(row.kind, row.index); e >= 0) {
+        const double price = lower ? qp_.zl[s][e] : qp_.zu[s][e];
+        if (lam > price + kVerifyTolerance) {
+          if (wrong(state, 2 * state)) return verdict;
+          continue;
+        }
       }
-      Eigen::VectorXd& target = row.kind == qp::RowKind::u ? (lower ? sol_.lam_lbu[s] : sol_.lam_ubu[s])
-                                : row.kind == qp::RowKind::x ? (lower ? sol_.lam_lbx[s] : sol_.lam_ubx[s])
-                                                             : (lower ? sol_.lam_lg[s] : sol_.lam_ug[s]);
-      target[row.index] = std::max(lam, 0.0);
+      multipliers(row.kind, lower)[row.index] = std::max(lam, 0.0);
     }
-    // Inactive rows: primal feasibility.
-    auto check = [&](Eigen::VectorXi& active, int i, double v, double lo, double hi) {
-      if (active[i] != 0) return false;
-      if (v < lo - kVerifyTolerance) return wrong(active, i, -1);
-      if (v > hi + kVerifyTolerance) return wrong(active, i, 1);
+    // Inactive rows: primal feasibility.  Priced soft sides: a violation >= 0,
+    // the multiplier z + Z t and the slack t it implies.
+    auto check = [&](qp::RowKind kind, int i, double lo, double hi) {
+      int& state = state_of(kind, i);
+      if (state == -1 || state == 1) return false;
+      const double v = value_of(kind, i);
+      if (state == 0) {
+        if (v < lo - kVerifyTolerance) return wrong(state, -1);
+        if (v > hi + kVerifyTolerance) return wrong(state, 1);
+        return false;
+      }
+      const bool lower = state < 0;
+      const int e = soft_of(kind, i);
+      const double t = lower ? lo - v : v - hi;
+      if (e < 0 || t < -kVerifyTolerance) return wrong(state, state / 2);  // back on its bound
+      const double slack = std::max(t, 0.0);
+      const double lam = lower ? qp_.zl[s][e] + qp_.Zl[s][e] * slack : qp_.zu[s][e] + qp_.Zu[s][e] * slack;
+      multipliers(kind, lower)[i] = lam;
+      (lower ? sol_.sl[s] : sol_.su[s])[e] = slack;
       return false;
     };
     if (k > 0) {
       for (int j = 0; j < ndx_; ++j)
-        if (check(active_x_[s], j, sol_.x[s][j], qp_.lbx[s][j], qp_.ubx[s][j])) return verdict;
+        if (check(qp::RowKind::x, j, qp_.lbx[s][j], qp_.ubx[s][j])) return verdict;
     }
     for (int i = 0; i < qp_.dims.nu[s]; ++i)
-      if (check(active_u_[s], i, sol_.u[s][i], qp_.lbu[s][i], qp_.ubu[s][i])) return verdict;
-    const int rows = path_rows_[s];
-    if (rows > 0) {
-      auto v = gc_.head(rows);
-      v.noalias() = qp_.C[s] * sol_.x[s];
-      if (qp_.dims.nu[s] > 0) v.noalias() += qp_.D[s] * sol_.u[s];
-      for (int i = 0; i < rows; ++i)
-        if (check(active_g_[s], i, v[i], qp_.lg[s][i], qp_.ug[s][i])) return verdict;
-    }
-    // Soft rows at zero slack: the slacks' multipliers from their stationarity,
-    // lam_sl = zl - lam_lb (>= 0: the active rows' multipliers are below the price).
+      if (check(qp::RowKind::u, i, qp_.lbu[s][i], qp_.ubu[s][i])) return verdict;
+    for (int i = 0; i < rows; ++i)
+      if (check(qp::RowKind::g, i, qp_.lg[s][i], qp_.ug[s][i])) return verdict;
+    // The slacks' multipliers from their stationarity, eta = z + Z xi - lam (>= 0:
+    // an active row's multiplier is at most the price, a violated side's equals z + Z xi).
     for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
       const auto e = static_cast<Eigen::Index>(j);
       const auto [lb, ub, lam_lb, lam_ub] = qp::row_sides(qp_, sol_, k, qp_.idxs[s][j]);
-      sol_.sl[s][e] = sol_.su[s][e] = 0.0;
-      sol_.lam_sl[s][e] = std::isfinite(lb) ? qp_.zl[s][e] - lam_lb : 0.0;
-      sol_.lam_su[s][e] = std::isfinite(ub) ? qp_.zu[s][e] - lam_ub : 0.0;
+      sol_.lam_sl[s][e] = std::isfinite(lb) ? std::max(qp_.zl[s][e] + qp_.Zl[s][e] * sol_.sl[s][e] - lam_lb, 0.0) : 0.0;
+      sol_.lam_su[s][e] = std::isfinite(ub) ? std::max(qp_.zu[s][e] + qp_.Zu[s][e] * sol_.su[s][e] - lam_ub, 0.0) : 0.0;
     }
   }
   return verdict;
@@ -497,7 +541,7 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
     if (!riccati_.forward(qp_, dx0, sol_)) return false;  // the active set does not fit x_0
     const Verdict v = verify_fast_solution(true);
     if (v == Verdict::confirmed) return true;
-    if (v == Verdict::soft_active) return false;
+    if (v == Verdict::degenerate) return false;
   }
   return false;
 }
@@ -517,6 +561,14 @@ void RtiSqp::record_active_set() {
     }
     mark(active_x_[s], sol_.lam_lbx[s], sol_.lam_ubx[s]);
     mark(active_g_[s], sol_.lam_lg[s], sol_.lam_ug[s]);
+    // Soft sides with a positive slack: priced (-2 / +2).
+    for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
+      const auto e = static_cast<Eigen::Index>(j);
+      const int row = qp_.idxs[s][j];
+      int& state = row < ndx_ ? active_x_[s][row] : active_g_[s][row - ndx_ - qp_.dims.nu[s]];
+      if (sol_.sl[s][e] > kActiveSlack) state = -2;
+      if (sol_.su[s][e] > kActiveSlack) state = 2;
+    }
     if (k == 0) active_x_[s].setZero();
   }
 }
@@ -616,7 +668,7 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   if (fast_ready_ && !(has_deadline && Clock::now() >= deadline)) {
     const bool fits = riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
-    if (v == Verdict::confirmed || (fits && v != Verdict::soft_active && active_set_iterations(dx0_))) {
+    if (v == Verdict::confirmed || (fits && v != Verdict::degenerate && active_set_iterations(dx0_))) {
       // Rounding in long chains of carried-back rows can cost accuracy: the
       // sweep counts as the QP solution only if its KKT residual says so.
       info.kkt = qp::kkt_residuals(qp_, sol_).max();
@@ -636,10 +688,6 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     info.qp_iterations = st.iterations;
     info.kkt = st.kkt.max();
     info.objective = st.objective;
-    for (int k = 0; k <= n_; ++k) {
-      for (const Eigen::VectorXd* v : {&sol_.sl[idx(k)], &sol_.su[idx(k)]})
-        if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
-    }
     if (st.status == core::StatusCode::qp_infeasible && elastic_solver_ && !(has_deadline && Clock::now() >= deadline)) {
       // No open loop for an infeasible QP: the same QP with its state and path rows
       // relaxed at a high price gives the least-violation control.
@@ -654,6 +702,12 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   }
   if (has_deadline && Clock::now() > deadline) {
     return fall_back(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline exceeded");
+  }
+  if (info.source != ControlSource::relaxed) {
+    for (int k = 0; k <= n_; ++k) {
+      for (const Eigen::VectorXd* v : {&sol_.sl[idx(k)], &sol_.su[idx(k)]})
+        if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
+    }
   }
   apply_step(1.0);
   record_active_set();
@@ -702,6 +756,8 @@ bool RtiSqp::solve_relaxed(FeedbackInfo& info) {
     sol_.lam_ubu[s] = elastic_sol_.lam_ubu[s];
     sol_.lam_lg[s] = elastic_sol_.lam_lg[s];
     sol_.lam_ug[s] = elastic_sol_.lam_ug[s];
+    // qp_'s own slacks are not this solution's (its rows are marked active by their multipliers).
+    for (Eigen::VectorXd* v : {&sol_.sl[s], &sol_.su[s], &sol_.lam_sl[s], &sol_.lam_su[s]}) v->setZero();
     for (const Eigen::VectorXd* v : {&elastic_sol_.sl[s], &elastic_sol_.su[s]})
       if (v->size() > 0) info.max_slack = std::max(info.max_slack, v->maxCoeff());
   }

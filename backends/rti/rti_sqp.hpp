@@ -92,11 +92,11 @@ struct FeedbackInfo {
   core::StatusCode status = core::StatusCode::success;
   core::NanOrigin nan_origin = core::NanOrigin::none;
   ControlSource source = ControlSource::optimal;
-  bool fast_path = false;    // solved by Riccati sweeps on the predicted/corrected active set
+  bool fast_path = false;    // solved by Riccati sweeps on the predicted/corrected active set (soft rows included)
   int qp_iterations = 0;     // interior point iterations (0 on the fast path)
   double kkt = 0.0;          // QP KKT residual (inf-norm)
   double objective = 0.0;    // QP objective
-  double max_slack = 0.0;    // largest slack of a soft row in the QP solution (0 on the fast path)
+  double max_slack = 0.0;    // largest slack of a soft row in the QP solution
   const char* message = "";
 };
 
@@ -165,9 +165,10 @@ class RtiSqp {
   bool linearize();
   void set_bounds();
   bool factorize_predicted();
-  // soft_active: a soft row's multiplier exceeds its price, so the soft QP's
-  // solution has a positive slack there: the interior point method solves it.
-  enum class Verdict { confirmed, changed, soft_active };
+  // degenerate: a row the factorization dropped (ActiveSetRiccati::dropped_rows)
+  // is violated, which no change of the row states can fix: the interior point
+  // method solves the QP.
+  enum class Verdict { confirmed, changed, degenerate };
   Verdict verify_fast_solution(bool update);
   bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
   void record_active_set();
@@ -202,10 +203,12 @@ class RtiSqp {
   bool fast_ready_ = false;
   bool qp_ok_ = false;               // the last linearization was finite
   // Predicted active set, per stage: -1 (lower bound active), 0, +1 (upper) for
-  // every input, tangent state component and path row.
+  // every input, tangent state component and path row; a soft row may also be
+  // -2 / +2: its lower / upper side violated with a positive slack, priced by its
+  // exact penalty (smooth there: a penalty row of the Riccati recursion).
   std::vector<Eigen::VectorXi> active_u_, active_x_, active_g_;
-  // L1 price of each soft state-bound and path row per stage (-1: hard), for the fast path.
-  std::vector<Eigen::VectorXd> soft_price_x_, soft_price_g_;
+  // Each state-bound and path row's entry in qp_.idxs per stage (-1: hard).
+  std::vector<Eigen::VectorXi> soft_row_x_, soft_row_g_;
   void clear_active_set();
 
   // Linearization workspace.
