@@ -43,7 +43,10 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
     const int cap = k < n ? nu + ng + 2 * (nx1 + ng1) : 0;
     Stage& s = st_[idx(k)];
     s.mx = Eigen::MatrixXd::Zero(cap, nx);
-    s.mu = Eigen::MatrixXd::Zero(cap, nu);
+    s.mu = s.mu0 = Eigen::MatrixXd::Zero(cap, nu);
+    s.fixed.assign(idx(nu), -1);
+    s.fixed_value = s.hum = s.gfix = Eigen::VectorXd::Zero(nu);
+    s.Huxm = Eigen::MatrixXd::Zero(nu, nx);
     s.m = Eigen::VectorXd::Zero(cap);
     s.own_index.assign(idx(cap), -1);
     s.next_index.assign(idx(cap), -1);
@@ -146,21 +149,24 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     s.state_rows = 0;
     s.degenerate = false;
     const int nu = dims_.nu[idx(k)];
+    std::fill(s.fixed.begin(), s.fixed.end(), -1);
+    s.nfixed = 0;
     for (int i = 0; i < count_[idx(k)]; ++i) {
       const ActiveRow& r = rows_[idx(k)][idx(i)];
-      const bool has_input =
-          r.kind == RowKind::u || (r.kind == RowKind::g && nu > 0 && !qp.D[idx(k)].row(r.index).isZero(0.0));
+      if (r.kind == RowKind::u) {
+        // An input on its bound: fixed, eliminated from the stage's Q-function.
+        if (s.fixed[idx(r.index)] >= 0) return false;  // two rows on one input
+        s.fixed[idx(r.index)] = i;
+        s.fixed_value[r.index] = r.value;
+        ++s.nfixed;
+        continue;
+      }
+      const bool has_input = r.kind == RowKind::g && nu > 0 && !qp.D[idx(k)].row(r.index).isZero(0.0);
       if (has_input) {
         if (s.stacked >= s.mu.rows()) return false;
         const int j = s.stacked++;
-        if (r.kind == RowKind::u) {
-          s.mx.row(j).setZero();
-          s.mu.row(j).setZero();
-          s.mu(j, r.index) = 1.0;
-        } else {
-          s.mx.row(j) = qp.C[idx(k)].row(r.index);
-          s.mu.row(j) = qp.D[idx(k)].row(r.index);
-        }
+        s.mx.row(j) = qp.C[idx(k)].row(r.index);
+        s.mu.row(j) = qp.D[idx(k)].row(r.index);
         s.m[j] = r.value;
         s.own_index[idx(j)] = i;
         s.next_index[idx(j)] = -1;
@@ -214,16 +220,45 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     s.hu = qp.r[idx(k)];
     s.hu.noalias() += B.transpose() * s.t1;
     add_penalties(qp, k, nullptr, &s.Hux, &s.Huu, nullptr, &s.hu);
+    // Fixed inputs u_B = beta leave the Q-function of the free ones (null-space
+    // elimination): Huu's rows and columns of B replaced by the identity, Hux's
+    // rows of B zeroed, hu_F += Huu_FB beta, the rows' B columns moved to their
+    // right-hand sides.  The laws below then give exactly K_B = 0, k_B = 0 (beta
+    // is added after).  Eliminating the bounds through the Schur complement of
+    // Huu instead fails here: with B rank-deficient (12 rotors, 6 DoF) and P
+    // large, Huu = R + B^T P B is so ill-conditioned that K_B = -Huu^-1 Hux +
+    // Huu^-1 Hux cancels to noise and P grows without bound along the horizon.
+    s.mu0.topRows(s.stacked) = s.mu.topRows(s.stacked);
     s.L = s.Huu;
+    s.Huxm = s.Hux;
+    s.hum = s.hu;
+    if (s.nfixed > 0) {
+      for (int i = 0; i < nu; ++i) {
+        if (s.fixed[idx(i)] < 0) continue;
+        const double beta = s.fixed_value[i];
+        s.hum.noalias() += beta * s.Huu.col(i);
+        if (s.stacked > 0) s.m.head(s.stacked).noalias() -= beta * s.mu.col(i).head(s.stacked);
+      }
+      for (int i = 0; i < nu; ++i) {
+        if (s.fixed[idx(i)] < 0) continue;
+        s.L.row(i).setZero();
+        s.L.col(i).setZero();
+        s.L(i, i) = 1.0;
+        s.Huxm.row(i).setZero();
+        s.hum[i] = 0.0;
+        if (s.stacked > 0) s.mu.col(i).head(s.stacked).setZero();
+      }
+    }
     if (!cholesky(s.L)) return false;
     const auto chol = s.L.triangularView<Eigen::Lower>();
-    // Unconstrained laws.
-    s.K = -s.Hux;
+    const int free_inputs = nu - s.nfixed;
+    // Unconstrained laws of the free inputs.
+    s.K = -s.Huxm;
     if (s.K.cols() > 0) {
       chol.solveInPlace(s.K);
       chol.adjoint().solveInPlace(s.K);
     }
-    s.kv = -s.hu;
+    s.kv = -s.hum;
     chol.solveInPlace(s.kv);
     chol.adjoint().solveInPlace(s.kv);
     // The rows eliminated here: all stacked ones, or the range part of a degenerate stack.
@@ -234,10 +269,13 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       chol.adjoint().solveInPlace(W);
       auto Sc = s.Sc.topLeftCorner(r, r);
       Sc.noalias() = s.mu.topRows(r) * W;
-      return cholesky(Sc);
+      if (!cholesky(Sc)) return false;
+      // A pivot this small next to the largest is a dependent row, not a constraint.
+      const auto d = Sc.diagonal().array().abs();
+      return d.minCoeff() > kRankThreshold * d.maxCoeff();
     };
     int r = s.stacked;
-    if (r > 0 && (r > nu || !schur(r))) {
+    if (r > 0 && (r > free_inputs || !schur(r))) {
       // Rank reduction: Q^T applied to [Mu Mx m]; the first rank rows keep an
       // input part, the others are rows on x_k alone.
       s.degenerate = true;
@@ -299,24 +337,26 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.K.noalias() -= W * Nx;
       s.kv.noalias() -= W * nv;
     }
+    for (int i = 0; i < nu; ++i)
+      if (s.fixed[idx(i)] >= 0) s.kv[i] = s.fixed_value[i];
     // V_k(x) = Q(x, K x + k):  P = Hxx + Hux^T K + K^T (Hux + Huu K),
-    // p = hx + Hux^T k + K^T (hu + Huu k).  At the constrained minimizer
-    // Hux + Huu K = -Mu^T Nx and hu + Huu k = -Mu^T nv (zero without rows).
+    // p = hx + Hux^T k + K^T (hu + Huu k), with the blocks as they are (fixed
+    // inputs included).
     if (s.P.size() > 0) {
+      s.T = s.Hux;
+      s.T.noalias() += s.Huu * s.K;
+      auto g = gu_.head(nu);
+      g = s.hu;
+      g.noalias() += s.Huu * s.kv;
       s.P = qp.Q[idx(k)];
       s.P.noalias() += A.transpose() * s.PA;
       s.P.noalias() += s.Hux.transpose() * s.K;
+      s.P.noalias() += s.K.transpose() * s.T;
       s.p = qp.q[idx(k)];
       s.p.noalias() += A.transpose() * s.t1;
       s.p.noalias() += s.Hux.transpose() * s.kv;
+      s.p.noalias() += s.K.transpose() * g;
       add_penalties(qp, k, &s.P, nullptr, nullptr, &s.p, nullptr);
-      if (r > 0) {
-        s.T.noalias() = s.mu.topRows(r).transpose() * s.Nx.topRows(r);
-        s.P.noalias() -= s.K.transpose() * s.T;
-        auto g = gu_.head(nu);
-        g.noalias() = s.mu.topRows(r).transpose() * s.nv.head(r);
-        s.p.noalias() -= s.K.transpose() * g;
-      }
       symmetrize(s.P);
     }
   }
@@ -330,6 +370,7 @@ bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
   // Rows that reached x_0 (derived at stage 0): conditions the given x_0 must
   // meet for this active set; their multipliers are free (x_0 has no
   // stationarity condition), zero is chosen.
+  sweep_ = &sol;
   Stage& first = st_[0];
   bool consistent = true;
   for (int j = 0; j < first.state_rows; ++j) {
@@ -340,13 +381,39 @@ bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
   for (int k = 0; k < n; ++k) {
     const std::size_t s = idx(k);
     Stage& st = st_[s];
-    Stage& next = st_[s + 1];
     sol.u[s] = st.kv;
     sol.u[s].noalias() += st.K * sol.x[s];
     sol.x[s + 1] = qp.b[s];
     sol.x[s + 1].noalias() += qp.A[s] * sol.x[s];
     sol.x[s + 1].noalias() += qp.B[s] * sol.u[s];
-    if (st.stacked == 0) continue;
+    if (st.stacked > 0) stacked_multipliers(k);
+    if (st.nfixed > 0) {
+      // A fixed input's multiplier from stationarity: Huu u + Hux x + hu + Mu^T nu = 0.
+      Eigen::VectorXd& g = st.gfix;
+      g = st.hu;
+      g.noalias() += st.Huu * sol.u[s];
+      g.noalias() += st.Hux * sol.x[s];
+      if (st.stacked > 0) g.noalias() += st.mu0.topRows(st.stacked).transpose() * st.nut.head(st.stacked);
+      for (int i = 0; i < dims_.nu[s]; ++i)
+        if (st.fixed[idx(i)] >= 0) nu_[s][st.fixed[idx(i)]] = -g[i];
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    const std::size_t s = idx(k);
+    const Stage& next = st_[s + 1];
+    sol.pi[s] = next.p;
+    sol.pi[s].noalias() += next.P * sol.x[s + 1];
+    for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
+  }
+  return consistent;
+}
+
+void ActiveSetRiccati::stacked_multipliers(int k) {
+  {  // (one block: the body of forward()'s loop it came from)
+    const std::size_t s = idx(k);
+    Stage& st = st_[s];
+    Stage& next = st_[s + 1];
+    const OcpQpSolution& sol = *sweep_;
     // Multipliers of the stacked rows: the eliminated ones from the law, the
     // derived ones (rank reduction) from stage k-1, mapped back through Q.
     Eigen::VectorXd& nut = st.nut;
@@ -373,14 +440,6 @@ bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
       }
     }
   }
-  for (int k = 0; k < n; ++k) {
-    const std::size_t s = idx(k);
-    const Stage& next = st_[s + 1];
-    sol.pi[s] = next.p;
-    sol.pi[s].noalias() += next.P * sol.x[s + 1];
-    for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
-  }
-  return consistent;
 }
 
 }  // namespace ocplab::qp

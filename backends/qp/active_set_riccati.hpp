@@ -99,6 +99,14 @@ class ActiveSetRiccati {
     Eigen::MatrixXd aug, aug2;
     Eigen::VectorXd nut, nut2, ws, ws1, ws2;  // transformed multipliers (capacity), Householder workspaces
     int rank = 0;                             // rank of the stacked input part
+    // Inputs on their bounds (null-space elimination): fixed[i] is the active row
+    // fixing input i (-1: free), at fixed_value[i]; mu0 the stacked rows' input
+    // part before the fixed columns were moved to the right-hand side; Huxm, hum
+    // the Q-function of the free inputs; gfix the forward sweep's stationarity.
+    std::vector<int> fixed;
+    int nfixed = 0;
+    Eigen::VectorXd fixed_value, hum, gfix;
+    Eigen::MatrixXd mu0, Huxm;
     // Factorization: u = K x + k, eliminated-row multipliers nu = Nx x + nv.
     Eigen::MatrixXd P, K, Hux, Huu, L, PA, PB, W, Sc, Nx, T;
     Eigen::VectorXd p, kv, nv, hu, t1;
@@ -115,6 +123,9 @@ class ActiveSetRiccati {
   std::vector<Eigen::VectorXd> nu_;
   Eigen::VectorXd gu_;
   int dropped_ = 0;
+  const OcpQpSolution* sweep_ = nullptr;  // forward()'s solution, for stacked_multipliers
+  /// forward(): the multipliers of stage k's stacked rows (and of the state rows of k+1 they carry).
+  void stacked_multipliers(int k);
 };
 
 }  // namespace ocplab::qp
