@@ -10,9 +10,10 @@ namespace ocplab::qp {
 namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
-constexpr double kRankThreshold = 1e-9;  // relative pivot size below which a stacked row is dependent
+constexpr double kRankThreshold = 1e-6;  // relative pivot size below which a stacked row is dependent
 constexpr double kDependentRhs = 1e-8;    // a dependent row's right-hand side this small (relative) is consistent
 constexpr double kConditionTolerance = 1e-9;  // on the conditions of x_0
+constexpr double kWeakInput = 1e-6;  // a stacked row's free-input part below this (relative to its state part) is none
 
 /// In-place Cholesky of a; false when not positive definite.
 bool cholesky(Eigen::Ref<Eigen::MatrixXd> a) {
@@ -248,6 +249,13 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
         s.hum[i] = 0.0;
         if (s.stacked > 0) s.mu.col(i).head(s.stacked).setZero();
       }
+    }
+    // A row whose free-input part is negligible next to its state part is a row
+    // on x_k alone (rank reduction below): eliminating it with the free inputs
+    // would take gains of the size of that ratio.
+    for (int j = 0; j < s.stacked; ++j) {
+      const double input = s.mu.row(j).lpNorm<Eigen::Infinity>();
+      if (input > 0.0 && input <= kWeakInput * std::max(input, s.mx.row(j).lpNorm<Eigen::Infinity>())) s.mu.row(j).setZero();
     }
     if (!cholesky(s.L)) return false;
     const auto chol = s.L.triangularView<Eigen::Lower>();

@@ -53,6 +53,11 @@ const core::OptionTable<RtiOptions>& rti_option_table() {
                "feedback by one Riccati sweep on the predicted active set (structured only)"),
        T::integer("max_active_set_iterations", &RtiOptions::max_active_set_iterations, 1, 1000000000,
                   "active-set corrections before the interior point fallback"),
+       T::flag("seed_active_set", &RtiOptions::seed_active_set,
+               "a failed prediction is replaced, in the preparation, by the active set of the interior point "
+               "solution at the predicted state"),
+       T::flag("warm_start_qp", &RtiOptions::warm_start_qp,
+               "the feedback's interior point fallback starts from the preparation's solution"),
        T::real("fast_path_kkt_tolerance", &RtiOptions::fast_path_kkt_tolerance, R::positive(),
                "KKT residual the fast path must reach, else the interior point method solves"),
        T::real("feedback_deadline_s", &RtiOptions::feedback_deadline_s, R::nonnegative(),
@@ -149,6 +154,7 @@ RtiSqp::RtiSqp(const core::Ocp& ocp, const RtiOptions& options)
     }
   }
   sol_.resize(dims);
+  prepared_sol_.resize(dims);
   riccati_.setup(dims);
   const auto make_qp_solver = [&](const qp::OcpQpDims& d) -> std::unique_ptr<qp::QpSolver> {
     std::unique_ptr<qp::QpSolver> solver;
@@ -546,7 +552,7 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
   return false;
 }
 
-void RtiSqp::record_active_set() {
+void RtiSqp::record_active_set(const qp::OcpQpSolution& sol) {
   auto mark = [](Eigen::VectorXi& active, const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub) {
     active.setZero();
     for (Eigen::Index i = 0; i < lam_lb.size(); ++i)
@@ -555,19 +561,19 @@ void RtiSqp::record_active_set() {
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
     if (k < n_) {
-      mark(active_u_[s], sol_.lam_lbu[s], sol_.lam_ubu[s]);
+      mark(active_u_[s], sol.lam_lbu[s], sol.lam_ubu[s]);
     } else {
       active_u_[s].setZero();  // stage N has no input (kept sized nu so that shift() never reallocates)
     }
-    mark(active_x_[s], sol_.lam_lbx[s], sol_.lam_ubx[s]);
-    mark(active_g_[s], sol_.lam_lg[s], sol_.lam_ug[s]);
+    mark(active_x_[s], sol.lam_lbx[s], sol.lam_ubx[s]);
+    mark(active_g_[s], sol.lam_lg[s], sol.lam_ug[s]);
     // Soft sides with a positive slack: priced (-2 / +2).
     for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
       const auto e = static_cast<Eigen::Index>(j);
       const int row = qp_.idxs[s][j];
       int& state = row < ndx_ ? active_x_[s][row] : active_g_[s][row - ndx_ - qp_.dims.nu[s]];
-      if (sol_.sl[s][e] > kActiveSlack) state = -2;
-      if (sol_.su[s][e] > kActiveSlack) state = 2;
+      if (sol.sl[s][e] > kActiveSlack) state = -2;
+      if (sol.su[s][e] > kActiveSlack) state = 2;
     }
     if (k == 0) active_x_[s].setZero();
   }
@@ -613,6 +619,25 @@ PrepareInfo RtiSqp::prepare() {
     // measured state is close to the prediction, feedback is one sweep.
     dx0_.setZero();
     fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
+    prepared_sol_ok_ = false;
+    if (!fast_ready_ && options_.seed_active_set) {
+      // The QP at the predicted state by the interior point method, before the
+      // measurement arrives: its active set replaces the failed prediction (the
+      // cold first step and a changed active set cost the preparation, not the feedback).
+      qp_.x0.setZero();
+      qp_solver_->set_deadline(std::chrono::steady_clock::time_point::max());
+      const qp::QpStats st = qp_solver_->solve(qp_, prepared_sol_);
+      info.seed_qp_iterations = st.iterations;
+      if (st.status == core::StatusCode::success) {
+        prepared_sol_ok_ = true;
+        record_active_set(prepared_sol_);
+        fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
+      }
+    }
+    if (fast_ready_ && !prepared_sol_ok_) {
+      prepared_sol_ = sol_;  // the sweep at the predicted state: the fallback's warm start
+      prepared_sol_ok_ = true;
+    }
     info.fast_path = fast_ready_;
     info.factorization_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     for (int k = 0; k <= n_; ++k) {
@@ -684,7 +709,9 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
       return fall_back(core::StatusCode::timeout, core::NanOrigin::none, "feedback deadline reached before the QP solve");
     }
     qp_solver_->set_deadline(deadline);
-    const qp::QpStats st = qp_solver_->solve(qp_, sol_);
+    const bool warm = options_.warm_start_qp && prepared_sol_ok_ && options_.qp_solver == "structured";
+    if (warm) sol_ = prepared_sol_;
+    const qp::QpStats st = qp_solver_->solve(qp_, sol_, warm);
     info.qp_iterations = st.iterations;
     info.kkt = st.kkt.max();
     info.objective = st.objective;
@@ -710,7 +737,7 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     }
   }
   apply_step(1.0);
-  record_active_set();
+  record_active_set(sol_);
   has_solution_ = true;
   u0 = us_.col(0);
   if (info.source != ControlSource::relaxed)
@@ -903,7 +930,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
     xs_trial_ = xs_;
     us_trial_ = us_;
     has_solution_ = true;
-    record_active_set();
+    record_active_set(sol_);
     double viol = 0.0;
     res.cost = merit(xs_, us_, x0, 0.0, &viol);
     res.iterations = it + 1;

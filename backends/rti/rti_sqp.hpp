@@ -42,6 +42,13 @@ struct RtiOptions {
   /// Primal-dual active-set corrections of the input bounds (one Riccati
   /// recursion each) before falling back to the interior point method.
   int max_active_set_iterations = 4;
+  /// When the predicted active set fails at the predicted state, the preparation
+  /// solves the QP there by the interior point method and takes its active set
+  /// (the feedback then starts from it; structured only).
+  bool seed_active_set = true;
+  /// The feedback's interior point fallback starts from the preparation's solution
+  /// at the predicted state (else cold).
+  bool warm_start_qp = true;
   /// The sweep's KKT residual must be below this, else the interior point method solves the QP.
   double fast_path_kkt_tolerance = 1e-8;
   double levenberg = 0.0;  // added to the diagonal of the Gauss-Newton Hessian (>= 0)
@@ -83,6 +90,7 @@ struct PrepareInfo {
   bool fast_path = false;  // the predicted active set was factorized
   int predicted_active = 0;
   int active_set_iterations = 0;  // Riccati factorizations spent on the active set
+  int seed_qp_iterations = 0;     // interior point iterations of the seeding solve (0: none)
   double linearization_s = 0.0;   // sensitivities, cost and constraint derivatives
   double factorization_s = 0.0;   // active-set Riccati iterations at the predicted state
   const char* message = "";
@@ -171,7 +179,7 @@ class RtiSqp {
   enum class Verdict { confirmed, changed, degenerate };
   Verdict verify_fast_solution(bool update);
   bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
-  void record_active_set();
+  void record_active_set(const qp::OcpQpSolution& sol);
   void apply_step(double alpha);
   /// The l1 merit of solve(), whose initial-state term is measured against x0.
   [[nodiscard]] double merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const Eigen::VectorXd& x0, double rho,
@@ -195,6 +203,10 @@ class RtiSqp {
   qp::ActiveSetRiccati riccati_;
   qp::OcpQp qp_;
   qp::OcpQpSolution sol_;
+  // The QP's solution at the predicted state (dx0 = 0) from the preparation: the
+  // feedback's interior point fallback starts there.
+  qp::OcpQpSolution prepared_sol_;
+  bool prepared_sol_ok_ = false;
 
   Eigen::MatrixXd xs_, us_;          // the guess
   Eigen::MatrixXd xs_trial_, us_trial_;
