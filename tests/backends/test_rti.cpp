@@ -155,6 +155,8 @@ TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
   // the horizon at 0.4 m/s, the QP becomes infeasible near the barrier (the hard
   // constraint has no slack), and the controller falls back (tested above).
   problems::Scenario s = with_plan_bounds("obstacle");
+  s.controller.soft_obstacles.reset();  // the hard barrier, on the scenario's own surface
+  s.controller.obstacle_backoff = 0.0;
   s.initial_state[0] = 0.3;
   s.controller.N = 40;
   core::Ocp ocp = problems::build_nmpc_ocp(s);

@@ -38,7 +38,7 @@ std::vector<std::string> other_values(const std::string& v) {
   }
   std::vector<std::string> out;
   for (const char* c : {"altro", "collocation", "single_shooting", "nmpc", "lqr_tracking", "raw", "dtheta", "payload",
-                        "single", "rti", "ipopt", "condensed", "central", "setpoint", "zero", "other"}) {
+                        "single", "rti", "sqp", "ipopt", "condensed", "central", "setpoint", "zero", "other"}) {
     if (v != c) out.emplace_back(c);
   }
   return out;

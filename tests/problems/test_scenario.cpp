@@ -324,6 +324,7 @@ struct BadCase {
 TEST(Scenario, ObstacleBackoffInflatesTheNmpcBarrierOnly) {
   Scenario s = load_scenario(resolve_scenario("obstacle"));
   ASSERT_FALSE(s.obstacles.empty());
+  s.controller.obstacle_backoff = 0.0;
   const double planned = build_planning_ocp(s).obstacles().front().barrier_radius();
   const double nominal = build_nmpc_ocp(s).obstacles().front().barrier_radius();
   s.controller.obstacle_backoff = 0.003;
@@ -449,8 +450,10 @@ TEST(Scenario, MalformedFilesNameTheField) {
 // but yaml-cpp's key conversion threw YAML::TypedBadConversion out of the loader.
 // It is a ValidationError at the key's line now.
 TEST(Scenario, SoftConstraintsReachTheNmpcOcpAndReadBack) {
-  const Scenario hard = load_scenario(resolve_scenario("obstacle"));
-  EXPECT_FALSE(hard.controller.soft_obstacles.has_value());
+  // The shipped experiment's barriers are soft; without controller.soft they are hard.
+  EXPECT_TRUE(build_nmpc_ocp(load_scenario(resolve_scenario("obstacle"))).has_soft_constraints());
+  Scenario hard = load_scenario(resolve_scenario("obstacle"));
+  hard.controller.soft_obstacles.reset();
   EXPECT_FALSE(build_nmpc_ocp(hard).has_soft_constraints());
   std::string text = scenario_yaml(hard);
   const auto at = text.find("controller:\n");

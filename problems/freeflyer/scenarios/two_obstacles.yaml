@@ -34,7 +34,9 @@ controller:
   W_pN: 200
   W_thetaN: 200
   bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}   # Sec. 6.3.1: the plan's bounds dropped, the motors' limit kept
-  obstacles: true      # the barriers stay hard constraints (the thesis's NMPC ignored obstacles)
+  obstacles: true      # the NMPC keeps the barriers (the thesis's NMPC ignored obstacles),
+  soft: {obstacles: {}}   # as exact-penalty soft rows (l1 1000, l2 100): a state measured inside is steered out
+  obstacle_backoff: 0.004 # the NMPC's barrier 4 mm outside the true one: room for noise (docs/reliability.md)
 planner:
   backend: ipopt
   transcription: multiple_shooting
