@@ -1,7 +1,10 @@
 // The real-time iteration on QPs of the free-flyer NMPC: the waypoint step of
 // Fig. 6.4 (1 m along y) for the single vehicle (step.yaml) and the formation
 // with payload (formation_transport.yaml, 12 inputs), captured a few steps into
-// the maneuver (the input bounds are active).  Names: <family>/<config>/N:<N>.
+// the maneuver (the input bounds are active).  Names: <family>/<config>/N:<N>;
+// single and formation keep the hard barrier on the scenario's surface (the QPs
+// of docs/benchmarks.md), formation_soft has the shipped controller's soft
+// barrier (l1 1000, l2 100) and its 4 mm back-off.
 //   rti_feedback     feedback(x0) alone (x0 embedding, Riccati sweep, checks, update)
 //   rti_preparation  prepare() alone (linearization, active-set factorization)
 //   rti_iteration    prepare() + feedback()
@@ -36,6 +39,9 @@ struct Snapshot {
 };
 
 const char* scenario_of(const std::string& config) { return config == "single" ? "step" : "formation_transport"; }
+// formation_soft: the shipped controller's soft barrier (l1 1000, l2 100) and its 4 mm back-off;
+// single and formation: the hard barrier on the scenario's surface (the QPs of docs/benchmarks.md).
+bool soft_config(const std::string& config) { return config == "formation_soft"; }
 
 Snapshot& snapshot(const std::string& config, int horizon) {
   static std::map<std::pair<std::string, int>, Snapshot> cache;
@@ -45,6 +51,10 @@ Snapshot& snapshot(const std::string& config, int horizon) {
   ocplab::problems::Scenario sc = ocplab::problems::load_scenario(ocplab::problems::resolve_scenario(scenario_of(config)));
   sc.controller.bounds = sc.bounds;  // the QP with the plan's hard bounds, as measured in docs/benchmarks.md
   sc.controller.N = horizon;
+  if (!soft_config(config)) {
+    sc.controller.soft_obstacles.reset();
+    sc.controller.obstacle_backoff = 0.0;
+  }
   s.ocp = std::make_unique<ocplab::core::Ocp>(ocplab::problems::build_nmpc_ocp(sc));
   Eigen::VectorXd ref = s.ocp->initial_state();
   ref[1] += 1.0;
@@ -131,6 +141,15 @@ void qp_solve(benchmark::State& state, std::string config) {
 }
 
 void register_all() {
+  for (const std::string config : {"formation_soft"}) {
+    for (const auto& [family, phase] :
+         {std::pair{"rti_feedback", Phase::feedback}, std::pair{"rti_iteration", Phase::iteration}}) {
+      benchmark::RegisterBenchmark((std::string(family) + "/" + config).c_str(), rti_phase, config, phase)
+          ->ArgName("N")->Arg(20)->Arg(60)->Arg(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
+    }
+    benchmark::RegisterBenchmark(("qp_structured/" + config).c_str(), qp_solve<qp::StructuredIpm>, config)
+        ->ArgName("N")->Arg(20)->Arg(60)->Arg(200)->Unit(benchmark::kMicrosecond);
+  }
   for (const std::string config : {"single", "formation"}) {
     for (const auto& [family, phase] : {std::pair{"rti_feedback", Phase::feedback},
                                         std::pair{"rti_preparation", Phase::preparation},

@@ -15,6 +15,36 @@ constexpr double kDependentRhs = 1e-8;    // a dependent row's right-hand side t
 constexpr double kConditionTolerance = 1e-9;  // on the conditions of x_0
 constexpr double kWeakInput = 1e-6;  // a stacked row's free-input part below this (relative to its state part) is none
 
+/// v = Q v for the Q of a Householder QR (reflectors applied last to first).
+/// By hand: Eigen's HouseholderSequence allocates applying itself to a vector block.
+void apply_q(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr, Eigen::VectorXd& v) {
+  const Eigen::MatrixXd& h = qr.matrixQR();
+  const Eigen::Index rows = h.rows();
+  for (Eigen::Index i = qr.hCoeffs().size() - 1; i >= 0; --i) {
+    const auto ess = h.col(i).tail(rows - i - 1);
+    auto tail = v.segment(i + 1, rows - i - 1);
+    const double t = qr.hCoeffs()[i] * (v[i] + ess.dot(tail));
+    v[i] -= t;
+    tail.noalias() -= t * ess;
+  }
+}
+
+/// m = Q^T m (reflectors first to last); w holds m.cols() entries.
+void apply_qt(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr, Eigen::MatrixXd& m, Eigen::VectorXd& w) {
+  const Eigen::MatrixXd& h = qr.matrixQR();
+  const Eigen::Index rows = h.rows(), cols = m.cols();
+  auto wc = w.head(cols);
+  for (Eigen::Index i = 0; i < qr.hCoeffs().size(); ++i) {
+    const auto ess = h.col(i).tail(rows - i - 1);
+    auto below = m.bottomRows(rows - i - 1);
+    wc = m.row(i).transpose();
+    wc.noalias() += below.transpose() * ess;
+    wc *= qr.hCoeffs()[i];
+    m.row(i) -= wc.transpose();
+    below.noalias() -= ess * wc.transpose();
+  }
+}
+
 /// In-place Cholesky of a; false when not positive definite.
 bool cholesky(Eigen::Ref<Eigen::MatrixXd> a) {
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(a);
@@ -66,7 +96,6 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
     s.nut2 = Eigen::VectorXd::Zero(cap);
     s.nut = Eigen::VectorXd::Zero(cap);
     s.ws = Eigen::VectorXd::Zero(nu + nx + 1);
-    s.ws1 = Eigen::VectorXd::Zero(1);
     s.P = Eigen::MatrixXd::Zero(nx, nx);
     s.p = Eigen::VectorXd::Zero(nx);
     s.K = Eigen::MatrixXd::Zero(nu, nx);
@@ -294,7 +323,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.aug.col(nu + nx).head(r) = s.m.head(r);
       s.qr.compute(s.aug.leftCols(nu));
       const int rank = static_cast<int>(s.qr.rank());
-      s.qr.householderQ().adjoint().applyThisOnTheLeft(s.aug, s.ws);
+      apply_qt(s.qr, s.aug, s.ws);
       // The rows without input part may be dependent on x_k: a second QR keeps
       // an independent set (dependent ones must read 0 = 0, else the active
       // set contradicts itself).
@@ -303,7 +332,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.aug2.topRows(rest) = s.aug.bottomRightCorner(rest, nx + 1);
       s.qr2.compute(s.aug2.leftCols(nx));
       const int rank2 = static_cast<int>(s.qr2.rank());
-      s.qr2.householderQ().adjoint().applyThisOnTheLeft(s.aug2, s.ws2);
+      apply_qt(s.qr2, s.aug2, s.ws2);
       for (Eigen::Index t = rank2; t < cap; ++t)
         if (std::abs(s.aug2(t, nx)) > kDependentRhs * (1.0 + s.aug2.col(nx).lpNorm<Eigen::Infinity>())) return false;
       for (int t = 0; t < rank2; ++t) {
@@ -433,10 +462,10 @@ void ActiveSetRiccati::stacked_multipliers(int k) {
       nut2.setZero();
       for (int j = 0; j < st.state_rows; ++j)
         if (st.derived_t[idx(j)] >= 0) nut2[st.derived_t[idx(j)]] = st.srnu[j];
-      st.qr2.householderQ().applyThisOnTheLeft(nut2, st.ws1);
+      apply_q(st.qr2, nut2);
       const Eigen::Index rest = nut.size() - st.rank;
       nut.tail(rest) = nut2.head(rest);
-      st.qr.householderQ().applyThisOnTheLeft(nut, st.ws1);
+      apply_q(st.qr, nut);
     }
     for (int j = 0; j < st.stacked; ++j) {
       const double v = nut[j];

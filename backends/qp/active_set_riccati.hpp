@@ -97,7 +97,7 @@ class ActiveSetRiccati {
     // Its input-free rows are reduced again on x_k: Q2^T [X m] with X P2 = Q2 R2.
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr, qr2;
     Eigen::MatrixXd aug, aug2;
-    Eigen::VectorXd nut, nut2, ws, ws1, ws2;  // transformed multipliers (capacity), Householder workspaces
+    Eigen::VectorXd nut, nut2, ws, ws2;  // transformed multipliers (capacity), Householder workspaces
     int rank = 0;                             // rank of the stacked input part
     // Inputs on their bounds (null-space elimination): fixed[i] is the active row
     // fixing input i (-1: free), at fixed_value[i]; mu0 the stacked rows' input

@@ -9,6 +9,7 @@
 #include "backends/rti/rti_sqp.hpp"
 #include "backends/solver.hpp"
 #include "core/manifold.hpp"
+#include "integrators/rk4.hpp"
 #include "problems/scenario.hpp"
 #include "tests/support/allocation_counter.hpp"
 
@@ -239,6 +240,87 @@ TEST(RtiSqp, PrepareFeedbackShiftDoNotAllocate) {
       rti.shift();
     }
     EXPECT_EQ(scope.count(), 0) << solver;
+  }
+}
+
+// The obstacle experiment's NMPC started `inside` metres inside the barrier (on
+// the line to the sphere's center), holding that position shifted by `shift`
+// along x: the barrier's rows give way (soft) or make the QP infeasible (hard)
+// for the first ticks.
+struct InsideBarrier {
+  core::Ocp ocp;
+  Eigen::VectorXd x;
+  static InsideBarrier make(bool soft, double inside, double shift = 0.0) {
+    problems::Scenario s = problems::load_scenario(problems::resolve_scenario("obstacle"));
+    if (!soft) s.controller.soft_obstacles.reset();
+    s.controller.obstacle_backoff = 0.0;
+    const core::SphereObstacle& o = s.obstacles.at(0);
+    Eigen::VectorXd x = s.initial_state;
+    x[1] += (o.center - s.initial_state.head<3>()).norm() - o.barrier_radius() + inside;
+    InsideBarrier b{problems::build_nmpc_ocp(s), x};
+    Eigen::VectorXd ref = x;
+    ref[0] += shift;
+    b.ocp.set_state_reference(ref);
+    return b;
+  }
+};
+
+// Every path of the feedback after setup: the soft rows priced on the fast path,
+// the interior point fallback (warm from the preparation's solution), the
+// preparation's seeding solve, and elastic mode.  Each case asserts that the
+// counted ticks took its path, so that a count of zero means something.
+TEST(RtiSqp, SoftFastPathAndFallbackPathsDoNotAllocate) {
+  OCPLAB_SKIP_WITHOUT_ALLOCATION_COUNTING();
+  enum class Path { soft_fast, fallback, seeded, relaxed };
+  struct Case {
+    const char* name;
+    Path path;
+    bool soft;
+    double inside, shift;
+    RtiOptions options;
+    bool reinitialize;  // clear the predicted active set before each preparation
+  };
+  RtiOptions reject_sweeps;
+  reject_sweeps.fast_path_kkt_tolerance = 1e-300;  // every sweep rejected: the IPM solves each tick
+  const std::vector<Case> cases = {{"soft rows on the fast path", Path::soft_fast, true, 0.05, 0.0, {}, false},
+                                   {"warm interior point fallback", Path::fallback, true, -0.3, 0.5, reject_sweeps, false},
+                                   {"seeding in the preparation", Path::seeded, true, 0.05, 0.0, {}, true},
+                                   {"elastic mode", Path::relaxed, false, 0.05, 0.0, {}, false}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    InsideBarrier b = InsideBarrier::make(c.soft, c.inside, c.shift);
+    RtiSqp rti(b.ocp, c.options);
+    rti.initialize_from_bounds(b.x);
+    Eigen::VectorXd x = b.x, u(b.ocp.nu()), next(b.ocp.nx());
+    integrators::Rk4 rk4(b.ocp.model());
+    int fast_soft = 0, fallback = 0, seeded = 0, relaxed = 0;
+    auto tick = [&](bool counted) {
+      if (c.reinitialize) rti.initialize_from_bounds(x);
+      const PrepareInfo prep = rti.prepare();
+      const FeedbackInfo info = rti.feedback(x, u);
+      if (counted) {
+        fast_soft += info.fast_path && info.max_slack > 0.0;
+        fallback += !info.fast_path && info.qp_iterations > 0 && info.source == ControlSource::optimal;
+        seeded += prep.seed_qp_iterations > 0;
+        relaxed += info.source == ControlSource::relaxed;
+      }
+      rk4.step(x, u, b.ocp.parameters(), b.ocp.time_steps()[0], next);
+      x = next;
+      rti.shift();
+    };
+    tick(false);
+    long count = 0;
+    {
+      testing::AllocationScope scope;
+      for (int i = 0; i < 3; ++i) tick(true);
+      count = scope.count();
+    }
+    EXPECT_EQ(count, 0);
+    const int hits = c.path == Path::soft_fast  ? fast_soft
+                     : c.path == Path::fallback ? fallback
+                     : c.path == Path::seeded   ? seeded
+                                                : relaxed;
+    EXPECT_GE(hits, c.path == Path::fallback ? 3 : 1) << "the counted ticks did not take the path";
   }
 }
 
