@@ -25,6 +25,7 @@ set(OCPLAB_BACKENDS_SOURCES
   transcription/multiple_shooting.cpp
   transcription/collocation.cpp
   transcription/single_shooting.cpp
+  transcription/soft_transcription.cpp
   rti/rti_sqp.cpp
   rti/rti_ocp_solver.cpp
   altro/altro_problem.cpp

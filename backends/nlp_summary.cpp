@@ -78,6 +78,7 @@ std::string NlpSummary::brief_report() const {
   s += iterations == 1 ? " iteration" : " iterations";
   s += ", cost " + num(cost);
   s += ", c_max " + sci(c_max);
+  if (max_slack > 0.0) s += ", max_slack " + sci(max_slack);
   s += ", kkt " + sci(kkt);
   s += ", " + num(solve_time_s) + " s";
   return s;
@@ -90,6 +91,7 @@ std::string NlpSummary::full_report() const {
   s += "Iterations:          " + std::to_string(iterations) + "\n";
   s += "Final cost:          " + num(cost) + "\n";
   s += "Constraint viol.:    " + sci(c_max) + "  (c_max at the returned point)\n";
+  if (max_slack > 0.0) s += "Soft violation:      " + sci(max_slack) + "  (largest slack of a soft constraint)\n";
   s += "KKT residual:        " + sci(kkt) + "  (dual infeasibility " + sci(dual_infeasibility) +
        ", complementarity " + sci(complementarity) + ")\n";
   if (!hessian_approximation.empty()) s += "Hessian:             " + hessian_approximation + "\n";

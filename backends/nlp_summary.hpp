@@ -34,6 +34,10 @@ struct NlpSummary {
   /// Largest violation of g_l <= g <= g_u and z_l <= z <= z_u at the returned z, evaluated
   /// by us from the returned point (max_constraint_violation below), unscaled.
   double c_max = std::numeric_limits<double>::quiet_NaN();
+  /// Soft constraints (core::SoftPenalty): the largest violation a soft row accepted at the
+  /// returned point (its slack), 0 without soft constraints.  c_max leaves soft rows out
+  /// (they hold at their slack), and cost includes their penalty l1 v + l2/2 v^2.
+  double max_slack = 0.0;
   /// max(dual infeasibility, complementarity) as the solver computed them, unscaled.
   double kkt = std::numeric_limits<double>::quiet_NaN();
   double dual_infeasibility = std::numeric_limits<double>::quiet_NaN();

@@ -31,8 +31,8 @@ OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, 
       fail(core::StatusCode::invalid_input, "backend " + id() + " does not support this problem: " + s.explanation);
     } else if (ocp.has_soft_constraints() && !handles_soft_constraints()) {
       fail(core::StatusCode::invalid_input, "backend " + id() +
-                                                " does not support this problem: soft constraints are priced by rti and "
-                                                "sqp only (make them hard for this backend)");
+                                                " does not support this problem: soft constraints are priced by rti, ipopt, "
+                                                "altro and nlopt-slsqp only (make them hard for this backend)");
     } else {
       result = do_solve(ocp, guess, warm);
     }

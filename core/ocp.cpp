@@ -254,30 +254,62 @@ double Ocp::cost(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
   return total;
 }
 
-double Ocp::constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
-  double worst = 0.0;
+template <class Visit>
+void Ocp::visit_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u, Visit&& visit) const {
   const int n = horizon();
+  const SoftPenalty* x_soft = x_soft_ ? &*x_soft_ : nullptr;
   for (int k = 1; k <= n; ++k) {
-    worst = std::max(worst, (x_lower_ - x.col(k)).cwiseMax(x.col(k) - x_upper_).maxCoeff());
+    for (int i = 0; i < nx(); ++i) {
+      // A goal component of x_N is held by the goal (hard), not by the soft bounds.
+      const bool goal = k == n && has_goal() && goal_mask_[static_cast<std::size_t>(i)];
+      const SoftPenalty* price = goal ? nullptr : x_soft;
+      if (std::isfinite(x_lower_[i])) visit(x_lower_[i] - x(i, k), price);
+      if (std::isfinite(x_upper_[i])) visit(x(i, k) - x_upper_[i], price);
+    }
   }
   for (int k = 0; k < n; ++k) {
-    worst = std::max(worst, (u_lower_ - u.col(k)).cwiseMax(u.col(k) - u_upper_).maxCoeff());
+    visit((u_lower_ - u.col(k)).cwiseMax(u.col(k) - u_upper_).maxCoeff(), nullptr);
   }
   if (has_goal()) {
     for (int i = 0; i < nx(); ++i) {
-      if (goal_mask_[static_cast<std::size_t>(i)]) worst = std::max(worst, std::abs(x(i, n) - goal_[i]));
+      if (goal_mask_[static_cast<std::size_t>(i)]) visit(std::abs(x(i, n) - goal_[i]), nullptr);
     }
   }
   const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu());
   for (const PathConstraint& c : constraints_) {
     Eigen::VectorXd g(c.function->size());
+    const SoftPenalty* price = c.soft ? &*c.soft : nullptr;
     for (int k = 0; k <= n; ++k) {
       if (!c.stages.contains(k, n)) continue;
       c.function->evaluate(x.col(k), k < n ? Eigen::VectorXd(u.col(k)) : zero_u, stage_data(k), g);
-      worst = std::max(worst, g.maxCoeff());
+      for (Eigen::Index i = 0; i < g.size(); ++i) visit(g[i], price);
     }
   }
+}
+
+double Ocp::constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
+  double worst = 0.0;
+  visit_constraints(x, u, [&](double v, const SoftPenalty*) { worst = std::max(worst, v); });
   return std::max(worst, 0.0);
+}
+
+double Ocp::hard_constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
+  double worst = 0.0;
+  visit_constraints(x, u, [&](double v, const SoftPenalty* soft) {
+    if (soft == nullptr) worst = std::max(worst, v);
+  });
+  return std::max(worst, 0.0);
+}
+
+Ocp::SoftViolation Ocp::soft_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
+  SoftViolation out;
+  if (!has_soft_constraints()) return out;
+  visit_constraints(x, u, [&](double v, const SoftPenalty* soft) {
+    if (soft == nullptr || !(v > 0.0)) return;
+    out.max = std::max(out.max, v);
+    out.penalty += soft->l1 * v + 0.5 * soft->l2 * v * v;
+  });
+  return out;
 }
 
 double Ocp::min_obstacle_clearance(const Eigen::MatrixXd& x) const {

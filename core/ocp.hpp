@@ -147,14 +147,29 @@ class Ocp {
 
   /// Total cost of a trajectory: x is nx x (N+1), u is nu x N.
   [[nodiscard]] double cost(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const;
-  /// Largest violation of bounds, goal and path constraints (not of the dynamics).
+  /// Largest violation of bounds, goal and path constraints (not of the dynamics),
+  /// soft ones included.
   [[nodiscard]] double constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const;
+  /// The same over the hard constraints only (a planner's c_max with soft constraints).
+  [[nodiscard]] double hard_constraint_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const;
+  /// The soft constraints' violations at the knots of a trajectory: their largest one
+  /// (the accepted violation; 0 without soft constraints) and their exact-penalty price
+  /// sum l1 v + l2/2 v^2 over every soft component, stage and (state bounds) side.
+  struct SoftViolation {
+    double max = 0.0;
+    double penalty = 0.0;
+  };
+  [[nodiscard]] SoftViolation soft_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const;
   /// Smallest distance from the position to any obstacle's barrier surface over
   /// the trajectory (negative = inside); +inf without obstacles.
   [[nodiscard]] double min_obstacle_clearance(const Eigen::MatrixXd& x) const;
 
  private:
   void check_cost(const CostTerm& term, const std::string& where) const;
+  /// Visits every constraint side at the knots: visit(violation >= 0 or negative slack
+  /// margin, the side's soft price or nullptr).
+  template <class Visit>
+  void visit_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u, Visit&& visit) const;
   /// Distance from x's position to the obstacle's barrier surface (negative = inside).
   [[nodiscard]] double clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x) const;
 

@@ -132,7 +132,10 @@ OcpResult IpoptOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   } else {
     result.summary = solve_with_ipopt(*nlp, options_, result.nlp, start);
   }
-  if (!result.nlp.z.empty()) result.trajectory = nlp->trajectory(result.nlp.z);
+  if (!result.nlp.z.empty()) {
+    result.trajectory = nlp->trajectory(result.nlp.z);
+    result.summary.max_slack = nlp->max_slack(result.nlp.z);
+  }
   if (hessian_mode_ == transcription::HessianMode::gauss_newton) result.summary.hessian_approximation = "gauss-newton";
   return result;
 }

@@ -29,6 +29,8 @@ class IpoptOcpSolver : public OcpSolver {
   explicit IpoptOcpSolver(const SolverConfig& config);
 
   [[nodiscard]] std::string id() const override { return "ipopt"; }
+  /// Soft constraints as slack variables (transcription::SoftTranscription).
+  [[nodiscard]] bool handles_soft_constraints() const override { return true; }
   [[nodiscard]] const IpoptOptions& options() const { return options_; }
   [[nodiscard]] const std::string& transcription() const { return transcription_; }
 

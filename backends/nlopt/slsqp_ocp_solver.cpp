@@ -17,10 +17,14 @@ SlsqpOcpSolver::SlsqpOcpSolver(const SolverConfig& config)
 
 Support SlsqpOcpSolver::supports(const core::Ocp& ocp) const {
   const int inputs = ocp.horizon() * ocp.nu();
-  const int variables = transcription_ == "single_shooting" ? inputs
-                        : transcription_ == "multiple_shooting"
-                            ? inputs + (ocp.horizon() + 1) * ocp.nx()
-                            : inputs * 2 + (2 * ocp.horizon() + 1) * ocp.nx();
+  int variables = transcription_ == "single_shooting" ? inputs
+                  : transcription_ == "multiple_shooting"
+                      ? inputs + (ocp.horizon() + 1) * ocp.nx()
+                      : inputs * 2 + (2 * ocp.horizon() + 1) * ocp.nx();
+  // Soft constraints add a slack per soft side; counted only when the dense size is in reach.
+  if (ocp.has_soft_constraints() && variables <= options_.max_variables) {
+    variables += transcription::make_transcription(transcription_, ocp)->slack_count();
+  }
   if (variables > options_.max_variables) {
     return {false, "SLSQP is dense and this " + transcription_ + " NLP has " + std::to_string(variables) +
                        " variables (max_variables = " + std::to_string(options_.max_variables) +
@@ -40,7 +44,10 @@ OcpResult SlsqpOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   if (progress_) {
     for (const IterationRecord& r : result.summary.iteration_log) progress_(r);
   }
-  if (!result.nlp.z.empty()) result.trajectory = nlp->trajectory(result.nlp.z);
+  if (!result.nlp.z.empty()) {
+    result.trajectory = nlp->trajectory(result.nlp.z);
+    result.summary.max_slack = nlp->max_slack(result.nlp.z);
+  }
   return result;
 }
 

@@ -17,6 +17,8 @@ class SlsqpOcpSolver : public OcpSolver {
   explicit SlsqpOcpSolver(const SolverConfig& config);
   [[nodiscard]] std::string id() const override { return "nlopt-slsqp"; }
   [[nodiscard]] Support supports(const core::Ocp& ocp) const override;
+  /// Soft constraints as slack variables (transcription::SoftTranscription), counted in max_variables.
+  [[nodiscard]] bool handles_soft_constraints() const override { return true; }
   [[nodiscard]] const nlopt::SlsqpOptions& options() const { return options_; }
 
  protected:

@@ -55,6 +55,20 @@ void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
   terms_.fill_row_bounds(row_of_stage_, 2 * nx_, g_l, g_u);
 }
 
+std::vector<SoftSide> HermiteSimpsonNlp::soft_sides() const {
+  // The midpoints carry the state bounds as the knots do, and so their soft sides:
+  // point j is priced with stage ceil(j / 2)'s bounds (only x_N's goal components
+  // differ, and they are hard).
+  std::vector<SoftSide> sides;
+  for (int j = 1; j < np_; ++j) {
+    for (int i = 0; i < nx_; ++i) add_soft_state_bound(terms_, (j + 1) / 2, i, point_offset(j) + i, -1, sides);
+  }
+  for (int k = 0; k <= n_; ++k) {
+    add_soft_path_rows(terms_, k, row_of_stage_[static_cast<std::size_t>(k)] + (k < n_ ? 2 * nx_ : 0), sides);
+  }
+  return sides;
+}
+
 void HermiteSimpsonNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
 
 void HermiteSimpsonNlp::set_guess(const core::Trajectory& guess) { guess_ = pack(guess); }

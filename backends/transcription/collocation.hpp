@@ -51,6 +51,7 @@ class HermiteSimpsonNlp : public Transcription {
   void set_guess(const core::Trajectory& guess) override;
   [[nodiscard]] core::Trajectory trajectory(std::span<const double> z) const override;
   [[nodiscard]] std::vector<double> pack(const core::Trajectory& trajectory) const override;
+  [[nodiscard]] std::vector<SoftSide> soft_sides() const override;
 
  private:
   // Points: 2k = knot k, 2k+1 = midpoint of interval k (k < N); knot N is point 2N.

@@ -50,6 +50,16 @@ void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, s
   terms_.fill_row_bounds(row_of_stage_, nx_, g_l, g_u);
 }
 
+std::vector<SoftSide> MultipleShootingNlp::soft_sides() const {
+  std::vector<SoftSide> sides;
+  for (int k = 0; k <= n_; ++k) {
+    if (k >= 1)
+      for (int i = 0; i < nx_; ++i) add_soft_state_bound(terms_, k, i, x_offset(k) + i, -1, sides);
+    add_soft_path_rows(terms_, k, row_of_stage_[static_cast<std::size_t>(k)] + (k < n_ ? nx_ : 0), sides);
+  }
+  return sides;
+}
+
 void MultipleShootingNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
 
 void MultipleShootingNlp::set_guess(const core::Trajectory& guess) { guess_ = pack(guess); }

@@ -42,6 +42,7 @@ class MultipleShootingNlp : public Transcription {
   void set_guess(const core::Trajectory& guess) override;
   [[nodiscard]] core::Trajectory trajectory(std::span<const double> z) const override;
   [[nodiscard]] std::vector<double> pack(const core::Trajectory& trajectory) const override;
+  [[nodiscard]] std::vector<SoftSide> soft_sides() const override;
 
  private:
   [[nodiscard]] int x_offset(int k) const { return k * (nx_ + nu_); }

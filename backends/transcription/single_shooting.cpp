@@ -62,6 +62,18 @@ void SingleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
     g_l[row] = g_u[row] = 0.0;
 }
 
+std::vector<SoftSide> SingleShootingNlp::soft_sides() const {
+  std::vector<SoftSide> sides;
+  for (int k = 0; k <= n_; ++k) {
+    int row = row_of_stage_[static_cast<std::size_t>(k)];
+    if (k > 0) {
+      for (const int i : bounded(k)) add_soft_state_bound(terms_, k, i, -1, row++, sides);
+    }
+    add_soft_path_rows(terms_, k, row, sides);
+  }
+  return sides;
+}
+
 void SingleShootingNlp::initial_guess(std::span<double> z) const { std::copy(guess_.begin(), guess_.end(), z.begin()); }
 
 void SingleShootingNlp::set_guess(const core::Trajectory& guess) { guess_ = pack(guess); }

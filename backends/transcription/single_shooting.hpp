@@ -47,6 +47,7 @@ class SingleShootingNlp : public Transcription {
   /// The simulated states of z (the guess's states are not variables and are dropped by pack()).
   [[nodiscard]] core::Trajectory trajectory(std::span<const double> z) const override;
   [[nodiscard]] std::vector<double> pack(const core::Trajectory& trajectory) const override;
+  [[nodiscard]] std::vector<SoftSide> soft_sides() const override;
 
  private:
   /// Integrates from x_0 with z's inputs into xs_ (and A_k, B_k with sensitivities);

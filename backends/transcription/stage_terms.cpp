@@ -9,9 +9,14 @@ namespace ocplab::backends::transcription {
 StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
   const int n = ocp.horizon();
   rows_.assign(static_cast<std::size_t>(n + 1), 0);
+  soft_.resize(static_cast<std::size_t>(n + 1));
   for (int k = 0; k <= n; ++k) {
     for (const core::PathConstraint& c : ocp.path_constraints()) {
-      if (c.stages.contains(k, n)) rows_[static_cast<std::size_t>(k)] += c.function->size();
+      if (!c.stages.contains(k, n)) continue;
+      rows_[static_cast<std::size_t>(k)] += c.function->size();
+      soft_[static_cast<std::size_t>(k)].insert(soft_[static_cast<std::size_t>(k)].end(),
+                                                static_cast<std::size_t>(c.function->size()),
+                                                c.soft ? &*c.soft : nullptr);
     }
   }
   quaternion_goal_.assign(static_cast<std::size_t>(ocp.nx()), false);
@@ -29,6 +34,12 @@ StageTerms::StageTerms(const core::Ocp& ocp) : ocp_(ocp) {
   goal_residual_ = std::make_shared<core::TrackingResidual>(ocp.model(), segments);
   goal_data_.assign(static_cast<std::size_t>(ocp.nx() + ocp.nu()), 0.0);
   for (int i = 0; i < ocp.nx(); ++i) goal_data_[static_cast<std::size_t>(i)] = ocp.goal()[i];
+}
+
+const core::SoftPenalty* StageTerms::state_bound_soft(int k, int i) const {
+  if (!ocp_.state_bounds_soft() || k < 1) return nullptr;
+  if (k == ocp_.horizon() && ocp_.has_goal() && ocp_.goal_mask()[static_cast<std::size_t>(i)]) return nullptr;
+  return &*ocp_.state_bounds_soft();
 }
 
 bool StageTerms::fixed_by_goal(int i) const {

@@ -21,6 +21,13 @@ class StageTerms {
   [[nodiscard]] const core::Ocp& ocp() const { return ocp_; }
   /// Rows of path constraints imposed at stage k.
   [[nodiscard]] int constraint_rows(int k) const { return rows_[static_cast<std::size_t>(k)]; }
+  /// The soft price of path row `row` (0 .. constraint_rows(k) - 1) of stage k, nullptr when hard.
+  [[nodiscard]] const core::SoftPenalty* row_soft(int k, int row) const {
+    return soft_[static_cast<std::size_t>(k)][static_cast<std::size_t>(row)];
+  }
+  /// The soft price of x_k[i]'s bounds (k >= 1), nullptr when hard: the OCP's
+  /// state-bound price, except for goal components of x_N (held by the goal).
+  [[nodiscard]] const core::SoftPenalty* state_bound_soft(int k, int i) const;
   /// Goal handling.  Goal components of vector groups are fixed through the
   /// variable bounds of x_N (fixed_by_goal).  A goal on a unit quaternion is
   /// imposed as Delta Theta(q_N, q_goal) = 0 instead (3 equality rows per
@@ -78,6 +85,7 @@ class StageTerms {
   [[nodiscard]] const std::vector<core::CostTerm>& costs_at(int k) const;
   const core::Ocp& ocp_;
   std::vector<int> rows_;
+  std::vector<std::vector<const core::SoftPenalty*>> soft_;  // per stage, per path row
   std::vector<bool> quaternion_goal_;            // per state component: goal imposed by goal rows
   std::shared_ptr<core::VectorFunction> goal_residual_;  // Delta Theta of the goal's quaternions
   std::vector<double> goal_data_;                // [goal state; zero input]
