@@ -37,6 +37,7 @@ OcpResult AltroOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory&
   out.summary.projection_iterations = r.projection_iterations;
   out.summary.cost = r.cost;
   out.summary.c_max = r.c_max;
+  out.summary.max_slack = r.max_slack;
   out.summary.kkt = r.gradient;
   out.summary.hessian_approximation = "gauss-newton";
   out.summary.iteration_log = r.log;

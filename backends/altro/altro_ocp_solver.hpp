@@ -18,6 +18,8 @@ class AltroOcpSolver : public OcpSolver {
   explicit AltroOcpSolver(const SolverConfig& config);
   [[nodiscard]] std::string id() const override { return "altro"; }
   [[nodiscard]] Support supports(const core::Ocp& ocp) const override;
+  /// Soft rows priced exactly in the augmented Lagrangian (capped multipliers, al_term).
+  [[nodiscard]] bool handles_soft_constraints() const override { return true; }
   [[nodiscard]] const altro::AltroOptions& options() const { return options_; }
 
  protected:

@@ -47,22 +47,24 @@ AltroProblem::AltroProblem(const core::Ocp& ocp)
 }
 
 void AltroProblem::build_boxes() {
-  auto add_bounds = [&](std::vector<BoxRow>& list, int var, int z, double lo, double hi) {
-    if (std::isfinite(lo)) list.push_back({var, z, lo, -1.0, false});
-    if (std::isfinite(hi)) list.push_back({var, z, hi, 1.0, false});
+  auto add_bounds = [&](std::vector<BoxRow>& list, int var, int z, double lo, double hi,
+                        const core::SoftPenalty* soft) {
+    if (std::isfinite(lo)) list.push_back({var, z, lo, -1.0, false, soft});
+    if (std::isfinite(hi)) list.push_back({var, z, hi, 1.0, false, soft});
   };
   for (int i = 0; i < nx_; ++i) {
     const int j = tangent_.tangent_index(i);
     if (j < 0) continue;
-    add_bounds(boxes_mid_, i, j, ocp_.state_lower()[i], ocp_.state_upper()[i]);
-    add_bounds(boxes_last_, i, j, ocp_.state_lower()[i], ocp_.state_upper()[i]);
+    // Soft bounds as the transcriptions have them (a goal component of x_N stays hard).
+    add_bounds(boxes_mid_, i, j, ocp_.state_lower()[i], ocp_.state_upper()[i], n_ > 1 ? terms_.state_bound_soft(1, i) : nullptr);
+    add_bounds(boxes_last_, i, j, ocp_.state_lower()[i], ocp_.state_upper()[i], terms_.state_bound_soft(n_, i));
   }
   for (int i = 0; i < nx_; ++i) {
-    if (terms_.fixed_by_goal(i)) boxes_last_.push_back({i, tangent_.tangent_index(i), ocp_.goal()[i], 1.0, true});
+    if (terms_.fixed_by_goal(i)) boxes_last_.push_back({i, tangent_.tangent_index(i), ocp_.goal()[i], 1.0, true, nullptr});
   }
   for (int i = 0; i < nu_; ++i) {
-    add_bounds(boxes_first_, nx_ + i, ndx_ + i, ocp_.input_lower()[i], ocp_.input_upper()[i]);
-    add_bounds(boxes_mid_, nx_ + i, ndx_ + i, ocp_.input_lower()[i], ocp_.input_upper()[i]);
+    add_bounds(boxes_first_, nx_ + i, ndx_ + i, ocp_.input_lower()[i], ocp_.input_upper()[i], nullptr);
+    add_bounds(boxes_mid_, nx_ + i, ndx_ + i, ocp_.input_lower()[i], ocp_.input_upper()[i], nullptr);
   }
 }
 

@@ -8,6 +8,8 @@
 //   equalities);
 //   "general" rows with dense Jacobians: path constraints (obstacles), then the
 //   goal's quaternion rows Delta Theta(q_N, q_goal) = 0 (as the transcriptions).
+// Soft state bounds and soft path constraints are such rows with a price
+// (BoxRow::soft, general_soft()); AltroSolver prices them exactly.
 // The slack rows s_k = 0 of the infeasible phase belong to the algorithm, not to
 // the problem (AltroSolver).
 #include <algorithm>
@@ -28,6 +30,7 @@ struct BoxRow {
   double bound = 0.0;
   double sign = 1.0;
   bool equality = false;
+  const core::SoftPenalty* soft = nullptr;  // a soft state bound's price (nullptr: hard)
 };
 
 /// The violation of one row with value c: |c| for equalities, max(0, c) otherwise.
@@ -61,6 +64,10 @@ class AltroProblem {
   /// Whether general row `row` of stage k is an equality (the goal's quaternion rows).
   [[nodiscard]] bool general_equality(int k, int row) const {
     return k == n_ && row >= general_rows(k) - terms_.goal_rows();
+  }
+  /// The soft price of general row `row` of stage k (a soft path constraint), nullptr when hard.
+  [[nodiscard]] const core::SoftPenalty* general_soft(int k, int row) const {
+    return row < terms_.constraint_rows(k) ? terms_.row_soft(k, row) : nullptr;
   }
 
  private:

@@ -18,16 +18,56 @@ constexpr double kProjectionReach = 1e-2;
 
 /// The PHR augmented-Lagrangian term of one row and its multiplier-like
 /// coefficient lambda + mu c (0 for an inactive inequality).
+///
+/// A soft inequality (price l1 v + l2/2 v^2 on its violation v) is the row
+/// c - xi <= 0 with a slack xi >= 0 costing l1 xi + l2/2 xi^2.  Its AL term, the PHR
+/// term of c - xi plus the slack's price, minimized over xi >= 0 in closed form:
+///
+///   phi(xi) = l1 xi + l2/2 xi^2 + (max(0, lambda + mu (c - xi))^2 - lambda^2) / (2 mu)
+///   phi'(xi) = l1 + l2 xi - max(0, lambda + mu (c - xi)),  increasing in xi (convex).
+///
+/// With t = lambda + mu c: if t <= l1, phi'(0) >= 0 and xi* = 0, the term is the hard
+/// row's.  If t > l1, phi'(xi*) = 0 gives l1 + l2 xi* = t - mu xi*, so
+///
+///   xi* = (t - l1) / (mu + l2),   value = l1 xi* + l2/2 xi*^2 + (tau^2 - lambda^2) / (2 mu),
+///   tau = lambda + mu (c - xi*) = l1 + l2 xi*.
+///
+/// By the envelope theorem d(value)/dc = tau (the coefficient, continuous at t = l1,
+/// where xi* = 0 and tau = l1), and d tau / dc = l2 mu / (mu + l2) (the curvature: mu
+/// and l2 in series; 0 for a pure L1 price, where the term is linear in c).  So the
+/// term is Huber-like: -lambda^2/(2 mu) while t <= 0, the quadratic PHR piece for
+/// 0 < t <= l1, then a piece of curvature mu l2/(mu + l2) (linear for l2 = 0).  The
+/// multiplier update lambda <- max(0, lambda + mu (c - xi*)) = min(max(0, t), l1 + l2 xi*)
+/// is the hard row's capped at l1 + l2 xi*: the exact penalty's dual box
+/// 0 <= lambda <= l1 (+ l2 v).  The row's residual for the AL's convergence test is
+/// that of the relaxed row, max(0, c - xi*) = (l1 + l2 c - lambda)/(mu + l2) when xi* > 0:
+/// it measures the multiplier's distance from its cap, not the accepted violation xi*,
+/// which only the cost pays for.  With l1 above the row's optimal multiplier t stays
+/// below l1, xi* = 0, and the iteration is the hard problem's (the penalty is exact).
 struct AlTerm {
   double value = 0.0;
-  double coefficient = 0.0;  // d(term)/dc
-  bool active = false;       // the mu c^2 curvature applies
+  double coefficient = 0.0;  // d(term)/dc: also the updated multiplier
+  double curvature = 0.0;    // d(coefficient)/dc (the Gauss-Newton weight of the row)
+  double slack = 0.0;        // xi* of a soft row (0 for a hard one)
 };
-AlTerm al_term(double c, double lambda, double mu, bool equality) {
+AlTerm al_term(double c, double lambda, double mu, bool equality, const core::SoftPenalty* soft = nullptr) {
   const double t = lambda + mu * c;
-  if (equality) return {lambda * c + 0.5 * mu * c * c, t, true};
-  if (t > 0.0) return {(t * t - lambda * lambda) / (2.0 * mu), t, true};
-  return {-lambda * lambda / (2.0 * mu), 0.0, false};
+  if (equality) return {lambda * c + 0.5 * mu * c * c, t, mu, 0.0};
+  if (soft != nullptr && t > soft->l1) {
+    const double xi = (t - soft->l1) / (mu + soft->l2);
+    const double tau = soft->l1 + soft->l2 * xi;
+    return {soft->l1 * xi + 0.5 * soft->l2 * xi * xi + (tau * tau - lambda * lambda) / (2.0 * mu), tau,
+            mu * soft->l2 / (mu + soft->l2), xi};
+  }
+  if (t > 0.0) return {(t * t - lambda * lambda) / (2.0 * mu), t, mu, 0.0};
+  return {-lambda * lambda / (2.0 * mu), 0.0, 0.0, 0.0};
+}
+
+/// A row's residual for the AL's tests: |c| for an equality, else max(0, c - xi*) (xi* of
+/// a soft row at the current multiplier and penalty; 0 for a hard one).
+double relaxed_violation(double c, double lambda, double mu, bool equality, const core::SoftPenalty* soft) {
+  if (equality || soft == nullptr) return violation(c, equality);
+  return std::max(0.0, c - al_term(c, lambda, mu, false, soft).slack);
 }
 
 }  // namespace
@@ -129,7 +169,7 @@ double AltroSolver::stage_lagrangian(int k, const Eigen::Ref<const Eigen::Vector
   const std::vector<BoxRow>& list = problem_.boxes(k);
   for (std::size_t i = 0; i < list.size(); ++i) {
     const auto ii = static_cast<Eigen::Index>(i);
-    j += al_term(r.c.box[ii], r.lam_box[ii], r.mu_box[ii], list[i].equality).value;
+    j += al_term(r.c.box[ii], r.lam_box[ii], r.mu_box[ii], list[i].equality, list[i].soft).value;
   }
   for (int i = 0; i < ns; ++i) {
     r.c_slack[i] = w[nu + i];
@@ -139,7 +179,8 @@ double AltroSolver::stage_lagrangian(int k, const Eigen::Ref<const Eigen::Vector
   if (general > 0) {
     functions_.general_constraints(k, x, w, r.c.gen, nullptr);
     for (int i = 0; i < general; ++i)
-      j += al_term(r.c.gen[i], r.lam_gen[i], r.mu_gen[i], problem_.general_equality(k, i)).value;
+      j += al_term(r.c.gen[i], r.lam_gen[i], r.mu_gen[i], problem_.general_equality(k, i), problem_.general_soft(k, i))
+               .value;
   }
   return j;
 }
@@ -162,14 +203,15 @@ void AltroSolver::update_multipliers() {
     const std::vector<BoxRow>& list = problem_.boxes(k);
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      const double t = s.lam_box[ii] + s.mu_box[ii] * s.c.box[ii];
-      s.lam_box[ii] = list[i].equality ? t : std::max(0.0, t);
+      // lambda + mu c, projected (inequalities) and capped (soft rows): the term's coefficient.
+      s.lam_box[ii] = al_term(s.c.box[ii], s.lam_box[ii], s.mu_box[ii], list[i].equality, list[i].soft).coefficient;
     }
     if (k < problem_.horizon() && slack_count() > 0)
       for (int i = 0; i < s.lam_slack.size(); ++i) s.lam_slack[i] = s.lam_slack[i] + mu_slack_ * s.c_slack[i];
     for (int i = 0; i < problem_.general_rows(k); ++i) {
-      const double t = s.lam_gen[i] + s.mu_gen[i] * s.c.gen[i];
-      s.lam_gen[i] = problem_.general_equality(k, i) ? t : std::max(0.0, t);
+      s.lam_gen[i] = al_term(s.c.gen[i], s.lam_gen[i], s.mu_gen[i], problem_.general_equality(k, i),
+                             problem_.general_soft(k, i))
+                         .coefficient;
     }
   }
 }
@@ -191,11 +233,13 @@ void AltroSolver::grow_penalties(double threshold) {
     const std::vector<BoxRow>& list = problem_.boxes(k);
     for (std::size_t i = 0; i < list.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      if (!slack && violation(s.c.box[ii], list[i].equality) > threshold) s.mu_box[ii] = std::min(s.mu_box[ii] * phi, cap);
+      if (!slack && relaxed_violation(s.c.box[ii], s.lam_box[ii], s.mu_box[ii], list[i].equality, list[i].soft) > threshold)
+        s.mu_box[ii] = std::min(s.mu_box[ii] * phi, cap);
       largest = std::max(largest, s.mu_box[ii]);
     }
     for (int i = 0; i < problem_.general_rows(k); ++i) {
-      if (!slack && violation(s.c.gen[i], problem_.general_equality(k, i)) > threshold)
+      if (!slack && relaxed_violation(s.c.gen[i], s.lam_gen[i], s.mu_gen[i], problem_.general_equality(k, i),
+                                      problem_.general_soft(k, i)) > threshold)
         s.mu_gen[i] = std::min(s.mu_gen[i] * phi, cap);
       largest = std::max(largest, s.mu_gen[i]);
     }
@@ -208,11 +252,54 @@ double AltroSolver::constraint_violation() {
   double v = 0.0;
   for (int k = 0; k <= problem_.horizon(); ++k) {
     const StageRows& s = rows(k);
-    v = std::max(v, functions_.max_violation(k, s.c));
+    const std::vector<BoxRow>& list = problem_.boxes(k);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      v = std::max(v, relaxed_violation(s.c.box[ii], s.lam_box[ii], s.mu_box[ii], list[i].equality, list[i].soft));
+    }
+    for (int i = 0; i < problem_.general_rows(k); ++i)
+      v = std::max(v, relaxed_violation(s.c.gen[i], s.lam_gen[i], s.mu_gen[i], problem_.general_equality(k, i),
+                                        problem_.general_soft(k, i)));
     if (k < problem_.horizon() && slack_count() > 0)
       for (int i = 0; i < s.c_slack.size(); ++i) v = std::max(v, violation(s.c_slack[i], true));
   }
   return std::isfinite(v) ? v : kInf;
+}
+
+double AltroSolver::hard_violation() const {
+  double v = 0.0;
+  for (int k = 0; k <= problem_.horizon(); ++k) {
+    const StageRows& s = rows(k);
+    const std::vector<BoxRow>& list = problem_.boxes(k);
+    for (std::size_t i = 0; i < list.size(); ++i)
+      if (list[i].soft == nullptr) v = std::max(v, violation(s.c.box[static_cast<Eigen::Index>(i)], list[i].equality));
+    for (int i = 0; i < problem_.general_rows(k); ++i)
+      if (problem_.general_soft(k, i) == nullptr) v = std::max(v, violation(s.c.gen[i], problem_.general_equality(k, i)));
+    if (k < problem_.horizon() && slack_count() > 0)
+      for (int i = 0; i < s.c_slack.size(); ++i) v = std::max(v, violation(s.c_slack[i], true));
+  }
+  return std::isfinite(v) ? v : kInf;
+}
+
+void AltroSolver::soft_shifts(std::vector<RowValues>& shifts) const {
+  shifts.resize(static_cast<std::size_t>(problem_.horizon() + 1));
+  for (int k = 0; k <= problem_.horizon(); ++k) {
+    const StageRows& s = rows(k);
+    RowValues& out = shifts[static_cast<std::size_t>(k)];
+    out.box = Eigen::VectorXd::Zero(s.c.box.size());
+    out.gen = Eigen::VectorXd::Zero(s.c.gen.size());
+    const std::vector<BoxRow>& list = problem_.boxes(k);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      if (list[i].soft && al_term(s.c.box[ii], s.lam_box[ii], s.mu_box[ii], false, list[i].soft).slack > 0.0)
+        out.box[ii] = std::max(0.0, s.c.box[ii]);
+    }
+    for (int i = 0; i < problem_.general_rows(k); ++i) {
+      const core::SoftPenalty* soft = problem_.general_soft(k, i);
+      if (soft && al_term(s.c.gen[i], s.lam_gen[i], s.mu_gen[i], false, soft).slack > 0.0)
+        out.gen[i] = std::max(0.0, s.c.gen[i]);
+    }
+  }
 }
 
 double AltroSolver::max_defect() { return functions_.max_defect(iterate().x, iterate().w); }
@@ -240,10 +327,10 @@ void AltroSolver::expand_rows(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
   for (std::size_t i = 0; i < list.size(); ++i) {
     const BoxRow& b = list[i];
     const auto ii = static_cast<Eigen::Index>(i);
-    const AlTerm t = al_term(r.c.box[ii], r.lam_box[ii], r.mu_box[ii], b.equality);
-    if (!t.active) continue;
+    const AlTerm t = al_term(r.c.box[ii], r.lam_box[ii], r.mu_box[ii], b.equality, b.soft);
+    if (t.coefficient == 0.0 && t.curvature == 0.0) continue;
     s.e.gz[b.z] += t.coefficient * b.sign;
-    s.e.hzz(b.z, b.z) += r.mu_box[ii];
+    s.e.hzz(b.z, b.z) += t.curvature;
   }
   for (int i = 0; i < ns; ++i) {
     r.c_slack[i] = w[nu + i];
@@ -255,11 +342,12 @@ void AltroSolver::expand_rows(int k, const Eigen::Ref<const Eigen::VectorXd>& x,
   if (general > 0) {
     functions_.general_constraints(k, x, w, r.c.gen, &s.jac_gen);
     for (int i = 0; i < general; ++i) {
-      const AlTerm t = al_term(r.c.gen[i], r.lam_gen[i], r.mu_gen[i], problem_.general_equality(k, i));
-      if (!t.active) continue;
+      const AlTerm t =
+          al_term(r.c.gen[i], r.lam_gen[i], r.mu_gen[i], problem_.general_equality(k, i), problem_.general_soft(k, i));
+      if (t.coefficient == 0.0 && t.curvature == 0.0) continue;
       const auto a = s.jac_gen.row(i);
       s.e.gz.noalias() += t.coefficient * a.transpose();
-      s.e.hzz.noalias() += r.mu_gen[i] * a.transpose() * a;
+      s.e.hzz.noalias() += t.curvature * a.transpose() * a;
     }
   }
 }
@@ -625,8 +713,13 @@ bool AltroSolver::try_projection(AltroResult& result, std::string& note) {
   if (!projection_) projection_ = std::make_unique<ActiveSetProjection>();
   Iterate& it = iterate();
   const Eigen::MatrixXd x_backup = it.x, w_backup = it.w;
-  const ProjectionResult p = projection_->project({functions_, it.x, it.w, options_.verbose},
-                                                  options_.constraint_tolerance, options_.max_projection_iterations);
+  // Soft rows that give way (multiplier at its cap) are held where they are: the
+  // projection treats them as hard rows shifted by their accepted violation.
+  refresh_constraints();
+  soft_shifts(projection_shifts_);
+  const ProjectionResult p =
+      projection_->project({functions_, it.x, it.w, options_.verbose, &projection_shifts_},
+                           options_.constraint_tolerance, options_.max_projection_iterations);
   result.projection_iterations += p.iterations;
   result.time_projection_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (p.ok) return true;
@@ -677,8 +770,12 @@ AltroResult AltroSolver::solve() {
   result.time_ilqr_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() - result.time_projection_s;
   refresh_constraints();
-  result.c_max = std::max(constraint_violation(), max_defect());
-  result.cost = problem_.ocp().cost(iterate().x, inputs());
+  // c_max: the hard rows and the defects; the soft rows' accepted violation is max_slack,
+  // and the cost includes their price (both from the trajectory, as core::Ocp has them).
+  const core::Ocp::SoftViolation soft = problem_.ocp().soft_violation(iterate().x, inputs());
+  result.c_max = std::max(hard_violation(), max_defect());
+  result.max_slack = soft.max;
+  result.cost = problem_.ocp().cost(iterate().x, inputs()) + soft.penalty;
   result.penalty = mu_;
   result.gradient = gradient;
   if (!std::isfinite(result.cost) || !std::isfinite(result.c_max)) {

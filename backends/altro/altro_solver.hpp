@@ -24,7 +24,10 @@
 // the slack rows s_k = 0.  The AL term per row is Powell-Hestenes-Rockafellar's:
 // equality lambda c + mu/2 c^2, inequality (max(0, lambda + mu c)^2 - lambda^2) / (2 mu),
 // whose multiplier update is exactly eq. 4.61 and whose active rows are those of
-// eq. 4.59.
+// eq. 4.59.  A soft row (core::SoftPenalty) has the closed-form minimum over its slack
+// of that term plus the slack's price: a Huber-like term whose multiplier is capped at
+// l1 + l2 xi* (derivation at al_term in altro_solver.cpp); its accepted violation is
+// not part of c_max but of the cost (and AltroResult::max_slack).
 //
 // The code: AltroProblem (altro_problem.hpp) is what is built once from the Ocp
 // (dimensions, tangent space, constraint rows); StageFunctions (stage_functions.hpp)
@@ -105,8 +108,9 @@ struct AltroResult {
   int ilqr_iterations = 0;        // backward + forward passes (both phases)
   int infeasible_iterations = 0;  // of which with slack inputs
   int projection_iterations = 0;  // Newton steps of the projection
-  double cost = 0.0;              // the OCP's objective at the returned trajectory
-  double c_max = 0.0;             // constraints and dynamics defects
+  double cost = 0.0;              // the OCP's objective at the returned trajectory (soft penalties included)
+  double c_max = 0.0;             // hard constraints and dynamics defects
+  double max_slack = 0.0;         // the soft constraints' largest accepted violation
   double penalty = 0.0;           // final mu
   double gradient = 0.0;          // last iLQR gradient measure
   double time_ilqr_s = 0.0, time_projection_s = 0.0;
@@ -174,9 +178,11 @@ class AltroSolver {
   void accept_trial();
   /// lambda <- Pi(lambda + mu c) for every row at the current iterate (eq. 4.61).
   void update_multipliers();
-  /// Largest violation of the stage constraints (slack rows included); dynamics are
-  /// exact along a rollout.
+  /// Largest violation of the stage constraints (slack rows included; a soft row's
+  /// relaxed residual max(0, c - xi*), see al_term); dynamics are exact along a rollout.
   double constraint_violation();
+  /// Largest violation of the hard rows (the slack rows included) at the last values.
+  [[nodiscard]] double hard_violation() const;
   /// Largest dynamics defect |Phi(x_k, u_k) (-) x_{k+1}| (tangent, inf-norm), x_0 included.
   double max_defect();
   /// x_next = Phi_k(x, u) (+) s, w = [u; s] (the discrete dynamics of the current phase).
@@ -211,6 +217,9 @@ class AltroSolver {
   void expand_rows(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w);
   /// Refreshes the row values at the current iterate.
   void refresh_constraints();
+  /// Per stage and row, the shift of the projection: a soft row's value where its
+  /// multiplier is at its cap (xi* > 0), else 0.
+  void soft_shifts(std::vector<RowValues>& shifts) const;
   /// Largest slack input of the iterate.
   [[nodiscard]] double max_slack() const;
   enum class AlEnd { converged, penalty_limit, iterations, failed };
@@ -242,6 +251,7 @@ class AltroSolver {
   double dv1_ = 0.0, dv2_ = 0.0;       // expected change alpha dv1 + alpha^2 dv2 of the last backward pass
   std::chrono::steady_clock::time_point start_{};
   std::unique_ptr<ActiveSetProjection> projection_;
+  std::vector<RowValues> projection_shifts_;
 };
 
 }  // namespace ocplab::backends::altro

@@ -113,6 +113,7 @@ class Projector {
   Eigen::MatrixXd& x_;
   Eigen::MatrixXd& w_;
   const bool verbose_;
+  const std::vector<RowValues>* shifts_;
   cholmod_common* cc_;
   SystemBuffers& system_;
   std::vector<double>& metric_;  // system_.metric
@@ -135,6 +136,7 @@ Projector::Projector(const ProjectionView& view, cholmod_common* cc, SystemBuffe
       x_(view.x),
       w_(view.w),
       verbose_(view.verbose),
+      shifts_(view.shifts),
       cc_(cc),
       system_(system),
       metric_(system.metric),
@@ -166,7 +168,13 @@ Projector::Projector(const ProjectionView& view, cholmod_common* cc, SystemBuffe
 }
 
 void Projector::refresh_values() {
-  for (int k = 0; k <= n_; ++k) f_.row_values(k, x_.col(k), w_.col(k), values_[idx(k)]);
+  for (int k = 0; k <= n_; ++k) {
+    f_.row_values(k, x_.col(k), w_.col(k), values_[idx(k)]);
+    if (shifts_ != nullptr) {
+      values_[idx(k)].box -= (*shifts_)[idx(k)].box;
+      values_[idx(k)].gen -= (*shifts_)[idx(k)].gen;
+    }
+  }
 }
 
 double Projector::c_max() {
@@ -259,10 +267,13 @@ void Projector::fix_active_boxes() {
       if (!active) continue;
       const int col = bx.z < ndx_ ? offset_x(k) + bx.z : offset_u(k) + (bx.z - ndx_);
       metric_[idx(col)] = 0.0;
+      // sign (v - bound) - shift = 0.
+      const double at = shifts_ == nullptr ? bx.bound
+                                           : bx.bound + bx.sign * (*shifts_)[idx(k)].box[static_cast<Eigen::Index>(i)];
       if (bx.var < nx_) {
-        x_(bx.var, k) = bx.bound;
+        x_(bx.var, k) = at;
       } else {
-        w_(bx.var - nx_, k) = bx.bound;
+        w_(bx.var - nx_, k) = at;
       }
     }
   }
@@ -299,6 +310,7 @@ void Projector::add_general_rows() {
     Eigen::VectorXd& c = values_[idx(k)].gen;
     const Eigen::MatrixXd& jac = jac_[idx(k)];
     f_.general_constraints(k, x_.col(k), w_.col(k), c, &jac_[idx(k)]);
+    if (shifts_ != nullptr) c -= (*shifts_)[idx(k)].gen;
     for (int i = 0; i < general; ++i) {
       char& active = gen_active_[idx(k)][idx(i)];
       active = active || p_.general_equality(k, i) || c[i] > 0.0;

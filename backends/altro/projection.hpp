@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "backends/altro/stage_functions.hpp"
 
@@ -32,6 +33,10 @@ struct ProjectionView {
   Eigen::MatrixXd& x;         // states, nx x (N+1); x_0 is kept
   Eigen::MatrixXd& w;         // inputs, nu x (N+1) (column N unused): no slacks
   bool verbose = false;       // one line per trial step on stdout
+  /// Per stage (N + 1), shifts of the rows' values (box, general; >= 0): row c is
+  /// projected as c - shift <= 0 (soft rows held at their accepted violation).  nullptr:
+  /// none.
+  const std::vector<RowValues>* shifts = nullptr;
 };
 
 struct ProjectionResult {

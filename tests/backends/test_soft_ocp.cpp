@@ -1,6 +1,7 @@
-// Soft constraints at the OCP level: the backends that cannot price them refuse the
-// OCP (rather than treating the rows as hard), rti prices them, and a soft
-// obstacle may hold the initial position inside its barrier while a hard one may not.
+// Soft constraints at the OCP level: a backend that cannot price them refuses the
+// OCP (rather than treating the rows as hard), rti, ipopt, altro and nlopt-slsqp price
+// them, and a soft obstacle may hold the initial position inside its barrier while a
+// hard one may not.
 #include <gtest/gtest.h>
 
 #include "backends/solver.hpp"
@@ -17,24 +18,42 @@ core::Ocp short_nmpc(std::optional<core::SoftPenalty> soft) {
   return problems::build_nmpc_ocp(s);
 }
 
-TEST(SoftOcp, BackendsThatCannotPriceThemRefuseAndRtiSolves) {
+/// A backend that does not price soft constraints (the base class's default).
+class HardOnly : public OcpSolver {
+ public:
+  [[nodiscard]] std::string id() const override { return "hard-only"; }
+
+ protected:
+  OcpResult do_solve(const core::Ocp&, const core::Trajectory&, const OcpResult*) override {
+    ADD_FAILURE() << "a backend without soft constraints was asked to solve a soft OCP";
+    return {};
+  }
+};
+
+TEST(SoftOcp, BackendsThatCannotPriceThemRefuseAndTheOthersSolve) {
   const core::Ocp ocp = short_nmpc(core::SoftPenalty{1000.0, 100.0});
   core::Trajectory guess;
   guess.x = ocp.initial_state().replicate(1, ocp.horizon() + 1);
   guess.u = Eigen::MatrixXd::Zero(ocp.nu(), ocp.horizon());
-  for (const char* id : {"ipopt", "altro", "nlopt-slsqp"}) {
-    const OcpResult r = make_solver(id)->solve(ocp, guess);
-    EXPECT_EQ(r.summary.status.code, core::StatusCode::invalid_input) << id;
-    EXPECT_NE(r.summary.status.message.find("soft constraints are priced by rti and sqp only"), std::string::npos)
-        << id << ": " << r.summary.status.message;
-  }
-  const OcpResult rti = make_solver("rti")->solve(ocp, guess);
-  EXPECT_TRUE(rti.summary.status.ok()) << rti.summary.status.message;
-  // Far from the obstacle the soft and the hard problem have the same solution.
+  HardOnly hard_only;
+  const OcpResult refused = hard_only.solve(ocp, guess);
+  EXPECT_EQ(refused.summary.status.code, core::StatusCode::invalid_input);
+  EXPECT_NE(refused.summary.status.message.find("soft constraints are priced by rti, ipopt, altro and nlopt-slsqp only"),
+            std::string::npos)
+      << refused.summary.status.message;
+  // Far from the obstacle every backend's soft and hard problems have the same solution.
   const core::Ocp hard = short_nmpc(std::nullopt);
-  const OcpResult h = make_solver("rti")->solve(hard, guess);
-  ASSERT_TRUE(h.summary.status.ok()) << h.summary.status.message;
-  EXPECT_LE((rti.trajectory.x - h.trajectory.x).lpNorm<Eigen::Infinity>(), 1e-6);
+  for (const char* id : {"rti", "ipopt", "altro", "nlopt-slsqp"}) {
+    SCOPED_TRACE(id);
+    EXPECT_TRUE(make_solver(id)->handles_soft_constraints());
+    const OcpResult s = make_solver(id)->solve(ocp, guess);
+    ASSERT_TRUE(s.summary.status.ok()) << s.summary.status.message;
+    const OcpResult h = make_solver(id)->solve(hard, guess);
+    ASSERT_TRUE(h.summary.status.ok()) << h.summary.status.message;
+    // (SLSQP's tolerances are relative ones on the cost and the step: the slacks change its path)
+    EXPECT_LE((s.trajectory.x - h.trajectory.x).lpNorm<Eigen::Infinity>(), std::string(id) == "nlopt-slsqp" ? 1e-4 : 1e-6);
+    EXPECT_LE(s.summary.max_slack, 1e-6);
+  }
 }
 
 TEST(SoftOcp, OnlyASoftObstacleMayHoldTheStart) {
