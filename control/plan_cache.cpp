@@ -117,6 +117,7 @@ backends::OcpResult cached_plan(const problems::Scenario& s, const PlanCacheOpti
       r.summary.iterations = j.at("iterations").get<int>();
       r.summary.cost = j.at("cost").is_number() ? j.at("cost").get<double>() : 0.0;
       r.summary.c_max = j.at("c_max").is_number() ? j.at("c_max").get<double>() : 0.0;
+      r.summary.max_slack = j.contains("max_slack") && j.at("max_slack").is_number() ? j.at("max_slack").get<double>() : 0.0;
       r.summary.solve_time_s = j.at("solve_time_s").get<double>();
       if (r.trajectory.x.cols() == ocp.horizon() + 1) {
         if (hit) *hit = true;

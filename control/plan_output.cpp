@@ -49,6 +49,7 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
   if (s.projection_iterations >= 0) j["projection_iterations"] = s.projection_iterations;
   j["cost"] = number(s.cost);
   j["c_max"] = number(s.c_max);
+  if (ocp.has_soft_constraints()) j["max_slack"] = number(s.max_slack);  // planner.soft's accepted violation
   j["kkt"] = number(s.kkt);
   j["solve_time_s"] = s.solve_time_s;
   j["knots"] = ocp.horizon() + 1;

@@ -254,23 +254,27 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
   }
 }
 
+/// controller.soft or planner.soft: {obstacles, state_bounds: {l1, l2}} ({} for the defaults).
+void read_soft(const YamlReader& soft, std::optional<core::SoftPenalty>& obstacles,
+               std::optional<core::SoftPenalty>& state_bounds) {
+  if (!soft.is_map()) soft.fail("must be a map of constraint families (obstacles, state_bounds)");
+  for (const std::string& key : soft.keys()) {
+    const YamlReader family = soft[key];
+    std::optional<core::SoftPenalty>* target = key == "obstacles"      ? &obstacles
+                                               : key == "state_bounds" ? &state_bounds
+                                                                       : nullptr;
+    if (target == nullptr) family.fail("unknown constraint family (expected obstacles or state_bounds)");
+    SoftSetting setting;
+    io::read_table(family, soft_setting_table(), setting);  // {} for the defaults
+    *target = core::SoftPenalty{setting.l1, setting.l2};
+  }
+  soft.reject_unknown_keys();
+}
+
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
   io::read_table(c, controller_table(), ctl, {"bounds", "soft"});
-  if (const auto soft = c.optional("soft")) {
-    if (!soft->is_map()) soft->fail("must be a map of constraint families (obstacles, state_bounds)");
-    for (const std::string& key : soft->keys()) {
-      const YamlReader family = (*soft)[key];
-      std::optional<core::SoftPenalty>* target = key == "obstacles"      ? &ctl.soft_obstacles
-                                                 : key == "state_bounds" ? &ctl.soft_state_bounds
-                                                                         : nullptr;
-      if (target == nullptr) family.fail("unknown constraint family (expected obstacles or state_bounds)");
-      SoftSetting setting;
-      io::read_table(family, soft_setting_table(), setting);  // {} for the defaults
-      *target = core::SoftPenalty{setting.l1, setting.l2};
-    }
-    soft->reject_unknown_keys();
-  }
+  if (const auto soft = c.optional("soft")) read_soft(*soft, ctl.soft_obstacles, ctl.soft_state_bounds);
   if (const auto b = c.optional("bounds")) {
     ctl.bounds = unbounded(*s.model.model);
     s.locations["controller.bounds"] = b->where();
@@ -289,7 +293,8 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
 }
 
 void read_planner(const YamlReader& p, Scenario::Planner& planner) {
-  io::read_table(p, planner_table(), planner, {"options"});
+  io::read_table(p, planner_table(), planner, {"options", "soft"});
+  if (const auto soft = p.optional("soft")) read_soft(*soft, planner.soft_obstacles, planner.soft_state_bounds);
   // SLSQP is dense: its default is the condensed NLP over the inputs.
   if (!p.has("transcription")) {
     planner.transcription = planner.backend == "nlopt-slsqp" ? "single_shooting" : "multiple_shooting";
@@ -362,6 +367,8 @@ void read_simulation(const YamlReader& r, Scenario& s) {
 /// The initial state must lie inside the state bounds (they hold from k = 1 on, so a
 /// start outside them is infeasible or a mistake in the file).
 void check_initial_in_bounds(const Scenario& s) {
+  // Soft state bounds in the plan: a start outside them is the plan's to leave.
+  if (s.planner.soft_state_bounds) return;
   const core::Model& model = *s.model.model;
   const std::vector<std::string> names = model.state_names();
   for (const core::StateGroup& g : model.state_groups()) {
@@ -558,7 +565,8 @@ core::Ocp build_planning_ocp(const Scenario& s) {
     if (std::find(s.goal_mask.begin(), s.goal_mask.end(), true) != s.goal_mask.end()) {
       ocp.set_goal(s.goal_state, s.goal_mask);
     }
-    for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p");
+    for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p", s.planner.soft_obstacles);
+    ocp.set_state_bounds_soft(s.planner.soft_state_bounds);
     ocp.validate();
     return ocp;
   } catch (const core::ValidationError& e) {

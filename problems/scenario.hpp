@@ -124,6 +124,11 @@ struct Scenario {
     std::string transcription = "multiple_shooting";  // multiple_shooting | collocation | single_shooting
     /// Raw backend options in file order; the backend validates names and values.
     std::vector<std::pair<std::string, std::string>> options;
+    /// planner.soft: the planning OCP's obstacles and state bounds as exact-penalty soft
+    /// constraints (nullopt: hard), as controller.soft for the NMPC; every planner
+    /// backend prices them (ipopt and nlopt-slsqp with slack variables, altro in its
+    /// augmented Lagrangian, rti in its QPs).  Part of the plan's inputs (planning_yaml).
+    std::optional<core::SoftPenalty> soft_obstacles, soft_state_bounds;
   } planner;
 
   /// Source locations: scenario field path ("obstacles[0]", "goal.p", "bounds.u", ...)
@@ -148,8 +153,8 @@ struct SoftSetting {
   double l1 = 1000.0;
   double l2 = 100.0;
 };
-const core::OptionTable<SoftSetting>& soft_setting_table();
-const core::OptionTable<Scenario::Planner>& planner_table();           // planner (but options)
+const core::OptionTable<SoftSetting>& soft_setting_table();          // also planner.soft.<family>
+const core::OptionTable<Scenario::Planner>& planner_table();           // planner (but options, soft)
 const core::OptionTable<Scenario::Simulation>& simulation_table();     // simulation's scalars
 const core::OptionTable<Scenario::Simulation>& noise_table();          // simulation.noise
 const core::OptionTable<Scenario::Simulation>& plant_table();          // simulation.plant
@@ -174,7 +179,8 @@ std::string planning_yaml(const Scenario& scenario);
 
 /// The offline problem: horizon knots - 1 intervals of dt, the initial state, the
 /// cost with its reference, the bounds, terminal equality on the goal's groups and
-/// the obstacles (on state group "p"); ocp.validate() has passed.  A ValidationError
+/// the obstacles (on state group "p"), soft where planner.soft says so;
+/// ocp.validate() has passed.  A ValidationError
 /// from the OCP is rethrown located at the scenario field it concerns.
 core::Ocp build_planning_ocp(const Scenario& scenario);
 

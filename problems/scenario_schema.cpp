@@ -71,7 +71,7 @@ const core::OptionTable<Scenario::Controller>& controller_table() {
 
 const core::OptionTable<SoftSetting>& soft_setting_table() {
   using T = core::OptionTable<SoftSetting>;
-  static const T table("controller.soft",
+  static const T table("soft constraints (controller.soft, planner.soft)",
                        {T::real("l1", &SoftSetting::l1, R::nonnegative(), "price per unit of violation (exact above the multipliers)"),
                         T::real("l2", &SoftSetting::l2, R::nonnegative(), "price of the squared violation / 2")});
   return table;

@@ -68,6 +68,20 @@ void emit_table(YAML::Emitter& e, const core::OptionTable<S>& table, const S& s,
   }
 }
 
+/// controller.soft or planner.soft inside its section's map (nothing when both are hard).
+void emit_soft(YAML::Emitter& e, const std::optional<core::SoftPenalty>& obstacles,
+               const std::optional<core::SoftPenalty>& state_bounds) {
+  if (!obstacles && !state_bounds) return;
+  e << YAML::Key << "soft" << YAML::Value << YAML::BeginMap;
+  for (const auto& [key, p] : {std::pair{"obstacles", &obstacles}, std::pair{"state_bounds", &state_bounds}}) {
+    if (!*p) continue;
+    e << YAML::Key << key << YAML::Value;
+    emit_table(e, soft_setting_table(), SoftSetting{(*p)->l1, (*p)->l2}, true);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+}
+
 /// model, horizon, initial, goal, cost, bounds, obstacles and planner: what the plan depends on.
 void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
   const core::Model& model = *s.model.model;
@@ -115,6 +129,7 @@ void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
     for (const auto& [k, v] : s.planner.options) e << YAML::Key << k << YAML::Value << v;
     e << YAML::EndMap;
   }
+  emit_soft(e, s.planner.soft_obstacles, s.planner.soft_state_bounds);
   e << YAML::EndMap;
 }
 
@@ -140,16 +155,7 @@ std::string scenario_yaml(const Scenario& s) {
   emit_table(e, controller_table(), c);
   e << YAML::Key << "bounds" << YAML::Value;
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
-  if (c.soft_obstacles || c.soft_state_bounds) {
-    e << YAML::Key << "soft" << YAML::Value << YAML::BeginMap;
-    for (const auto& [key, p] : {std::pair{"obstacles", &c.soft_obstacles}, std::pair{"state_bounds", &c.soft_state_bounds}}) {
-      if (!*p) continue;
-      e << YAML::Key << key << YAML::Value;
-      emit_table(e, soft_setting_table(), SoftSetting{(*p)->l1, (*p)->l2}, true);
-      e << YAML::EndMap;
-    }
-    e << YAML::EndMap;
-  }
+  emit_soft(e, c.soft_obstacles, c.soft_state_bounds);
   e << YAML::EndMap;
   const Scenario::Simulation& m = s.simulation;
   e << YAML::Key << "simulation" << YAML::Value;

@@ -34,9 +34,10 @@ std::string generated() {
   };
   section("`horizon`", problems::horizon_table().markdown());
   section("`controller` (and `bounds`, a bounds map)", problems::controller_table().markdown());
-  section("`controller.soft.obstacles`, `controller.soft.state_bounds` (`{}`: the defaults)",
+  section("`controller.soft.obstacles`, `controller.soft.state_bounds`, `planner.soft.obstacles`, "
+          "`planner.soft.state_bounds` (`{}`: the defaults)",
           problems::soft_setting_table().markdown());
-  section("`planner` (and `options`, the backend's options below)", problems::planner_table().markdown());
+  section("`planner` (and `options`, the backend's options below; `soft`, as `controller.soft`)", problems::planner_table().markdown());
   section("`simulation` (and `waypoints`, `then`)", problems::simulation_table().markdown());
   section("`simulation.noise`", problems::noise_table().markdown());
   section("`simulation.plant`", problems::plant_table().markdown());

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <set>
@@ -61,6 +62,11 @@ TEST(PlanCache, KeyFollowsEveryPlanningScalarAndNoOther) {
   const problems::Scenario base = problems::load_scenario(problems::resolve_scenario("obstacle"));
   YAML::Node doc = YAML::Load(problems::scenario_yaml(base));
   doc["planner"]["options"]["tol"] = "1e-8";  // options are planning inputs too
+  // planner.soft prices the plan's constraints: a planning input.
+  doc["planner"]["soft"]["obstacles"]["l1"] = "500";
+  doc["planner"]["soft"]["obstacles"]["l2"] = "5";
+  doc["planner"]["soft"]["state_bounds"]["l1"] = "50";
+  doc["planner"]["soft"]["state_bounds"]["l2"] = "0.5";
   const std::string text = YAML::Dump(doc);
   const std::string key = plan_key(problems::load_scenario_from_string(text, "obstacle.yaml"));
   EXPECT_EQ(key.size(), 16u);
@@ -99,6 +105,15 @@ TEST(PlanCache, KeyFollowsEveryPlanningScalarAndNoOther) {
     }
   }
   for (const std::string& s : kPlanningSections) EXPECT_GT(tested[s], 0) << "no scalar of " << s << " was changed";
+  for (const char* p : {"planner.soft.obstacles.l1", "planner.soft.state_bounds.l2"}) {
+    EXPECT_TRUE(std::any_of(leaves.begin(), leaves.end(), [&](const auto& l) { return l.first == p; })) << p;
+  }
+  // controller.soft prices the NMPC's constraints only (it needs scheme rti or sqp, so it is
+  // not among the leaves above, whose scheme changes): not a planning input.
+  YAML::Node nmpc_soft = YAML::Load(text);
+  nmpc_soft["controller"]["soft"]["obstacles"]["l1"] = "1000";
+  nmpc_soft["controller"]["soft"]["state_bounds"]["l2"] = "10";
+  EXPECT_EQ(plan_key(problems::load_scenario_from_string(YAML::Dump(nmpc_soft), "obstacle.yaml")), key);
   for (const char* s : {"controller", "simulation", "name"}) EXPECT_GT(tested[s], 0) << s;
   // A single scalar of a unit quaternion cannot change alone, and the model family has
   // no second name that reads this model section; everything else must have changed.
