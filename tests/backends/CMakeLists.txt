@@ -19,3 +19,7 @@ ocplab_add_test(test_altro
 ocplab_add_test(test_nlopt
   SOURCES test_nlopt.cpp
   LIBS ocplab_nlopt)
+
+ocplab_add_test(test_soft_planners
+  SOURCES test_soft_planners.cpp ../support/nlp_check.cpp
+  LIBS ocplab_backends ocplab_problems)
