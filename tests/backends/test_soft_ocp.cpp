@@ -50,8 +50,13 @@ TEST(SoftOcp, BackendsThatCannotPriceThemRefuseAndTheOthersSolve) {
     ASSERT_TRUE(s.summary.status.ok()) << s.summary.status.message;
     const OcpResult h = make_solver(id)->solve(hard, guess);
     ASSERT_TRUE(h.summary.status.ok()) << h.summary.status.message;
-    // (SLSQP's tolerances are relative ones on the cost and the step: the slacks change its path)
-    EXPECT_LE((s.trajectory.x - h.trajectory.x).lpNorm<Eigen::Infinity>(), std::string(id) == "nlopt-slsqp" ? 1e-4 : 1e-6);
+    if (std::string(id) == "nlopt-slsqp") {
+      // SLSQP stops on a relative cost change of 1e-10; the slacks change its path, and on this
+      // flat problem states 7e-4 apart differ in cost by 2e-10: compare the costs.
+      EXPECT_NEAR(s.summary.cost, h.summary.cost, 1e-8 * h.summary.cost);
+    } else {
+      EXPECT_LE((s.trajectory.x - h.trajectory.x).lpNorm<Eigen::Infinity>(), 1e-6);
+    }
     EXPECT_LE(s.summary.max_slack, 1e-6);
   }
 }

@@ -304,12 +304,22 @@ TEST(SoftPlanners, PlannerSoftReachesThePlanningOcpAndReadsBack) {
   ASSERT_TRUE(soft.planner.soft_obstacles.has_value());
   EXPECT_EQ(*soft.planner.soft_obstacles, (core::SoftPenalty{1000.0, 100.0}));  // controller.soft's defaults
   EXPECT_EQ(*soft.planner.soft_state_bounds, (core::SoftPenalty{50.0, 0.0}));
+  const problems::Scenario priced = problems::load_scenario_from_string(
+      with_planner_entry("soft: {obstacles: {l1: 7000, l2: 3}}"), "priced.yaml");
+  EXPECT_EQ(*priced.planner.soft_obstacles, (core::SoftPenalty{7000.0, 3.0}));
+  EXPECT_FALSE(priced.planner.soft_state_bounds.has_value());
   const core::Ocp ocp = problems::build_planning_ocp(soft);
   ASSERT_EQ(ocp.path_constraints().size(), 1u);
   EXPECT_EQ(ocp.path_constraints()[0].soft, soft.planner.soft_obstacles);
   EXPECT_EQ(ocp.state_bounds_soft(), soft.planner.soft_state_bounds);
-  // The NMPC keeps controller.soft (here none): planner.soft is the plan's only.
-  EXPECT_FALSE(problems::build_nmpc_ocp(soft).has_soft_constraints());
+  // The NMPC keeps controller.soft (the shipped scenario's: soft obstacles at the defaults,
+  // hard state bounds): planner.soft is the plan's only.
+  const core::Ocp nmpc = problems::build_nmpc_ocp(priced);
+  ASSERT_EQ(nmpc.path_constraints().size(), 1u);
+  EXPECT_EQ(nmpc.path_constraints()[0].soft, hard.controller.soft_obstacles);
+  EXPECT_NE(nmpc.path_constraints()[0].soft, priced.planner.soft_obstacles);
+  EXPECT_FALSE(problems::build_nmpc_ocp(soft).state_bounds_soft().has_value());
+  EXPECT_EQ(problems::build_planning_ocp(priced).path_constraints()[0].soft, priced.planner.soft_obstacles);
   // A planning input: the plan's key follows it.
   EXPECT_NE(problems::planning_yaml(soft), problems::planning_yaml(hard));
   EXPECT_NE(problems::planning_yaml(soft).find("soft:"), std::string::npos);
