@@ -1,6 +1,6 @@
 // controller.soft on the plant: a free-flyer whose true start lies 5 cm inside the
 // obstacle's barrier (the NMPC is asked to hold that position) is steered out by
-// the soft barrier, on the optimal path at every tick.  With the hard barrier the
+// the soft barrier, on the optimal path at every tick and on the fast path inside.  With the hard barrier the
 // same start makes the QP infeasible; the RTI then solves it with its state and
 // path rows relaxed (source relaxed) and steers out as well, never open loop.
 #include <gtest/gtest.h>
@@ -79,7 +79,17 @@ TEST(SoftConstraints, AStartInsideTheBarrierIsSteeredOutOnTheOptimalPath) {
   EXPECT_LE(sm.soft_active_steps, first_out + 1);
   EXPECT_GT(sm.max_slack, kSoftActiveSlack);
   EXPECT_GT(soft.result.records.front().step.max_slack, kSoftActiveSlack);
-  EXPECT_EQ(soft.result.records.back().step.max_slack, 0.0);  // on the fast path: zero slack
+  EXPECT_EQ(soft.result.records.back().step.max_slack, 0.0);  // out: zero slack
+  // Inside, the violated soft rows are priced on the fast path too (penalty rows of
+  // the active-set recursion): only the cold first tick may need the interior point method.
+  int inside_fast = 0, inside = 0;
+  for (const LoopRecord& r : soft.result.records) {
+    if (r.step.max_slack <= kSoftActiveSlack) continue;
+    ++inside;
+    inside_fast += r.step.fast_path;
+  }
+  EXPECT_GE(inside, 2);
+  EXPECT_GE(inside_fast, inside - 1) << inside_fast << " of " << inside << " soft-active ticks on the fast path";
   // The same start with the hard barrier: infeasible QPs, solved relaxed (closed loop).
   const Flown hard = fly(std::nullopt);
   ASSERT_TRUE(hard.result.status.ok()) << hard.result.status.message;
