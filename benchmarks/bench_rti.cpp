@@ -10,6 +10,7 @@
 //   rti_iteration    prepare() + feedback()
 //   qp_structured    the captured QP by the Riccati interior point method (cold)
 //   qp_condensed     the same QP condensed and solved densely (the thesis's scheme)
+//   ipm_in_loop      30 ticks with every feedback an interior point solve, cold or warm
 // Phases are timed manually around the measured call so that restoring the
 // captured guess between iterations is not counted.
 #include <benchmark/benchmark.h>
@@ -124,6 +125,42 @@ void rti_phase(benchmark::State& state, std::string config, Phase phase) {
   }
 }
 
+// The interior point method in the loop: 30 RTI ticks of the waypoint step on the
+// model, every sweep rejected (fast_path_kkt_tolerance tiny) so that each
+// feedback is the interior point solve, started cold or from the preparation's
+// solution at the predicted state (warm_start_qp).  Time per tick; counter: IPM
+// iterations per tick.
+void ipm_in_loop(benchmark::State& state, std::string config, bool warm) {
+  const int horizon = static_cast<int>(state.range(0));
+  Snapshot& s = snapshot(config, horizon);
+  rti::RtiOptions options;
+  options.fast_path_kkt_tolerance = 1e-300;
+  options.warm_start_qp = warm;
+  rti::RtiSqp solver(*s.ocp, options);
+  ocplab::integrators::Rk4 rk4(s.ocp->model());
+  Eigen::VectorXd next(s.ocp->nx()), u(s.ocp->nu());
+  long iterations = 0, ticks = 0;
+  for (auto _ : state) {
+    Eigen::VectorXd x = s.ocp->initial_state();
+    solver.initialize_from_bounds(x);
+    double seconds = 0.0;
+    for (int i = 0; i < 30; ++i) {
+      solver.prepare();
+      const auto t0 = Clock::now();
+      const rti::FeedbackInfo info = solver.feedback(x, u);
+      seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+      if (info.status != ocplab::core::StatusCode::success) state.SkipWithError(info.message);
+      iterations += info.qp_iterations;
+      ++ticks;
+      rk4.step(x, u, s.ocp->parameters(), s.ocp->time_steps()[0], next);
+      x = next;
+      solver.shift();
+    }
+    state.SetIterationTime(seconds / 30.0);
+  }
+  state.counters["ipm_iterations_per_tick"] = static_cast<double>(iterations) / static_cast<double>(ticks);
+}
+
 template <class Solver>
 void qp_solve(benchmark::State& state, std::string config) {
   Snapshot& s = snapshot(config, static_cast<int>(state.range(0)));
@@ -149,6 +186,13 @@ void register_all() {
     }
     benchmark::RegisterBenchmark(("qp_structured/" + config).c_str(), qp_solve<qp::StructuredIpm>, config)
         ->ArgName("N")->Arg(20)->Arg(60)->Arg(200)->Unit(benchmark::kMicrosecond);
+  }
+  for (const std::string config : {"single", "formation"}) {
+    for (const bool warm : {false, true}) {
+      benchmark::RegisterBenchmark(("ipm_in_loop/" + config + (warm ? "/warm" : "/cold")).c_str(), ipm_in_loop, config,
+                                   warm)
+          ->ArgName("N")->Arg(20)->Arg(60)->UseManualTime()->Unit(benchmark::kMicrosecond);
+    }
   }
   for (const std::string config : {"single", "formation"}) {
     for (const auto& [family, phase] : {std::pair{"rti_feedback", Phase::feedback},
