@@ -11,6 +11,14 @@ namespace {
 std::size_t idx(int k) { return static_cast<std::size_t>(k); }
 
 constexpr double kInitialSlack = 1e-2;  // floor of the initial slacks (1 and 1e-1, 1e-3 need more iterations on the free-flyer QPs)
+// Cold start: lam = mu0 / s.  Against lam = 1 (until 2026-12-18) on bench_rti's QPs:
+// single 10/10/12 -> 7/8/10 iterations at N = 20/60/200, formation 13/19/18 -> 6/15/14
+// (mu0 = 1: 7/15/17; 0.01: 20/23/24).
+constexpr double kInitialComplementarity = 0.5;
+// Warm start (from a solution): slacks and multipliers floored here only.  The
+// preparation's solution at the predicted state is close to the feedback's QP:
+// in bench_rti's ipm_in_loop 3.0-4.0 iterations per tick (1e-2: 4.3-5.1, 1e-6: 2-3).
+constexpr double kWarmFloor = 1e-4;
 constexpr double kDivergedMultiplier = 1e12;  // multipliers beyond this: dual unbounded, primal infeasible
 constexpr double kFractionToBoundary = 0.995;
 
@@ -124,7 +132,8 @@ void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_st
       // A soft side starts with the slack that makes its row feasible (plus a margin).
       st.xi[j] = soft ? std::max(kInitialSlack, kInitialSlack - gap) : 0.0;
       st.s[j] = std::max(gap + st.xi[j], kInitialSlack);
-      double lam = 1.0;
+      // Every pair starts on the central path at mu = kInitialComplementarity.
+      double lam = kInitialComplementarity / st.s[j];
       // eta from the slack's stationarity (Z xi + z - lam - eta = 0) at the start: with a
       // high price (z = 1e3 and more) a start at eta = 1 leaves a dual residual of z
       // that the iterations close only slowly (the iteration limit on a loose row).
@@ -137,12 +146,13 @@ void StructuredIpm::initialize(const OcpQp& qp, OcpQpSolution& sol, bool warm_st
                                 : (st.kind[jj] == Kind::x   ? sol.lam_ubx[s][i]
                                    : st.kind[jj] == Kind::u ? sol.lam_ubu[s][i]
                                                             : sol.lam_ug[s][i]);
-        lam = std::max(prev, 1e-2);
+        st.s[j] = std::max(gap + st.xi[j], kWarmFloor);
+        lam = std::max(prev, kWarmFloor);
         if (soft) {
           const auto e = static_cast<Eigen::Index>(st.soft[jj]);
-          st.xi[j] = std::max(st.sigma[jj] > 0 ? sol.sl[s][e] : sol.su[s][e], kInitialSlack);
-          st.eta[j] = std::max(st.sigma[jj] > 0 ? sol.lam_sl[s][e] : sol.lam_su[s][e], 1e-2);
-          st.s[j] = std::max(gap + st.xi[j], kInitialSlack);
+          st.xi[j] = std::max(st.sigma[jj] > 0 ? sol.sl[s][e] : sol.su[s][e], kWarmFloor);
+          st.eta[j] = std::max(st.sigma[jj] > 0 ? sol.lam_sl[s][e] : sol.lam_su[s][e], kWarmFloor);
+          st.s[j] = std::max(gap + st.xi[j], kWarmFloor);
         }
       }
       st.lam[j] = lam;
