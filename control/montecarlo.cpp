@@ -41,6 +41,10 @@ MonteCarloRun run_from_json(const nlohmann::json& j) {
   r.fault = j.at("fault").get<std::string>();
   r.steps = j.at("steps").get<int>();
   r.fallback_steps = j.at("fallback_steps").get<int>();
+  r.infeasible_open_loop_steps = j.at("infeasible_open_loop_steps").get<int>();
+  r.relaxed_steps = j.at("relaxed_steps").get<int>();
+  r.soft_active_steps = j.at("soft_active_steps").get<int>();
+  r.max_slack = j.at("max_slack").get<double>();
   r.recovery_steps = j.at("recovery_steps").get<int>();
   r.recovered = j.at("recovered").get<bool>();
   r.silent_nan = j.at("silent_nan").get<int>();
@@ -61,6 +65,10 @@ nlohmann::json monte_carlo_run_json(const MonteCarloRun& r) {
           {"fault", r.fault},
           {"steps", r.steps},
           {"fallback_steps", r.fallback_steps},
+          {"infeasible_open_loop_steps", r.infeasible_open_loop_steps},
+          {"relaxed_steps", r.relaxed_steps},
+          {"soft_active_steps", r.soft_active_steps},
+          {"max_slack", r.max_slack},
           {"recovery_steps", r.recovery_steps},
           {"recovered", r.recovered},
           {"silent_nan", r.silent_nan},
@@ -132,7 +140,13 @@ MonteCarloRun summarize_run(int index, const Perturbation& pert, const Experimen
   out.clearance = r.summary.min_obstacle_clearance_m;
   out.wall_time_s = r.wall_time_s;
   for (const LoopRecord& rec : r.records) {
-    if (backends::rti::is_open_loop(rec.step.source)) ++out.fallback_steps;
+    if (backends::rti::is_open_loop(rec.step.source)) {
+      ++out.fallback_steps;
+      if (rec.step.status == core::StatusCode::qp_infeasible) ++out.infeasible_open_loop_steps;
+    }
+    if (rec.step.source == backends::rti::ControlSource::relaxed) ++out.relaxed_steps;
+    if (rec.step.max_slack > kSoftActiveSlack) ++out.soft_active_steps;
+    out.max_slack = std::max(out.max_slack, rec.step.max_slack);
     if (!rec.u.allFinite() || !rec.x.allFinite()) ++out.silent_nan;
   }
   if (r.status.ok() && !(std::isfinite(out.p_rms) && std::isfinite(out.p_max) && std::isfinite(out.att_max))) {
@@ -297,8 +311,8 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
   j["fault_probability"] = o.fault_probability;
   std::map<std::string, int> status_counts;
   std::map<std::string, std::vector<const MonteCarloRun*>> by_fault;
-  std::vector<double> fallback, recovery, p_rms, p_max, att_max, clearance, wall;
-  int crashes = 0, silent = 0, not_recovered = 0;
+  std::vector<double> fallback, recovery, p_rms, p_max, att_max, clearance, wall, soft_active, max_slack;
+  int crashes = 0, silent = 0, not_recovered = 0, infeasible_open_loop = 0, relaxed = 0;
   nlohmann::json crashed = nlohmann::json::array();
   for (const MonteCarloRun& r : runs) {
     ++status_counts[r.status];
@@ -308,6 +322,10 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
     }
     silent += r.silent_nan;
     fallback.push_back(r.fallback_steps);
+    infeasible_open_loop += r.infeasible_open_loop_steps;
+    relaxed += r.relaxed_steps;
+    soft_active.push_back(r.soft_active_steps);
+    max_slack.push_back(r.max_slack);
     if (!r.fault.empty()) {
       by_fault[r.fault].push_back(&r);
       if (r.recovery_steps >= 0) recovery.push_back(r.recovery_steps);
@@ -324,6 +342,10 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
   j["crashed_runs"] = crashed;
   j["silent_nan"] = silent;
   j["fallback_steps"] = quantiles(fallback);
+  j["infeasible_open_loop_steps"] = infeasible_open_loop;  // summed over the runs
+  j["relaxed_steps"] = relaxed;                            // summed over the runs
+  j["soft_active_steps"] = quantiles(soft_active);
+  j["max_slack"] = quantiles(max_slack);
   nlohmann::json rec = quantiles(recovery);
   rec["not_recovered"] = not_recovered;
   j["recovery_steps"] = rec;
@@ -354,15 +376,16 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
 std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs) {
   std::string out =
       "run,status,fault,steps,fallback_steps,recovery_steps,recovered,silent_nan,p_rms,p_max,att_max,clearance,"
-      "wall_time_s,message\n";
+      "wall_time_s,infeasible_open_loop_steps,relaxed_steps,soft_active_steps,max_slack,message\n";
   char buf[256];
   for (const MonteCarloRun& r : runs) {
     std::string msg = r.message;
     std::replace(msg.begin(), msg.end(), ',', ';');
     std::replace(msg.begin(), msg.end(), '\n', ' ');
-    std::snprintf(buf, sizeof buf, "%d,%s,%s,%d,%d,%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.4f,", r.index, r.status.c_str(),
-                  r.fault.c_str(), r.steps, r.fallback_steps, r.recovery_steps, r.recovered ? 1 : 0, r.silent_nan,
-                  r.p_rms, r.p_max, r.att_max, r.clearance, r.wall_time_s);
+    std::snprintf(buf, sizeof buf, "%d,%s,%s,%d,%d,%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.4f,%d,%d,%d,%.6g,", r.index,
+                  r.status.c_str(), r.fault.c_str(), r.steps, r.fallback_steps, r.recovery_steps, r.recovered ? 1 : 0,
+                  r.silent_nan, r.p_rms, r.p_max, r.att_max, r.clearance, r.wall_time_s, r.infeasible_open_loop_steps,
+                  r.relaxed_steps, r.soft_active_steps, r.max_slack);
     out += buf + msg + "\n";
   }
   return out;

@@ -48,6 +48,10 @@ struct MonteCarloRun {
   std::string fault;         // the injected fault's kind, "" for none
   int steps = 0;
   int fallback_steps = 0;    // records whose control did not come from the QP solution
+  int infeasible_open_loop_steps = 0;  // of those, the ones whose QP was infeasible (status qp_infeasible)
+  int relaxed_steps = 0;     // records solved in elastic mode (an infeasible QP relaxed, closed loop)
+  int soft_active_steps = 0; // records whose QP let a soft row give way (max_slack above kSoftActiveSlack)
+  double max_slack = 0.0;    // the largest slack accepted by any record's QP
   int recovery_steps = -1;   // ticks from the fault's end to recovery (-1: no fault, or never)
   bool recovered = true;     // false: a fault whose run never recovered
   int silent_nan = 0;        // records with a non-finite control or state marked usable

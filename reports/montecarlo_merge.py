@@ -76,6 +76,11 @@ def main(argv):
               "p_rms": stats(col("p_rms")), "p_max": stats(col("p_max")), "att_max": stats(col("att_max")),
               "clearance": stats(col("clearance"), low=True),
               "penetrations": sum(1 for x in col("clearance") if x < 0), "wall_time_s": stats(col("wall_time_s"))}
+    if rows and "relaxed_steps" in rows[0]:  # campaigns since the soft barriers (2026-12-18)
+        merged["infeasible_open_loop_steps"] = int(sum(col("infeasible_open_loop_steps")))
+        merged["relaxed_steps"] = int(sum(col("relaxed_steps")))
+        merged["soft_active_steps"] = stats(col("soft_active_steps"))
+        merged["max_slack"] = stats(col("max_slack"))
     print(json.dumps(merged, indent=1, allow_nan=False))
     return 0
 
