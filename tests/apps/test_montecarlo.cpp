@@ -129,6 +129,42 @@ TEST(MonteCarlo, SummaryOfARunCountsFallbacksRecoveryAndNan) {
   EXPECT_EQ(never.recovery_steps, -1);
 }
 
+TEST(MonteCarlo, SummaryOfARunCountsInfeasibleOpenLoopRelaxedAndSoftSteps) {
+  control::ExperimentResult r;
+  r.status = core::Status::Success();
+  for (int k = 0; k < 8; ++k) {
+    control::LoopRecord rec;
+    rec.t = 0.1 * k;
+    rec.x = Eigen::VectorXd::Zero(13);
+    rec.u = Eigen::VectorXd::Zero(6);
+    r.records.push_back(rec);
+  }
+  using backends::rti::ControlSource;
+  r.records[1].step.source = ControlSource::shifted_previous;  // a NaN window: open loop, not infeasible
+  r.records[1].step.status = core::StatusCode::nan_detected;
+  r.records[2].step.source = ControlSource::shifted_previous;  // an infeasible QP flown open loop
+  r.records[2].step.status = core::StatusCode::qp_infeasible;
+  r.records[3].step.source = ControlSource::relaxed;
+  r.records[3].step.max_slack = 0.02;
+  r.records[4].step.max_slack = 0.3;
+  r.records[5].step.max_slack = 0.5 * control::kSoftActiveSlack;  // below the threshold: not soft-active
+  r.summary.error_labels = {"p"};
+  r.summary.errors = {Stats{}};
+  const MonteCarloRun m = summarize_run(0, control::Perturbation{}, r, 0.05);
+  EXPECT_EQ(m.fallback_steps, 2);
+  EXPECT_EQ(m.infeasible_open_loop_steps, 1);
+  EXPECT_EQ(m.relaxed_steps, 1);
+  EXPECT_EQ(m.soft_active_steps, 2);
+  EXPECT_EQ(m.max_slack, 0.3);
+  // The child's JSON carries them to the parent, and runs.csv has their columns.
+  const std::string csv = control::monte_carlo_csv({m});
+  EXPECT_NE(csv.find("infeasible_open_loop_steps,relaxed_steps,soft_active_steps,max_slack"), std::string::npos);
+  EXPECT_NE(csv.find(",1,1,2,0.3,"), std::string::npos) << csv;
+  const nlohmann::json j = control::monte_carlo_run_json(m);
+  EXPECT_EQ(j.at("infeasible_open_loop_steps"), 1);
+  EXPECT_EQ(j.at("max_slack"), 0.3);
+}
+
 TEST(MonteCarlo, BadOptionsNameTheField) {
   MonteCarloOptions o;
   o.runs = 0;
