@@ -553,20 +553,35 @@ bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0,
 }
 
 void RtiSqp::record_active_set(const qp::OcpQpSolution& sol) {
-  auto mark = [](Eigen::VectorXi& active, const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub) {
+  // Active: the multiplier exceeds both a floor and the row's gap to its bound.  An
+  // interior point solution leaves multipliers of about mu / gap on rows near but
+  // off their bounds (1e-6 at a gap of 1e-3), which a floor alone marks active.
+  auto mark = [](Eigen::VectorXi& active, const Eigen::VectorXd& lam_lb, const Eigen::VectorXd& lam_ub,
+                 const auto& v, const Eigen::VectorXd& lb, const Eigen::VectorXd& ub) {
     active.setZero();
-    for (Eigen::Index i = 0; i < lam_lb.size(); ++i)
-      active[i] = lam_lb[i] > kActiveMultiplier ? -1 : (lam_ub[i] > kActiveMultiplier ? 1 : 0);
+    for (Eigen::Index i = 0; i < lam_lb.size(); ++i) {
+      if (lam_lb[i] > std::max(kActiveMultiplier, v[i] - lb[i])) {
+        active[i] = -1;
+      } else if (lam_ub[i] > std::max(kActiveMultiplier, ub[i] - v[i])) {
+        active[i] = 1;
+      }
+    }
   };
   for (int k = 0; k <= n_; ++k) {
     const std::size_t s = idx(k);
     if (k < n_) {
-      mark(active_u_[s], sol.lam_lbu[s], sol.lam_ubu[s]);
+      mark(active_u_[s], sol.lam_lbu[s], sol.lam_ubu[s], sol.u[s], qp_.lbu[s], qp_.ubu[s]);
     } else {
       active_u_[s].setZero();  // stage N has no input (kept sized nu so that shift() never reallocates)
     }
-    mark(active_x_[s], sol.lam_lbx[s], sol.lam_ubx[s]);
-    mark(active_g_[s], sol.lam_lg[s], sol.lam_ug[s]);
+    mark(active_x_[s], sol.lam_lbx[s], sol.lam_ubx[s], sol.x[s], qp_.lbx[s], qp_.ubx[s]);
+    const int rows = path_rows_[s];
+    auto gv = gc_.head(rows);
+    if (rows > 0) {
+      gv.noalias() = qp_.C[s] * sol.x[s];
+      if (qp_.dims.nu[s] > 0) gv.noalias() += qp_.D[s] * sol.u[s];
+    }
+    mark(active_g_[s], sol.lam_lg[s], sol.lam_ug[s], gv, qp_.lg[s], qp_.ug[s]);
     // Soft sides with a positive slack: priced (-2 / +2).
     for (std::size_t j = 0; j < qp_.idxs[s].size(); ++j) {
       const auto e = static_cast<Eigen::Index>(j);
