@@ -219,6 +219,47 @@ TEST(RtiSqp, QpSolversAgreeOnFreeFlyerQps) {
   }
 }
 
+// The formation's degenerate QPs (it starts on its p_x <= 0 bound; its 12 inputs
+// saturate while the bound stays active): bench_rti's captured maneuver at N = 60,
+// where every feedback was a 19-iteration interior point solve until the fixed
+// inputs left the Schur complement and the preparation seeded the active set.
+// From the third tick on every feedback must be a sweep, and the exact QP solution.
+TEST(RtiSqp, FormationDegenerateQpsStayOnTheFastPath) {
+  problems::Scenario s = with_plan_bounds("formation_transport");
+  s.controller.soft_obstacles.reset();
+  s.controller.obstacle_backoff = 0.0;
+  s.controller.N = 60;
+  core::Ocp ocp = problems::build_nmpc_ocp(s);
+  Eigen::VectorXd ref = ocp.initial_state();
+  ref[1] += 1.0;
+  ocp.set_state_reference(ref);
+  RtiSqp rti(ocp);
+  rti.initialize_from_bounds(ocp.initial_state());
+  Eigen::VectorXd x = ocp.initial_state(), u(ocp.nu()), next(ocp.nx());
+  integrators::Rk4 rk4(ocp.model());
+  qp::StructuredIpm ipm;
+  ipm.setup(rti.qp().dims);
+  qp::OcpQpSolution reference(rti.qp().dims);
+  int saturated = 0;
+  for (int i = 0; i < 12; ++i) {
+    rti.prepare();
+    const FeedbackInfo info = rti.feedback(x, u);
+    ASSERT_EQ(info.status, core::StatusCode::success) << i;
+    if (i >= 2) {
+      EXPECT_TRUE(info.fast_path) << "tick " << i << ": " << info.qp_iterations << " interior point iterations";
+      const qp::QpStats st = ipm.solve(rti.qp(), reference);
+      ASSERT_EQ(st.status, core::StatusCode::success) << i;
+      EXPECT_NEAR(info.objective, st.objective, 1e-6 * (1.0 + std::abs(st.objective))) << i;
+    }
+    for (int j = 0; j < ocp.nu(); ++j)
+      saturated += std::abs(u[j] - ocp.input_upper()[j]) < 1e-9 || std::abs(u[j] - ocp.input_lower()[j]) < 1e-9;
+    rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
+    x = next;
+    rti.shift();
+  }
+  EXPECT_GT(saturated, 12 * ocp.nu() / 2) << "the maneuver should saturate most inputs (a degenerate QP)";
+}
+
 // The structured path only: the condensed baseline's dense products go through
 // Eigen's GEMM, whose blocking workspace is heap-allocated beyond 128 KB.
 TEST(RtiSqp, PrepareFeedbackShiftDoNotAllocate) {
