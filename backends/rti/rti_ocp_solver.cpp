@@ -25,8 +25,12 @@ OcpResult RtiOcpSolver::do_solve(const core::Ocp& ocp, const core::Trajectory& g
   out.summary.status.code = r.status;
   out.summary.status.message = r.message;
   out.summary.iterations = r.iterations;
-  out.summary.cost = solver.cost();
-  out.summary.c_max = std::max(ocp.constraint_violation(solver.states(), solver.inputs()), solver.max_defect());
+  // As the other planners report soft constraints: the cost with their exact penalty,
+  // c_max over the hard rows, the accepted violation as max_slack.
+  const core::Ocp::SoftViolation soft = ocp.soft_violation(solver.states(), solver.inputs());
+  out.summary.cost = solver.cost() + soft.penalty;
+  out.summary.c_max = std::max(ocp.hard_constraint_violation(solver.states(), solver.inputs()), solver.max_defect());
+  out.summary.max_slack = soft.max;
   out.summary.kkt = r.log.empty() ? std::numeric_limits<double>::quiet_NaN() : r.log.back().dual_infeasibility;
   out.summary.hessian_approximation = "gauss-newton";
   out.summary.iteration_log = r.log;

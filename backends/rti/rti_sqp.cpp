@@ -835,8 +835,10 @@ double RtiSqp::max_defect() {
 
 double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const Eigen::VectorXd& x0, double rho,
                      double* violation) {
-  // l1 exact penalty: cost + rho (|defects|_1 + |x_0 - x0|_1 + bound and path violations).
+  // l1 exact penalty: cost + rho (|defects|_1 + |x_0 - x0|_1 + hard bound and path
+  // violations); soft constraints enter at their own price (the OCP's objective).
   double viol = 0.0;
+  const bool soft_x = ocp_.state_bounds_soft().has_value();
   for (int k = 0; k < n_; ++k) {
     rk4_.step(xs.col(k), us.col(k), ocp_.parameters(), ocp_.time_steps()[idx(k)], phi_);
     tangent_.minus(phi_, xs.col(k + 1), dx0_);
@@ -846,7 +848,7 @@ double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const
   viol += dx0_.lpNorm<1>();
   double bound_viol = 0.0;
   for (int k = 0; k <= n_; ++k) {
-    for (int i = 0; i < nx_ && k > 0; ++i)
+    for (int i = 0; i < nx_ && k > 0 && !soft_x; ++i)
       bound_viol += std::max(0.0, ocp_.state_lower()[i] - xs(i, k)) + std::max(0.0, xs(i, k) - ocp_.state_upper()[i]);
     for (int i = 0; i < nu_ && k < n_; ++i)
       bound_viol += std::max(0.0, ocp_.input_lower()[i] - us(i, k)) + std::max(0.0, us(i, k) - ocp_.input_upper()[i]);
@@ -858,13 +860,15 @@ double RtiSqp::merit(const Eigen::MatrixXd& xs, const Eigen::MatrixXd& us, const
       if (!c.stages.contains(k, n_)) continue;
       const int m = c.function->size();
       c.function->evaluate(xs.col(k), u, ocp_.stage_data(k), gc_.segment(row, m));
+      if (c.soft) gc_.segment(row, m).setZero();  // priced below
       row += m;
     }
     bound_viol += gc_.head(rows).cwiseMax(0.0).sum();
   }
   viol += bound_viol;
   if (violation) *violation = viol;
-  return ocp_.cost(xs, us) + rho * viol;
+  const double penalty = ocp_.has_soft_constraints() ? ocp_.soft_violation(xs, us).penalty : 0.0;
+  return ocp_.cost(xs, us) + penalty + rho * viol;
 }
 
 SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
@@ -907,7 +911,18 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
     rho = std::max(rho, 2.0 * lam + 1.0);
     double viol0 = 0.0;
     const double phi0 = merit(xs_, us_, x0, rho, &viol0);
-    const double derivative = slope - rho * viol0;
+    // The soft penalty is convex along the step: its QP model at the full step less
+    // its value now bounds its directional derivative from above.
+    double soft_step = 0.0;
+    for (int k = 0; k <= n_ && ocp_.has_soft_constraints(); ++k) {
+      const std::size_t s = idx(k);
+      for (Eigen::Index e = 0; e < sol_.sl[s].size(); ++e) {
+        soft_step += qp_.zl[s][e] * sol_.sl[s][e] + 0.5 * qp_.Zl[s][e] * sol_.sl[s][e] * sol_.sl[s][e];
+        soft_step += qp_.zu[s][e] * sol_.su[s][e] + 0.5 * qp_.Zu[s][e] * sol_.su[s][e] * sol_.su[s][e];
+      }
+    }
+    if (ocp_.has_soft_constraints()) soft_step -= ocp_.soft_violation(xs_, us_).penalty;
+    const double derivative = slope + soft_step - rho * viol0;
     double alpha = 1.0;
     int trials = 0;
     bool accepted = false;
@@ -966,7 +981,7 @@ SqpResult RtiSqp::solve(const Eigen::VectorXd& x0) {
       break;
     }
   }
-  res.cost = cost();
+  res.cost = cost() + (ocp_.has_soft_constraints() ? ocp_.soft_violation(xs_, us_).penalty : 0.0);
   prepared_ = false;
   return res;
 }

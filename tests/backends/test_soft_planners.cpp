@@ -181,6 +181,7 @@ TEST(SoftPlanners, InfeasibleHardBoundGivesTheLeastViolation) {
   std::vector<Case> runs(std::begin(kIpoptRuns), std::end(kIpoptRuns));
   runs.push_back({"altro", ""});
   runs.push_back({"nlopt-slsqp", "single_shooting"});
+  runs.push_back({"rti", ""});  // its QPs' soft rows; the summary as the others'
   for (const Case& run : runs) {
     SCOPED_TRACE(std::string(run.backend) + " " + run.transcription);
     SolverConfig config;
