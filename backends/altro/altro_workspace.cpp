@@ -25,7 +25,9 @@ PhaseWorkspace::PhaseWorkspace(const AltroProblem& problem, int width) : nw(widt
   r.vxx = r.qxx = r.atv = Eigen::MatrixXd::Zero(ndx, ndx);
   r.quu = r.quu_reg = Eigen::MatrixXd::Zero(nw, nw);
   r.qux = r.btv = Eigen::MatrixXd::Zero(nw, ndx);
-  r.llt = Eigen::LLT<Eigen::MatrixXd>(nw);
+  // Sized by a factorization, not by LLT(nw): that constructor leaves its info
+  // member uninitialized, and moving it out reads an invalid enum (UBSan).
+  r.llt.compute(Eigen::MatrixXd::Identity(nw, nw));
 }
 
 AltroWorkspace::AltroWorkspace(const AltroProblem& p)
