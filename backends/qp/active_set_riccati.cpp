@@ -258,7 +258,7 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     // Huu instead fails here: with B rank-deficient (12 rotors, 6 DoF) and P
     // large, Huu = R + B^T P B is so ill-conditioned that K_B = -Huu^-1 Hux +
     // Huu^-1 Hux cancels to noise and P grows without bound along the horizon.
-    s.mu0.topRows(s.stacked) = s.mu.topRows(s.stacked);
+    if (s.nfixed > 0) s.mu0.topRows(s.stacked) = s.mu.topRows(s.stacked);  // forward()'s fixed-input multipliers
     s.L = s.Huu;
     s.Huxm = s.Hux;
     s.hum = s.hu;

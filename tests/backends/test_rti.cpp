@@ -3,6 +3,8 @@
 // against the exact QP solution, zero allocations, and failure handling.
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include "backends/ipopt/ipopt_solver.hpp"
 #include "backends/qp/condensed_qp.hpp"
 #include "backends/qp/structured_ipm.hpp"
@@ -93,7 +95,9 @@ TEST(RtiSqp, RegisteredAsBackendRti) {
 struct Loop {
   /// The waypoint step of Fig. 6.4: a set point 1 m along y from the start.
   explicit Loop(int horizon, const std::string& qp_solver = "structured")
-      : ocp(step_nmpc(horizon)), rti(ocp, options(qp_solver)), x(ocp.initial_state()), u(ocp.nu()) {
+      : Loop(step_nmpc(horizon), options(qp_solver)) {}
+  /// The same set point for any NMPC (e.g. the formation's).
+  Loop(core::Ocp nmpc, const RtiOptions& opt) : ocp(std::move(nmpc)), rti(ocp, opt), x(ocp.initial_state()), u(ocp.nu()) {
     Eigen::VectorXd ref = ocp.initial_state();
     ref[1] += 1.0;
     ocp.set_state_reference(ref);
@@ -229,33 +233,23 @@ TEST(RtiSqp, FormationDegenerateQpsStayOnTheFastPath) {
   s.controller.soft_obstacles.reset();
   s.controller.obstacle_backoff = 0.0;
   s.controller.N = 60;
-  core::Ocp ocp = problems::build_nmpc_ocp(s);
-  Eigen::VectorXd ref = ocp.initial_state();
-  ref[1] += 1.0;
-  ocp.set_state_reference(ref);
-  RtiSqp rti(ocp);
-  rti.initialize_from_bounds(ocp.initial_state());
-  Eigen::VectorXd x = ocp.initial_state(), u(ocp.nu()), next(ocp.nx());
-  integrators::Rk4 rk4(ocp.model());
+  Loop loop(problems::build_nmpc_ocp(s), {});
+  const core::Ocp& ocp = loop.ocp;
   qp::StructuredIpm ipm;
-  ipm.setup(rti.qp().dims);
-  qp::OcpQpSolution reference(rti.qp().dims);
+  ipm.setup(loop.rti.qp().dims);
+  qp::OcpQpSolution reference(loop.rti.qp().dims);
   int saturated = 0;
   for (int i = 0; i < 12; ++i) {
-    rti.prepare();
-    const FeedbackInfo info = rti.feedback(x, u);
+    const FeedbackInfo info = loop.step();
     ASSERT_EQ(info.status, core::StatusCode::success) << i;
     if (i >= 2) {
       EXPECT_TRUE(info.fast_path) << "tick " << i << ": " << info.qp_iterations << " interior point iterations";
-      const qp::QpStats st = ipm.solve(rti.qp(), reference);
+      const qp::QpStats st = ipm.solve(loop.rti.qp(), reference);  // the QP of the step just taken
       ASSERT_EQ(st.status, core::StatusCode::success) << i;
       EXPECT_NEAR(info.objective, st.objective, 1e-6 * (1.0 + std::abs(st.objective))) << i;
     }
     for (int j = 0; j < ocp.nu(); ++j)
-      saturated += std::abs(u[j] - ocp.input_upper()[j]) < 1e-9 || std::abs(u[j] - ocp.input_lower()[j]) < 1e-9;
-    rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
-    x = next;
-    rti.shift();
+      saturated += std::abs(loop.u[j] - ocp.input_upper()[j]) < 1e-9 || std::abs(loop.u[j] - ocp.input_lower()[j]) < 1e-9;
   }
   EXPECT_GT(saturated, 12 * ocp.nu() / 2) << "the maneuver should saturate most inputs (a degenerate QP)";
 }
