@@ -226,6 +226,16 @@ KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol) {
   return res;
 }
 
+double kkt_scale(const OcpQp& qp) {
+  double scale = 1.0;
+  for (int k = 0; k <= qp.horizon(); ++k) {
+    const std::size_t s = idx(k);
+    if (qp.q[s].size() > 0) scale = std::max(scale, qp.q[s].lpNorm<Eigen::Infinity>());
+    if (qp.r[s].size() > 0) scale = std::max(scale, qp.r[s].lpNorm<Eigen::Infinity>());
+  }
+  return scale;
+}
+
 RowSides row_sides(const OcpQp& qp, const OcpQpSolution& sol, int k, int r) {
   const std::size_t s = idx(k);
   const int nx = qp.dims.nx[s], nu = qp.dims.nu[s];

@@ -103,6 +103,12 @@ struct KktResiduals {
 /// Residuals of (qp, sol); never allocates.  Values are relative to nothing:
 /// absolute, in the units of the QP.
 KktResiduals kkt_residuals(const OcpQp& qp, const OcpQpSolution& sol);
+/// The size a stationarity residual compares with: max(1, |q|, |r|) (inf-norms
+/// over all stages), the QP's gradients; multipliers and rounding errors scale
+/// with it.  The fast path's KKT check is relative to it and the interior point
+/// method's tolerances are floored by it, so that a cost in other units (weights
+/// x 1e6) neither leaves the fast path nor hits the iteration limit.  Never allocates.
+double kkt_scale(const OcpQp& qp);
 /// Bounds and multipliers of row r of stage k (indexed as OcpQp::idxs: x bounds,
 /// then u bounds, then general rows).
 struct RowSides {
@@ -118,7 +124,9 @@ bool all_finite(const OcpQp& qp);
 
 struct QpSolverOptions {
   int max_iterations = 50;
-  double tolerance = 1e-10;                 // stationarity, dynamics and slack residuals (absolute, inf-norm)
+  // Absolute (inf-norm); the structured solver floors stationarity and
+  // complementarity at 1e-12 and 1e-14 of kkt_scale (what rounding lets it reach).
+  double tolerance = 1e-10;                 // stationarity, dynamics and slack residuals
   double complementarity_tolerance = 1e-9;  // max_i s_i lam_i; the centering never aims below a tenth of it
   [[nodiscard]] bool is_valid(std::string* error) const;
 };

@@ -21,6 +21,8 @@ constexpr double kInitialComplementarity = 0.5;
 constexpr double kWarmFloor = 1e-4;
 constexpr double kDivergedMultiplier = 1e12;  // multipliers beyond this: dual unbounded, primal infeasible
 constexpr double kFractionToBoundary = 0.995;
+constexpr double kStationarityFloor = 1e-12;     // relative to kkt_scale: the reachable stationarity
+constexpr double kComplementarityFloor = 1e-14;  // and complementarity (cost weights x 1e6 hit max_iterations without)
 
 }  // namespace
 
@@ -397,6 +399,13 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
   initialize(qp, sol, warm_start);
   const int n = qp.horizon();
   const double tol = options_.tolerance;
+  // Stationarity and complementarity: the absolute tolerances, floored at what
+  // double precision can reach on this QP's gradients (multipliers scale with the
+  // cost): 1e-12 and 1e-14 of kkt_scale, above the defaults only when |q|, |r| exceed
+  // 100 and 1e5 (a 1e-11 floor cost the formation's QPs a tenfold duality gap).
+  const double scale = kkt_scale(qp);
+  const double stat_tol = std::max(tol, kStationarityFloor * scale);
+  const double comp_tol = std::max(options_.complementarity_tolerance, kComplementarityFloor * scale);
   stats.status = core::StatusCode::max_iterations;
   stats.message = "iteration limit reached";
   for (int it = 0;; ++it) {
@@ -424,12 +433,12 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       stats.message = "non-finite iterate";
       break;
     }
-    if (stat <= tol && eq <= tol && slack <= tol && comp_max <= options_.complementarity_tolerance) {
+    if (stat <= stat_tol && eq <= tol && slack <= tol && comp_max <= comp_tol) {
       stats.status = core::StatusCode::success;
       stats.message = "converged";
       break;
     }
-    if (lam_max > kDivergedMultiplier) {
+    if (lam_max > kDivergedMultiplier * scale) {
       stats.status = core::StatusCode::qp_infeasible;
       stats.message = "multipliers diverge: the constraints are inconsistent";
       break;
@@ -469,7 +478,7 @@ QpStats StructuredIpm::solve(const OcpQp& qp, OcpQpSolution& sol, bool warm_star
       // Corrector (same factorization).
       // Aiming below the complementarity tolerance only ill-conditions the
       // barrier weights (lam / s) without improving the answer.
-      build_newton(qp, std::max(centering * mu, 0.1 * options_.complementarity_tolerance), true);
+      build_newton(qp, std::max(centering * mu, 0.1 * comp_tol), true);
       riccati_.backward_vectors(qp);
       riccati_.forward(qp, zero_x0_, dx_, du_, &dpi_);
       recover_steps(qp);

@@ -46,7 +46,7 @@ const core::OptionTable<RtiOptions>& rti_option_table() {
        T::real("levenberg", &RtiOptions::levenberg, R::nonnegative(), "added to the Gauss-Newton Hessian's diagonal"),
        T::integer("substeps", [](auto& o) -> auto& { return o.rk4.substeps; }, 1, 1000000000, "RK4 steps per interval"),
        T::real("qp_tol", [](auto& o) -> auto& { return o.qp.tolerance; }, R::positive(),
-               "QP residual tolerance (absolute, inf-norm)"),
+               "QP residual tolerance (absolute, inf-norm; floored at 1e-12 of the gradients, qp::kkt_scale)"),
        T::integer("qp_max_iter", [](auto& o) -> auto& { return o.qp.max_iterations; }, 1, 1000000000,
                   "interior point iterations per QP"),
        T::flag("predict_active_set", &RtiOptions::predict_active_set,
@@ -59,7 +59,7 @@ const core::OptionTable<RtiOptions>& rti_option_table() {
        T::flag("warm_start_qp", &RtiOptions::warm_start_qp,
                "the feedback's interior point fallback starts from the preparation's solution"),
        T::real("fast_path_kkt_tolerance", &RtiOptions::fast_path_kkt_tolerance, R::positive(),
-               "KKT residual the fast path must reach, else the interior point method solves"),
+               "KKT residual the fast path must reach, relative to the gradients (qp::kkt_scale); else the interior point method solves"),
        T::real("feedback_deadline_s", &RtiOptions::feedback_deadline_s, R::nonnegative(),
                "feedback deadline [s] (0 = none)"),
        T::real("armijo", &RtiOptions::armijo, R::open(0.0, 0.5), "line search sufficient decrease"),
@@ -710,9 +710,11 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
     if (v == Verdict::confirmed || (fits && v != Verdict::degenerate && active_set_iterations(dx0_))) {
       // Rounding in long chains of carried-back rows can cost accuracy: the
-      // sweep counts as the QP solution only if its KKT residual says so.
+      // sweep counts as the QP solution only if its KKT residual says so,
+      // relative to the gradients it balances (a first tick far from the plan
+      // has |q| ~ 1e2 and a residual of 3e-8 at N = 100 on the obstacle).
       info.kkt = qp::kkt_residuals(qp_, sol_).max();
-      if (info.kkt <= options_.fast_path_kkt_tolerance) {
+      if (info.kkt <= options_.fast_path_kkt_tolerance * qp::kkt_scale(qp_)) {
         solved = true;
         info.fast_path = true;
         info.objective = qp::objective(qp_, sol_);

@@ -49,7 +49,8 @@ struct RtiOptions {
   /// The feedback's interior point fallback starts from the preparation's solution
   /// at the predicted state (else cold).
   bool warm_start_qp = true;
-  /// The sweep's KKT residual must be below this, else the interior point method solves the QP.
+  /// The sweep's KKT residual must be below this times qp::kkt_scale (the largest of
+  /// 1 and the QP's gradients), else the interior point method solves the QP.
   double fast_path_kkt_tolerance = 1e-8;
   double levenberg = 0.0;  // added to the diagonal of the Gauss-Newton Hessian (>= 0)
   /// Feedback deadline [s] (0 = none): a feedback that would end later applies the

@@ -233,6 +233,41 @@ TEST(StructuredIpm, BoxBoundedInputsSatisfyKkt) {
   EXPECT_EQ(again.status, core::StatusCode::success);
 }
 
+TEST(StructuredIpm, ConvergesToTheSameSolutionWhateverTheCostsUnits) {
+  // Every cost term times 1e6: the same minimizer, multipliers 1e6 larger.  With
+  // absolute stationarity and complementarity tolerances this QP hit the iteration
+  // limit (residuals of 1e-10 are below the rounding of 1e6 gradients); relative to
+  // kkt_scale it converges.  The cold start (mu0 = 0.5) is absolute: 8 more
+  // iterations here to reach multipliers of 1e6.
+  OcpQp qp = random_lq(12, 4, 2, 4);
+  for (int k = 0; k < 12; ++k) {
+    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
+    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
+    qp.r[static_cast<std::size_t>(k)] *= 10.0;
+  }
+  OcpQp big = qp;
+  for (int k = 0; k <= 12; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    for (Eigen::MatrixXd* m : {&big.Q[s], &big.S[s], &big.R[s]}) *m *= 1e6;
+    big.q[s] *= 1e6;
+    big.r[s] *= 1e6;
+  }
+  EXPECT_DOUBLE_EQ(kkt_scale(big), 1e6 * kkt_scale(qp));
+  StructuredIpm ipm;
+  ipm.setup(qp.dims);
+  OcpQpSolution a(qp.dims), b(qp.dims);
+  const QpStats sa = ipm.solve(qp, a);
+  const QpStats sb = ipm.solve(big, b);
+  ASSERT_EQ(sa.status, core::StatusCode::success) << sa.message;
+  ASSERT_EQ(sb.status, core::StatusCode::success) << sb.message;
+  EXPECT_LE(sb.iterations, sa.iterations + 10);
+  for (int k = 0; k < 12; ++k) {
+    const auto s = static_cast<std::size_t>(k);
+    EXPECT_LT((a.u[s] - b.u[s]).lpNorm<Eigen::Infinity>(), 1e-8) << k;
+    EXPECT_LT((1e6 * a.lam_ubu[s] - b.lam_ubu[s]).lpNorm<Eigen::Infinity>(), 1e-6 * 1e6 * (1.0 + a.lam_ubu[s].lpNorm<Eigen::Infinity>())) << k;
+  }
+}
+
 TEST(StructuredIpm, StopsAtItsDeadline) {
   OcpQp qp = random_lq(12, 4, 2, 4);
   for (int k = 0; k < 12; ++k) {

@@ -132,7 +132,7 @@ TEST(RtiSqp, ClosedLoopOnTheModelConvergesAndFastFeedbackIsExact) {
   for (int i = 0; i < 300; ++i) {
     const FeedbackInfo info = loop.step();
     ASSERT_EQ(info.status, core::StatusCode::success) << i << ": " << info.message;
-    EXPECT_LT(info.kkt, 1e-8) << i;
+    EXPECT_LT(info.kkt, 1e-8 * qp::kkt_scale(loop.rti.qp())) << i;
     if (!info.fast_path) continue;
     // The forward sweep with the predicted active set is the exact QP solution.
     ++fast;
@@ -150,6 +150,37 @@ TEST(RtiSqp, ClosedLoopOnTheModelConvergesAndFastFeedbackIsExact) {
   const Eigen::VectorXd ref = loop.ocp.state_reference(0);
   EXPECT_LT((loop.x.head<3>() - ref.head<3>()).norm(), 1e-3);
   EXPECT_GT(fast, 200);  // most steps: Riccati sweeps on the predicted active set
+}
+
+TEST(RtiSqp, FastPathAcceptanceDoesNotDependOnTheCostUnits) {
+  // The same NMPC with every weight times 1e6: the same minimizers, gradients and
+  // multipliers 1e6 larger, and so the sweep's rounding residual.  The fast path's
+  // KKT check is relative to those (qp::kkt_scale): the same ticks are on it.  With
+  // an absolute 1e-8 the scaled problem fell to the interior point method (residuals
+  // of 1e-13 x 1e6).
+  auto nmpc = [](double scale) {
+    problems::Scenario s = with_plan_bounds("step");
+    for (double* w : {&s.controller.W_p, &s.controller.W_theta, &s.controller.W_u, &s.controller.W_pN,
+                      &s.controller.W_thetaN})
+      *w *= scale;
+    return problems::build_nmpc_ocp(s);
+  };
+  Loop unit(nmpc(1.0), {}), scaled(nmpc(1e6), {});
+  int fast_unit = 0, fast_scaled = 0;
+  double max_kkt_scaled = 0.0;
+  for (int i = 0; i < 60; ++i) {
+    const FeedbackInfo a = unit.step(), b = scaled.step();
+    ASSERT_EQ(a.status, core::StatusCode::success) << i;
+    ASSERT_EQ(b.status, core::StatusCode::success) << i;
+    fast_unit += a.fast_path;
+    fast_scaled += b.fast_path;
+    if (b.fast_path) max_kkt_scaled = std::max(max_kkt_scaled, b.kkt);
+
+    EXPECT_LT((unit.u - scaled.u).lpNorm<Eigen::Infinity>(), 1e-6 * (1.0 + unit.u.lpNorm<Eigen::Infinity>())) << i;
+  }
+  EXPECT_GE(fast_unit, 50);
+  EXPECT_EQ(fast_scaled, fast_unit);
+  EXPECT_GT(max_kkt_scaled, 1e-8) << "the scaled residuals should exceed an absolute 1e-8 (else this tests nothing)";
 }
 
 TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
@@ -176,7 +207,7 @@ TEST(RtiSqp, FliesAroundTheObstacleWithoutEnteringItsBarrier) {
     rti.prepare();
     const FeedbackInfo info = rti.feedback(x, u);
     ASSERT_EQ(info.status, core::StatusCode::success) << i << ": " << info.message;
-    EXPECT_LT(info.kkt, 1e-8) << i;
+    EXPECT_LT(info.kkt, 1e-8 * qp::kkt_scale(rti.qp())) << i;
     fast += info.fast_path;
     rk4.step(x, u, ocp.parameters(), ocp.time_steps()[0], next);
     x = next;
