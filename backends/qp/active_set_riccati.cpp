@@ -115,7 +115,10 @@ void ActiveSetRiccati::setup(const OcpQpDims& dims) {
     penalties_[idx(k)].resize(idx(nx + nu + ng));
     nu_[idx(k)] = Eigen::VectorXd::Zero(nx + nu + ng);
   }
-  gu_ = Eigen::VectorXd::Zero(max_nu);
+  gu_ = g0_ = t0_ = Eigen::VectorXd::Zero(max_nu);
+  int max_nx = 0;
+  for (int k = 0; k <= n; ++k) max_nx = std::max(max_nx, dims.nx[idx(k)]);
+  base_ = Eigen::VectorXd::Zero(max_nx);
 }
 
 void ActiveSetRiccati::clear() {
@@ -443,6 +446,103 @@ bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
     for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
   }
   return consistent;
+}
+
+void ActiveSetRiccati::add_penalty_gradient(const OcpQp& qp, int k, const Eigen::VectorXd& x,
+                                            const Eigen::VectorXd* u, double* gx, double* gu) const {
+  const std::size_t s = idx(k);
+  const int nu = u != nullptr ? dims_.nu[s] : 0;
+  for (int j = 0; j < penalty_count_[s]; ++j) {
+    const PenaltyRow& p = penalties_[s][idx(j)];
+    switch (p.kind) {
+      case RowKind::x:
+        if (gx) gx[p.index] += p.hess * x[p.index] + p.grad;
+        break;
+      case RowKind::u:
+        if (gu && nu > 0) gu[p.index] += p.hess * (*u)[p.index] + p.grad;
+        break;
+      case RowKind::g: {
+        double v = qp.C[s].row(p.index).dot(x);
+        if (nu > 0) v += qp.D[s].row(p.index).dot(*u);
+        const double w = p.hess * v + p.grad;
+        if (gx) Eigen::Map<Eigen::VectorXd>(gx, dims_.nx[s]) += w * qp.C[s].row(p.index).transpose();
+        if (gu && nu > 0) Eigen::Map<Eigen::VectorXd>(gu, nu) += w * qp.D[s].row(p.index).transpose();
+        break;
+      }
+    }
+  }
+}
+
+bool ActiveSetRiccati::refine_multipliers(const OcpQp& qp, OcpQpSolution& sol) {
+  const int n = dims_.horizon();
+  if (dropped_ > 0) return false;
+  for (const Stage& s : st_)
+    if (s.degenerate) return false;
+  // base = the gradient of the Lagrangian in x_{k+1} without -pi_k and the state
+  // rows of k+1: then pi_k = base + Cs_{k+1}^T nu_s.
+  {
+    const std::size_t s = idx(n);
+    auto base = base_.head(dims_.nx[s]);
+    base.noalias() = qp.Q[s] * sol.x[s];
+    base += qp.q[s];
+    add_penalty_gradient(qp, n, sol.x[s], nullptr, base_.data(), nullptr);
+  }
+  for (int k = n - 1; k >= 0; --k) {
+    const std::size_t s = idx(k);
+    Stage& st = st_[s];
+    Stage& next = st_[s + 1];
+    const int nu = dims_.nu[s], nx = dims_.nx[s], nx1 = dims_.nx[s + 1];
+    // The input gradient without the stacked rows' and fixed inputs' terms.
+    auto g0 = g0_.head(nu);
+    g0.noalias() = qp.R[s] * sol.u[s];
+    g0.noalias() += qp.S[s] * sol.x[s];
+    g0 += qp.r[s];
+    g0.noalias() += qp.B[s].transpose() * base_.head(nx1);
+    add_penalty_gradient(qp, k, sol.x[s], &sol.u[s], nullptr, g0_.data());
+    // Stacked rows: Mu^T nu = -g0 on the free inputs, nu = -Sc^-1 W^T g0.
+    st.nut.setZero();
+    const int r = st.eliminated;
+    if (r > 0) {
+      auto t = t0_.head(r);
+      t.noalias() = st.W.leftCols(r).transpose() * g0;
+      const auto schol = st.Sc.topLeftCorner(r, r).triangularView<Eigen::Lower>();
+      schol.solveInPlace(t);
+      schol.adjoint().solveInPlace(t);
+      st.nut.head(r) = -t;
+    }
+    for (int j = 0; j < next.state_rows; ++j) next.srnu[j] = 0.0;
+    for (int j = 0; j < st.stacked; ++j) {
+      const double v = st.nut[j];
+      if (st.own_index[idx(j)] >= 0) nu_[s][st.own_index[idx(j)]] = v;
+      const int sr = st.next_index[idx(j)];
+      if (sr >= 0) {
+        next.srnu[sr] = v;
+        if (next.state_index[idx(sr)] >= 0) nu_[s + 1][next.state_index[idx(sr)]] = v;
+      }
+    }
+    if (st.nfixed > 0) {
+      // A fixed input's multiplier: the rest of its stationarity.
+      if (st.stacked > 0) g0.noalias() += st.mu0.topRows(st.stacked).transpose() * st.nut.head(st.stacked);
+      for (int i = 0; i < nu; ++i)
+        if (st.fixed[idx(i)] >= 0) nu_[s][st.fixed[idx(i)]] = -g0[i];
+    }
+    // pi_k, then the base of stage k: Q x + S^T u + q + A^T pi_k + C^T nu (own rows with an input part).
+    sol.pi[s] = base_.head(nx1);
+    for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
+    if (k > 0) {
+      auto base = base_.head(nx);
+      base.noalias() = qp.Q[s] * sol.x[s];
+      base.noalias() += qp.S[s].transpose() * sol.u[s];
+      base += qp.q[s];
+      base.noalias() += qp.A[s].transpose() * sol.pi[s];
+      for (int j = 0; j < st.stacked; ++j) {
+        const int own = st.own_index[idx(j)];
+        if (own >= 0) base += st.nut[j] * qp.C[s].row(rows_[s][idx(own)].index).transpose();
+      }
+      add_penalty_gradient(qp, k, sol.x[s], &sol.u[s], base_.data(), nullptr);
+    }
+  }
+  return true;
 }
 
 void ActiveSetRiccati::stacked_multipliers(int k) {

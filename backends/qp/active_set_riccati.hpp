@@ -65,6 +65,16 @@ class ActiveSetRiccati {
   /// False when x0 violates a condition that rows carried back to x_0 impose
   /// (the active set does not fit this x0; the sweep is then not a solution).
   bool forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& x0, OcpQpSolution& sol);
+  /// The multipliers again, from the sweep's primal solution by exact stationarity:
+  /// pi_{k-1} from the stationarity in x_k (the adjoint recursion on the QP's data),
+  /// the stacked rows' multipliers from the one in u_k (weighted least squares with
+  /// the factorization's Schur complement), the fixed inputs' from the rest.
+  /// forward() takes pi from P_{k+1} x_{k+1} + p_{k+1}, whose rounding grows along
+  /// long chains of carried-back rows (a stationarity residual of 1e-6 at N = 200 on
+  /// the obstacle); this pass costs a few matrix-vector products per stage.  False
+  /// (nothing changed) when a stage was rank-reduced: derived rows' multipliers
+  /// belong to earlier stages.
+  bool refine_multipliers(const OcpQp& qp, OcpQpSolution& sol);
   /// The multiplier nu of active row i of stage k after forward(): the Lagrangian
   /// term is nu (v - value), so a lower bound has lam_lb = -nu, an upper lam_ub = nu.
   [[nodiscard]] double multiplier(int k, int i) const {
@@ -120,8 +130,12 @@ class ActiveSetRiccati {
   /// The penalty rows of stage k added to its Q-function blocks (any may be null).
   void add_penalties(const OcpQp& qp, int k, Eigen::MatrixXd* hxx, Eigen::MatrixXd* hux, Eigen::MatrixXd* huu,
                      Eigen::VectorXd* hx, Eigen::VectorXd* hu) const;
+  /// The penalty rows' gradient at (x, u) added to gx[0, nx) and gu[0, nu) (either may be null; u null: x rows only).
+  void add_penalty_gradient(const OcpQp& qp, int k, const Eigen::VectorXd& x, const Eigen::VectorXd* u, double* gx,
+                            double* gu) const;
   std::vector<Eigen::VectorXd> nu_;
   Eigen::VectorXd gu_;
+  Eigen::VectorXd base_, g0_, t0_;  // refine_multipliers(): pi_k before the state rows, the input gradient, Schur rhs
   int dropped_ = 0;
   const OcpQpSolution* sweep_ = nullptr;  // forward()'s solution, for stacked_multipliers
   /// forward(): the multipliers of stage k's stacked rows (and of the state rows of k+1 they carry).

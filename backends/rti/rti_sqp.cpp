@@ -56,6 +56,8 @@ const core::OptionTable<RtiOptions>& rti_option_table() {
        T::flag("seed_active_set", &RtiOptions::seed_active_set,
                "a failed prediction is replaced, in the preparation, by the active set of the interior point "
                "solution at the predicted state"),
+       T::integer("seed_active_set_iterations", &RtiOptions::seed_active_set_iterations, 1, 1000000000,
+                  "active-set corrections in the preparation after the seed, before giving up the fast path"),
        T::flag("warm_start_qp", &RtiOptions::warm_start_qp,
                "the feedback's interior point fallback starts from the preparation's solution"),
        T::real("fast_path_kkt_tolerance", &RtiOptions::fast_path_kkt_tolerance, R::positive(),
@@ -538,10 +540,10 @@ RtiSqp::Verdict RtiSqp::verify_fast_solution(bool update) {
   return verdict;
 }
 
-bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count) {
+bool RtiSqp::active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int limit, int* count) {
   // Primal-dual active-set iterations on the input bounds: factorize with the
   // current guess, sweep, correct the guess; each costs one Riccati recursion.
-  for (int it = 0; it < options_.max_active_set_iterations; ++it) {
+  for (int it = 0; it < limit; ++it) {
     if (count != nullptr) ++*count;
     if (!factorize_predicted()) return false;
     if (!riccati_.forward(qp_, dx0, sol_)) return false;  // the active set does not fit x_0
@@ -633,7 +635,7 @@ PrepareInfo RtiSqp::prepare() {
     // The active set of the QP at the predicted state (dx0 = 0): when the
     // measured state is close to the prediction, feedback is one sweep.
     dx0_.setZero();
-    fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
+    fast_ready_ = active_set_iterations(dx0_, options_.max_active_set_iterations, &info.active_set_iterations);
     prepared_sol_ok_ = false;
     if (!fast_ready_ && options_.seed_active_set) {
       // The QP at the predicted state by the interior point method, before the
@@ -646,7 +648,10 @@ PrepareInfo RtiSqp::prepare() {
       if (st.status == core::StatusCode::success) {
         prepared_sol_ok_ = true;
         record_active_set(prepared_sol_);
-        fast_ready_ = active_set_iterations(dx0_, &info.active_set_iterations);
+        // The interior point method marks every row of a stretch hugging a barrier
+        // active; a few of them have negative multipliers in the equality form, and
+        // the corrections drop and re-add neighbours for a while (N >= 150 on the obstacle).
+        fast_ready_ = active_set_iterations(dx0_, options_.seed_active_set_iterations, &info.active_set_iterations);
       }
     }
     if (fast_ready_ && !prepared_sol_ok_) {
@@ -708,13 +713,19 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
   if (fast_ready_ && !(has_deadline && Clock::now() >= deadline)) {
     const bool fits = riccati_.forward(qp_, dx0_, sol_);
     const Verdict v = fits ? verify_fast_solution(false) : Verdict::changed;
-    if (v == Verdict::confirmed || (fits && v != Verdict::degenerate && active_set_iterations(dx0_))) {
+    if (v == Verdict::confirmed || (fits && v != Verdict::degenerate && active_set_iterations(dx0_, options_.max_active_set_iterations))) {
       // Rounding in long chains of carried-back rows can cost accuracy: the
       // sweep counts as the QP solution only if its KKT residual says so,
       // relative to the gradients it balances (a first tick far from the plan
       // has |q| ~ 1e2 and a residual of 3e-8 at N = 100 on the obstacle).
       info.kkt = qp::kkt_residuals(qp_, sol_).max();
-      if (info.kkt <= options_.fast_path_kkt_tolerance * qp::kkt_scale(qp_)) {
+      const double tolerance = options_.fast_path_kkt_tolerance * qp::kkt_scale(qp_);
+      if (info.kkt > tolerance && riccati_.refine_multipliers(qp_, sol_) &&
+          verify_fast_solution(false) == Verdict::confirmed) {
+        // The multipliers again from the sweep's primal solution (exact stationarity).
+        info.kkt = qp::kkt_residuals(qp_, sol_).max();
+      }
+      if (info.kkt <= tolerance) {
         solved = true;
         info.fast_path = true;
         info.objective = qp::objective(qp_, sol_);

@@ -46,6 +46,10 @@ struct RtiOptions {
   /// solves the QP there by the interior point method and takes its active set
   /// (the feedback then starts from it; structured only).
   bool seed_active_set = true;
+  /// Corrections of the seeded active set (at the predicted state, in the
+  /// preparation: they cost no feedback time).  The obstacle at N = 200 needs up
+  /// to 6 (4 left one or two interior point ticks at N = 150 and 200).
+  int seed_active_set_iterations = 12;
   /// The feedback's interior point fallback starts from the preparation's solution
   /// at the predicted state (else cold).
   bool warm_start_qp = true;
@@ -179,7 +183,7 @@ class RtiSqp {
   // method solves the QP.
   enum class Verdict { confirmed, changed, degenerate };
   Verdict verify_fast_solution(bool update);
-  bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int* count = nullptr);
+  bool active_set_iterations(const Eigen::Ref<const Eigen::VectorXd>& dx0, int limit, int* count = nullptr);
   void record_active_set(const qp::OcpQpSolution& sol);
   void apply_step(double alpha);
   /// The l1 merit of solve(), whose initial-state term is measured against x0.

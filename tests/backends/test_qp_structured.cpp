@@ -45,7 +45,8 @@ OcpQp random_lq(int n, int nx, int nu, unsigned seed) {
 }
 
 /// Dense solution of the LQ problem with general equality rows (stage, kind, index, value).
-Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows) {
+Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows,
+                                  const std::vector<std::pair<int, PenaltyRow>>& penalties = {}) {
   const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
   const int nz = (n + 1) * nx + n * nu;
   const int neq = nx + n * nx + static_cast<int>(rows.size());
@@ -63,6 +64,19 @@ Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<i
       kkt.block(xo(k), uo(k), nx, nu) = qp.S[s].transpose();
       rhs.segment(uo(k), nu) = -qp.r[s];
     }
+  }
+  for (const auto& [k, p] : penalties) {
+    // hess/2 v^2 + grad v with v = c^T z.
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(nz);
+    const auto s = static_cast<std::size_t>(k);
+    if (p.kind == RowKind::x) c[xo(k) + p.index] = 1.0;
+    if (p.kind == RowKind::u) c[uo(k) + p.index] = 1.0;
+    if (p.kind == RowKind::g) {
+      c.segment(xo(k), nx) = qp.C[s].row(p.index).transpose();
+      if (k < n) c.segment(uo(k), nu) = qp.D[s].row(p.index).transpose();
+    }
+    kkt.topLeftCorner(nz, nz) += p.hess * c * c.transpose();
+    rhs.head(nz) -= p.grad * c;
   }
   int row = nz;
   kkt.block(row, xo(0), nx, nx).setIdentity();
@@ -90,33 +104,48 @@ Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<i
   return kkt.fullPivLu().solve(rhs);
 }
 
-/// Solves qp with the active rows by ActiveSetRiccati and compares primal
-/// (to tol), dynamics multipliers and row multipliers (to 10 tol) with the dense KKT solve.
-void expect_active_set_matches_dense(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows, double tol) {
+/// Solves qp with the active (and penalty) rows by ActiveSetRiccati and compares
+/// primal (to tol), dynamics multipliers and row multipliers (to 10 tol) with the
+/// dense KKT solve: after forward(), and again after refine_multipliers() (which
+/// must say whether it applies: `refinable`).
+void expect_active_set_matches_dense(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows, double tol,
+                                     bool refinable = true,
+                                     const std::vector<std::pair<int, PenaltyRow>>& penalties = {}) {
   const int n = qp.horizon(), nx = qp.dims.nx[0], nu = qp.dims.nu[0];
   ActiveSetRiccati as;
   as.setup(qp.dims);
   for (const auto& [k, r] : rows) ASSERT_TRUE(as.add(k, r));
+  for (const auto& [k, p] : penalties) ASSERT_TRUE(as.add_penalty(k, p));
   ASSERT_TRUE(as.factorize(qp));
   OcpQpSolution sol(qp.dims);
   as.forward(qp, qp.x0, sol);
-  const Eigen::VectorXd z = dense_constrained(qp, rows);
+  const Eigen::VectorXd z = dense_constrained(qp, rows, penalties);
   const int nz = (n + 1) * nx + n * nu;
-  for (int k = 0; k <= n; ++k) {
-    const auto s = static_cast<std::size_t>(k);
-    EXPECT_LT((sol.x[s] - z.segment(k * (nx + nu), nx)).norm(), tol) << k;
-    if (k < n) {
-      EXPECT_LT((sol.u[s] - z.segment(k * (nx + nu) + nx, nu)).norm(), tol) << k;
-      // Dynamics multipliers: the dense system's rows nx + k*nx (sign: pi multiplies A x + B u + b - x+).
-      EXPECT_LT((sol.pi[s] - z.segment(nz + nx + k * nx, nx)).norm(), 10 * tol) << k;
+  for (const bool refined : {false, true}) {
+    if (refined) {
+      const OcpQpSolution before = sol;
+      ASSERT_EQ(as.refine_multipliers(qp, sol), refinable);
+      if (!refinable) {
+        for (int k = 0; k < n; ++k) EXPECT_EQ(sol.pi[static_cast<std::size_t>(k)], before.pi[static_cast<std::size_t>(k)]);
+        return;
+      }
     }
-  }
-  std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const int k = rows[i].first;
-    EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[nz + nx + n * nx + static_cast<int>(i)],
-                10 * tol)
-        << i;
+    for (int k = 0; k <= n; ++k) {
+      const auto s = static_cast<std::size_t>(k);
+      EXPECT_LT((sol.x[s] - z.segment(k * (nx + nu), nx)).norm(), tol) << k;
+      if (k < n) {
+        EXPECT_LT((sol.u[s] - z.segment(k * (nx + nu) + nx, nu)).norm(), tol) << k;
+        // Dynamics multipliers: the dense system's rows nx + k*nx (sign: pi multiplies A x + B u + b - x+).
+        EXPECT_LT((sol.pi[s] - z.segment(nz + nx + k * nx, nx)).norm(), 10 * tol) << k << " refined " << refined;
+      }
+    }
+    std::vector<int> seen(static_cast<std::size_t>(n + 1), 0);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const int k = rows[i].first;
+      EXPECT_NEAR(as.multiplier(k, seen[static_cast<std::size_t>(k)]++), z[nz + nx + n * nx + static_cast<int>(i)],
+                  10 * tol)
+          << i << " refined " << refined;
+    }
   }
 }
 
@@ -138,6 +167,12 @@ TEST(ActiveSetRiccati, StateInputAndMixedRowsMatchDenseKkt) {
       {4, {RowKind::g, 1, 0.05}}, {4, {RowKind::u, 2, -0.4}}, {7, {RowKind::x, 0, 0.5}},
       {6, {RowKind::x, 3, 0.0}}};
   expect_active_set_matches_dense(qp, rows, 1e-9);
+  // Priced rows (soft sides with a positive slack) on a state, an input and both kinds of general row.
+  const std::vector<std::pair<int, PenaltyRow>> priced = {{2, {RowKind::x, 4, 3.0, -0.5}},
+                                                          {5, {RowKind::u, 1, 0.0, 0.7}},
+                                                          {6, {RowKind::g, 1, 2.0, 0.3}},
+                                                          {7, {RowKind::g, 0, 1.5, -0.2}}};
+  expect_active_set_matches_dense(qp, rows, 1e-9, true, priced);
 }
 
 TEST(ActiveSetRiccati, RowsBeyondTheInputsAreCarriedFurtherBack) {
@@ -148,7 +183,7 @@ TEST(ActiveSetRiccati, RowsBeyondTheInputsAreCarriedFurtherBack) {
   std::vector<std::pair<int, ActiveRow>> rows = {{5, {RowKind::x, 0, 0.1}},  {5, {RowKind::x, 1, -0.1}},
                                                  {5, {RowKind::x, 2, 0.2}},  {5, {RowKind::x, 3, 0.0}},
                                                  {4, {RowKind::u, 0, 0.05}}, {4, {RowKind::u, 2, -0.05}}};
-  expect_active_set_matches_dense(qp, rows, 1e-8);
+  expect_active_set_matches_dense(qp, rows, 1e-8, false);  // rank-reduced stages: no refinement
   // x_1 fixed completely with three inputs at stage 0: two conditions on the
   // given x_0, met by the x_0 that reaches x_1 = 0 with some u_0, not by others.
   ActiveSetRiccati over;
