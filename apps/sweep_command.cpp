@@ -36,6 +36,7 @@ nlohmann::json figures_of(const nlohmann::json& summary) {
           {"min_obstacle_clearance_m", summary["min_obstacle_clearance_m"]},
           {"energy", summary["energy"]},
           {"non_optimal_steps", summary["non_optimal_steps"]},
+          {"off_fast_path_steps", summary["off_fast_path_steps"]},
           {"overshoot", get("step_response", "overshoot")},
           {"settling_time_s", get("step_response", "settling_time_s")}};
 }

@@ -140,6 +140,7 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
       sm.energy += s.controller.ts * rec.u.squaredNorm();
       if (rec.step.source != backends::rti::ControlSource::optimal) ++sm.non_optimal_steps;
       if (rec.step.source == backends::rti::ControlSource::relaxed) ++sm.relaxed_steps;
+      if (!rec.step.fast_path) ++sm.off_fast_path_steps;
       if (rec.overrun) ++sm.overruns;
       sm.max_qp_iterations = std::max(sm.max_qp_iterations, rec.step.qp_iterations);
       sm.max_slack = std::max(sm.max_slack, rec.step.max_slack);

@@ -59,6 +59,9 @@ struct ExperimentSummary {
   double energy = 0.0;                // integral of sum_i f_i^2 dt over every applied input [N^2 s]
   int non_optimal_steps = 0;          // records whose control source was not the QP solution
   int relaxed_steps = 0;              // of which the QP was infeasible and solved relaxed (closed loop)
+  /// Records whose control did not come from the active-set sweep (the rti scheme's
+  /// interior point fallback, its failures, and every step of the other schemes).
+  int off_fast_path_steps = 0;
   int overruns = 0;
   int max_qp_iterations = 0;
   /// Soft constraints (controller.soft): the largest slack any step's QP accepted, and

@@ -158,6 +158,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
   j["energy"] = number(s.energy);
   j["energy_unit"] = "N^2 s";
   j["non_optimal_steps"] = s.non_optimal_steps;
+  j["off_fast_path_steps"] = s.off_fast_path_steps;
   j["relaxed_steps"] = s.relaxed_steps;
   j["overruns"] = s.overruns;
   j["max_qp_iterations"] = s.max_qp_iterations;

@@ -631,6 +631,7 @@ PrepareInfo RtiSqp::prepare() {
   }
   qp_ok_ = true;
   set_bounds();
+  kkt_scale_ = qp::kkt_scale(qp_);  // the gradients are fixed until the next preparation
   if (options_.predict_active_set && options_.qp_solver == "structured") {
     // The active set of the QP at the predicted state (dx0 = 0): when the
     // measured state is close to the prediction, feedback is one sweep.
@@ -719,7 +720,7 @@ FeedbackInfo RtiSqp::feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen
       // relative to the gradients it balances (a first tick far from the plan
       // has |q| ~ 1e2 and a residual of 3e-8 at N = 100 on the obstacle).
       info.kkt = qp::kkt_residuals(qp_, sol_).max();
-      const double tolerance = options_.fast_path_kkt_tolerance * qp::kkt_scale(qp_);
+      const double tolerance = options_.fast_path_kkt_tolerance * kkt_scale_;
       if (info.kkt > tolerance && riccati_.refine_multipliers(qp_, sol_) &&
           verify_fast_solution(false) == Verdict::confirmed) {
         // The multipliers again from the sweep's primal solution (exact stationarity).

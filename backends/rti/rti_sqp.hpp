@@ -218,6 +218,7 @@ class RtiSqp {
   bool has_solution_ = false;        // a QP solution updated the guess since initialization
   bool prepared_ = false;
   bool fast_ready_ = false;
+  double kkt_scale_ = 1.0;  // qp::kkt_scale of the prepared QP
   bool qp_ok_ = false;               // the last linearization was finite
   // Predicted active set, per stage: -1 (lower bound active), 0, +1 (upper) for
   // every input, tangent state component and path row; a soft row may also be

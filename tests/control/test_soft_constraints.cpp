@@ -93,15 +93,19 @@ TEST(SoftConstraints, AStartInsideTheBarrierIsSteeredOutOnTheOptimalPath) {
   // The same start with the hard barrier: infeasible QPs, solved relaxed (closed loop).
   const Flown hard = fly(std::nullopt);
   ASSERT_TRUE(hard.result.status.ok()) << hard.result.status.message;
-  int relaxed = 0, hard_out = -1;
+  int relaxed = 0, hard_out = -1, off_fast = 0;
   for (std::size_t k = 0; k < hard.result.records.size(); ++k) {
     const LoopRecord& r = hard.result.records[k];
     EXPECT_FALSE(backends::rti::is_open_loop(r.step.source)) << "t " << r.t << ": " << r.step.message;
     relaxed += r.step.source == backends::rti::ControlSource::relaxed;
+    off_fast += !r.step.fast_path;
     if (hard_out < 0 && clearance(s, r) >= -1e-3) hard_out = static_cast<int>(k);
   }
   EXPECT_GE(relaxed, 1) << "the hard barrier should have made the QP infeasible";
   EXPECT_EQ(hard.result.summary.relaxed_steps, relaxed);
+  // A relaxed solve is an interior point solve: those ticks are off the fast path, and the summary counts them.
+  EXPECT_GE(off_fast, relaxed);
+  EXPECT_EQ(hard.result.summary.off_fast_path_steps, off_fast);
   ASSERT_GE(hard_out, 0) << "never left the barrier";
   EXPECT_LE(hard_out, 6);
   EXPECT_LE(relaxed, hard_out + 1);  // relaxed only while the start is inside
