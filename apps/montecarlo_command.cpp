@@ -3,6 +3,7 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/flight.hpp"
 #include "control/montecarlo.hpp"
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
@@ -44,6 +45,7 @@ int replay_run(const problems::Scenario& scenario, const control::PlanProvider& 
 int run_montecarlo(const MonteCarloArgs& args) {
   return run_guarded([&] {
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(args.scenario));
+    control::check_controller_options(scenario);
     control::PlanCacheOptions cache_options;
     cache_options.directory = args.plan_cache;
     const control::PlanProvider planner = [&](const problems::Scenario& s) {

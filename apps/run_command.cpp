@@ -5,6 +5,7 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/flight.hpp"
 #include "control/experiment.hpp"
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
@@ -57,6 +58,7 @@ int run_run(const RunArgs& args) {
   return run_guarded([&] {
     const std::string name = args.scenario.empty() ? kDefaultScenario : args.scenario;
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
+    control::check_controller_options(scenario);
     const std::string dir = args.out.empty() ? "results/run_" + scenario.name : args.out;
     const QpDumpSelection dump = parse_dump_qp(args.dump_qp);  // checked before anything is written
     const bool tty = stdout_is_terminal();

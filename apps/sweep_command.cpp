@@ -3,6 +3,7 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/flight.hpp"
 #include "control/plan_cache.hpp"
 #include "control/process_pool.hpp"
 #include "control/run_files.hpp"
@@ -58,6 +59,7 @@ int run_sweep(const SweepArgs& args) {
       if (static_cast<int>(i) % m != k - 1) continue;
       mine.push_back(static_cast<int>(i));
       scenarios.push_back(control::apply_overrides(base, grid[i]));
+      control::check_controller_options(scenarios.back());
     }
     const std::string dir = args.out.empty() ? "results/sweep_" + base.name : args.out;
     control::make_directory(dir);

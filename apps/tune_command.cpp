@@ -4,6 +4,7 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/flight.hpp"
 #include "control/run_files.hpp"
 #include "control/tune.hpp"
 
@@ -12,6 +13,7 @@ namespace ocplab::apps {
 int run_tune(const TuneArgs& args) {
   return run_guarded([&] {
     const problems::Scenario base = problems::load_scenario(problems::resolve_scenario(args.scenario));
+    control::check_controller_options(base);
     control::TuneOptions options;
     options.params = args.params;
     options.algorithm = args.algorithm;

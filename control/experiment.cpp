@@ -302,10 +302,28 @@ class Experiment {
 
 MpcOptions mpc_options(const Scenario& s) {
   MpcOptions o;
+  set_scheme(o, s.controller.scheme);
+  if (o.scheme == Scheme::nlp) {
+    o.nlp_options = s.controller.options;  // the backend parses them when the controller is built
+  } else {
+    backends::rti::rti_option_table().set_all(o.rti, s.controller.options, "controller.options");
+  }
   o.rti.qp_solver = s.controller.qp_solver;
   o.rti.feedback_deadline_s = s.controller.deadline_s;
-  set_scheme(o, s.controller.scheme);
   return o;
+}
+
+void check_controller_options(const Scenario& s) {
+  const MpcOptions o = mpc_options(s);
+  if (o.scheme != Scheme::nlp) {
+    std::string error;
+    if (!o.rti.is_valid(&error)) throw core::ValidationError("controller.options", error);
+    return;
+  }
+  backends::SolverConfig config;
+  config.option_prefix = "controller.options";
+  config.options = o.nlp_options;
+  (void)backends::make_solver(o.nlp_backend, config);
 }
 
 const Flight& flight_for(const Scenario& scenario) {

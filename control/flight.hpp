@@ -70,6 +70,9 @@ const Flight& flight_for(const problems::Scenario& scenario);
 
 /// The MPC options of a scenario's controller section.
 MpcOptions mpc_options(const problems::Scenario& s);
+/// Throws the ValidationError a controller of `s` would (controller.options.<key>,
+/// controller.scheme): the commands call it before planning or flying anything.
+void check_controller_options(const problems::Scenario& s);
 /// x (+) e for a tangent vector e (ndx: the model's groups in order, quaternions as
 /// rotation vectors, body side); e empty: x.  Throws ValidationError on a size mismatch.
 Eigen::VectorXd perturbed_state(const core::Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& e);

@@ -44,7 +44,8 @@ void MpcController::rebuild() {
     throw core::ValidationError("controller.deadline_s", "a deadline needs scheme rti or an NLP backend, not sqp");
   if (options_.scheme == Scheme::nlp) {
     backends::SolverConfig config;
-    config.option_prefix = "controller.scheme";
+    config.option_prefix = "controller.options";
+    config.options = options_.nlp_options;
     if (deadline > 0.0) {
       // The backend's own time limit is the deadline.
       const std::string limit = options_.nlp_backend == "altro" ? "max_time_s" : "max_wall_time_s";

@@ -45,6 +45,8 @@ struct MpcOptions {
   Initialization initialization = Initialization::bounds;  // ACADO's auto-initialization by default
   Scheme scheme = Scheme::rti;
   std::string nlp_backend = "ipopt";  // with Scheme::nlp: a make_solver() id
+  /// With Scheme::nlp: the backend's options (errors name controller.options.<key>).
+  std::vector<std::pair<std::string, std::string>> nlp_options;
 };
 
 /// "rti", "sqp" or an NLP backend id (ipopt, altro, nlopt-slsqp) -> the options'

@@ -271,9 +271,26 @@ void read_soft(const YamlReader& soft, std::optional<core::SoftPenalty>& obstacl
   soft.reject_unknown_keys();
 }
 
+/// A map of solver option names to scalar values, kept as text (the solver parses them).
+void read_option_map(const YamlReader& o, std::vector<std::pair<std::string, std::string>>& out) {
+  if (!o.is_map()) o.fail("must be a map of solver option names to values");
+  for (const std::string& key : o.keys()) {
+    const YamlReader v = o[key];
+    if (!v.is_scalar()) v.fail("must be a single value (the solver parses it)");
+    out.emplace_back(key, v.as_string());
+  }
+}
+
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
-  io::read_table(c, controller_table(), ctl, {"bounds", "soft"});
+  io::read_table(c, controller_table(), ctl, {"bounds", "soft", "options"});
+  if (const auto o = c.optional("options")) {
+    read_option_map(*o, ctl.options);
+    for (const auto& [key, value] : ctl.options) {
+      if (key == "qp_solver") (*o)[key].fail("is controller.qp_solver");
+      if (key == "feedback_deadline_s") (*o)[key].fail("is controller.deadline_s");
+    }
+  }
   if (const auto soft = c.optional("soft")) read_soft(*soft, ctl.soft_obstacles, ctl.soft_state_bounds);
   if (const auto b = c.optional("bounds")) {
     ctl.bounds = unbounded(*s.model.model);
@@ -299,14 +316,7 @@ void read_planner(const YamlReader& p, Scenario::Planner& planner) {
   if (!p.has("transcription")) {
     planner.transcription = planner.backend == "nlopt-slsqp" ? "single_shooting" : "multiple_shooting";
   }
-  if (const auto o = p.optional("options")) {
-    if (!o->is_map()) o->fail("must be a map of backend option names to values");
-    for (const std::string& key : o->keys()) {
-      const YamlReader v = (*o)[key];
-      if (!v.is_scalar()) v.fail("must be a single value (the backend parses it)");
-      planner.options.emplace_back(key, v.as_string());
-    }
-  }
+  if (const auto o = p.optional("options")) read_option_map(*o, planner.options);
 }
 
 void read_simulation(const YamlReader& r, Scenario& s) {

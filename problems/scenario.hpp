@@ -86,6 +86,11 @@ struct Scenario {
     /// constraints (nullopt: hard), so that a state measured inside a barrier is
     /// steered out instead of making the QP infeasible.  rti and sqp only.
     std::optional<core::SoftPenalty> soft_obstacles, soft_state_bounds;
+    /// controller.options: the control step's solver options as text, parsed when the
+    /// controller is built (scheme rti or sqp: the rti table of docs/options.md; an NLP
+    /// scheme: that backend's).  qp_solver and feedback_deadline_s are controller.qp_solver
+    /// and controller.deadline_s.
+    std::vector<std::pair<std::string, std::string>> options;
   } controller;
 
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.

@@ -68,6 +68,14 @@ void emit_table(YAML::Emitter& e, const core::OptionTable<S>& table, const S& s,
   }
 }
 
+/// A section's solver options map (nothing when empty).
+void emit_options(YAML::Emitter& e, const std::vector<std::pair<std::string, std::string>>& options) {
+  if (options.empty()) return;
+  e << YAML::Key << "options" << YAML::Value << YAML::BeginMap;
+  for (const auto& [k, v] : options) e << YAML::Key << k << YAML::Value << v;
+  e << YAML::EndMap;
+}
+
 /// controller.soft or planner.soft inside its section's map (nothing when both are hard).
 void emit_soft(YAML::Emitter& e, const std::optional<core::SoftPenalty>& obstacles,
                const std::optional<core::SoftPenalty>& state_bounds) {
@@ -124,11 +132,7 @@ void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
   }
   e << YAML::Key << "planner" << YAML::Value;
   emit_table(e, planner_table(), s.planner);
-  if (!s.planner.options.empty()) {
-    e << YAML::Key << "options" << YAML::Value << YAML::BeginMap;
-    for (const auto& [k, v] : s.planner.options) e << YAML::Key << k << YAML::Value << v;
-    e << YAML::EndMap;
-  }
+  emit_options(e, s.planner.options);
   emit_soft(e, s.planner.soft_obstacles, s.planner.soft_state_bounds);
   e << YAML::EndMap;
 }
@@ -156,6 +160,7 @@ std::string scenario_yaml(const Scenario& s) {
   e << YAML::Key << "bounds" << YAML::Value;
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
   emit_soft(e, c.soft_obstacles, c.soft_state_bounds);
+  emit_options(e, c.options);
   e << YAML::EndMap;
   const Scenario::Simulation& m = s.simulation;
   e << YAML::Key << "simulation" << YAML::Value;

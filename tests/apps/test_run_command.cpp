@@ -55,14 +55,16 @@ CommandCall report(const std::string& dir) {
 }
 
 /// A 4 s single-vehicle step of 0.2 m (fast to plan), with extra simulation and planner text.
-std::string write_scenario(const std::string& name, const std::string& extra, const std::string& planner_options = "") {
+std::string write_scenario(const std::string& name, const std::string& extra, const std::string& planner_options = "",
+                           const std::string& controller_options = "") {
   const std::string path = ::testing::TempDir() + "/" + name + ".yaml";
   std::ofstream f(path);
   f << "name: " << name << "\nmodel: {family: freeflyer, configuration: single}\nhorizon: {knots: 41, dt: 0.1}\n"
     << "initial: {p: [0, 0, 5]}\ngoal: {p: [0, 0.2, 5], v: [0, 0, 0], q: [1, 0, 0, 0], w: [0, 0, 0]}\n"
     << "cost: {weights: {p: 10, v: 10, q: 400, w: 400, u: 100}}\n"
     << "bounds: {u: {lower: -4000, upper: 4000, unit: rpm}}\n"
-    << "controller: {bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}}\n"
+    << "controller: {bounds: {u: {lower: -10000, upper: 10000, unit: rpm}}"
+    << (controller_options.empty() ? "" : ", options: {" + controller_options + "}") << "}\n"
     << "planner: {backend: ipopt, options: {" << planner_options << "}}\n"
     << extra;
   return path;
@@ -183,6 +185,34 @@ TEST(RunCommand, AFailedRunWritesItsStatusAndNoCompleteLookingFiles) {
   EXPECT_TRUE(fs::exists(dir + "/run.yaml"));
   for (const auto& entry : fs::directory_iterator(cache)) {
     EXPECT_EQ(entry.path().filename().string().rfind("tiny_ok-", 0), 0u) << entry.path();
+  }
+}
+
+TEST(RunCommand, ControllerOptionsReachTheSolverAndBadOnesAreRejectedFirst) {
+  const std::string dir = ::testing::TempDir() + "/run_ctl_opt", cache = ::testing::TempDir() + "/run_ctl_cache";
+  fs::remove_all(dir);
+  // Without the predicted active set every tick is an interior point solve; with it most are sweeps.
+  const CommandCall off =
+      run(write_scenario("ctl_off", "simulation: {delay: zero}\n", "", "predict_active_set: false"), dir, cache);
+  ASSERT_EQ(off.exit_code, 0) << off.out << off.err;
+  const nlohmann::json j = read_json(dir + "/summary.json");
+  EXPECT_EQ(j["off_fast_path_steps"], j["steps"]);
+  std::ifstream resolved(dir + "/run.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(resolved)), std::istreambuf_iterator<char>());
+  EXPECT_NE(yaml.find("predict_active_set: false"), std::string::npos) << "run.yaml keeps controller.options";
+  const CommandCall on = run(write_scenario("ctl_on", "simulation: {delay: zero}\n"), dir + "_on", cache);
+  ASSERT_EQ(on.exit_code, 0) << on.out << on.err;
+  EXPECT_LT(read_json(dir + "_on/summary.json")["off_fast_path_steps"].get<int>(), 10);
+  // Unknown keys, bad values and the keys that have their own controller fields: exit 2, nothing written.
+  for (const auto& [options, field] : std::vector<std::pair<std::string, std::string>>{
+           {"predict_active_sets: false", "controller.options.predict_active_sets"},
+           {"qp_tol: -1", "controller.options.qp_tol"},
+           {"qp_solver: condensed", "ctl_bad.yaml:8: controller.options.qp_solver"},  // the loader's, with the line
+           {"feedback_deadline_s: 0.01", "ctl_bad.yaml:8: controller.options.feedback_deadline_s"}}) {
+    fs::remove_all(dir + "_bad");
+    const CommandCall bad = run(write_scenario("ctl_bad", "", "", options), dir + "_bad", cache);
+    EXPECT_TRUE(IsBadInput(bad, field)) << options;
+    EXPECT_FALSE(fs::exists(dir + "_bad")) << options;
   }
 }
 
