@@ -6,6 +6,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"ocplab: optimal control and NMPC of free-flying robots"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("ocplab ") + OCPLAB_VERSION);
   ocplab::apps::register_commands(app);
   try {
     app.parse(argc, argv);

@@ -71,6 +71,12 @@ TEST(Cli, TheBinaryExitsWithTheCodeAndOutputOfTheCommand) {
   EXPECT_EQ(err.output.rfind("ocplab: error: configuration: unknown configuration 'triple'", 0), 0u) << err.output;
 }
 
+TEST(Cli, VersionPrintsTheProjectVersion) {
+  const CliRun r = run("--version");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output, "ocplab " OCPLAB_TEST_VERSION "\n");
+}
+
 TEST(Cli, ParseErrorsAreCli11s) {
   // Before any command runs: CLI11's message and exit code (not the commands' 0/1/2).
   const CliRun extra = run("run --nosuch");
