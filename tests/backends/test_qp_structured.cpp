@@ -124,7 +124,15 @@ void expect_active_set_matches_dense(const OcpQp& qp, const std::vector<std::pai
   for (const bool refined : {false, true}) {
     if (refined) {
       const OcpQpSolution before = sol;
-      ASSERT_EQ(as.refine_multipliers(qp, sol), refinable);
+      bool refined_ok = false;
+      {
+        testing::AllocationScope scope;  // the feedback calls it: nothing may allocate
+        refined_ok = as.refine_multipliers(qp, sol);
+        if (testing::allocation_counting_available()) {
+          EXPECT_EQ(scope.count(), 0);
+        }
+      }
+      ASSERT_EQ(refined_ok, refinable);
       if (!refinable) {
         for (int k = 0; k < n; ++k) EXPECT_EQ(sol.pi[static_cast<std::size_t>(k)], before.pi[static_cast<std::size_t>(k)]);
         return;
