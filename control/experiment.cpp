@@ -314,16 +314,29 @@ MpcOptions mpc_options(const Scenario& s) {
 }
 
 void check_controller_options(const Scenario& s) {
-  const MpcOptions o = mpc_options(s);
-  if (o.scheme != Scheme::nlp) {
-    std::string error;
-    if (!o.rti.is_valid(&error)) throw core::ValidationError("controller.options", error);
-    return;
+  // This phase and the ones it hands over to (simulation.then), each its own scenario file.
+  Scenario phase = s;
+  for (int depth = 0; depth < 16; ++depth) {
+    try {
+      const MpcOptions o = mpc_options(phase);
+      if (o.scheme != Scheme::nlp) {
+        std::string error;
+        if (!o.rti.is_valid(&error)) throw core::ValidationError("controller.options", error);
+      } else {
+        backends::SolverConfig config;
+        config.option_prefix = "controller.options";
+        config.options = o.nlp_options;
+        (void)backends::make_solver(o.nlp_backend, config);
+      }
+    } catch (const core::ValidationError& e) {
+      if (depth == 0) throw;
+      // A later phase's file: named, since the command line named the first.
+      const std::string what = e.what();
+      throw core::ValidationError(phase.file + ": " + e.field(), what.substr(std::min(what.size(), e.field().size() + 2)));
+    }
+    if (phase.simulation.then.empty()) return;
+    phase = load_next_phase(phase);
   }
-  backends::SolverConfig config;
-  config.option_prefix = "controller.options";
-  config.options = o.nlp_options;
-  (void)backends::make_solver(o.nlp_backend, config);
 }
 
 const Flight& flight_for(const Scenario& scenario) {

@@ -216,6 +216,25 @@ TEST(RunCommand, ControllerOptionsReachTheSolverAndBadOnesAreRejectedFirst) {
   }
 }
 
+TEST(RunCommand, ALaterPhasesBadControllerOptionIsRejectedFirstWithItsFileNamed) {
+  // formation_payload hands over to formation_transport at the grasp: a bad option
+  // there is an error before the approach is planned or flown, naming that file.
+  const fs::path dir = fs::path(::testing::TempDir()) / "phase_options";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path shipped = fs::path(OCPLAB_TEST_SOURCE_DIR) / "problems/freeflyer/scenarios";
+  fs::copy_file(shipped / "formation_payload.yaml", dir / "formation_payload.yaml");
+  std::ifstream in(shipped / "formation_transport.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t at = text.find("\ncontroller:");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at + 12, "\n  options: {qp_tolerance: 1e-9}");
+  std::ofstream(dir / "formation_transport.yaml") << text;
+  const CommandCall r = run((dir / "formation_payload.yaml").string(), (dir / "out").string());
+  EXPECT_TRUE(IsBadInput(r, (dir / "formation_transport.yaml").string() + ": controller.options.qp_tolerance"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 TEST(RunCommand, BadScenarioIsRejectedWithTheFieldNamed) {
   const std::string bad_dir = ::testing::TempDir() + "/run_bad";
   fs::remove_all(bad_dir);
