@@ -323,10 +323,7 @@ void check_controller_options(const Scenario& s) {
         std::string error;
         if (!o.rti.is_valid(&error)) throw core::ValidationError("controller.options", error);
       } else {
-        backends::SolverConfig config;
-        config.option_prefix = "controller.options";
-        config.options = o.nlp_options;
-        (void)backends::make_solver(o.nlp_backend, config);
+        (void)backends::make_solver(o.nlp_backend, nlp_config(o));
       }
     } catch (const core::ValidationError& e) {
       if (depth == 0) throw;

@@ -34,6 +34,18 @@ void set_scheme(MpcOptions& options, const std::string& name, const std::string&
   }
 }
 
+backends::SolverConfig nlp_config(const MpcOptions& options) {
+  backends::SolverConfig config;
+  config.option_prefix = "controller.options";
+  config.options = options.nlp_options;
+  if (const double deadline = options.rti.feedback_deadline_s; deadline > 0.0) {
+    // The backend's own time limit is the deadline.
+    const std::string limit = options.nlp_backend == "altro" ? "max_time_s" : "max_wall_time_s";
+    config.options.emplace_back(limit, core::format_number(deadline));
+  }
+  return config;
+}
+
 void MpcController::rebuild() {
   ocp_->validate();
   rti_ = std::make_unique<RtiSqp>(*ocp_, options_.rti);
@@ -43,15 +55,7 @@ void MpcController::rebuild() {
   if (options_.scheme == Scheme::sqp && deadline > 0.0)
     throw core::ValidationError("controller.deadline_s", "a deadline needs scheme rti or an NLP backend, not sqp");
   if (options_.scheme == Scheme::nlp) {
-    backends::SolverConfig config;
-    config.option_prefix = "controller.options";
-    config.options = options_.nlp_options;
-    if (deadline > 0.0) {
-      // The backend's own time limit is the deadline.
-      const std::string limit = options_.nlp_backend == "altro" ? "max_time_s" : "max_wall_time_s";
-      config.options.emplace_back(limit, core::format_number(deadline));
-    }
-    nlp_ = backends::make_solver(options_.nlp_backend, config);
+    nlp_ = backends::make_solver(options_.nlp_backend, nlp_config(options_));
     const backends::Support s = nlp_->supports(*ocp_);
     if (!s.ok) throw core::ValidationError("controller.scheme", options_.nlp_backend + ": " + s.explanation);
   }

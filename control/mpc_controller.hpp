@@ -53,6 +53,10 @@ struct MpcOptions {
 /// scheme and backend; ValidationError(field, ...) for anything else.
 void set_scheme(MpcOptions& options, const std::string& name, const std::string& field = "controller.scheme");
 
+/// The NLP scheme's backend configuration: controller.options, and the feedback
+/// deadline as the backend's own time limit.
+backends::SolverConfig nlp_config(const MpcOptions& options);
+
 /// One control step's statistics (the thesis's Figs. 6.5 and 6.13 and more).
 struct MpcStep {
   double t = 0.0;

@@ -433,9 +433,7 @@ bool ActiveSetRiccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::Ve
       g = st.hu;
       g.noalias() += st.Huu * sol.u[s];
       g.noalias() += st.Hux * sol.x[s];
-      if (st.stacked > 0) g.noalias() += st.mu0.topRows(st.stacked).transpose() * st.nut.head(st.stacked);
-      for (int i = 0; i < dims_.nu[s]; ++i)
-        if (st.fixed[idx(i)] >= 0) nu_[s][st.fixed[idx(i)]] = -g[i];
+      fixed_multipliers(k, g);
     }
   }
   for (int k = 0; k < n; ++k) {
@@ -510,22 +508,9 @@ bool ActiveSetRiccati::refine_multipliers(const OcpQp& qp, OcpQpSolution& sol) {
       schol.adjoint().solveInPlace(t);
       st.nut.head(r) = -t;
     }
-    for (int j = 0; j < next.state_rows; ++j) next.srnu[j] = 0.0;
-    for (int j = 0; j < st.stacked; ++j) {
-      const double v = st.nut[j];
-      if (st.own_index[idx(j)] >= 0) nu_[s][st.own_index[idx(j)]] = v;
-      const int sr = st.next_index[idx(j)];
-      if (sr >= 0) {
-        next.srnu[sr] = v;
-        if (next.state_index[idx(sr)] >= 0) nu_[s + 1][next.state_index[idx(sr)]] = v;
-      }
-    }
-    if (st.nfixed > 0) {
-      // A fixed input's multiplier: the rest of its stationarity.
-      if (st.stacked > 0) g0.noalias() += st.mu0.topRows(st.stacked).transpose() * st.nut.head(st.stacked);
-      for (int i = 0; i < nu; ++i)
-        if (st.fixed[idx(i)] >= 0) nu_[s][st.fixed[idx(i)]] = -g0[i];
-    }
+    // Not rank-reduced: every state row of k+1 is one of the stacked rows.
+    scatter_stacked(k);
+    if (st.nfixed > 0) fixed_multipliers(k, g0);  // a fixed input's: the rest of its stationarity
     // pi_k, then the base of stage k: Q x + S^T u + q + A^T pi_k + C^T nu (own rows with an input part).
     sol.pi[s] = base_.head(nx1);
     for (int j = 0; j < next.state_rows; ++j) sol.pi[s] += next.srnu[j] * next.cs.row(j).transpose();
@@ -546,37 +531,49 @@ bool ActiveSetRiccati::refine_multipliers(const OcpQp& qp, OcpQpSolution& sol) {
 }
 
 void ActiveSetRiccati::stacked_multipliers(int k) {
-  {  // (one block: the body of forward()'s loop it came from)
-    const std::size_t s = idx(k);
-    Stage& st = st_[s];
-    Stage& next = st_[s + 1];
-    const OcpQpSolution& sol = *sweep_;
-    // Multipliers of the stacked rows: the eliminated ones from the law, the
-    // derived ones (rank reduction) from stage k-1, mapped back through Q.
-    Eigen::VectorXd& nut = st.nut;
-    nut.setZero();
-    for (int j = 0; j < st.eliminated; ++j) nut[j] = st.Nx.row(j).dot(sol.x[s]) + st.nv[j];
-    if (st.degenerate) {
-      // [nu_eliminated; Q2 [nu_derived; 0]] in the basis of the first QR, then Q.
-      Eigen::VectorXd& nut2 = st.nut2;
-      nut2.setZero();
-      for (int j = 0; j < st.state_rows; ++j)
-        if (st.derived_t[idx(j)] >= 0) nut2[st.derived_t[idx(j)]] = st.srnu[j];
-      apply_q(st.qr2, nut2);
-      const Eigen::Index rest = nut.size() - st.rank;
-      nut.tail(rest) = nut2.head(rest);
-      apply_q(st.qr, nut);
-    }
-    for (int j = 0; j < st.stacked; ++j) {
-      const double v = nut[j];
-      if (st.own_index[idx(j)] >= 0) nu_[s][st.own_index[idx(j)]] = v;
-      const int sr = st.next_index[idx(j)];
-      if (sr >= 0) {
-        next.srnu[sr] = v;
-        if (next.state_index[idx(sr)] >= 0) nu_[s + 1][next.state_index[idx(sr)]] = v;
-      }
+  const std::size_t s = idx(k);
+  Stage& st = st_[s];
+  const OcpQpSolution& sol = *sweep_;
+  // Multipliers of the stacked rows: the eliminated ones from the law, the
+  // derived ones (rank reduction) from stage k-1, mapped back through Q.
+  Eigen::VectorXd& nut = st.nut;
+  nut.setZero();
+  for (int j = 0; j < st.eliminated; ++j) nut[j] = st.Nx.row(j).dot(sol.x[s]) + st.nv[j];
+  if (st.degenerate) {
+    // [nu_eliminated; Q2 [nu_derived; 0]] in the basis of the first QR, then Q.
+    Eigen::VectorXd& nut2 = st.nut2;
+    nut2.setZero();
+    for (int j = 0; j < st.state_rows; ++j)
+      if (st.derived_t[idx(j)] >= 0) nut2[st.derived_t[idx(j)]] = st.srnu[j];
+    apply_q(st.qr2, nut2);
+    const Eigen::Index rest = nut.size() - st.rank;
+    nut.tail(rest) = nut2.head(rest);
+    apply_q(st.qr, nut);
+  }
+  scatter_stacked(k);
+}
+
+void ActiveSetRiccati::scatter_stacked(int k) {
+  const std::size_t s = idx(k);
+  const Stage& st = st_[s];
+  Stage& next = st_[s + 1];
+  for (int j = 0; j < st.stacked; ++j) {
+    const double v = st.nut[j];
+    if (st.own_index[idx(j)] >= 0) nu_[s][st.own_index[idx(j)]] = v;
+    const int sr = st.next_index[idx(j)];
+    if (sr >= 0) {
+      next.srnu[sr] = v;
+      if (next.state_index[idx(sr)] >= 0) nu_[s + 1][next.state_index[idx(sr)]] = v;
     }
   }
+}
+
+void ActiveSetRiccati::fixed_multipliers(int k, Eigen::Ref<Eigen::VectorXd> g) {
+  const std::size_t s = idx(k);
+  const Stage& st = st_[s];
+  if (st.stacked > 0) g.noalias() += st.mu0.topRows(st.stacked).transpose() * st.nut.head(st.stacked);
+  for (int i = 0; i < dims_.nu[s]; ++i)
+    if (st.fixed[idx(i)] >= 0) nu_[s][st.fixed[idx(i)]] = -g[i];
 }
 
 }  // namespace ocplab::qp

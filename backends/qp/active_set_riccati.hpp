@@ -140,6 +140,11 @@ class ActiveSetRiccati {
   const OcpQpSolution* sweep_ = nullptr;  // forward()'s solution, for stacked_multipliers
   /// forward(): the multipliers of stage k's stacked rows (and of the state rows of k+1 they carry).
   void stacked_multipliers(int k);
+  /// Stage k's stacked-row multipliers (nut) to their rows: nu_ of stage k and the state rows of k+1.
+  void scatter_stacked(int k);
+  /// The fixed inputs' multipliers of stage k from g (the input gradient without the
+  /// rows' terms; Mu0^T nut is added to it): nu = -g on each fixed input.
+  void fixed_multipliers(int k, Eigen::Ref<Eigen::VectorXd> g);
 };
 
 }  // namespace ocplab::qp

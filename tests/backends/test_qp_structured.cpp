@@ -44,6 +44,18 @@ OcpQp random_lq(int n, int nx, int nu, unsigned seed) {
   return qp;
 }
 
+/// random_lq(12, 4, 2, 4) with every input in [-0.2, 0.2] and r times 10, which
+/// pushes the unconstrained optimum outside the box (active input bounds).
+OcpQp boxed_lq() {
+  OcpQp qp = random_lq(12, 4, 2, 4);
+  for (int k = 0; k < 12; ++k) {
+    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
+    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
+    qp.r[static_cast<std::size_t>(k)] *= 10.0;
+  }
+  return qp;
+}
+
 /// Dense solution of the LQ problem with general equality rows (stage, kind, index, value).
 Eigen::VectorXd dense_constrained(const OcpQp& qp, const std::vector<std::pair<int, ActiveRow>>& rows,
                                   const std::vector<std::pair<int, PenaltyRow>>& penalties = {}) {
@@ -251,12 +263,7 @@ TEST(StructuredIpm, UnconstrainedEqualsRiccati) {
 }
 
 TEST(StructuredIpm, BoxBoundedInputsSatisfyKkt) {
-  OcpQp qp = random_lq(12, 4, 2, 4);
-  for (int k = 0; k < 12; ++k) {
-    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
-    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
-    qp.r[static_cast<std::size_t>(k)] *= 10.0;  // pushes the unconstrained optimum outside the box
-  }
+  OcpQp qp = boxed_lq();
   StructuredIpm ipm;
   ipm.setup(qp.dims);
   OcpQpSolution sol(qp.dims);
@@ -282,12 +289,7 @@ TEST(StructuredIpm, ConvergesToTheSameSolutionWhateverTheCostsUnits) {
   // limit (residuals of 1e-10 are below the rounding of 1e6 gradients); relative to
   // kkt_scale it converges.  The cold start (mu0 = 0.5) is absolute: 8 more
   // iterations here to reach multipliers of 1e6.
-  OcpQp qp = random_lq(12, 4, 2, 4);
-  for (int k = 0; k < 12; ++k) {
-    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
-    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
-    qp.r[static_cast<std::size_t>(k)] *= 10.0;
-  }
+  OcpQp qp = boxed_lq();
   OcpQp big = qp;
   for (int k = 0; k <= 12; ++k) {
     const auto s = static_cast<std::size_t>(k);
@@ -312,12 +314,7 @@ TEST(StructuredIpm, ConvergesToTheSameSolutionWhateverTheCostsUnits) {
 }
 
 TEST(StructuredIpm, StopsAtItsDeadline) {
-  OcpQp qp = random_lq(12, 4, 2, 4);
-  for (int k = 0; k < 12; ++k) {
-    qp.lbu[static_cast<std::size_t>(k)].setConstant(-0.2);
-    qp.ubu[static_cast<std::size_t>(k)].setConstant(0.2);
-    qp.r[static_cast<std::size_t>(k)] *= 10.0;
-  }
+  OcpQp qp = boxed_lq();
   StructuredIpm ipm;
   ipm.setup(qp.dims);
   OcpQpSolution sol(qp.dims);
