@@ -17,7 +17,7 @@ void register_commands(CLI::App& app) {
   register_plan_command(app);
   register_qp_command(app);
   register_run_command(app);
-  register_montecarlo_command(app);
+  register_montecarlo_commands(app);
   register_report_command(app);
   register_sweep_commands(app);
   register_tune_command(app);

@@ -65,7 +65,7 @@ struct RunArgs {
 };
 int run_run(const RunArgs& args);
 
-/// `ocplab montecarlo SCENARIO [--runs N] [--seed S] ... [--replay K]`.
+/// `ocplab montecarlo SCENARIO [--runs N] [--seed S] ... [--shard K/M] [--replay K]`.
 struct MonteCarloArgs {
   std::string scenario;  // required
   int runs = control::MonteCarloOptions{}.runs;
@@ -76,8 +76,16 @@ struct MonteCarloArgs {
   std::string out;  // "": results/montecarlo_<scenario> (a replay: .../replay_<seed>_<K>)
   std::string plan_cache = control::PlanCacheOptions{}.directory;
   std::optional<int> replay;  // run only this run of the campaign
+  std::string shard = "1/1";  // K/M: only the runs i with i % M == K - 1
 };
 int run_montecarlo(const MonteCarloArgs& args);
+
+/// `ocplab montecarlo-merge DIR... --out DIR`.
+struct MonteCarloMergeArgs {
+  std::vector<std::string> dirs;  // required
+  std::string out;                // required
+};
+int run_montecarlo_merge(const MonteCarloMergeArgs& args);
 
 /// `ocplab report DIR`.
 struct ReportArgs {
@@ -122,7 +130,7 @@ void register_verify_plant_command(CLI::App& app);
 void register_plan_command(CLI::App& app);
 void register_qp_command(CLI::App& app);
 void register_run_command(CLI::App& app);
-void register_montecarlo_command(CLI::App& app);
+void register_montecarlo_commands(CLI::App& app);  // montecarlo and montecarlo-merge
 void register_report_command(CLI::App& app);
 void register_sweep_commands(CLI::App& app);  // sweep and sweep-merge
 void register_tune_command(CLI::App& app);

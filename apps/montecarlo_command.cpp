@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <tuple>
 #include <filesystem>
 
 #include "apps/command_support.hpp"
@@ -8,6 +9,7 @@
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
 #include "control/run_output.hpp"
+#include "control/shard.hpp"
 
 namespace ocplab::apps {
 namespace {
@@ -40,6 +42,17 @@ int replay_run(const problems::Scenario& scenario, const control::PlanProvider& 
   return r.result.status.ok() && r.run.silent_nan == 0 ? 0 : 1;
 }
 
+/// The campaign's line of figures and the files written; exit code 0 without crashes and silent NaN, else 1.
+int print_campaign(const nlohmann::json& summary, const std::string& dir) {
+  std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
+              "(not recovered %d)\nwrote %s/montecarlo_summary.json, runs.csv and runs.jsonl\n",
+              summary["status_counts"].dump().c_str(), summary["crashes"].get<int>(), summary["silent_nan"].get<int>(),
+              summary["fallback_steps"]["median"].dump().c_str(), summary["recovery_steps"]["median"].dump().c_str(),
+              summary["recovery_steps"]["p99"].dump().c_str(), summary["recovery_steps"]["not_recovered"].get<int>(),
+              dir.c_str());
+  return summary["crashes"].get<int>() == 0 && summary["silent_nan"].get<int>() == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int run_montecarlo(const MonteCarloArgs& args) {
@@ -57,6 +70,7 @@ int run_montecarlo(const MonteCarloArgs& args) {
     options.jobs = args.jobs;
     options.deadline_s = args.deadline_s;
     options.fault_probability = args.fault_probability;
+    std::tie(options.shard, options.shards) = control::parse_shard(args.shard);
     control::check_campaign(scenario, options);  // before any directory is made
     if (args.replay) {
       const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
@@ -66,7 +80,7 @@ int run_montecarlo(const MonteCarloArgs& args) {
     }
     const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name : args.out;
     control::make_directory(dir);
-    for (const char* f : {"montecarlo_summary.json", "runs.csv"}) std::filesystem::remove(dir + "/" + f);
+    for (const char* f : {"montecarlo_summary.json", "runs.csv", "runs.jsonl"}) std::filesystem::remove(dir + "/" + f);
     const bool tty = stdout_is_terminal();
     options.progress = [tty](int done, int total) {
       if (tty) {
@@ -79,25 +93,37 @@ int run_montecarlo(const MonteCarloArgs& args) {
       }
       std::fflush(stdout);
     };
-    std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
-                options.seed, options.jobs, dir.c_str());
+    if (options.shards == 1) {
+      std::printf("montecarlo %s: %d runs, seed %llu, %d jobs -> %s\n", scenario.name.c_str(), options.runs,
+                  options.seed, options.jobs, dir.c_str());
+    } else {
+      std::printf("montecarlo %s: %d runs (shard %d/%d: %zu here), seed %llu, %d jobs -> %s\n", scenario.name.c_str(),
+                  options.runs, options.shard, options.shards,
+                  control::shard_runs(options.runs, options.shard, options.shards).size(), options.seed, options.jobs,
+                  dir.c_str());
+    }
     std::fflush(stdout);
     std::vector<control::MonteCarloRun> runs;
     const nlohmann::json summary = control::run_monte_carlo(scenario, planner, options, &runs);
     if (tty) std::printf("\n");
-    control::write_file_atomically(dir + "/runs.csv", control::monte_carlo_csv(runs));
-    control::write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
-    std::printf("status %s; crashes %d; silent NaN %d; fallback steps median %s; recovery steps median %s p99 %s "
-                "(not recovered %d)\nwrote %s/montecarlo_summary.json and runs.csv\n",
-                summary["status_counts"].dump().c_str(), summary["crashes"].get<int>(),
-                summary["silent_nan"].get<int>(), summary["fallback_steps"]["median"].dump().c_str(),
-                summary["recovery_steps"]["median"].dump().c_str(), summary["recovery_steps"]["p99"].dump().c_str(),
-                summary["recovery_steps"]["not_recovered"].get<int>(), dir.c_str());
-    return summary["crashes"].get<int>() == 0 && summary["silent_nan"].get<int>() == 0 ? 0 : 1;
+    control::write_monte_carlo_directory(dir, summary, runs);
+    return print_campaign(summary, dir);
   });
 }
 
-void register_montecarlo_command(CLI::App& app) {
+int run_montecarlo_merge(const MonteCarloMergeArgs& args) {
+  return run_guarded([&] {
+    std::vector<control::MonteCarloRun> runs;
+    const nlohmann::json summary = control::merge_monte_carlo(args.dirs, &runs);  // checked before anything is written
+    control::write_monte_carlo_directory(args.out, summary, runs);
+    std::printf("merged %zu shards (%zu runs of %s, seed %llu) into %s\n", args.dirs.size(), runs.size(),
+                summary["scenario"].get<std::string>().c_str(), summary["seed"].get<unsigned long long>(),
+                args.out.c_str());
+    return print_campaign(summary, args.out);
+  });
+}
+
+void register_montecarlo_commands(CLI::App& app) {
   add_command(app, "montecarlo",
               "Seeded closed-loop runs under random perturbations and injected faults: writes "
               "DIR/montecarlo_summary.json and DIR/runs.csv",
@@ -116,6 +142,16 @@ void register_montecarlo_command(CLI::App& app) {
                                "Run only run K of the campaign (same seed, deadline and fault probability), in this "
                                "process, and write its whole run directory (default DIR: "
                                "results/montecarlo_<scenario>/replay_<seed>_<K>)");
+                cmd.add_option("--shard", args.shard,
+                               "K/M: run only the runs i with i % M == K - 1, with the campaign's draws (default 1/1)");
+              });
+  add_command(app, "montecarlo-merge",
+              "Joins the shard directories of one campaign (ocplab montecarlo --shard K/M) into one campaign "
+              "directory: every run exactly once, the same seed, scenario and settings",
+              run_montecarlo_merge, [](CLI::App& cmd, MonteCarloMergeArgs& args) {
+                cmd.add_option("dirs", args.dirs, "Shard directories (each written by ocplab montecarlo --shard K/M)")
+                    ->required();
+                cmd.add_option("--out", args.out, "Output directory")->required();
               });
 }
 

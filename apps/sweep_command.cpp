@@ -56,7 +56,7 @@ int run_sweep(const SweepArgs& args) {
     std::vector<int> mine;
     std::vector<problems::Scenario> scenarios;
     for (std::size_t i = 0; i < grid.size(); ++i) {
-      if (static_cast<int>(i) % m != k - 1) continue;
+      if (!control::in_shard(static_cast<int>(i), k, m)) continue;
       mine.push_back(static_cast<int>(i));
       scenarios.push_back(control::apply_overrides(base, grid[i]));
       control::check_controller_options(scenarios.back());

@@ -14,6 +14,7 @@ add_library(ocplab_control STATIC
   run_output.cpp
   process_pool.cpp
   montecarlo.cpp
+  shard.cpp
   sweep.cpp
   tune.cpp
 )

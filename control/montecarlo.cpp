@@ -1,16 +1,19 @@
 #include "control/montecarlo.hpp"
 
-#include "control/flight.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 
 #include "control/flight.hpp"
 #include "control/process_pool.hpp"
+#include "control/run_files.hpp"
+#include "control/shard.hpp"
+#include "core/option_table.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::control {
@@ -233,6 +236,10 @@ void check_campaign(const problems::Scenario& scenario, const MonteCarloOptions&
   if (!(o.fault_probability >= 0.0 && o.fault_probability <= 1.0)) {
     throw core::ValidationError("fault_probability", "must lie in [0, 1]");
   }
+  if (o.shards < 1 || o.shard < 1 || o.shard > o.shards) {
+    throw core::ValidationError("--shard", "needs 1 <= K <= M (got " + std::to_string(o.shard) + "/" +
+                                               std::to_string(o.shards) + ")");
+  }
   (void)campaign_deadline(scenario, o);
 }
 
@@ -265,9 +272,12 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
     return it != plans.end() ? it->second : planner(s);
   };
 
-  std::vector<MonteCarloRun> runs(static_cast<std::size_t>(o.runs));
+  const std::vector<int> mine = shard_runs(o.runs, o.shard, o.shards);
+  const int count = static_cast<int>(mine.size());
+  std::vector<MonteCarloRun> runs(mine.size());
   int done = 0;
-  const auto work = [&](int index) {
+  const auto work = [&](int slot) {
+    const int index = mine[static_cast<std::size_t>(slot)];
     if (o.child_hook) o.child_hook(index);
     MonteCarloRun r;
     try {
@@ -282,33 +292,54 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
     }
     return monte_carlo_run_json(r).dump() + "\n";
   };
-  run_forked(o.runs, o.jobs, work, [&](const ChildResult& c) {
+  run_forked(count, o.jobs, work, [&](const ChildResult& c) {
+    const int index = mine[static_cast<std::size_t>(c.index)];
     MonteCarloRun r;
-    r.index = c.index;
     bool parsed = false;
     if (!c.crashed) {
       try {
         r = run_from_json(nlohmann::json::parse(c.output));
-        parsed = true;
+        parsed = r.index == index;
       } catch (const std::exception&) {
         parsed = false;
       }
     }
     if (!parsed) {
+      r = MonteCarloRun{};
       r.status = "crash";
       r.message = c.crashed ? c.message : "unreadable result";
     }
+    r.index = index;
     runs[static_cast<std::size_t>(c.index)] = r;
     ++done;
-    if (o.progress) o.progress(done, o.runs);
+    if (o.progress) o.progress(done, count);
   });
+  nlohmann::json j = monte_carlo_summary(campaign_identity(scenario, o), o.shard, o.shards, runs);
+  if (runs_out) *runs_out = std::move(runs);
+  return j;
+}
 
-  nlohmann::json j;
-  j["scenario"] = scenario.name;
-  j["runs"] = o.runs;
-  j["seed"] = o.seed;
-  j["deadline_s"] = deadline;
-  j["fault_probability"] = o.fault_probability;
+std::vector<int> shard_runs(int runs, int shard, int shards) {
+  std::vector<int> out;
+  for (int i = shard - 1; i < runs; i += shards) out.push_back(i);
+  return out;
+}
+
+nlohmann::json campaign_identity(const problems::Scenario& scenario, const MonteCarloOptions& o) {
+  return {{"scenario", scenario.name},
+          {"scenario_digest", core::hex64(core::fnv1a(problems::scenario_yaml(scenario)))},
+          {"runs", o.runs},
+          {"seed", o.seed},
+          {"deadline_s", campaign_deadline(scenario, o)},
+          {"fault_probability", o.fault_probability},
+          {"recovery_error_m", o.recovery_error_m}};
+}
+
+nlohmann::json monte_carlo_summary(const nlohmann::json& identity, int shard, int shards,
+                                   const std::vector<MonteCarloRun>& runs) {
+  nlohmann::json j = identity;
+  j["shard"] = std::to_string(shard) + "/" + std::to_string(shards);
+  j["shard_runs"] = runs.size();
   std::map<std::string, int> status_counts;
   std::map<std::string, std::vector<const MonteCarloRun*>> by_fault;
   std::vector<double> fallback, recovery, p_rms, p_max, att_max, clearance, wall, soft_active, max_slack;
@@ -369,7 +400,6 @@ nlohmann::json run_monte_carlo(const problems::Scenario& scenario, const PlanPro
                     {"status_counts", sc}};
   }
   j["faults"] = faults;
-  if (runs_out) *runs_out = std::move(runs);
   return j;
 }
 
@@ -389,6 +419,123 @@ std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs) {
     out += buf + msg + "\n";
   }
   return out;
+}
+
+std::string monte_carlo_jsonl(const std::vector<MonteCarloRun>& runs) {
+  std::string out;
+  for (const MonteCarloRun& r : runs) out += monte_carlo_run_json(r).dump() + "\n";
+  return out;
+}
+
+void write_monte_carlo_directory(const std::string& dir, const nlohmann::json& summary,
+                                 const std::vector<MonteCarloRun>& runs) {
+  make_directory(dir);
+  // The summary goes first and comes back last: a directory with a summary is complete.
+  std::filesystem::remove(dir + "/montecarlo_summary.json");
+  write_file_atomically(dir + "/runs.jsonl", monte_carlo_jsonl(runs));
+  write_file_atomically(dir + "/runs.csv", monte_carlo_csv(runs));
+  write_file_atomically(dir + "/montecarlo_summary.json", summary.dump(2) + "\n");
+}
+
+nlohmann::json merge_monte_carlo(const std::vector<std::string>& dirs, std::vector<MonteCarloRun>* runs_out) {
+  if (dirs.empty()) throw core::ValidationError("montecarlo-merge", "no directories given");
+  static const char* const kIdentity[] = {"scenario",          "scenario_digest",  "runs", "seed", "deadline_s",
+                                          "fault_probability", "recovery_error_m"};
+  nlohmann::json identity;
+  std::string first;
+  std::map<int, MonteCarloRun> by_index;
+  std::map<int, std::vector<std::string>> seen;  // run -> the directories that hold it
+  for (const std::string& d : dirs) {
+    const std::string summary_file = d + "/montecarlo_summary.json";
+    std::ifstream in(summary_file);
+    if (!in) throw core::ValidationError(d, "no montecarlo_summary.json (not a finished campaign directory)");
+    nlohmann::json s;
+    try {
+      s = nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+      throw core::ValidationError(summary_file, e.what());
+    }
+    nlohmann::json id = nlohmann::json::object();
+    for (const char* key : kIdentity) {
+      if (!s.contains(key)) {
+        throw core::ValidationError(summary_file, std::string("no ") + key +
+                                                      " (written before ocplab montecarlo had shards?)");
+      }
+      id[key] = s[key];
+    }
+    if (identity.is_null()) {
+      identity = id;
+      first = d;
+    }
+    for (const char* key : kIdentity) {
+      if (id[key] != identity[key]) {
+        throw core::ValidationError(key, d + " is a shard of another campaign: " + id[key].dump() + " there, " +
+                                             identity[key].dump() + " in " + first);
+      }
+    }
+    std::pair<int, int> shard;
+    try {
+      shard = parse_shard(s.value("shard", std::string()));
+    } catch (const core::ValidationError& e) {
+      throw core::ValidationError(summary_file, std::string("shard: ") + e.what());
+    }
+    const int runs = identity["runs"].get<int>();
+    std::ifstream jl(d + "/runs.jsonl");
+    if (!jl) throw core::ValidationError(d, "no runs.jsonl");
+    std::string line;
+    int lines = 0;
+    for (int n = 1; std::getline(jl, line); ++n) {
+      if (line.empty()) continue;
+      const std::string where = d + "/runs.jsonl:" + std::to_string(n);
+      MonteCarloRun r;
+      try {
+        r = run_from_json(nlohmann::json::parse(line));
+      } catch (const std::exception& e) {
+        throw core::ValidationError(where, e.what());
+      }
+      if (r.index < 0 || r.index >= runs || !in_shard(r.index, shard.first, shard.second)) {
+        throw core::ValidationError(where, "run " + std::to_string(r.index) + " is not a run of shard " +
+                                               s["shard"].get<std::string>() + " of " + std::to_string(runs) +
+                                               " runs");
+      }
+      ++lines;
+      seen[r.index].push_back(d);
+      by_index.emplace(r.index, std::move(r));
+    }
+    if (lines != s.value("shard_runs", -1)) {
+      throw core::ValidationError(d + "/runs.jsonl", std::to_string(lines) + " runs, the summary says " +
+                                                         s.value("shard_runs", nlohmann::json(nullptr)).dump());
+    }
+  }
+  std::vector<int> repeated, missing;
+  std::string repeated_where;
+  for (const auto& [index, where] : seen) {
+    if (where.size() < 2) continue;
+    if (repeated.empty()) {
+      for (const std::string& w : where) repeated_where += (repeated_where.empty() ? "" : ", ") + w;
+    }
+    repeated.push_back(index);
+  }
+  const int runs = identity["runs"].get<int>();
+  if (!repeated.empty()) {
+    throw core::ValidationError("montecarlo-merge", std::to_string(repeated.size()) + " of " + std::to_string(runs) +
+                                                        " runs repeated (" + format_indices(repeated) + "; run " +
+                                                        std::to_string(repeated.front()) + " in " + repeated_where + ")");
+  }
+  for (int i = 0; i < runs; ++i) {
+    if (by_index.count(i) == 0) missing.push_back(i);
+  }
+  if (!missing.empty()) {
+    throw core::ValidationError("montecarlo-merge", std::to_string(missing.size()) + " of " + std::to_string(runs) +
+                                                        " runs missing (" + format_indices(missing) + ")");
+  }
+  std::vector<MonteCarloRun> runs_list;
+  runs_list.reserve(by_index.size());
+  for (auto& [index, r] : by_index) runs_list.push_back(std::move(r));
+  nlohmann::json j = monte_carlo_summary(identity, 1, 1, runs_list);
+  j["merged_from"] = dirs;
+  if (runs_out) *runs_out = std::move(runs_list);
+  return j;
 }
 
 }  // namespace ocplab::control

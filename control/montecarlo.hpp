@@ -30,6 +30,9 @@ struct MonteCarloOptions {
   double deadline_s = 0.0;  // the controllers' feedback deadline; 0: the scenario's, else ts / 4
   double fault_probability = 0.5;
   double recovery_error_m = 0.05;  // recovered: back on the QP solution and e_p below this
+  /// Shard K of M (1 <= K <= M): only the runs i with i % M == K - 1, with the draws of
+  /// the whole campaign (run i always draws from (seed, i)).
+  int shard = 1, shards = 1;
   /// Called in the parent after each finished run (progress display); may be empty.
   std::function<void(int done, int total)> progress{};
   /// Called in the child process before its run (tests use it to crash a run); may be empty.
@@ -62,9 +65,24 @@ struct MonteCarloRun {
 /// The feedback deadline of a campaign: options.deadline_s, else the scenario's
 /// controller.deadline_s, else ts / 4 (checked: positive and below ts).
 double campaign_deadline(const problems::Scenario& scenario, const MonteCarloOptions& options);
-/// Throws ValidationError naming runs, jobs, fault_probability or deadline when the options
-/// cannot run a campaign on this scenario (called before anything is written).
+/// Throws ValidationError naming runs, jobs, fault_probability, deadline or shard when the
+/// options cannot run a campaign on this scenario (called before anything is written).
 void check_campaign(const problems::Scenario& scenario, const MonteCarloOptions& options);
+
+/// The run indices of shard K of M of a campaign of `runs` runs: i % M == K - 1, ascending
+/// (empty when K > runs).
+std::vector<int> shard_runs(int runs, int shard, int shards);
+
+/// What defines a campaign, the fields a merge checks equal in every shard: scenario (name),
+/// scenario_digest (hash of the resolved scenario), runs, seed, deadline_s,
+/// fault_probability, recovery_error_m.
+nlohmann::json campaign_identity(const problems::Scenario& scenario, const MonteCarloOptions& options);
+
+/// montecarlo_summary.json: the campaign's identity, "shard" ("K/M"), "shard_runs" and the
+/// figures over `runs` (status_counts, crashes, fallback_steps, recovery_steps, tracking,
+/// faults, ...).  The one function behind a campaign's, a shard's and a merge's summary.
+nlohmann::json monte_carlo_summary(const nlohmann::json& identity, int shard, int shards,
+                                   const std::vector<MonteCarloRun>& runs);
 
 /// The perturbation as JSON (perturbation.json of a replayed run).
 nlohmann::json perturbation_json(const Perturbation& perturbation);
@@ -76,7 +94,7 @@ nlohmann::json monte_carlo_run_json(const MonteCarloRun& run);
 MonteCarloRun summarize_run(int index, const Perturbation& perturbation, const ExperimentResult& result,
                             double recovery_error_m);
 
-/// Runs every run (forked, `jobs` at a time) and returns the summary JSON
+/// Runs the runs of the shard (forked, `jobs` at a time) and returns the summary JSON
 /// ("runs", "status_counts", "fallback_steps", "recovery_steps" {median, p99, count,
 /// not_recovered}, "tracking", "crashes", "silent_nan", "faults"); `runs_out`
 /// receives the per-run figures.
@@ -97,5 +115,21 @@ MonteCarloReplay replay_monte_carlo_run(const problems::Scenario& scenario, cons
 
 /// runs.csv: one row per run.
 std::string monte_carlo_csv(const std::vector<MonteCarloRun>& runs);
+
+/// runs.jsonl: one monte_carlo_run_json per line, at full precision (what a merge reads;
+/// runs.csv rounds to 6 digits).
+std::string monte_carlo_jsonl(const std::vector<MonteCarloRun>& runs);
+
+/// The files of a campaign directory: runs.jsonl, runs.csv, then montecarlo_summary.json
+/// (each written atomically; the summary last, so its presence means the others are whole).
+void write_monte_carlo_directory(const std::string& dir, const nlohmann::json& summary,
+                                 const std::vector<MonteCarloRun>& runs);
+
+/// `ocplab montecarlo-merge`: joins the shard directories of one campaign.  Throws
+/// ValidationError (nothing written) for a directory without the files, a shard of another
+/// campaign (naming the differing identity field), a run outside its shard, and runs missing
+/// or repeated (naming their indices).  `runs_out` receives the runs by index; the summary
+/// is monte_carlo_summary(identity, 1, 1, runs), as the unsharded campaign's.
+nlohmann::json merge_monte_carlo(const std::vector<std::string>& dirs, std::vector<MonteCarloRun>* runs_out);
 
 }  // namespace ocplab::control

@@ -119,23 +119,6 @@ std::vector<Overrides> expand_grid(const std::vector<SweepAxis>& axes) {
   return points;
 }
 
-std::pair<int, int> parse_shard(const std::string& text) {
-  const auto slash = text.find('/');
-  int k = 0, m = 0;
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    std::size_t used = 0;
-    k = std::stoi(text.substr(0, slash), &used);
-    if (used != slash) throw std::invalid_argument("K");
-    m = std::stoi(text.substr(slash + 1), &used);
-    if (used != text.size() - slash - 1) throw std::invalid_argument("M");
-  } catch (const std::exception&) {
-    throw core::ValidationError("--shard", "expected K/M with integers (got '" + text + "')");
-  }
-  if (m < 1 || k < 1 || k > m) throw core::ValidationError("--shard", "needs 1 <= K <= M (got '" + text + "')");
-  return {k, m};
-}
-
 problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides) {
   if (base.file.empty()) throw core::ValidationError("scenario", "a sweep needs a scenario file");
   YAML::Node root = YAML::LoadFile(base.file);
@@ -244,17 +227,13 @@ std::string merge_sweeps(const std::vector<std::string>& dirs, nlohmann::json* i
     }
   }
   const int points = first.value("points", 0);
-  std::string missing;
-  int n_missing = 0;
+  std::vector<int> missing;
   for (int i = 0; i < points; ++i) {
-    if (rows.count(i) == 0) {
-      if (++n_missing <= 10) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
-    }
+    if (rows.count(i) == 0) missing.push_back(i);
   }
-  if (n_missing > 0) {
-    throw core::ValidationError("sweep-merge", std::to_string(n_missing) + " of " + std::to_string(points) +
-                                                   " points missing (" + missing + (n_missing > 10 ? ", ..." : "") +
-                                                   ")");
+  if (!missing.empty()) {
+    throw core::ValidationError("sweep-merge", std::to_string(missing.size()) + " of " + std::to_string(points) +
+                                                   " points missing (" + format_indices(missing) + ")");
   }
   std::string out = header + "\n";
   for (const auto& [index, row] : rows) out += row.first + "\n";

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "control/shard.hpp"  // parse_shard: the points i with i % M == K - 1
 #include "problems/scenario.hpp"
 
 namespace ocplab::control {
@@ -28,8 +29,6 @@ using Overrides = std::vector<std::pair<std::string, std::string>>;
 std::vector<SweepAxis> parse_sets(const std::vector<std::string>& sets);
 /// The grid, point-major with the last axis fastest: point i's overrides.
 std::vector<Overrides> expand_grid(const std::vector<SweepAxis>& axes);
-/// Shard "K/M" (1 <= K <= M): the points i with i % M == K - 1.  Throws ValidationError("--shard").
-std::pair<int, int> parse_shard(const std::string& text);
 
 /// The scenario with the overrides (validated: errors name "--set <key>: ...").
 problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
@@ -191,47 +192,183 @@ testing::CommandCall montecarlo(const std::string& scenario, unsigned long long 
   return testing::call(apps::run_montecarlo, a);
 }
 
-TEST(MonteCarloCommand, ChunksWithDistinctSeedsMergeIntoOneCampaign) {
-  // Two 3-run campaigns (seeds 1 and 2) of a 2 s set-point step, joined by
-  // reports/montecarlo_merge.py; a repeated seed is refused.
-  const std::string root = ocplab::testing::fresh_directory("mc_chunks");
-  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2");
-  for (const unsigned long long seed : {1ULL, 2ULL}) {
-    const std::string out = root + "/s" + std::to_string(seed);
-    const auto r = montecarlo(scenario, seed, out, 3, 2);
+/// `ocplab montecarlo SCENARIO --seed SEED --runs RUNS --shard SHARD --out OUT` (fault in every run).
+testing::CommandCall montecarlo_shard(const std::string& scenario, unsigned long long seed, int runs,
+                                      const std::string& shard, const std::string& out) {
+  apps::MonteCarloArgs a;
+  a.scenario = scenario;
+  a.seed = seed;
+  a.runs = runs;
+  a.jobs = 2;
+  a.fault_probability = 1.0;
+  a.shard = shard;
+  a.out = out;
+  return testing::call(apps::run_montecarlo, a);
+}
+
+testing::CommandCall montecarlo_merge(const std::vector<std::string>& dirs, const std::string& out) {
+  apps::MonteCarloMergeArgs a;
+  a.dirs = dirs;
+  a.out = out;
+  return testing::call(apps::run_montecarlo_merge, a);
+}
+
+/// runs.csv's rows without the wall_time_s column (the only figure that depends on the clock).
+std::vector<std::string> rows_without_wall_time(const std::string& file) {
+  std::ifstream in(file);
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::string row;
+    std::size_t start = 0;
+    for (int column = 0; start <= line.size(); ++column) {
+      const std::size_t end = std::min(line.find(',', start), line.size());
+      if (column != 12) row += line.substr(start, end - start) + ",";
+      start = end + 1;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+/// montecarlo_summary.json without what depends on the clock (wall_time_s) or on the merge (merged_from).
+nlohmann::json summary_figures(const std::string& dir) {
+  std::ifstream in(dir + "/montecarlo_summary.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  j.erase("wall_time_s");
+  j.erase("merged_from");
+  return j;
+}
+
+TEST(MonteCarlo, ShardsPartitionTheRuns) {
+  EXPECT_EQ(shard_runs(5, 1, 1), (std::vector<int>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(shard_runs(5, 2, 3), (std::vector<int>{1, 4}));
+  EXPECT_EQ(shard_runs(5, 6, 7), std::vector<int>{});
+  for (int m : {1, 3, 7}) {
+    std::vector<int> all;
+    for (int k = 1; k <= m; ++k) {
+      for (int i : shard_runs(5, k, m)) all.push_back(i);
+    }
+    std::sort(all.begin(), all.end());
+    EXPECT_EQ(all, (std::vector<int>{0, 1, 2, 3, 4})) << m;
+  }
+}
+
+TEST(MonteCarloCommand, ShardsMergeIntoTheUnshardedCampaign) {
+  // A 5-run campaign (a fault in every run, zero delay: nothing but wall_time_s depends on
+  // the clock) run whole, and in M = 1, 3 and 7 shards (7 > 5: two shards are empty) merged:
+  // runs.csv row for row and the summary's figures equal.
+  namespace fs = std::filesystem;
+  const std::string root = ocplab::testing::fresh_directory("mc_shards");
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 2, delay: zero");
+  const auto whole = montecarlo_shard(scenario, 3, 5, "1/1", root + "/whole");
+  ASSERT_EQ(whole.exit_code, 0) << whole.out << whole.err;
+  for (const char* f : {"runs.csv", "runs.jsonl", "montecarlo_summary.json"}) EXPECT_TRUE(fs::exists(root + "/whole/" + f));
+  const nlohmann::json expected = summary_figures(root + "/whole");
+  EXPECT_EQ(expected["shard"], "1/1");
+  EXPECT_EQ(expected["shard_runs"], 5);
+  EXPECT_EQ(expected["seed"], 3);
+  for (const int m : {1, 3, 7}) {
+    std::vector<std::string> dirs;
+    for (int k = 1; k <= m; ++k) {
+      const std::string shard = std::to_string(k) + "/" + std::to_string(m);
+      const std::string out = root + "/m" + std::to_string(m) + "_k" + std::to_string(k);
+      const auto r = montecarlo_shard(scenario, 3, 5, shard, out);
+      ASSERT_EQ(r.exit_code, 0) << shard << r.out << r.err;
+      const std::size_t here = shard_runs(5, k, m).size();
+      if (m > 1) {
+        EXPECT_EQ(r.out.rfind("montecarlo tiny: 5 runs (shard " + shard + ": " + std::to_string(here) +
+                                  " here), seed 3, 2 jobs -> " + out + "\n",
+                              0),
+                  0u)
+            << r.out;
+      }
+      const nlohmann::json s = summary_figures(out);
+      EXPECT_EQ(s["shard"], shard);
+      EXPECT_EQ(s["shard_runs"], here);
+      EXPECT_EQ(s["runs"], 5);  // the campaign's, not the shard's
+      EXPECT_EQ(rows_without_wall_time(out + "/runs.csv").size(), 1 + here);
+      dirs.push_back(out);
+    }
+    const std::string merged = root + "/merged" + std::to_string(m);
+    const auto r = montecarlo_merge(dirs, merged);
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-    EXPECT_EQ(r.out.rfind("montecarlo tiny: 3 runs, seed " + std::to_string(seed) + ", 2 jobs -> " + out + "\n", 0), 0u)
+    EXPECT_EQ(r.out.rfind("merged " + std::to_string(m) + " shards (5 runs of tiny, seed 3) into " + merged + "\n", 0),
+              0u)
         << r.out;
-    EXPECT_NE(r.out.find("\nwrote " + out + "/montecarlo_summary.json and runs.csv\n"), std::string::npos) << r.out;
+    EXPECT_EQ(rows_without_wall_time(merged + "/runs.csv"), rows_without_wall_time(root + "/whole/runs.csv")) << m;
+    EXPECT_EQ(summary_figures(merged), expected) << m;
   }
-  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string script = std::string(OCPLAB_TEST_SOURCE_DIR) + "/reports/montecarlo_merge.py";
-  auto merge = [&](const std::string& dirs) {
-    const ocplab::testing::CliRun r = ocplab::testing::run_command(python + " " + script + " " + dirs + " 2>&1");
-    return std::make_pair(r.exit_code, r.output);
+}
+
+TEST(MonteCarloCommand, MergeRefusesMissingRepeatedAndForeignShardsNamingThem) {
+  namespace fs = std::filesystem;
+  const std::string root = ocplab::testing::fresh_directory("mc_merge_bad");
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 1, delay: zero");
+  // Runs 0..4 in 3 shards: {0, 3}, {1, 4}, {2}.
+  for (int k = 1; k <= 3; ++k) {
+    const auto r = montecarlo_shard(scenario, 3, 5, std::to_string(k) + "/3", root + "/k" + std::to_string(k));
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  }
+  const std::string k1 = root + "/k1", k2 = root + "/k2", k3 = root + "/k3";
+  const std::string out = root + "/out";
+  const auto missing = montecarlo_merge({k1, k3}, out);
+  EXPECT_TRUE(testing::IsBadInput(missing, "montecarlo-merge"));
+  EXPECT_NE(missing.err.find("2 of 5 runs missing (1, 4)"), std::string::npos) << missing.err;
+  const auto repeated = montecarlo_merge({k1, k2, k3, k1}, out);
+  EXPECT_TRUE(testing::IsBadInput(repeated, "montecarlo-merge"));
+  EXPECT_NE(repeated.err.find("2 of 5 runs repeated (0, 3; run 0 in " + k1 + ", " + k1 + ")"), std::string::npos)
+      << repeated.err;
+  // Shards of other campaigns: the differing field is named.
+  const auto other = [&](const std::string& name, const std::string& file, unsigned long long seed, int runs,
+                         const std::string& shard) {
+    const auto r = montecarlo_shard(file, seed, runs, shard, root + "/" + name);
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    return root + "/" + name;
   };
-  const auto [code, out] = merge(root + "/s1 " + root + "/s2");
-  ASSERT_EQ(code, 0) << out;
-  const nlohmann::json j = nlohmann::json::parse(out);
-  EXPECT_EQ(j["runs"], 6);
-  EXPECT_EQ(j["seeds"], nlohmann::json::array({1, 2}));
-  EXPECT_EQ(j["crashes"], 0);
-  EXPECT_EQ(j["silent_nan"], 0);
-  int counted = 0;
-  for (const auto& [status, n] : j["status_counts"].items()) counted += n.get<int>();
-  EXPECT_EQ(counted, 6);
-  EXPECT_EQ(j["p_max"]["count"], 6);
-  // The merged maximum is the larger of the two campaigns' maxima, to runs.csv's
-  // precision (6 significant digits: relative rounding up to 5e-6).
-  double worst = 0.0;
-  for (const char* d : {"/s1", "/s2"}) {
-    std::ifstream in(root + d + "/montecarlo_summary.json");
-    worst = std::max(worst, nlohmann::json::parse(in)["tracking"]["p_max"]["max"].get<double>());
+  const auto foreign = [&](const std::string& dir, const std::string& field) {
+    const auto r = montecarlo_merge({k1, k2, dir}, out);
+    EXPECT_TRUE(testing::IsBadInput(r, field)) << dir;
+    EXPECT_NE(r.err.find(dir + " is a shard of another campaign"), std::string::npos) << r.err;
+  };
+  foreign(other("seed4", scenario, 4, 5, "3/3"), "seed");
+  foreign(other("runs6", scenario, 3, 6, "3/3"), "runs");
+  fs::create_directories(root + "/goal");
+  const std::string moved = ocplab::testing::write_setpoint_scenario(root + "/goal", "0.3", "duration: 1, delay: zero");
+  foreign(other("goal", moved, 3, 5, "3/3"), "scenario_digest");
+  apps::MonteCarloArgs a;
+  a.scenario = scenario;
+  a.seed = 3;
+  a.runs = 5;
+  a.fault_probability = 0.5;
+  a.shard = "3/3";
+  a.out = root + "/p05";
+  ASSERT_EQ(testing::call(apps::run_montecarlo, a).exit_code, 0);
+  foreign(a.out, "fault_probability");
+  // Not a campaign directory, or a truncated one.
+  EXPECT_TRUE(testing::IsBadInput(montecarlo_merge({k1, k2, root + "/none"}, out), root + "/none"));
+  std::ofstream(k3 + "/runs.jsonl") << "";  // the summary says 1 run
+  const auto truncated = montecarlo_merge({k1, k2, k3}, out);
+  EXPECT_TRUE(testing::IsBadInput(truncated, k3 + "/runs.jsonl"));
+  EXPECT_FALSE(fs::exists(out));  // nothing written by a refused merge
+  EXPECT_TRUE(testing::IsBadInput(montecarlo_merge({}, out), "montecarlo-merge"));
+}
+
+TEST(MonteCarloCommand, BadShardIsRejectedNamingTheArgumentBeforeAnythingIsWritten) {
+  namespace fs = std::filesystem;
+  const std::string root = ocplab::testing::fresh_directory("mc_bad_shard");
+  const std::string scenario = ocplab::testing::write_setpoint_scenario(root, "0.2", "duration: 1, delay: zero");
+  for (const char* bad : {"0/4", "5/4", "1/0", "abc", "1/4x", ""}) {
+    const auto r = montecarlo_shard(scenario, 1, 4, bad, root + "/out");
+    EXPECT_TRUE(testing::IsBadInput(r, "--shard")) << bad;
+    EXPECT_EQ(r.out, "") << bad;
   }
-  EXPECT_NEAR(j["p_max"]["max"].get<double>(), worst, 5e-6 * worst);
-  const auto [twice, why] = merge(root + "/s1 " + root + "/s1");
-  EXPECT_EQ(twice, 2);
-  EXPECT_NE(why.find("seed 1 appears twice"), std::string::npos) << why;
+  EXPECT_FALSE(fs::exists(root + "/out"));
+  // The binary: exit code 2 and the argument named.
+  const ocplab::testing::CliRun cli = ocplab::testing::run_cli("montecarlo " + scenario + " --runs 2 --shard 5/4 --out " +
+                                                               root + "/out");
+  EXPECT_EQ(cli.exit_code, 2) << cli.output;
+  EXPECT_EQ(cli.output.rfind("ocplab: error: --shard: ", 0), 0u) << cli.output;
+  EXPECT_FALSE(fs::exists(root + "/out"));
 }
 
 TEST(MonteCarloCommand, ReplayRepeatsOneRunOfTheCampaignWithItsFiles) {
