@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The merge job of a sharded sweep: `ocplab sweep-merge OUT/shard_1 ... OUT/shard_M --out
+# OUT/merged`, submitted with --dependency=afterok:<array job> by scripts/slurm/submit.sh.
+# It fails (exit 2, naming the points) unless every point of the grid is there exactly once.
+#SBATCH --job-name=ocplab-sweep-merge
+#SBATCH --cpus-per-task=1
+#SBATCH --mem=1G
+#SBATCH --time=00:10:00
+set -euo pipefail
+out="$1" shards="$2"
+dirs=()
+for ((k = 1; k <= shards; ++k)); do dirs+=("$out/shard_$k"); done
+exec "${OCPLAB_BIN:-ocplab}" sweep-merge "${dirs[@]}" --out "$out/merged"
