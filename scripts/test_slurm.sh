@@ -177,6 +177,23 @@ done
 [ -f "$work/mc/merged/montecarlo_summary.json" ] || fail "no merged montecarlo_summary.json"
 say "cluster done after $((SECONDS - start)) s"
 
+# A failing array (bad input: every task exits 2): its merge must never run (afterok) and is
+# cancelled (--kill-on-invalid-dep=yes).
+bad_ids="$(bash "$root/scripts/slurm/submit.sh" montecarlo "$scenario" "$work/bad" 2 --runs 0)"
+bad_merge="$(awk '$1 == "merge" { print $2 }' <<<"$bad_ids")"
+while :; do
+  st="$(job_state "$bad_merge")"
+  case "$st" in
+    CANCELLED) break ;;
+    COMPLETED | RUNNING | FAILED) fail "the merge $bad_merge of a failed array ran ($st)" ;;
+  esac
+  [ $SECONDS -lt $deadline ] || fail "the merge $bad_merge of a failed array is still $st after ${timeout_s} s"
+  sleep 1
+done
+[ ! -e "$work/bad/merged" ] || fail "the merge of a failed array wrote $work/bad/merged"
+grep -q -- "--shard\|runs: must be >= 1" "$work"/bad/logs/montecarlo_*_1.out || fail "no error in the failed task's log"
+say "a failed array: its merge job $bad_merge was cancelled, nothing merged"
+
 # 5. The same sweep and campaign, unsharded, directly.
 "$ocplab" sweep "$scenario" "${sweep_sets[@]}" --jobs "$cpus" --plan-cache "$work/plan_cache" --out "$work/sweep_direct" >/dev/null
 "$ocplab" montecarlo "$scenario" "${mc_args[@]}" --jobs "$cpus" --plan-cache "$work/plan_cache" --out "$work/mc_direct" >/dev/null

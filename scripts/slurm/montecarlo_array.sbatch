@@ -12,5 +12,7 @@ set -euo pipefail
 out="$1" shards="$2" scenario="$3"
 shift 3
 k="${SLURM_ARRAY_TASK_ID:?not an array task (submit with --array=1-M)}"
-exec "${OCPLAB_BIN:-ocplab}" montecarlo "$scenario" "$@" --shard "$k/$shards" --jobs "${SLURM_CPUS_PER_TASK:-1}" \
-  --plan-cache "$out/plan_cache" --out "$out/shard_$k"
+cmd=("${OCPLAB_BIN:-ocplab}" montecarlo "$scenario" "$@" --shard "$k/$shards" --jobs "${SLURM_CPUS_PER_TASK:-1}"
+  --plan-cache "$out/plan_cache" --out "$out/shard_$k")
+echo "task $k/$shards of job ${SLURM_ARRAY_JOB_ID:-?} on $(hostname): ${cmd[*]}"
+exec "${cmd[@]}"
