@@ -51,8 +51,17 @@ stop_daemons() {
     kill -9 "$pid" 2>/dev/null || true
   done
 }
+submitted=()  # the job ids this script submitted
 on_exit() {
   local code=$?
+  # A failure or an interrupt may leave jobs running: cancel ours before the daemons stop.
+  if [ "${#submitted[@]}" -gt 0 ] && [ -s "$tmp/slurmctld.pid" ]; then
+    scancel "${submitted[@]}" 2>/dev/null || true
+    for _ in $(seq 50); do
+      [ -z "$(squeue -h -j "$(IFS=,; echo "${submitted[*]}")" 2>/dev/null)" ] && break
+      sleep 0.2
+    done
+  fi
   stop_daemons
   if [ "$code" -ne 0 ] && [ -d "$tmp" ]; then
     for log in "$tmp"/log/*.log "$tmp"/work/*/logs/*; do
@@ -144,7 +153,9 @@ mc_args=(--runs 10 --seed 7 --fault-probability 0.5)                 # 10 runs: 
 export OCPLAB_BIN="$ocplab" OCPLAB_CPUS=1 OCPLAB_MEM=500M OCPLAB_TIME=00:10:00
 say "submitting through scripts/slurm/submit.sh"
 sweep_ids="$(bash "$root/scripts/slurm/submit.sh" sweep "$scenario" "$work/sweep" 4 "${sweep_sets[@]}")"
+submitted+=($(awk '{ print $2 }' <<<"$sweep_ids"))
 mc_ids="$(bash "$root/scripts/slurm/submit.sh" montecarlo "$scenario" "$work/mc" 4 "${mc_args[@]}")"
+submitted+=($(awk '{ print $2 }' <<<"$mc_ids"))
 echo "sweep:      $(echo $sweep_ids)"
 echo "montecarlo: $(echo $mc_ids)"
 sweep_merge="$(awk '$1 == "merge" { print $2 }' <<<"$sweep_ids")"
@@ -180,6 +191,7 @@ say "cluster done after $((SECONDS - start)) s"
 # A failing array (bad input: every task exits 2): its merge must never run (afterok) and is
 # cancelled (--kill-on-invalid-dep=yes).
 bad_ids="$(bash "$root/scripts/slurm/submit.sh" montecarlo "$scenario" "$work/bad" 2 --runs 0)"
+submitted+=($(awk '{ print $2 }' <<<"$bad_ids"))
 bad_merge="$(awk '$1 == "merge" { print $2 }' <<<"$bad_ids")"
 while :; do
   st="$(job_state "$bad_merge")"
