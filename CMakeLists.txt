@@ -25,6 +25,34 @@ if(OCPLAB_FUZZ)
   set(OCPLAB_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
 endif()
 
+# Target instruction set of every translation unit (Eigen's packets must be the same
+# everywhere): auto = x86-64-v3 (AVX2, FMA) when the building machine has it, else the
+# compiler's default; native; none; or any -march value (x86-64-v2, ...).  The small
+# dense blocks of the QP layer and the sensitivities run about 2x faster with AVX2 and
+# FMA than with the SSE2 default (docs/benchmarks.md).  A binary built with auto or
+# native runs only on machines with the same extensions: packages for others set
+# OCPLAB_ARCH=none or a lower level.
+set(OCPLAB_ARCH "auto" CACHE STRING "Instruction set: auto, native, none, or a -march value")
+if(OCPLAB_ARCH STREQUAL "auto")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v3")
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
+                        OCPLAB_HOST_HAS_X86_64_V3)
+  unset(CMAKE_REQUIRED_FLAGS)
+  set(OCPLAB_MARCH "")
+  if(OCPLAB_HOST_HAS_X86_64_V3)
+    set(OCPLAB_MARCH "x86-64-v3")
+  endif()
+elseif(OCPLAB_ARCH STREQUAL "none")
+  set(OCPLAB_MARCH "")
+else()
+  set(OCPLAB_MARCH "${OCPLAB_ARCH}")
+endif()
+if(OCPLAB_MARCH)
+  add_compile_options(-march=${OCPLAB_MARCH})
+endif()
+message(STATUS "ocplab: instruction set -march=${OCPLAB_MARCH} (OCPLAB_ARCH=${OCPLAB_ARCH})")
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})

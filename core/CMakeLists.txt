@@ -9,6 +9,7 @@ add_library(ocplab_core
   ocp.cpp
   costs.cpp
   option_table.cpp
+  dense_kernels.cpp
 )
 target_include_directories(ocplab_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ocplab_core PUBLIC Eigen3::Eigen PRIVATE ocplab_warnings)

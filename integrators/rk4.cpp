@@ -109,61 +109,90 @@ void Rk4::step_with_sensitivities(const Eigen::Ref<const Eigen::VectorXd>& x,
 void Rk4::variational_step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                            std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
                            Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b) {
-  // S = d x / d [x0; u] is carried through every stage: for a stage point x_i with
-  // sensitivity S_i, K_i = f_x(x_i) S_i + [0 f_u(x_i)] is the sensitivity of k_i.
+  if (options_.fixed_size_kernels && nx_ == 13) {
+    if (nu_ == 6) return variational_fixed<13, 6>(x, u, p, h, x_next, a, b);
+    if (nu_ == 12) return variational_fixed<13, 12>(x, u, p, h, x_next, a, b);
+  }
   Variational& w = var_;
-  const double hs = h / options_.substeps;
   w.x0 = x;
   w.s0.setZero();
   w.s0.leftCols(nx_).setIdentity();
-  const double c[4] = {0.0, 0.5, 0.5, 1.0};        // stage offsets
-  const double weight[4] = {1.0, 2.0, 2.0, 1.0};   // Simpson-like RK4 weights
-  for (int sub = 0; sub < options_.substeps; ++sub) {
-    w.acc.setZero();
-    w.sacc.setZero();
-    for (int stage = 0; stage < 4; ++stage) {
-      if (stage == 0) {
-        w.xi = w.x0;
-        w.si = w.s0;
-      } else {
-        w.xi = w.x0 + (c[stage] * hs) * w.xdot;
-        w.si = w.s0 + (c[stage] * hs) * w.k;
-      }
-      model_.analytic_jacobian(w.xi, u, p, w.xdot, w.fx, w.fu);
-      if (w.row_start.empty()) {
-        w.k.noalias() = w.fx * w.si;
-      } else {
-        // Row r of K: the rows of S that fx(r, .) touches.
-        for (int r = 0; r < nx_; ++r) {
-          auto kr = w.k.row(r);
-          kr.setZero();
-          for (int j = w.row_start[static_cast<std::size_t>(r)]; j < w.row_start[static_cast<std::size_t>(r) + 1]; ++j) {
-            const int c = w.cols[static_cast<std::size_t>(j)];
-            kr += w.fx(r, c) * w.si.row(c);
-          }
-        }
-      }
-      w.k.rightCols(nu_) += w.fu;
-      w.acc += weight[stage] * w.xdot;
-      w.sacc += weight[stage] * w.k;
-    }
-    w.x0 += (hs / 6.0) * w.acc;
-    w.s0 += (hs / 6.0) * w.sacc;
-    if (options_.normalize_quaternions) {
-      for (int o : quaternions_) {
-        // q = q~/|q~|: dq = (I - q q^T) dq~ / |q~|.
-        const double r = w.x0.segment<4>(o).norm();
-        const Eigen::Vector4d q = w.x0.segment<4>(o) / r;
-        const Eigen::Matrix4d proj = (Eigen::Matrix4d::Identity() - q * q.transpose()) / r;
-        w.x0.segment<4>(o) = q;
-        w.si.topRows<4>().noalias() = proj * w.s0.middleRows<4>(o);
-        w.s0.middleRows<4>(o) = w.si.topRows<4>();
-      }
-    }
-  }
+  variational_pass(w.x0, w.xi, w.xdot, w.acc, w.s0, w.si, w.k, w.sacc, u, p, h);
   x_next = w.x0;
   a = w.s0.leftCols(nx_);
   b = w.s0.rightCols(nu_);
+}
+
+template <int NX, int NU>
+void Rk4::variational_fixed(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                            std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
+                            Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b) {
+  // The same pass with the sizes known to the compiler: the rows of S (NX + NU
+  // doubles) are combined by unrolled vector code (on the stack: about 8 KB).
+  using Vec = Eigen::Matrix<double, NX, 1>;
+  using Sens = Eigen::Matrix<double, NX, NX + NU, Eigen::RowMajor>;
+  Vec x0 = x, xi, xdot, acc;
+  Sens s0, si, k, sacc;
+  s0.setZero();
+  s0.template leftCols<NX>().setIdentity();
+  variational_pass(x0, xi, xdot, acc, s0, si, k, sacc, u, p, h);
+  x_next = x0;
+  a = s0.template leftCols<NX>();
+  b = s0.template rightCols<NU>();
+}
+
+template <class Vec, class Sens>
+void Rk4::variational_pass(Vec& x0, Vec& xi, Vec& xdot, Vec& acc, Sens& s0, Sens& si, Sens& k, Sens& sacc,
+                           const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p, double h) {
+  // S = d x / d [x0; u] is carried through every stage: for a stage point x_i with
+  // sensitivity S_i, K_i = f_x(x_i) S_i + [0 f_u(x_i)] is the sensitivity of k_i.
+  Variational& w = var_;  // fx, fu and the sparsity pattern
+  const double hs = h / options_.substeps;
+  const double c[4] = {0.0, 0.5, 0.5, 1.0};        // stage offsets
+  const double weight[4] = {1.0, 2.0, 2.0, 1.0};   // Simpson-like RK4 weights
+  for (int sub = 0; sub < options_.substeps; ++sub) {
+    acc.setZero();
+    sacc.setZero();
+    for (int stage = 0; stage < 4; ++stage) {
+      if (stage == 0) {
+        xi = x0;
+        si = s0;
+      } else {
+        xi = x0 + (c[stage] * hs) * xdot;
+        si = s0 + (c[stage] * hs) * k;
+      }
+      model_.analytic_jacobian(xi, u, p, xdot, w.fx, w.fu);
+      if (w.row_start.empty()) {
+        k.noalias() = w.fx * si;
+      } else {
+        // Row r of K: the rows of S that fx(r, .) touches.
+        for (int r = 0; r < nx_; ++r) {
+          auto kr = k.row(r);
+          kr.setZero();
+          for (int j = w.row_start[static_cast<std::size_t>(r)]; j < w.row_start[static_cast<std::size_t>(r) + 1]; ++j) {
+            const int col = w.cols[static_cast<std::size_t>(j)];
+            kr += w.fx(r, col) * si.row(col);
+          }
+        }
+      }
+      k.rightCols(nu_) += w.fu;
+      acc += weight[stage] * xdot;
+      sacc += weight[stage] * k;
+    }
+    x0 += (hs / 6.0) * acc;
+    s0 += (hs / 6.0) * sacc;
+    if (options_.normalize_quaternions) {
+      for (int o : quaternions_) {
+        // q = q~/|q~|: dq = (I - q q^T) dq~ / |q~|.
+        const double r = x0.template segment<4>(o).norm();
+        const Eigen::Vector4d q = x0.template segment<4>(o) / r;
+        const Eigen::Matrix4d proj = (Eigen::Matrix4d::Identity() - q * q.transpose()) / r;
+        x0.template segment<4>(o) = q;
+        si.template topRows<4>().noalias() = proj * s0.template middleRows<4>(o);
+        s0.template middleRows<4>(o) = si.template topRows<4>();
+      }
+    }
+  }
 }
 
 void Rk4::step_second_order(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,

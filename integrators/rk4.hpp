@@ -29,6 +29,10 @@ struct Rk4Options {
   int substeps = 1;                  // RK4 steps per interval (>= 1)
   bool normalize_quaternions = true;  // renormalize every quaternion slice after each substep
   Sensitivities sensitivities = Sensitivities::automatic;
+  /// The variational path in compile-time sizes for the free-flyer's shapes
+  /// (nx 13 with nu 6 or 12); false: the generic dynamic-size code for every shape
+  /// (the two are tested equal).
+  bool fixed_size_kernels = true;
   [[nodiscard]] bool is_valid(std::string* error) const;
 };
 
@@ -67,6 +71,15 @@ class Rk4 {
   void variational_step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                         std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
                         Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
+  /// The chain rule through the RK4 stages on the given workspace (fixed-size
+  /// matrices for the common shapes, var_ for the others); x0 and s0 hold x+ and S on exit.
+  template <class Vec, class Sens>
+  void variational_pass(Vec& x0, Vec& xi, Vec& xdot, Vec& acc, Sens& s0, Sens& si, Sens& k, Sens& sacc,
+                        const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> p, double h);
+  template <int NX, int NU>
+  void variational_fixed(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
+                         Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b);
   // Workspace of the variational path (sized in the constructor).
   // Sensitivities are row-major so that the model's sparse Jacobian rows
   // combine whole rows of S.

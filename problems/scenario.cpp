@@ -527,7 +527,7 @@ void detour_obstacles(const core::Ocp& ocp, const core::StateGroup& p, const Eig
       const Eigen::Vector3d perp = rel - along * dir;
       const Eigen::Vector3d n = perp.norm() > 1e-9 * r ? Eigen::Vector3d(perp.normalized()) : fallback;
       const Eigen::Vector3d moved = c + along * dir + std::sqrt(std::max(r * r - along * along, 0.0)) * n;
-      x.col(k).segment(p.offset, p.size) = moved.head(p.size);
+      for (int i = 0; i < p.size; ++i) x(p.offset + i, k) = moved[i];  // (a dynamic head() of a 3-vector trips GCC 12's -Warray-bounds under AVX)
     }
   }
 }

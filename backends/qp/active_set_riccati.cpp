@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "backends/qp/dense_kernels.hpp"
+#include "core/dense_kernels.hpp"
 
 namespace ocplab::qp {
 namespace {
@@ -242,12 +242,13 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       s.next_index[idx(r)] = j;
     }
     // Q-function.
-    s.PA.noalias() = nx1.P * A;
-    s.PB.noalias() = nx1.P * B;
+    // (Products through core::gemm_*: fixed-size kernels for the 6 / 12 shapes.)
+    core::gemm_nn(s.PA, nx1.P, A, false);
+    core::gemm_nn(s.PB, nx1.P, B, false);
     s.Huu = qp.R[idx(k)];
-    s.Huu.noalias() += B.transpose() * s.PB;
+    core::gemm_tn(s.Huu, B, s.PB, true);
     s.Hux = qp.S[idx(k)];
-    s.Hux.noalias() += B.transpose() * s.PA;
+    core::gemm_tn(s.Hux, B, s.PA, true);
     s.t1 = nx1.p;
     s.t1.noalias() += nx1.P * qp.b[idx(k)];
     s.hu = qp.r[idx(k)];
@@ -384,20 +385,20 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
     // inputs included).
     if (s.P.size() > 0) {
       s.T = s.Hux;
-      s.T.noalias() += s.Huu * s.K;
+      core::gemm_nn(s.T, s.Huu, s.K, true);
       auto g = gu_.head(nu);
       g = s.hu;
       g.noalias() += s.Huu * s.kv;
       s.P = qp.Q[idx(k)];
-      s.P.noalias() += A.transpose() * s.PA;
-      s.P.noalias() += s.Hux.transpose() * s.K;
-      s.P.noalias() += s.K.transpose() * s.T;
+      core::gemm_tn(s.P, A, s.PA, true);
+      core::gemm_tn(s.P, s.Hux, s.K, true);
+      core::gemm_tn(s.P, s.K, s.T, true);
       s.p = qp.q[idx(k)];
       s.p.noalias() += A.transpose() * s.t1;
       s.p.noalias() += s.Hux.transpose() * s.kv;
       s.p.noalias() += s.K.transpose() * g;
       add_penalties(qp, k, &s.P, nullptr, nullptr, &s.p, nullptr);
-      symmetrize(s.P);
+      core::symmetrize(s.P);
     }
   }
   return true;

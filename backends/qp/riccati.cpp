@@ -3,7 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 
-#include "backends/qp/dense_kernels.hpp"
+#include "core/dense_kernels.hpp"
 #include <cmath>
 
 namespace ocplab::qp {
@@ -52,14 +52,15 @@ bool Riccati::factorize(const OcpQp& qp) {
     const Eigen::MatrixXd& P1 = P_[s + 1];
     const Eigen::MatrixXd& A = qp.A[s];
     const Eigen::MatrixXd& B = qp.B[s];
-    PA_[s].noalias() = P1 * A;
-    PB_[s].noalias() = P1 * B;
+    // (Products through core::gemm_*: fixed-size kernels for the 6 / 12 shapes.)
+    core::gemm_nn(PA_[s], P1, A, false);
+    core::gemm_nn(PB_[s], P1, B, false);
     Eigen::MatrixXd& Huu = Huu_[s];
     Eigen::MatrixXd& Hux = Hux_[s];
     Huu = R[s];
-    Huu.noalias() += B.transpose() * PB_[s];
+    core::gemm_tn(Huu, B, PB_[s], true);
     Hux = S[s];
-    Hux.noalias() += B.transpose() * PA_[s];
+    core::gemm_tn(Hux, B, PA_[s], true);
     Eigen::MatrixXd& L = L_[s];
     Eigen::MatrixXd& K = K_[s];
     K = -Hux;
@@ -85,9 +86,9 @@ bool Riccati::factorize(const OcpQp& qp) {
     Eigen::MatrixXd& P = P_[s];
     if (P.size() > 0) {
       P = Q[s];
-      P.noalias() += A.transpose() * PA_[s];
-      P.noalias() += Hux.transpose() * K;
-      symmetrize(P);
+      core::gemm_tn(P, A, PA_[s], true);
+      core::gemm_tn(P, Hux, K, true);
+      core::symmetrize(P);
     }
   }
   return true;

@@ -6,6 +6,7 @@
 
 #include "backends/qp/condensed_qp.hpp"
 #include "backends/qp/structured_ipm.hpp"
+#include "core/dense_kernels.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends::rti {
@@ -337,15 +338,22 @@ bool RtiSqp::linearize() {
       t->cost->residual->jacobian(x, u, data, t->r, t->jx, t->ju);
       const auto w = t->cost->weights.asDiagonal();
       t->wr.noalias() = 2.0 * (w * t->r);
-      t->wjx.noalias() = 2.0 * (w * t->jx);
-      hxx_.noalias() += t->jx.transpose() * t->wjx;
-      gx_.noalias() += t->jx.transpose() * t->wr;
-      if (!last) {
+      // A residual of the state alone (tracking) or of the input alone (effort) has
+      // an exactly zero Jacobian block: its products would add zeros.
+      const bool on_x = !t->jx.isZero(0.0);
+      const bool on_u = !last && !t->ju.isZero(0.0);
+      if (on_x) {
+        t->wjx.noalias() = 2.0 * (w * t->jx);
+        hxx_.noalias() += t->jx.transpose() * t->wjx;
+        gx_.noalias() += t->jx.transpose() * t->wr;
+      }
+      if (on_u) {
         t->wju.noalias() = 2.0 * (w * t->ju);
-        hux_.noalias() += t->ju.transpose() * t->wjx;
+        if (on_x) hux_.noalias() += t->ju.transpose() * t->wjx;
         huu_.noalias() += t->ju.transpose() * t->wju;
         gu_.noalias() += t->ju.transpose() * t->wr;
       }
+      if (!core::all_finite(t->r)) finite = false;  // a NaN residual whose Jacobian blocks were skipped
     }
     tangent_.right_basis(hxx_, x, tmp_nx_ndx_);
     tangent_.left_basis_transpose(tmp_nx_ndx_, x, qp_.Q[s]);
@@ -357,7 +365,7 @@ bool RtiSqp::linearize() {
       if (options_.levenberg > 0.0) qp_.R[s].diagonal().array() += options_.levenberg;
       qp_.r[s] = gu_;
     }
-    finite = finite && qp_.Q[s].allFinite() && qp_.q[s].allFinite();
+    finite = finite && core::all_finite(qp_.Q[s]) && core::all_finite(qp_.q[s]);
     // Dynamics in tangent coordinates: A = E+(x_{k+1}) Fx E(x_k), B = E+(x_{k+1}) Fu.
     if (!last) {
       rk4_.step_with_sensitivities(x, u, p, dt[s], phi_, fx_, fu_);
@@ -366,7 +374,7 @@ bool RtiSqp::linearize() {
       tangent_.right_basis(fx_, x, tmp_nx_ndx_);
       tangent_.left_pseudo_inverse(tmp_nx_ndx_, x1, qp_.A[s]);
       tangent_.left_pseudo_inverse(fu_, x1, qp_.B[s]);
-      finite = finite && qp_.A[s].allFinite() && qp_.B[s].allFinite() && qp_.b[s].allFinite();
+      finite = finite && core::all_finite(qp_.A[s]) && core::all_finite(qp_.B[s]) && core::all_finite(qp_.b[s]);
     }
     // Path constraints g(x, u) <= 0, linearized: C dx + D du <= -g.
     const int rows = path_rows_[s];
@@ -381,7 +389,7 @@ bool RtiSqp::linearize() {
       tangent_.right_basis(jcx_.topRows(rows), x, qp_.C[s]);
       if (!last) qp_.D[s] = jcu_.topRows(rows);
       qp_.ug[s] = -gc_.head(rows);
-      finite = finite && qp_.C[s].allFinite() && qp_.ug[s].allFinite();
+      finite = finite && core::all_finite(qp_.C[s]) && core::all_finite(qp_.ug[s]);
     }
   }
   return finite;

@@ -10,6 +10,7 @@
 #include "backends/qp/structured_ipm.hpp"
 #include "backends/rti/rti_sqp.hpp"
 #include "backends/solver.hpp"
+#include "core/dense_kernels.hpp"
 #include "core/manifold.hpp"
 #include "integrators/rk4.hpp"
 #include "problems/scenario.hpp"
@@ -283,6 +284,32 @@ TEST(RtiSqp, FormationDegenerateQpsStayOnTheFastPath) {
       saturated += std::abs(loop.u[j] - ocp.input_upper()[j]) < 1e-9 || std::abs(loop.u[j] - ocp.input_lower()[j]) < 1e-9;
   }
   EXPECT_GT(saturated, 12 * ocp.nu() / 2) << "the maneuver should saturate most inputs (a degenerate QP)";
+}
+
+TEST(RtiSqp, FixedSizeKernelsGiveTheGenericPathsControls) {
+  // The same closed loops with the compiled fixed-size products (Riccati recursions,
+  // RK4 sensitivities) and with the generic dynamic-size code: equal controls and
+  // the same fast-path decisions, single vehicle (nu 6) and formation (nu 12).
+  for (const std::string name : {"step", "formation_transport"}) {
+    SCOPED_TRACE(name);
+    problems::Scenario s = with_plan_bounds(name);
+    s.controller.N = 30;
+    RtiOptions generic;
+    generic.rk4.fixed_size_kernels = false;
+    Loop fast(problems::build_nmpc_ocp(s), {});
+    Loop slow(problems::build_nmpc_ocp(s), generic);
+    for (int i = 0; i < 15; ++i) {
+      core::set_fixed_size_gemm(true);
+      const FeedbackInfo a = fast.step();
+      core::set_fixed_size_gemm(false);
+      const FeedbackInfo b = slow.step();
+      core::set_fixed_size_gemm(true);
+      ASSERT_EQ(a.status, core::StatusCode::success) << i;
+      ASSERT_EQ(b.status, core::StatusCode::success) << i;
+      EXPECT_EQ(a.fast_path, b.fast_path) << i;
+      EXPECT_LT((fast.u - slow.u).lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + slow.u.lpNorm<Eigen::Infinity>())) << i;
+    }
+  }
 }
 
 // The structured path only: the condensed baseline's dense products go through

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <random>
 
 #include "core/derivative_check.hpp"
@@ -46,7 +48,9 @@ TEST(Model, JacobianValueEqualsEvaluate) {
   Eigen::MatrixXd fx(8, 8), fu(8, 4);
   model.evaluate(x, u, p, f1);
   model.jacobian(x, u, p, f2, fx, fu);
-  EXPECT_EQ((f1 - f2).cwiseAbs().maxCoeff(), 0.0);
+  // Equal to rounding: with FMA (OCPLAB_ARCH) the compiler may fuse a product and a sum in
+  // the double evaluation and not in the dual numbers' value parts.
+  EXPECT_LE((f1 - f2).cwiseAbs().maxCoeff(), 4 * std::numeric_limits<double>::epsilon() * (1.0 + f1.cwiseAbs().maxCoeff()));
 }
 
 // nx + nu = 55 > 40: differentiated in two chunks.

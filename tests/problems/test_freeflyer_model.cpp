@@ -182,14 +182,19 @@ namespace ocplab::problems::freeflyer {
 namespace {
 
 TEST(FreeFlyerModel, VariationalRk4SensitivitiesEqualAdThroughRk4AndDoNotAllocate) {
+  // Both variational paths: the fixed-size one (nx 13, nu 6 and 12) and the generic one.
   std::mt19937 rng(32);
-  for (const std::string name : {"single", "formation"}) {
+  for (const std::string name : {"single", "formation"})
+  for (const bool fixed : {true, false}) {
+    SCOPED_TRACE(name + (fixed ? " fixed-size" : " generic"));
     const RigidAssembly a = configuration_by_name(name);
     const FreeFlyerModel model = FreeFlyerModel::for_assembly(a);
     const std::vector<double> p = model.parameters(a);
     for (int substeps : {1, 3}) {
       integrators::Rk4 ad(model, {.substeps = substeps, .sensitivities = integrators::Sensitivities::ad});
-      integrators::Rk4 var(model, {.substeps = substeps, .sensitivities = integrators::Sensitivities::variational});
+      integrators::Rk4 var(model, {.substeps = substeps,
+                                   .sensitivities = integrators::Sensitivities::variational,
+                                   .fixed_size_kernels = fixed});
       const int nu = model.nu();
       const Eigen::VectorXd x = random_state(rng);
       const Eigen::VectorXd u = 0.5 * Eigen::VectorXd::Random(nu);

@@ -227,7 +227,7 @@ TEST(PlanarModel, Rk4IntegratesAConstantBodyForceToTheClosedForm) {
   const Eigen::Vector2d p0(0.5, -1.0);
   const Eigen::Vector2d v0(0.2, 0.1);
   Eigen::VectorXd x(6);
-  x << p0, yaw, v0, 0.0;
+  x << p0.x(), p0.y(), yaw, v0.x(), v0.y(), 0.0;  // (scalars: a fixed 2-vector in the comma initializer trips GCC 12's -Warray-bounds under AVX)
   integrators::Rk4 rk4(*s.model);
   const double h = 0.1;
   Eigen::VectorXd next(6);

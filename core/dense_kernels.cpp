@@ -1,0 +1,101 @@
+#include "core/dense_kernels.hpp"
+
+#include <array>
+#include <atomic>
+#include <cassert>
+#include <utility>
+
+namespace ocplab::core {
+namespace {
+
+std::atomic<bool> fixed_enabled{true};
+
+// Sizes with a compiled kernel: 6 and 12 in every dimension (8 shapes per form).
+constexpr int size_code(Eigen::Index s) { return s == 6 ? 0 : s == 12 ? 1 : -1; }
+
+template <int M, int N, int K>
+void nn_fixed(double* c, const double* a, const double* b, bool add) {
+  Eigen::Map<Eigen::Matrix<double, M, N>> cm(c);
+  const Eigen::Map<const Eigen::Matrix<double, M, K>> am(a);
+  const Eigen::Map<const Eigen::Matrix<double, K, N>> bm(b);
+  if (add) {
+    cm.noalias() += am.lazyProduct(bm);
+  } else {
+    cm.noalias() = am.lazyProduct(bm);
+  }
+}
+
+template <int M, int N, int K>
+void tn_fixed(double* c, const double* a, const double* b, bool add) {
+  Eigen::Map<Eigen::Matrix<double, M, N>> cm(c);
+  const Eigen::Map<const Eigen::Matrix<double, K, M>> am(a);
+  const Eigen::Map<const Eigen::Matrix<double, K, N>> bm(b);
+  if (add) {
+    cm.noalias() += am.transpose().lazyProduct(bm);
+  } else {
+    cm.noalias() = am.transpose().lazyProduct(bm);
+  }
+}
+
+using Kernel = void (*)(double*, const double*, const double*, bool);
+
+// Index (m, n, k) -> (m << 2) | (n << 1) | k with 0 = 6, 1 = 12.
+constexpr int dim(int code) { return code == 0 ? 6 : 12; }
+
+template <int Code>
+constexpr Kernel nn_entry() {
+  return &nn_fixed<dim(Code >> 2), dim((Code >> 1) & 1), dim(Code & 1)>;
+}
+template <int Code>
+constexpr Kernel tn_entry() {
+  return &tn_fixed<dim(Code >> 2), dim((Code >> 1) & 1), dim(Code & 1)>;
+}
+template <int... Codes>
+constexpr std::array<Kernel, sizeof...(Codes)> nn_table(std::integer_sequence<int, Codes...>) {
+  return {nn_entry<Codes>()...};
+}
+template <int... Codes>
+constexpr std::array<Kernel, sizeof...(Codes)> tn_table(std::integer_sequence<int, Codes...>) {
+  return {tn_entry<Codes>()...};
+}
+constexpr auto kNn = nn_table(std::make_integer_sequence<int, 8>{});
+constexpr auto kTn = tn_table(std::make_integer_sequence<int, 8>{});
+
+int kernel_index(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
+  if (!fixed_enabled.load(std::memory_order_relaxed)) return -1;
+  const int cm = size_code(m), cn = size_code(n), ck = size_code(k);
+  if (cm < 0 || cn < 0 || ck < 0) return -1;
+  return (cm << 2) | (cn << 1) | ck;
+}
+
+}  // namespace
+
+bool gemm_has_fixed_kernel(Eigen::Index m, Eigen::Index n, Eigen::Index k) { return kernel_index(m, n, k) >= 0; }
+
+void set_fixed_size_gemm(bool enabled) { fixed_enabled.store(enabled, std::memory_order_relaxed); }
+
+void gemm_nn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool add) {
+  assert(a.cols() == b.rows() && c.rows() == a.rows() && c.cols() == b.cols());
+  const int i = kernel_index(a.rows(), b.cols(), a.cols());
+  if (i >= 0) {
+    kNn[static_cast<std::size_t>(i)](c.data(), a.data(), b.data(), add);
+  } else if (add) {
+    c.noalias() += a * b;
+  } else {
+    c.noalias() = a * b;
+  }
+}
+
+void gemm_tn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool add) {
+  assert(a.rows() == b.rows() && c.rows() == a.cols() && c.cols() == b.cols());
+  const int i = kernel_index(a.cols(), b.cols(), a.rows());
+  if (i >= 0) {
+    kTn[static_cast<std::size_t>(i)](c.data(), a.data(), b.data(), add);
+  } else if (add) {
+    c.noalias() += a.transpose() * b;
+  } else {
+    c.noalias() = a.transpose() * b;
+  }
+}
+
+}  // namespace ocplab::core
