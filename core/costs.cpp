@@ -29,6 +29,56 @@ TrackingResidual::TrackingResidual(const Model& model, const std::vector<Residua
   }
 }
 
+namespace {
+// attitude_error_dtheta(q, qr) = M(qr) q: the rows of M from qr = [w, a, c, d].
+void dtheta_matrix(const double* qr, double m[3][4]) {
+  const double w = qr[0], a = qr[1], c = qr[2], d = qr[3];
+  const double rows[3][4] = {{-a, w, d, -c}, {-c, -d, w, a}, {-d, c, -a, w}};
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 4; ++k) m[i][k] = rows[i][k];
+}
+}  // namespace
+
+bool TrackingResidual::accumulate_gauss_newton(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                               const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> data,
+                                               const Eigen::Ref<const Eigen::VectorXd>& w, bool with_input,
+                                               Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> hxx,
+                                               Eigen::Ref<Eigen::MatrixXd> /*hux*/, Eigen::Ref<Eigen::MatrixXd> huu,
+                                               Eigen::Ref<Eigen::VectorXd> gx, Eigen::Ref<Eigen::VectorXd> gu) const {
+  evaluate(x, u, data, out);
+  int row = 0;
+  for (const Block& b : blocks_) {
+    if (b.input) {
+      if (with_input) {
+        for (int i = 0; i < nu_; ++i) {
+          huu(i, i) += 2.0 * w[row + i];
+          gu[i] += 2.0 * w[row + i] * out[row + i];
+        }
+      }
+      row += nu_;
+    } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+      double m[3][4];
+      dtheta_matrix(data.data() + b.offset, m);
+      for (int i = 0; i < 3; ++i) {
+        const double wi = 2.0 * w[row + i];
+        for (int k = 0; k < 4; ++k) {
+          gx[b.offset + k] += wi * m[i][k] * out[row + i];
+          for (int l = 0; l < 4; ++l) hxx(b.offset + k, b.offset + l) += wi * m[i][k] * m[i][l];
+        }
+      }
+      row += 3;
+    } else {
+      // A vector group, raw quaternion components or a wrapped angle (slope 1): identity rows.
+      for (int i = 0; i < b.rows; ++i) {
+        hxx(b.offset + i, b.offset + i) += 2.0 * w[row + i];
+        gx[b.offset + i] += 2.0 * w[row + i] * out[row + i];
+      }
+      row += b.rows;
+    }
+  }
+  return true;
+}
+
 bool TrackingResidual::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
                                          const Eigen::Ref<const Eigen::VectorXd>& u, std::span<const double> data,
                                          Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> jx,
@@ -41,10 +91,8 @@ bool TrackingResidual::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>
     if (b.input) {
       for (int i = 0; i < nu_; ++i) ju(row++, i) = 1.0;
     } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
-      // attitude_error_dtheta(q, qr) = M(qr) q.
-      const double w = data[static_cast<std::size_t>(b.offset)], a = data[static_cast<std::size_t>(b.offset + 1)],
-                   c = data[static_cast<std::size_t>(b.offset + 2)], d = data[static_cast<std::size_t>(b.offset + 3)];
-      const double m[3][4] = {{-a, w, d, -c}, {-c, -d, w, a}, {-d, c, -a, w}};
+      double m[3][4];
+      dtheta_matrix(data.data() + b.offset, m);
       for (int i = 0; i < 3; ++i, ++row)
         for (int k = 0; k < 4; ++k) jx(row, b.offset + k) = m[i][k];
     } else if (b.kind == GroupKind::angle) {

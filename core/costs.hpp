@@ -42,6 +42,13 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
   bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                          std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
                          Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const override;
+  /// Every row depends on one segment (a state group or the input): the Gauss-Newton
+  /// blocks are diagonal per segment (4 x 4 for Delta Theta), hux gets nothing.
+  bool accumulate_gauss_newton(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                               std::span<const double> data, const Eigen::Ref<const Eigen::VectorXd>& w,
+                               bool with_input, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> hxx,
+                               Eigen::Ref<Eigen::MatrixXd> hux, Eigen::Ref<Eigen::MatrixXd> huu,
+                               Eigen::Ref<Eigen::VectorXd> gx, Eigen::Ref<Eigen::VectorXd> gu) const override;
 
   template <class T>
   void eval(std::span<const T> x, std::span<const T> u, std::span<const double> ref, std::span<T> r) const {

@@ -83,6 +83,22 @@ class VectorFunction : public ComputeInterface<FunctionScalars> {
     return false;
   }
 
+  /// The Gauss-Newton blocks of the cost out^T diag(w) out, accumulated (out = f(x, u)):
+  ///   hxx += 2 Jx^T W Jx, gx += 2 Jx^T W out, and with `with_input` also
+  ///   hux += 2 Ju^T W Jx, huu += 2 Ju^T W Ju, gu += 2 Ju^T W out.
+  /// A function with structure writes them directly, skipping the products of its
+  /// Jacobians (the RTI's hot path); false (the default) when it does not, and the
+  /// caller forms the products.  An override must not allocate and needs a test
+  /// proving it equal to the products of jacobian().
+  virtual bool accumulate_gauss_newton(const Eigen::Ref<const Eigen::VectorXd>& /*x*/,
+                                       const Eigen::Ref<const Eigen::VectorXd>& /*u*/, std::span<const double> /*data*/,
+                                       const Eigen::Ref<const Eigen::VectorXd>& /*w*/, bool /*with_input*/,
+                                       Eigen::Ref<Eigen::VectorXd> /*out*/, Eigen::Ref<Eigen::MatrixXd> /*hxx*/,
+                                       Eigen::Ref<Eigen::MatrixXd> /*hux*/, Eigen::Ref<Eigen::MatrixXd> /*huu*/,
+                                       Eigen::Ref<Eigen::VectorXd> /*gx*/, Eigen::Ref<Eigen::VectorXd> /*gu*/) const {
+    return false;
+  }
+
   /// out, its Jacobians and the weighted Hessian h = sum_i lambda_i d2 out_i / dz2
   /// with z = [x; u] (n x n, n = nx + nu), by forward-over-forward AD.  Limited to
   /// n <= kMaxHessianInputs; allocates (it serves offline transcriptions).

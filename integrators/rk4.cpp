@@ -128,9 +128,11 @@ void Rk4::variational_fixed(const Eigen::Ref<const Eigen::VectorXd>& x, const Ei
                             std::span<const double> p, double h, Eigen::Ref<Eigen::VectorXd> x_next,
                             Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::MatrixXd> b) {
   // The same pass with the sizes known to the compiler: the rows of S (NX + NU
-  // doubles) are combined by unrolled vector code (on the stack: about 8 KB).
+  // doubles, padded with zero columns to a multiple of 4 so that a row is whole AVX
+  // packets) are combined by unrolled vector code (on the stack: about 8 KB).
+  constexpr int kWidth = (NX + NU + 3) / 4 * 4;
   using Vec = Eigen::Matrix<double, NX, 1>;
-  using Sens = Eigen::Matrix<double, NX, NX + NU, Eigen::RowMajor>;
+  using Sens = Eigen::Matrix<double, NX, kWidth, Eigen::RowMajor>;
   Vec x0 = x, xi, xdot, acc;
   Sens s0, si, k, sacc;
   s0.setZero();
@@ -138,7 +140,7 @@ void Rk4::variational_fixed(const Eigen::Ref<const Eigen::VectorXd>& x, const Ei
   variational_pass(x0, xi, xdot, acc, s0, si, k, sacc, u, p, h);
   x_next = x0;
   a = s0.template leftCols<NX>();
-  b = s0.template rightCols<NU>();
+  b = s0.template middleCols<NU>(NX);
 }
 
 template <class Vec, class Sens>
@@ -175,7 +177,7 @@ void Rk4::variational_pass(Vec& x0, Vec& xi, Vec& xdot, Vec& acc, Sens& s0, Sens
           }
         }
       }
-      k.rightCols(nu_) += w.fu;
+      k.middleCols(nx_, nu_) += w.fu;
       acc += weight[stage] * xdot;
       sacc += weight[stage] * k;
     }

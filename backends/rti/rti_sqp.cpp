@@ -335,6 +335,11 @@ bool RtiSqp::linearize() {
     gx_.setZero();
     gu_.setZero();
     for (const auto& t : last ? terminal_terms_ : stage_terms_) {
+      if (t->cost->residual->accumulate_gauss_newton(x, u, data, t->cost->weights, !last, t->r, hxx_, hux_, huu_, gx_,
+                                                     gu_)) {
+        if (!core::all_finite(t->r)) finite = false;
+        continue;  // written directly by the residual (tracking costs)
+      }
       t->cost->residual->jacobian(x, u, data, t->r, t->jx, t->ju);
       const auto w = t->cost->weights.asDiagonal();
       t->wr.noalias() = 2.0 * (w * t->r);

@@ -54,6 +54,56 @@ void expect_jacobians_equal(const Model& model, const std::vector<ResidualSegmen
   }
 }
 
+/// accumulate_gauss_newton against the products of the Jacobian, onto nonzero blocks.
+void expect_gauss_newton_equals_products(const Model& model, const std::vector<ResidualSegment>& segments,
+                                         unsigned seed) {
+  const TrackingResidual r(model, segments);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n;
+  const int nx = model.nx(), nu = model.nu();
+  for (const bool with_input : {true, false}) {
+    Eigen::VectorXd x(nx), u(nu), w(r.size());
+    std::vector<double> data(static_cast<std::size_t>(nx + nu));
+    for (int i = 0; i < nx; ++i) x[i] = n(rng);
+    for (int i = 0; i < nu; ++i) u[i] = n(rng);
+    for (double& d : data) d = n(rng);
+    for (int i = 0; i < r.size(); ++i) w[i] = std::abs(n(rng)) + 0.1;  // per-row weights (a tuner may set them)
+    for (const int q : model.quaternion_offsets()) {
+      x.segment<4>(q).normalize();
+      Eigen::Map<Eigen::Vector4d>(data.data() + q).normalize();
+    }
+    Eigen::VectorXd out(r.size()), out_gn(r.size());
+    Eigen::MatrixXd jx(r.size(), nx), ju(r.size(), nu);
+    r.jacobian(x, u, data, out, jx, ju);
+    const Eigen::MatrixXd hxx0 = Eigen::MatrixXd::Random(nx, nx), hux0 = Eigen::MatrixXd::Random(nu, nx),
+                          huu0 = Eigen::MatrixXd::Random(nu, nu);
+    const Eigen::VectorXd gx0 = Eigen::VectorXd::Random(nx), gu0 = Eigen::VectorXd::Random(nu);
+    Eigen::MatrixXd hxx = hxx0, hux = hux0, huu = huu0;
+    Eigen::VectorXd gx = gx0, gu = gu0;
+    ASSERT_TRUE(r.accumulate_gauss_newton(x, u, data, w, with_input, out_gn, hxx, hux, huu, gx, gu));
+    const auto W = w.asDiagonal();
+    EXPECT_LT((out_gn - out).lpNorm<Eigen::Infinity>(), 1e-15);
+    EXPECT_LT((hxx - hxx0 - 2.0 * jx.transpose() * W * jx).lpNorm<Eigen::Infinity>(), 1e-13);
+    EXPECT_LT((gx - gx0 - 2.0 * jx.transpose() * W * out).lpNorm<Eigen::Infinity>(), 1e-13);
+    const Eigen::MatrixXd hux_expected = with_input ? Eigen::MatrixXd(hux0 + 2.0 * ju.transpose() * W * jx) : hux0;
+    const Eigen::MatrixXd huu_expected = with_input ? Eigen::MatrixXd(huu0 + 2.0 * ju.transpose() * W * ju) : huu0;
+    const Eigen::VectorXd gu_expected = with_input ? Eigen::VectorXd(gu0 + 2.0 * ju.transpose() * W * out) : gu0;
+    EXPECT_LT((hux - hux_expected).lpNorm<Eigen::Infinity>(), 1e-13) << with_input;
+    EXPECT_LT((huu - huu_expected).lpNorm<Eigen::Infinity>(), 1e-13) << with_input;
+    EXPECT_LT((gu - gu_expected).lpNorm<Eigen::Infinity>(), 1e-13) << with_input;
+  }
+}
+
+TEST(TrackingResidual, GaussNewtonBlocksEqualTheProductsOfItsJacobian) {
+  const testing::TopModel top;
+  expect_gauss_newton_equals_products(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"w", 2.0}, {"s", 1.0}, {"u", 0.5}}, 4);
+  expect_gauss_newton_equals_products(top, {{"q", 3.0, AttitudeResidual::raw}, {"u", 0.5}}, 5);
+  // Two segments on one group accumulate.
+  expect_gauss_newton_equals_products(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"q", 1.0, AttitudeResidual::raw}}, 6);
+  const PlanarBody planar;
+  expect_gauss_newton_equals_products(planar, {{"p", 1.0}, {"theta", 4.0}, {"v", 2.0}, {"u", 0.1}}, 7);
+}
+
 TEST(TrackingResidual, AnalyticJacobianEqualsAd) {
   const testing::TopModel top;
   expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"w", 2.0}, {"s", 1.0}, {"u", 0.5}}, 1);
