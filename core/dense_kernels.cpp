@@ -68,7 +68,46 @@ int kernel_index(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
   return (cm << 2) | (cn << 1) | ck;
 }
 
+// Forward then back substitution on one column (N known: the loops unroll).
+template <int N>
+void cholesky_solve_column(const double* l, double* x) {
+  for (int i = 0; i < N; ++i) {
+    double v = x[i];
+    for (int k = 0; k < i; ++k) v -= l[i + N * k] * x[k];
+    x[i] = v / l[i + N * i];
+  }
+  for (int i = N - 1; i >= 0; --i) {
+    double v = x[i];
+    for (int k = i + 1; k < N; ++k) v -= l[k + N * i] * x[k];
+    x[i] = v / l[i + N * i];
+  }
+}
+
+template <int N>
+void cholesky_solve_fixed(const double* l, double* x, Eigen::Index cols, Eigen::Index stride) {
+  for (Eigen::Index j = 0; j < cols; ++j) cholesky_solve_column<N>(l, x + stride * j);
+}
+
+bool cholesky_fixed(const Eigen::MatrixXd& l, double* x, Eigen::Index rows, Eigen::Index cols, Eigen::Index stride) {
+  if (!fixed_enabled.load(std::memory_order_relaxed) || l.rows() != rows) return false;
+  if (rows == 6) {
+    cholesky_solve_fixed<6>(l.data(), x, cols, stride);
+  } else if (rows == 12) {
+    cholesky_solve_fixed<12>(l.data(), x, cols, stride);
+  } else {
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+void cholesky_solve_in_place(const Eigen::MatrixXd& l, Eigen::Ref<Eigen::MatrixXd> x) {
+  assert(l.rows() == l.cols() && x.rows() == l.rows());
+  if (x.cols() == 0 || cholesky_fixed(l, x.data(), x.rows(), x.cols(), x.outerStride())) return;
+  l.triangularView<Eigen::Lower>().solveInPlace(x);
+  l.triangularView<Eigen::Lower>().adjoint().solveInPlace(x);
+}
 
 bool gemm_has_fixed_kernel(Eigen::Index m, Eigen::Index n, Eigen::Index k) { return kernel_index(m, n, k) >= 0; }
 

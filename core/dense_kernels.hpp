@@ -21,8 +21,14 @@ void gemm_nn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd
 void gemm_tn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool add);
 /// Whether gemm_nn / gemm_tn would take a fixed-size kernel for c (m x n) with inner dimension k.
 [[nodiscard]] bool gemm_has_fixed_kernel(Eigen::Index m, Eigen::Index n, Eigen::Index k);
-/// Off: every product through Eigen's ordinary product (the tests' reference path).
+/// Off: every product and solve here through Eigen's ordinary code (the tests' reference path).
 void set_fixed_size_gemm(bool enabled);
+
+/// x = (L L^T)^-1 x in place for every column of x (L lower triangular, n x n, the
+/// Cholesky factor in the lower triangle of l; x n x m): forward and back substitution,
+/// compiled in fixed size for n = 6 and 12, Eigen's triangular solves otherwise.
+/// (x may be a vector or a block with an outer stride.)
+void cholesky_solve_in_place(const Eigen::MatrixXd& l, Eigen::Ref<Eigen::MatrixXd> x);
 
 
 /// (P + P^T) / 2 in place (an Eigen expression would need a temporary).

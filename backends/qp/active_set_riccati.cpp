@@ -291,23 +291,17 @@ bool ActiveSetRiccati::factorize(const OcpQp& qp) {
       if (input > 0.0 && input <= kWeakInput * std::max(input, s.mx.row(j).lpNorm<Eigen::Infinity>())) s.mu.row(j).setZero();
     }
     if (!cholesky(s.L)) return false;
-    const auto chol = s.L.triangularView<Eigen::Lower>();
     const int free_inputs = nu - s.nfixed;
     // Unconstrained laws of the free inputs.
     s.K = -s.Huxm;
-    if (s.K.cols() > 0) {
-      chol.solveInPlace(s.K);
-      chol.adjoint().solveInPlace(s.K);
-    }
+    core::cholesky_solve_in_place(s.L, s.K);
     s.kv = -s.hum;
-    chol.solveInPlace(s.kv);
-    chol.adjoint().solveInPlace(s.kv);
+    core::cholesky_solve_in_place(s.L, s.kv);
     // The rows eliminated here: all stacked ones, or the range part of a degenerate stack.
     auto schur = [&](int r) {
       auto W = s.W.leftCols(r);
       W = s.mu.topRows(r).transpose();
-      chol.solveInPlace(W);
-      chol.adjoint().solveInPlace(W);
+      core::cholesky_solve_in_place(s.L, W);
       auto Sc = s.Sc.topLeftCorner(r, r);
       Sc.noalias() = s.mu.topRows(r) * W;
       if (!cholesky(Sc)) return false;

@@ -78,10 +78,7 @@ bool Riccati::factorize(const OcpQp& qp) {
       factored = llt.info() == Eigen::Success;
     }
     if (!factored) return false;
-    if (K.cols() > 0) {  // a stage without states (the dense layout of the condensed QP)
-      L.triangularView<Eigen::Lower>().solveInPlace(K);
-      L.triangularView<Eigen::Lower>().adjoint().solveInPlace(K);
-    }
+    core::cholesky_solve_in_place(L, K);  // (nothing for a stage without states: the condensed QP's dense layout)
     // P_k = Q + A^T P A + Hux^T K  (K is the minimizer's gain).
     Eigen::MatrixXd& P = P_[s];
     if (P.size() > 0) {
@@ -111,8 +108,7 @@ void Riccati::backward_vectors(const OcpQp& qp) {
     Eigen::VectorXd& kk = k_[s];
     kk = -hu;
     const Eigen::MatrixXd& factor = L_[s];
-    factor.triangularView<Eigen::Lower>().solveInPlace(kk);
-    factor.triangularView<Eigen::Lower>().adjoint().solveInPlace(kk);
+    core::cholesky_solve_in_place(factor, kk);
     // p_k = q + A^T t1 + Hux^T k
     Eigen::VectorXd& p = p_[s];
     if (p.size() > 0) {

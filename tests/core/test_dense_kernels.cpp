@@ -2,6 +2,8 @@
 
 #include "core/dense_kernels.hpp"
 
+#include <Eigen/Cholesky>
+
 #include <limits>
 #include <utility>
 
@@ -58,6 +60,34 @@ TEST(DenseKernels, GemmTheSwitchSelectsTheGenericPath) {
   EXPECT_TRUE(gemm_has_fixed_kernel(12, 12, 6));
   EXPECT_FALSE(gemm_has_fixed_kernel(12, 13, 6));
   EXPECT_FALSE(gemm_has_fixed_kernel(0, 12, 12));
+}
+
+TEST(DenseKernels, CholeskySolveEqualsEigensWithAndWithoutTheFixedKernels) {
+  for (const bool fixed : {true, false}) {
+    const FixedKernels guard(fixed);
+    for (const int n : {5, 6, 12, 13}) {
+      SCOPED_TRACE(testing::Message() << "n " << n << (fixed ? " fixed" : " generic"));
+      const Eigen::MatrixXd a = Eigen::MatrixXd::Random(n, n);
+      const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+      Eigen::MatrixXd l = h;
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(l);  // the factor in l's lower triangle, h above it
+      ASSERT_EQ(llt.info(), Eigen::Success);
+      const Eigen::LLT<Eigen::MatrixXd> reference(h);
+      const Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(n, 12);
+      const double tol = 1e-10 * (1.0 + reference.solve(rhs).cwiseAbs().maxCoeff());
+      Eigen::MatrixXd x = rhs;
+      cholesky_solve_in_place(l, x);
+      EXPECT_LT((x - reference.solve(rhs)).cwiseAbs().maxCoeff(), tol);
+      Eigen::VectorXd v = rhs.col(3);
+      cholesky_solve_in_place(l, v);
+      EXPECT_LT((v - reference.solve(rhs.col(3))).cwiseAbs().maxCoeff(), tol);
+      // A block with an outer stride (the leftmost 5 columns of a wider matrix).
+      Eigen::MatrixXd wide = Eigen::MatrixXd::Random(n, 9), before = wide;
+      cholesky_solve_in_place(l, wide.leftCols(5));
+      EXPECT_LT((wide.leftCols(5) - reference.solve(before.leftCols(5))).cwiseAbs().maxCoeff(), tol);
+      EXPECT_EQ(wide.rightCols(4), before.rightCols(4));
+    }
+  }
 }
 
 TEST(DenseKernels, AllFiniteFindsEveryNanAndInfinity) {
