@@ -127,6 +127,22 @@ SphereObstacleConstraint::SphereObstacleConstraint(const Model& model, const std
   radius2_ = r * r;
 }
 
+bool SphereObstacleConstraint::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& /*u*/,
+                                                 std::span<const double> /*data*/, Eigen::Ref<Eigen::VectorXd> out,
+                                                 Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const {
+  jx.setZero();
+  ju.setZero();
+  double d2 = 0.0;
+  for (int i = 0; i < dim_; ++i) {
+    const double d = x[offset_ + i] - center_[i];
+    d2 += d * d;
+    jx(0, offset_ + i) = -2.0 * d;
+  }
+  out[0] = radius2_ - d2;
+  return true;
+}
+
 CostTerm tracking_cost(const Model& model, const std::string& name, const std::vector<ResidualSegment>& segments) {
   auto residual = std::make_shared<TrackingResidual>(model, segments);
   Eigen::VectorXd w = residual->weights();

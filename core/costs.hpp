@@ -100,6 +100,11 @@ class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
   [[nodiscard]] int nx() const override { return nx_; }
   [[nodiscard]] int nu() const override { return nu_; }
   [[nodiscard]] int size() const override { return 1; }
+  /// dg/dp = -2 (p - c), nothing else (written directly: by AD it cost the formation's
+  /// closed loop a sixth of its time).
+  bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
+                         Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const override;
 
   template <class T>
   void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> /*ref*/, std::span<T> g) const {

@@ -104,6 +104,51 @@ TEST(TrackingResidual, GaussNewtonBlocksEqualTheProductsOfItsJacobian) {
   expect_gauss_newton_equals_products(planar, {{"p", 1.0}, {"theta", 4.0}, {"v", 2.0}, {"u", 0.1}}, 7);
 }
 
+/// A point mass in 3-D: x = [v (3), p (3)] (position second, so its offset is not 0), u (3).
+class PointMass3 : public ModelBase<PointMass3> {
+ public:
+  std::string name() const override { return "point_mass_3"; }
+  int nx() const override { return 6; }
+  int nu() const override { return 3; }
+  int np() const override { return 0; }
+  std::vector<StateGroup> state_groups() const override {
+    return {{"v", 0, 3, GroupKind::vector}, {"p", 3, 3, GroupKind::vector}};
+  }
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
+    for (int i = 0; i < 3; ++i) {
+      xdot[i] = u[i];
+      xdot[3 + i] = x[i];
+    }
+  }
+};
+
+TEST(SphereObstacleConstraint, AnalyticJacobianEqualsAd) {
+  const PlanarBody planar;  // 2-D position: the center's third component is ignored
+  const PointMass3 point;   // 3-D position at offset 3
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n;
+  SphereObstacle o;
+  o.center = Eigen::Vector3d(0.3, -0.2, 0.7);
+  o.radius = 0.5;
+  for (const Model* model : {static_cast<const Model*>(&planar), static_cast<const Model*>(&point)}) {
+    SCOPED_TRACE(model->name());
+    const SphereObstacleConstraint g(*model, "p", o);
+    for (int trial = 0; trial < 10; ++trial) {
+      Eigen::VectorXd x(model->nx()), u(model->nu());
+      for (int i = 0; i < x.size(); ++i) x[i] = n(rng);
+      for (int i = 0; i < u.size(); ++i) u[i] = n(rng);
+      Eigen::VectorXd out_a(1), out_d(1);
+      Eigen::MatrixXd jx_a(1, model->nx()), ju_a(1, model->nu()), jx_d = jx_a, ju_d = ju_a;
+      ASSERT_TRUE(g.analytic_jacobian(x, u, {}, out_a, jx_a, ju_a));
+      g.ad_jacobian(x, u, {}, out_d, jx_d, ju_d);
+      EXPECT_LT(std::abs(out_a[0] - out_d[0]), 1e-14);
+      EXPECT_LT((jx_a - jx_d).lpNorm<Eigen::Infinity>(), 1e-14);
+      EXPECT_LT((ju_a - ju_d).lpNorm<Eigen::Infinity>(), 1e-14);
+    }
+  }
+}
+
 TEST(TrackingResidual, AnalyticJacobianEqualsAd) {
   const testing::TopModel top;
   expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"w", 2.0}, {"s", 1.0}, {"u", 0.5}}, 1);
