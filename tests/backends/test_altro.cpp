@@ -357,6 +357,33 @@ TEST(Altro, ShippedStepScenarioAt1001Knots) {
   EXPECT_GE(r.summary.projection_iterations, 0);
 }
 
+// Every shipped planning problem at its full 1001 knots, from the scenario's guess
+// with the default options (what bench_altro times and the README claims): solved,
+// every constraint met to 1e-5, and clear of every obstacle's barrier.  Optimized
+// builds only: under the sanitizers' -O1 the eight take many minutes.
+class AltroShippedProblem : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(AltroShippedProblem, PlansAt1001KnotsWithinTolerance) {
+#ifndef NDEBUG
+  GTEST_SKIP() << "optimized builds only (NDEBUG): 1001 knots take minutes without optimization";
+#endif
+  const problems::Scenario s = problems::load_scenario(problems::resolve_scenario(GetParam()));
+  const core::Ocp ocp = problems::build_planning_ocp(s);
+  ASSERT_EQ(ocp.horizon(), 1000);
+  const OcpResult r = make_solver("altro")->solve(ocp, problems::initial_guess(s, ocp));
+  ASSERT_EQ(r.summary.status.code, core::StatusCode::success) << r.summary.status.message;
+  EXPECT_LE(r.summary.c_max, 1e-5);
+  EXPECT_LE(ocp.constraint_violation(r.trajectory.x, r.trajectory.u), 1e-5);
+  if (!ocp.obstacles().empty()) {
+    EXPECT_GE(ocp.min_obstacle_clearance(r.trajectory.x), -1e-5);
+  }
+  EXPECT_TRUE(r.trajectory.x.allFinite() && r.trajectory.u.allFinite());
+}
+
+INSTANTIATE_TEST_SUITE_P(Altro, AltroShippedProblem,
+                         ::testing::Values("step_unconstrained", "step", "step_payload", "obstacle", "obstacle_payload",
+                                           "two_obstacles", "formation_approach", "formation_transport"));
+
 TEST(Altro, WarmStartFromItsOwnSolutionNeedsFewIterations) {
   const core::Ocp ocp = step_ocp(41);
   auto solver = make_solver("altro");
