@@ -68,6 +68,39 @@ int kernel_index(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
   return (cm << 2) | (cn << 1) | ck;
 }
 
+// Matrix-vector products, (rows, cols) of a in {6, 12}^2: index (rows << 1) | cols.
+template <int M, int N>
+void gemv_n_fixed(double* y, const double* a, const double* x, bool add) {
+  Eigen::Map<Eigen::Matrix<double, M, 1>> ym(y);
+  const Eigen::Map<const Eigen::Matrix<double, M, N>> am(a);
+  const Eigen::Map<const Eigen::Matrix<double, N, 1>> xm(x);
+  if (add) {
+    ym.noalias() += am.lazyProduct(xm);
+  } else {
+    ym.noalias() = am.lazyProduct(xm);
+  }
+}
+template <int M, int N>
+void gemv_t_fixed(double* y, const double* a, const double* x, bool add) {
+  Eigen::Map<Eigen::Matrix<double, N, 1>> ym(y);
+  const Eigen::Map<const Eigen::Matrix<double, M, N>> am(a);
+  const Eigen::Map<const Eigen::Matrix<double, M, 1>> xm(x);
+  if (add) {
+    ym.noalias() += am.transpose().lazyProduct(xm);
+  } else {
+    ym.noalias() = am.transpose().lazyProduct(xm);
+  }
+}
+constexpr std::array<Kernel, 4> kGemvN = {&gemv_n_fixed<6, 6>, &gemv_n_fixed<6, 12>, &gemv_n_fixed<12, 6>,
+                                          &gemv_n_fixed<12, 12>};
+constexpr std::array<Kernel, 4> kGemvT = {&gemv_t_fixed<6, 6>, &gemv_t_fixed<6, 12>, &gemv_t_fixed<12, 6>,
+                                          &gemv_t_fixed<12, 12>};
+int gemv_index(Eigen::Index rows, Eigen::Index cols) {
+  if (!fixed_enabled.load(std::memory_order_relaxed)) return -1;
+  const int r = size_code(rows), c = size_code(cols);
+  return r < 0 || c < 0 ? -1 : (r << 1) | c;
+}
+
 // Forward then back substitution on one column (N known: the loops unroll).
 template <int N>
 void cholesky_solve_column(const double* l, double* x) {
@@ -107,6 +140,32 @@ void cholesky_solve_in_place(const Eigen::MatrixXd& l, Eigen::Ref<Eigen::MatrixX
   if (x.cols() == 0 || cholesky_fixed(l, x.data(), x.rows(), x.cols(), x.outerStride())) return;
   l.triangularView<Eigen::Lower>().solveInPlace(x);
   l.triangularView<Eigen::Lower>().adjoint().solveInPlace(x);
+}
+
+void gemv_n(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen::Ref<const Eigen::VectorXd>& x,
+            bool add) {
+  assert(a.cols() == x.size() && a.rows() == y.size());
+  const int i = gemv_index(a.rows(), a.cols());
+  if (i >= 0) {
+    kGemvN[static_cast<std::size_t>(i)](y.data(), a.data(), x.data(), add);
+  } else if (add) {
+    y.noalias() += a * x;
+  } else {
+    y.noalias() = a * x;
+  }
+}
+
+void gemv_t(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen::Ref<const Eigen::VectorXd>& x,
+            bool add) {
+  assert(a.rows() == x.size() && a.cols() == y.size());
+  const int i = gemv_index(a.rows(), a.cols());
+  if (i >= 0) {
+    kGemvT[static_cast<std::size_t>(i)](y.data(), a.data(), x.data(), add);
+  } else if (add) {
+    y.noalias() += a.transpose() * x;
+  } else {
+    y.noalias() = a.transpose() * x;
+  }
 }
 
 bool gemm_has_fixed_kernel(Eigen::Index m, Eigen::Index n, Eigen::Index k) { return kernel_index(m, n, k) >= 0; }

@@ -19,6 +19,10 @@ namespace ocplab::core {
 void gemm_nn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool add);
 /// c = a^T b (add false) or c += a^T b (add true); c must not alias a or b.
 void gemm_tn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool add);
+/// y = a x (add false) or y += a x (add true); y must not alias x.
+void gemv_n(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen::Ref<const Eigen::VectorXd>& x, bool add);
+/// y = a^T x (add false) or y += a^T x (add true); y must not alias x.
+void gemv_t(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen::Ref<const Eigen::VectorXd>& x, bool add);
 /// Whether gemm_nn / gemm_tn would take a fixed-size kernel for c (m x n) with inner dimension k.
 [[nodiscard]] bool gemm_has_fixed_kernel(Eigen::Index m, Eigen::Index n, Eigen::Index k);
 /// Off: every product and solve here through Eigen's ordinary code (the tests' reference path).

@@ -100,11 +100,11 @@ void Riccati::backward_vectors(const OcpQp& qp) {
     // t1 = p_{k+1} + P_{k+1} b_k
     auto t1 = t1_.head(nx1);
     t1 = p_[s + 1];
-    t1.noalias() += P_[s + 1] * b[s];
+    core::gemv_n(t1, P_[s + 1], b[s], true);
     // hu = r + B^T t1; k = -Huu^{-1} hu with the factor held in L_[s]'s lower triangle.
     auto hu = hu_.head(nu);
     hu = r[s];
-    hu.noalias() += qp.B[s].transpose() * t1;
+    core::gemv_t(hu, qp.B[s], t1, true);
     Eigen::VectorXd& kk = k_[s];
     kk = -hu;
     const Eigen::MatrixXd& factor = L_[s];
@@ -113,8 +113,8 @@ void Riccati::backward_vectors(const OcpQp& qp) {
     Eigen::VectorXd& p = p_[s];
     if (p.size() > 0) {
       p = q[s];
-      p.noalias() += qp.A[s].transpose() * t1;
-      p.noalias() += Hux_[s].transpose() * kk;
+      core::gemv_t(p, qp.A[s], t1, true);
+      core::gemv_t(p, Hux_[s], kk, true);
     }
   }
 }
@@ -126,13 +126,13 @@ void Riccati::forward(const OcpQp& qp, const Eigen::Ref<const Eigen::VectorXd>& 
   for (int k = 0; k < n; ++k) {
     const std::size_t s = idx(k);
     u[s] = k_[s];
-    u[s].noalias() += K_[s] * x[s];
+    core::gemv_n(u[s], K_[s], x[s], true);
     x[s + 1] = b[s];
-    x[s + 1].noalias() += qp.A[s] * x[s];
-    x[s + 1].noalias() += qp.B[s] * u[s];
+    core::gemv_n(x[s + 1], qp.A[s], x[s], true);
+    core::gemv_n(x[s + 1], qp.B[s], u[s], true);
     if (pi != nullptr) {
       (*pi)[s] = p_[s + 1];
-      (*pi)[s].noalias() += P_[s + 1] * x[s + 1];
+      core::gemv_n((*pi)[s], P_[s + 1], x[s + 1], true);
     }
   }
 }

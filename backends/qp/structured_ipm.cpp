@@ -1,8 +1,11 @@
 #include "backends/qp/structured_ipm.hpp"
 
+#include "core/dense_kernels.hpp"
+
 #include <algorithm>
 #include <cmath>
 
+#include "core/dense_kernels.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::qp {
@@ -172,17 +175,17 @@ double StructuredIpm::residuals(const OcpQp& qp, const OcpQpSolution& sol) {
     Eigen::VectorXd& rx = rdx_[s];
     Eigen::VectorXd& ru = rdu_[s];
     rx = qp.q[s];
-    rx.noalias() += qp.Q[s] * sol.x[s];
-    rx.noalias() += qp.S[s].transpose() * sol.u[s];
+    core::gemv_n(rx, qp.Q[s], sol.x[s], true);
+    core::gemv_t(rx, qp.S[s], sol.u[s], true);
     ru = qp.r[s];
-    ru.noalias() += qp.S[s] * sol.x[s];
-    ru.noalias() += qp.R[s] * sol.u[s];
+    core::gemv_n(ru, qp.S[s], sol.x[s], true);
+    core::gemv_n(ru, qp.R[s], sol.u[s], true);
     if (k < n) {
-      rx.noalias() += qp.A[s].transpose() * sol.pi[s];
-      ru.noalias() += qp.B[s].transpose() * sol.pi[s];
+      core::gemv_t(rx, qp.A[s], sol.pi[s], true);
+      core::gemv_t(ru, qp.B[s], sol.pi[s], true);
       rp_[s] = qp.b[s];
-      rp_[s].noalias() += qp.A[s] * sol.x[s];
-      rp_[s].noalias() += qp.B[s] * sol.u[s];
+      core::gemv_n(rp_[s], qp.A[s], sol.x[s], true);
+      core::gemv_n(rp_[s], qp.B[s], sol.u[s], true);
       rp_[s] -= sol.x[s + 1];
     }
     if (k > 0) rx -= sol.pi[s - 1];

@@ -62,6 +62,32 @@ TEST(DenseKernels, GemmTheSwitchSelectsTheGenericPath) {
   EXPECT_FALSE(gemm_has_fixed_kernel(0, 12, 12));
 }
 
+TEST(DenseKernels, GemvEqualsEigensWithAndWithoutTheFixedKernels) {
+  for (const bool fixed : {true, false}) {
+    const FixedKernels guard(fixed);
+    for (const int m : {5, 6, 12, 13})
+      for (const int n : {5, 6, 12, 13}) {
+        SCOPED_TRACE(testing::Message() << m << " x " << n << (fixed ? " fixed" : " generic"));
+        const Eigen::MatrixXd a = Eigen::MatrixXd::Random(m, n);
+        const Eigen::VectorXd x = Eigen::VectorXd::Random(n), xt = Eigen::VectorXd::Random(m);
+        const Eigen::VectorXd y0 = Eigen::VectorXd::Random(m), yt0 = Eigen::VectorXd::Random(n);
+        const double tol = 1e-14 * std::max(m, n);
+        Eigen::VectorXd y = y0;
+        gemv_n(y, a, x, false);
+        EXPECT_LT((y - a * x).cwiseAbs().maxCoeff(), tol);
+        y = y0;
+        gemv_n(y, a, x, true);
+        EXPECT_LT((y - y0 - a * x).cwiseAbs().maxCoeff(), tol);
+        Eigen::VectorXd yt = yt0;
+        gemv_t(yt, a, xt, false);
+        EXPECT_LT((yt - a.transpose() * xt).cwiseAbs().maxCoeff(), tol);
+        yt = yt0;
+        gemv_t(yt, a, xt, true);
+        EXPECT_LT((yt - yt0 - a.transpose() * xt).cwiseAbs().maxCoeff(), tol);
+      }
+  }
+}
+
 TEST(DenseKernels, CholeskySolveEqualsEigensWithAndWithoutTheFixedKernels) {
   for (const bool fixed : {true, false}) {
     const FixedKernels guard(fixed);
