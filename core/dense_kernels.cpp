@@ -1,5 +1,6 @@
 #include "core/dense_kernels.hpp"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cassert>
@@ -101,24 +102,49 @@ int gemv_index(Eigen::Index rows, Eigen::Index cols) {
   return r < 0 || c < 0 ? -1 : (r << 1) | c;
 }
 
-// Forward then back substitution on one column (N known: the loops unroll).
-template <int N>
-void cholesky_solve_column(const double* l, double* x) {
-  for (int i = 0; i < N; ++i) {
-    double v = x[i];
-    for (int k = 0; k < i; ++k) v -= l[i + N * k] * x[k];
-    x[i] = v / l[i + N * i];
-  }
-  for (int i = N - 1; i >= 0; --i) {
-    double v = x[i];
-    for (int k = i + 1; k < N; ++k) v -= l[k + N * i] * x[k];
-    x[i] = v / l[i + N * i];
-  }
-}
-
+// Forward then back substitution with N known (the loops over rows unroll). A single
+// column is solved in place; several are solved on a transposed copy (rows of x
+// contiguous), so that each step is one vectorized axpy across the columns.
 template <int N>
 void cholesky_solve_fixed(const double* l, double* x, Eigen::Index cols, Eigen::Index stride) {
-  for (Eigen::Index j = 0; j < cols; ++j) cholesky_solve_column<N>(l, x + stride * j);
+  double inv[N];
+  for (int i = 0; i < N; ++i) inv[i] = 1.0 / l[i + N * i];
+  if (cols == 1) {
+    for (int i = 0; i < N; ++i) {
+      double v = x[i];
+      for (int k = 0; k < i; ++k) v -= l[i + N * k] * x[k];
+      x[i] = v * inv[i];
+    }
+    for (int i = N - 1; i >= 0; --i) {
+      double v = x[i];
+      for (int k = i + 1; k < N; ++k) v -= l[k + N * i] * x[k];
+      x[i] = v * inv[i];
+    }
+    return;
+  }
+  constexpr int kBlock = 32;  // columns per transposed block
+  alignas(32) double t[N][kBlock];
+  for (Eigen::Index j0 = 0; j0 < cols; j0 += kBlock) {
+    const int m = static_cast<int>(std::min<Eigen::Index>(kBlock, cols - j0));
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < N; ++i) t[i][j] = x[i + stride * (j0 + j)];
+    for (int i = 0; i < N; ++i) {
+      for (int k = 0; k < i; ++k) {
+        const double lik = l[i + N * k];
+        for (int j = 0; j < m; ++j) t[i][j] -= lik * t[k][j];
+      }
+      for (int j = 0; j < m; ++j) t[i][j] *= inv[i];
+    }
+    for (int i = N - 1; i >= 0; --i) {
+      for (int k = i + 1; k < N; ++k) {
+        const double lki = l[k + N * i];
+        for (int j = 0; j < m; ++j) t[i][j] -= lki * t[k][j];
+      }
+      for (int j = 0; j < m; ++j) t[i][j] *= inv[i];
+    }
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < N; ++i) x[i + stride * (j0 + j)] = t[i][j];
+  }
 }
 
 bool cholesky_fixed(const Eigen::MatrixXd& l, double* x, Eigen::Index rows, Eigen::Index cols, Eigen::Index stride) {
