@@ -4,7 +4,6 @@
 #include <array>
 #include <atomic>
 #include <cassert>
-#include <utility>
 
 namespace ocplab::core {
 namespace {
@@ -14,53 +13,39 @@ std::atomic<bool> fixed_enabled{true};
 // Sizes with a compiled kernel: 6 and 12 in every dimension (8 shapes per form).
 constexpr int size_code(Eigen::Index s) { return s == 6 ? 0 : s == 12 ? 1 : -1; }
 
+// dst = e (add false) or dst += e (add true), without a temporary (e must not alias dst).
+template <class Dst, class Expr>
+void store(Dst&& dst, const Expr& e, bool add) {
+  if (add) {
+    dst.noalias() += e;
+  } else {
+    dst.noalias() = e;
+  }
+}
+
 template <int M, int N, int K>
 void nn_fixed(double* c, const double* a, const double* b, bool add) {
-  Eigen::Map<Eigen::Matrix<double, M, N>> cm(c);
   const Eigen::Map<const Eigen::Matrix<double, M, K>> am(a);
   const Eigen::Map<const Eigen::Matrix<double, K, N>> bm(b);
-  if (add) {
-    cm.noalias() += am.lazyProduct(bm);
-  } else {
-    cm.noalias() = am.lazyProduct(bm);
-  }
+  store(Eigen::Map<Eigen::Matrix<double, M, N>>(c), am.lazyProduct(bm), add);
 }
 
 template <int M, int N, int K>
 void tn_fixed(double* c, const double* a, const double* b, bool add) {
-  Eigen::Map<Eigen::Matrix<double, M, N>> cm(c);
   const Eigen::Map<const Eigen::Matrix<double, K, M>> am(a);
   const Eigen::Map<const Eigen::Matrix<double, K, N>> bm(b);
-  if (add) {
-    cm.noalias() += am.transpose().lazyProduct(bm);
-  } else {
-    cm.noalias() = am.transpose().lazyProduct(bm);
-  }
+  store(Eigen::Map<Eigen::Matrix<double, M, N>>(c), am.transpose().lazyProduct(bm), add);
 }
 
 using Kernel = void (*)(double*, const double*, const double*, bool);
 
-// Index (m, n, k) -> (m << 2) | (n << 1) | k with 0 = 6, 1 = 12.
-constexpr int dim(int code) { return code == 0 ? 6 : 12; }
-
-template <int Code>
-constexpr Kernel nn_entry() {
-  return &nn_fixed<dim(Code >> 2), dim((Code >> 1) & 1), dim(Code & 1)>;
-}
-template <int Code>
-constexpr Kernel tn_entry() {
-  return &tn_fixed<dim(Code >> 2), dim((Code >> 1) & 1), dim(Code & 1)>;
-}
-template <int... Codes>
-constexpr std::array<Kernel, sizeof...(Codes)> nn_table(std::integer_sequence<int, Codes...>) {
-  return {nn_entry<Codes>()...};
-}
-template <int... Codes>
-constexpr std::array<Kernel, sizeof...(Codes)> tn_table(std::integer_sequence<int, Codes...>) {
-  return {tn_entry<Codes>()...};
-}
-constexpr auto kNn = nn_table(std::make_integer_sequence<int, 8>{});
-constexpr auto kTn = tn_table(std::make_integer_sequence<int, 8>{});
+// Indexed by (m << 2) | (n << 1) | k with 0 = 6, 1 = 12 (kernel_index).
+constexpr std::array<Kernel, 8> kNn = {&nn_fixed<6, 6, 6>,   &nn_fixed<6, 6, 12>,  &nn_fixed<6, 12, 6>,
+                                       &nn_fixed<6, 12, 12>, &nn_fixed<12, 6, 6>,  &nn_fixed<12, 6, 12>,
+                                       &nn_fixed<12, 12, 6>, &nn_fixed<12, 12, 12>};
+constexpr std::array<Kernel, 8> kTn = {&tn_fixed<6, 6, 6>,   &tn_fixed<6, 6, 12>,  &tn_fixed<6, 12, 6>,
+                                       &tn_fixed<6, 12, 12>, &tn_fixed<12, 6, 6>,  &tn_fixed<12, 6, 12>,
+                                       &tn_fixed<12, 12, 6>, &tn_fixed<12, 12, 12>};
 
 int kernel_index(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
   if (!fixed_enabled.load(std::memory_order_relaxed)) return -1;
@@ -72,25 +57,15 @@ int kernel_index(Eigen::Index m, Eigen::Index n, Eigen::Index k) {
 // Matrix-vector products, (rows, cols) of a in {6, 12}^2: index (rows << 1) | cols.
 template <int M, int N>
 void gemv_n_fixed(double* y, const double* a, const double* x, bool add) {
-  Eigen::Map<Eigen::Matrix<double, M, 1>> ym(y);
   const Eigen::Map<const Eigen::Matrix<double, M, N>> am(a);
   const Eigen::Map<const Eigen::Matrix<double, N, 1>> xm(x);
-  if (add) {
-    ym.noalias() += am.lazyProduct(xm);
-  } else {
-    ym.noalias() = am.lazyProduct(xm);
-  }
+  store(Eigen::Map<Eigen::Matrix<double, M, 1>>(y), am.lazyProduct(xm), add);
 }
 template <int M, int N>
 void gemv_t_fixed(double* y, const double* a, const double* x, bool add) {
-  Eigen::Map<Eigen::Matrix<double, N, 1>> ym(y);
   const Eigen::Map<const Eigen::Matrix<double, M, N>> am(a);
   const Eigen::Map<const Eigen::Matrix<double, M, 1>> xm(x);
-  if (add) {
-    ym.noalias() += am.transpose().lazyProduct(xm);
-  } else {
-    ym.noalias() = am.transpose().lazyProduct(xm);
-  }
+  store(Eigen::Map<Eigen::Matrix<double, N, 1>>(y), am.transpose().lazyProduct(xm), add);
 }
 constexpr std::array<Kernel, 4> kGemvN = {&gemv_n_fixed<6, 6>, &gemv_n_fixed<6, 12>, &gemv_n_fixed<12, 6>,
                                           &gemv_n_fixed<12, 12>};
@@ -147,11 +122,11 @@ void cholesky_solve_fixed(const double* l, double* x, Eigen::Index cols, Eigen::
   }
 }
 
-bool cholesky_fixed(const Eigen::MatrixXd& l, double* x, Eigen::Index rows, Eigen::Index cols, Eigen::Index stride) {
-  if (!fixed_enabled.load(std::memory_order_relaxed) || l.rows() != rows) return false;
-  if (rows == 6) {
+bool cholesky_fixed(const Eigen::MatrixXd& l, double* x, Eigen::Index cols, Eigen::Index stride) {
+  if (!fixed_enabled.load(std::memory_order_relaxed)) return false;
+  if (l.rows() == 6) {
     cholesky_solve_fixed<6>(l.data(), x, cols, stride);
-  } else if (rows == 12) {
+  } else if (l.rows() == 12) {
     cholesky_solve_fixed<12>(l.data(), x, cols, stride);
   } else {
     return false;
@@ -163,7 +138,7 @@ bool cholesky_fixed(const Eigen::MatrixXd& l, double* x, Eigen::Index rows, Eige
 
 void cholesky_solve_in_place(const Eigen::MatrixXd& l, Eigen::Ref<Eigen::MatrixXd> x) {
   assert(l.rows() == l.cols() && x.rows() == l.rows());
-  if (x.cols() == 0 || cholesky_fixed(l, x.data(), x.rows(), x.cols(), x.outerStride())) return;
+  if (x.cols() == 0 || cholesky_fixed(l, x.data(), x.cols(), x.outerStride())) return;
   l.triangularView<Eigen::Lower>().solveInPlace(x);
   l.triangularView<Eigen::Lower>().adjoint().solveInPlace(x);
 }
@@ -174,10 +149,8 @@ void gemv_n(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen
   const int i = gemv_index(a.rows(), a.cols());
   if (i >= 0) {
     kGemvN[static_cast<std::size_t>(i)](y.data(), a.data(), x.data(), add);
-  } else if (add) {
-    y.noalias() += a * x;
   } else {
-    y.noalias() = a * x;
+    store(y, a * x, add);
   }
 }
 
@@ -187,10 +160,8 @@ void gemv_t(Eigen::Ref<Eigen::VectorXd> y, const Eigen::MatrixXd& a, const Eigen
   const int i = gemv_index(a.rows(), a.cols());
   if (i >= 0) {
     kGemvT[static_cast<std::size_t>(i)](y.data(), a.data(), x.data(), add);
-  } else if (add) {
-    y.noalias() += a.transpose() * x;
   } else {
-    y.noalias() = a.transpose() * x;
+    store(y, a.transpose() * x, add);
   }
 }
 
@@ -203,10 +174,8 @@ void gemm_nn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd
   const int i = kernel_index(a.rows(), b.cols(), a.cols());
   if (i >= 0) {
     kNn[static_cast<std::size_t>(i)](c.data(), a.data(), b.data(), add);
-  } else if (add) {
-    c.noalias() += a * b;
   } else {
-    c.noalias() = a * b;
+    store(c, a * b, add);
   }
 }
 
@@ -215,10 +184,8 @@ void gemm_tn(Eigen::MatrixXd& c, const Eigen::MatrixXd& a, const Eigen::MatrixXd
   const int i = kernel_index(a.cols(), b.cols(), a.rows());
   if (i >= 0) {
     kTn[static_cast<std::size_t>(i)](c.data(), a.data(), b.data(), add);
-  } else if (add) {
-    c.noalias() += a.transpose() * b;
   } else {
-    c.noalias() = a.transpose() * b;
+    store(c, a.transpose() * b, add);
   }
 }
 
