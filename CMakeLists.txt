@@ -9,6 +9,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every library is position independent: the Python module (python/) links the same static
+# libraries into a shared object.  -fno-semantic-interposition keeps GCC inlining and
+# specialising functions with external linkage as without -fPIC; the executables' links
+# turn the remaining PLT and GOT references into direct ones.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 
 option(OCPLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OCPLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
