@@ -19,6 +19,8 @@ add_compile_options(-fno-semantic-interposition)
 option(OCPLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OCPLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OCPLAB_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+# The Python module (python/, docs/python.md): on when pybind11 is found (Debian pybind11-dev).
+option(OCPLAB_BUILD_PYTHON "Build the Python module when pybind11 is found" ON)
 # The libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh).  A fuzz build
 # configures only the libraries they link (core, integrators, problems, the QP
 # layer), instrumented with libFuzzer's coverage, ASan and UBSan.
@@ -98,6 +100,8 @@ add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(apps)
 add_subdirectory(reports)
+include(cmake/python.cmake)
+include(cmake/install.cmake)
 
 if(OCPLAB_BUILD_TESTS)
   enable_testing()

@@ -17,5 +17,3 @@ target_link_libraries(ocplab_apps PUBLIC ocplab_control ocplab_sim ocplab_backen
 add_executable(ocplab main.cpp)
 target_compile_definitions(ocplab PRIVATE OCPLAB_VERSION="${PROJECT_VERSION}")
 target_link_libraries(ocplab PRIVATE ocplab_apps ocplab_warnings)
-# The report command runs reports/ocplab_report.py from the source tree.
-target_compile_definitions(ocplab_apps PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -25,24 +25,8 @@ void register_commands(CLI::App& app) {
 
 int run_model(const ModelArgs& args) {
   return run_guarded([&] {
-    const std::string& configuration = args.configuration;
-    const auto names = problems::freeflyer::configuration_names();
-    if (std::find(names.begin(), names.end(), configuration) != names.end()) {
-      const auto assembly = problems::freeflyer::configuration_by_name(configuration);
-      std::cout << (args.json ? model_json(configuration, assembly).dump(2) + "\n" : model_text(configuration, assembly));
-      return 0;
-    }
-    std::string path;
-    try {
-      path = problems::resolve_scenario(configuration);
-    } catch (const core::ValidationError& e) {
-      throw core::ValidationError("configuration", "unknown configuration '" + configuration +
-                                                       "' (expected single, payload, formation or a scenario; " +
-                                                       e.what() + ")");
-    }
-    const problems::Scenario s = problems::load_scenario(path);
-    const nlohmann::json j = scenario_model_json(s);
-    std::cout << (args.json ? j.dump(2) + "\n" : scenario_model_text(j));
+    const ModelDescription d = describe_model(args.configuration);
+    std::cout << (args.json ? d.json.dump(2) + "\n" : d.text);
     return 0;
   });
 }

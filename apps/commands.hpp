@@ -5,10 +5,13 @@
 // "ocplab: error: <field>: ..." line on stderr).  register_<command>_command adds
 // the CLI11 subcommand that only fills the struct and calls the function, so the
 // binary exits with the code the function returns; tests call the functions in process.
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "control/experiment.hpp"
 #include "control/montecarlo.hpp"
 #include "control/plan_cache.hpp"
 #include "control/tune.hpp"
@@ -65,6 +68,22 @@ struct RunArgs {
 };
 int run_run(const RunArgs& args);
 
+/// The work of `ocplab run` on a loaded scenario (the Python module's ocplab.run): checks
+/// the controller, plans (cached, or args.plan for the first phase), flies and, when dir
+/// is not "", writes the run directory.  `say` gets one line per plan (may be empty);
+/// `options` are the closed loop's (progress); args.dump_qp's QPs go to dir.  Bad input throws
+/// core::ValidationError before anything is written.
+struct Flight {
+  control::ExperimentResult result;
+  nlohmann::json summary;  // summary.json
+  nlohmann::json plans = nlohmann::json::array();
+  int dumped_qps = 0;  // QPs written for args.dump_qp
+};
+/// `started` (may be empty) is called once the input is checked, before the first plan.
+Flight fly(const problems::Scenario& scenario, const RunArgs& args, const std::string& dir,
+           const std::function<void(const std::string&)>& say, control::ExperimentOptions options,
+           const std::function<void()>& started = {});
+
 /// `ocplab montecarlo SCENARIO [--runs N] [--seed S] ... [--shard K/M] [--replay K]`.
 struct MonteCarloArgs {
   std::string scenario;  // required
@@ -103,6 +122,15 @@ struct SweepArgs {
   std::string plan_cache = control::PlanCacheOptions{}.directory;
 };
 int run_sweep(const SweepArgs& args);
+/// The work of `ocplab sweep` on a loaded base scenario (args.scenario unused): every
+/// point validated before anything runs (ValidationError), then run and written.
+struct SweepOutcome {
+  std::string dir;
+  nlohmann::json info;                // sweep.json
+  std::vector<nlohmann::json> rows;   // sweep.csv's rows: index, overrides, figures, dir
+  int failed = 0;                     // points not successful
+};
+SweepOutcome sweep(const problems::Scenario& base, const SweepArgs& args, bool quiet);
 
 /// `ocplab sweep-merge DIR... --out DIR`.
 struct SweepMergeArgs {

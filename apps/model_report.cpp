@@ -2,8 +2,13 @@
 
 #include "problems/freeflyer/assembly_report.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
+
+#include "core/validation.hpp"
+#include "problems/freeflyer/configurations.hpp"
+#include "problems/scenario.hpp"
 
 namespace ocplab::apps {
 namespace {
@@ -90,6 +95,26 @@ std::string scenario_model_text(const nlohmann::json& j) {
   }
   os << "\nclearance radius [m]: " << j["clearance_radius"] << "\nproperties:\n" << j["properties"].dump(2) << "\n";
   return os.str();
+}
+
+ModelDescription describe_model(const std::string& configuration) {
+  const auto names = problems::freeflyer::configuration_names();
+  if (std::find(names.begin(), names.end(), configuration) != names.end()) {
+    const auto assembly = problems::freeflyer::configuration_by_name(configuration);
+    return {model_json(configuration, assembly), model_text(configuration, assembly)};
+  }
+  std::string path;
+  try {
+    path = problems::resolve_scenario(configuration);
+  } catch (const core::ValidationError& e) {
+    throw core::ValidationError("configuration", "unknown configuration '" + configuration +
+                                                     "' (expected single, payload, formation or a scenario; " +
+                                                     e.what() + ")");
+  }
+  const problems::Scenario s = problems::load_scenario(path);
+  nlohmann::json j = scenario_model_json(s);
+  std::string text = scenario_model_text(j);
+  return {std::move(j), std::move(text)};
 }
 
 }  // namespace ocplab::apps

@@ -19,6 +19,14 @@ std::string model_text(const std::string& configuration, const problems::freefly
 /// [{"name", "offset", "size", "kind"}], "state_names", "input_names",
 /// "clearance_radius" and the family's "properties" (for freeflyer: the keys of model_json).
 nlohmann::json scenario_model_json(const problems::Scenario& scenario);
+
+/// What `ocplab model NAME` prints: a configuration (single, payload, formation, pair)
+/// or a scenario's model (file or shipped name); ValidationError("configuration") else.
+struct ModelDescription {
+  nlohmann::json json;  // --json
+  std::string text;     // the table without --json
+};
+ModelDescription describe_model(const std::string& configuration);
 /// The same for humans.
 std::string scenario_model_text(const nlohmann::json& description);
 

@@ -15,14 +15,7 @@ int run_plan(const PlanArgs& args) {
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(args.scenario));
     const core::Ocp ocp = problems::build_planning_ocp(scenario);
     const std::string id = args.backend.empty() ? scenario.planner.backend : args.backend;
-    // The scenario's transcription and options belong to its backend: another
-    // --backend gets its own defaults (nlopt-slsqp: single shooting).
-    const bool scenario_backend = id == scenario.planner.backend;
-    backends::SolverConfig config;
-    config.transcription = !args.transcription.empty() ? args.transcription
-                           : scenario_backend          ? scenario.planner.transcription
-                                                       : std::string();
-    if (scenario_backend) config.options = scenario.planner.options;
+    backends::SolverConfig config = control::planner_config(scenario, id, args.transcription);
     // A progress line on a terminal; quiet when the output is a file or a pipe.
     const bool tty = stdout_is_terminal();
     if (tty) {
@@ -34,23 +27,14 @@ int run_plan(const PlanArgs& args) {
     }
     auto solver = backends::make_solver(id, config);
     const std::string dir = args.out.empty() ? "results/plan_" + scenario.name : args.out;
-    control::make_directory(dir);
+    control::make_directory(dir);  // before the solve: a directory that cannot be made fails at once
     std::printf("planning %s (%d knots, nx %d, nu %d) with %s / %s ...\n", scenario.name.c_str(), ocp.horizon() + 1,
                 ocp.nx(), ocp.nu(), id.c_str(),
                 config.transcription.empty() ? "its default transcription" : config.transcription.c_str());
     std::fflush(stdout);
     const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
     if (tty) std::printf("\n");
-    // plan.csv only for a usable plan (a stale one from an earlier run is removed, so no
-    // trajectory file outlives a failed solve); plan.json always, it carries the status.
-    const std::string csv_path = dir + "/plan.csv";
-    const bool usable = result.summary.status.ok() && result.trajectory.x.cols() == ocp.horizon() + 1;
-    if (usable) {
-      control::write_file_atomically(csv_path, control::plan_csv(ocp.model(), result.trajectory));
-    } else {
-      std::filesystem::remove(csv_path);
-    }
-    control::write_file_atomically(dir + "/plan.json", control::plan_json(scenario, ocp, result).dump(2) + "\n");
+    const bool usable = control::write_plan_directory(dir, scenario, ocp, result);
     std::printf("%s\nwrote %s/plan.json%s\n", result.summary.brief_report().c_str(), dir.c_str(),
                 usable ? " and plan.csv" : " (no plan.csv: the solve did not succeed)");
     return result.summary.status.ok() ? 0 : 1;

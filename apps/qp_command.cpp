@@ -40,15 +40,31 @@ void require_uniform_dims(const qp::OcpQpDims& dims, const std::string& path) {
 
 }  // namespace
 
+QpReplay replay_qp(const qp::OcpQp& problem, const std::string& solver_name, const std::string& name,
+                   const std::string& solver_field) {
+  std::unique_ptr<qp::QpSolver> solver;
+  if (solver_name == "structured") {
+    solver = std::make_unique<qp::StructuredIpm>();
+  } else if (solver_name == "condensed") {
+    solver = std::make_unique<qp::CondensedQp>();
+  } else {
+    throw core::ValidationError(solver_field, "unknown solver '" + solver_name + "' (expected structured or condensed)");
+  }
+  if (solver_name == "condensed") require_uniform_dims(problem.dims, name);
+  QpReplay replay;
+  replay.solver = solver->name();
+  solver->setup(problem.dims);
+  replay.solution.resize(problem.dims);
+  const auto t0 = std::chrono::steady_clock::now();
+  replay.stats = solver->solve(problem, replay.solution);
+  replay.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return replay;
+}
+
 int run_qp(const QpArgs& args) {
   return run_guarded([&] {
     const std::string& file = args.file;
-    std::unique_ptr<qp::QpSolver> solver;
-    if (args.solver == "structured") {
-      solver = std::make_unique<qp::StructuredIpm>();
-    } else if (args.solver == "condensed") {
-      solver = std::make_unique<qp::CondensedQp>();
-    } else {
+    if (args.solver != "structured" && args.solver != "condensed") {
       throw core::ValidationError("--solver", "unknown solver '" + args.solver + "' (expected structured or condensed)");
     }
     // read_qp_json names the path (unreadable file, JSON syntax) or the field.
@@ -60,15 +76,7 @@ int run_qp(const QpArgs& args) {
         throw core::ValidationError(file + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
       }
     }();
-    if (args.solver == "condensed") require_uniform_dims(problem.dims, file);
-
-    QpReplay replay;
-    replay.solver = solver->name();
-    solver->setup(problem.dims);
-    replay.solution.resize(problem.dims);
-    const auto t0 = std::chrono::steady_clock::now();
-    replay.stats = solver->solve(problem, replay.solution);
-    replay.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const QpReplay replay = replay_qp(problem, args.solver, file, "--solver");
 
     // The result first, so a failure to write --out still shows it.
     std::cout << (args.json ? qp_replay_json(replay).dump(2) : qp_replay_text(replay)) << "\n" << std::flush;

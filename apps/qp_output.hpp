@@ -31,4 +31,9 @@ nlohmann::json qp_replay_json(const QpReplay& r);
 /// "lam_ubx", "lam_lbu", "lam_ubu", "lam_lg", "lam_ug" (N + 1 vectors each).
 nlohmann::json qp_solution_json(const QpReplay& r);
 
+/// Solves `problem` with "structured" or "condensed" (else ValidationError(solver_field));
+/// the condensed solver needs uniform dimensions (ValidationError naming `name`'s stage).
+QpReplay replay_qp(const qp::OcpQp& problem, const std::string& solver, const std::string& name,
+                   const std::string& solver_field);
+
 }  // namespace ocplab::apps

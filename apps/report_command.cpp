@@ -8,10 +8,7 @@
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
-
-#ifndef OCPLAB_SOURCE_DIR
-#error "OCPLAB_SOURCE_DIR must be defined by the build (apps/CMakeLists.txt)"
-#endif
+#include "problems/data_directory.hpp"
 
 namespace ocplab::apps {
 namespace {
@@ -55,7 +52,7 @@ int run_report(const ReportArgs& args) {
                    list.c_str());
       return 1;
     }
-    const std::string script = std::string(OCPLAB_SOURCE_DIR) + "/reports/ocplab_report.py";
+    const std::string script = problems::data_directory() + "/reports/ocplab_report.py";
     std::fflush(stdout);
     const int code =
         exit_status(std::system((shell_quote(py) + " " + shell_quote(script) + " " + shell_quote(args.dir)).c_str()));

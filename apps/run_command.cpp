@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <functional>
 #include <cstdio>
 #include <optional>
 #include <set>
@@ -54,53 +55,76 @@ QpDumpSelection parse_dump_qp(const std::string& text) {
 }
 }  // namespace
 
+Flight fly(const problems::Scenario& scenario, const RunArgs& args, const std::string& dir,
+           const std::function<void(const std::string&)>& say, control::ExperimentOptions options,
+           const std::function<void()>& started) {
+  control::check_controller_options(scenario);
+  const QpDumpSelection dump = parse_dump_qp(args.dump_qp);  // checked before anything is written
+  if (!dump.empty() && dir.empty()) throw core::ValidationError("--dump-qp", "needs an output directory");
+  control::PlanCacheOptions cache_options;
+  cache_options.directory = args.plan_cache;
+  cache_options.use_cache = !args.no_cache;
+  cache_options.progress = say && stdout_is_terminal();
+  const std::string& plan_file = args.plan;
+  // A given plan is read (and checked against the model) before anything is written.
+  std::optional<backends::OcpResult> given;
+  if (!plan_file.empty()) {
+    given.emplace();
+    given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
+    given->summary.backend = "file";
+  }
+  Flight flight;
+  const control::PlanProvider planner = [&](const problems::Scenario& s) {
+    char line[512];
+    if (given && s.name == scenario.name) {
+      std::snprintf(line, sizeof line, "plan %s: %s (%ld knots)", s.name.c_str(), plan_file.c_str(),
+                    static_cast<long>(given->trajectory.x.cols()));
+      if (say) say(line);
+      flight.plans.push_back({{"scenario", s.name}, {"file", plan_file}, {"status", "success"}, {"cached", false}});
+      return *given;
+    }
+    bool hit = false;
+    const backends::OcpResult r = control::cached_plan(s, cache_options, &hit);
+    std::snprintf(line, sizeof line, "plan %s (%s, %d knots): %s%s, cost %.6g, c_max %.2e, %.2f s", s.name.c_str(),
+                  s.planner.backend.c_str(), s.knots, hit ? "cached " : "",
+                  std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
+                  r.summary.solve_time_s);
+    if (say) say(line);
+    flight.plans.push_back({{"scenario", s.name},
+                            {"key", control::plan_key(s)},
+                            {"backend", s.planner.backend},
+                            {"status", std::string(core::to_string(r.summary.status.code))},
+                            {"cached", hit},
+                            {"iterations", r.summary.iterations},
+                            {"cost", r.summary.cost},
+                            {"c_max", r.summary.c_max},
+                            {"solve_time_s", r.summary.solve_time_s}});
+    return r;
+  };
+  if (!dump.empty()) {
+    options.after_feedback = [&, previous = options.after_feedback](std::size_t row, int controller,
+                                                                    const control::MpcStep& step,
+                                                                    const control::MpcController& mpc) {
+      if (previous) previous(row, controller, step, mpc);
+      if (!mpc.solves_qp() || !(dump.rows.count(row) || (dump.fallback && !step.fast_path))) return;
+      qp::write_qp_json_file(mpc.solver().qp(), dir + "/qp_" + std::to_string(row) + ".json");
+      ++flight.dumped_qps;
+    };
+  }
+  if (!dir.empty()) start_run_directory(dir, scenario);
+  if (started) started();
+  flight.result = control::run_experiment(scenario, planner, options);
+  flight.summary = dir.empty() ? control::summary_json(scenario, flight.result, flight.plans)
+                               : control::write_run_directory(dir, scenario, flight.result, flight.plans);
+  return flight;
+}
+
 int run_run(const RunArgs& args) {
   return run_guarded([&] {
     const std::string name = args.scenario.empty() ? kDefaultScenario : args.scenario;
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
-    control::check_controller_options(scenario);
     const std::string dir = args.out.empty() ? "results/run_" + scenario.name : args.out;
-    const QpDumpSelection dump = parse_dump_qp(args.dump_qp);  // checked before anything is written
     const bool tty = stdout_is_terminal();
-    control::PlanCacheOptions cache_options;
-    cache_options.directory = args.plan_cache;
-    cache_options.use_cache = !args.no_cache;
-    cache_options.progress = tty;
-    const std::string& plan_file = args.plan;
-    // A given plan is read (and checked against the model) before anything is written.
-    std::optional<backends::OcpResult> given;
-    if (!plan_file.empty()) {
-      given.emplace();
-      given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
-      given->summary.backend = "file";
-    }
-    nlohmann::json plans = nlohmann::json::array();
-    const control::PlanProvider planner = [&](const problems::Scenario& s) {
-      bool hit = false;
-      backends::OcpResult r;
-      if (given && s.name == scenario.name) {
-        std::printf("plan %s: %s (%ld knots)\n", s.name.c_str(), plan_file.c_str(),
-                    static_cast<long>(given->trajectory.x.cols()));
-        plans.push_back({{"scenario", s.name}, {"file", plan_file}, {"status", "success"}, {"cached", false}});
-        return *given;
-      }
-      std::printf("plan %s (%s, %d knots): ", s.name.c_str(), s.planner.backend.c_str(), s.knots);
-      std::fflush(stdout);
-      r = control::cached_plan(s, cache_options, &hit);
-      std::printf("%s%s, cost %.6g, c_max %.2e, %.2f s\n", hit ? "cached " : "",
-                  std::string(core::to_string(r.summary.status.code)).c_str(), r.summary.cost, r.summary.c_max,
-                  r.summary.solve_time_s);
-      plans.push_back({{"scenario", s.name},
-                       {"key", control::plan_key(s)},
-                       {"backend", s.planner.backend},
-                       {"status", std::string(core::to_string(r.summary.status.code))},
-                       {"cached", hit},
-                       {"iterations", r.summary.iterations},
-                       {"cost", r.summary.cost},
-                       {"c_max", r.summary.c_max},
-                       {"solve_time_s", r.summary.solve_time_s}});
-      return r;
-    };
     control::ExperimentOptions options;
     if (tty) {
       options.progress = [](double t, double t_end, const control::LoopRecord& last) {
@@ -109,21 +133,19 @@ int run_run(const RunArgs& args) {
         std::fflush(stdout);
       };
     }
-    int dumped = 0;
-    if (!dump.empty()) {
-      options.after_feedback = [&](std::size_t row, int, const control::MpcStep& step, const control::MpcController& mpc) {
-        if (!mpc.solves_qp() || !(dump.rows.count(row) || (dump.fallback && !step.fast_path))) return;
-        qp::write_qp_json_file(mpc.solver().qp(), dir + "/qp_" + std::to_string(row) + ".json");
-        ++dumped;
-      };
-    }
-    start_run_directory(dir, scenario);
-    std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
-    std::fflush(stdout);
-    const control::ExperimentResult result = control::run_experiment(scenario, planner, options);
+    const auto started = [&] {
+      std::printf("run %s -> %s\n", scenario.name.c_str(), dir.c_str());
+      std::fflush(stdout);
+    };
+    const auto say = [](const std::string& line) {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    };
+    const Flight flight = fly(scenario, args, dir, say, options, started);
     if (tty) std::printf("\n");
+    const control::ExperimentResult& result = flight.result;
+    const nlohmann::json& summary = flight.summary;
     const bool ok = result.status.ok();
-    const nlohmann::json summary = control::write_run_directory(dir, scenario, result, plans);
     const control::ExperimentSummary& s = result.summary;
     std::printf("%s: %d steps, %.1f s simulated in %.2f s wall; p rms %.4f max %.4f m; att rms %.4f max %.4f; "
                 "feedback delay mean %.1f us max %.1f us; clearance %.3f m; non-optimal steps %d\n",
@@ -135,7 +157,9 @@ int run_run(const RunArgs& args) {
     if (!ok) std::printf("message: %s\n", result.status.message.c_str());
     std::printf("wrote %s/summary.json, %s and run.yaml\n", dir.c_str(),
                 ok ? "steps.csv, predictions.csv" : "steps_partial.csv");
-    if (!dump.empty()) std::printf("wrote %d QPs as %s/qp_<row>.json (ocplab qp FILE)\n", dumped, dir.c_str());
+    if (!args.dump_qp.empty()) {
+      std::printf("wrote %d QPs as %s/qp_<row>.json (ocplab qp FILE)\n", flight.dumped_qps, dir.c_str());
+    }
     return ok ? 0 : 1;
   });
 }

@@ -44,91 +44,95 @@ nlohmann::json figures_of(const nlohmann::json& summary) {
 
 }  // namespace
 
+SweepOutcome sweep(const problems::Scenario& base, const SweepArgs& args, bool quiet) {
+  const std::vector<control::SweepAxis> axes = control::parse_sets(args.sets);
+  const std::vector<control::Overrides> grid = control::expand_grid(axes);
+  const auto [k, m] = control::parse_shard(args.shard);
+  const int jobs = args.jobs;
+  if (jobs < 1) throw core::ValidationError("--jobs", "must be >= 1");
+  // Every point is built (and validated) before anything runs.
+  std::vector<int> mine;
+  std::vector<problems::Scenario> scenarios;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (!control::in_shard(static_cast<int>(i), k, m)) continue;
+    mine.push_back(static_cast<int>(i));
+    scenarios.push_back(control::apply_overrides(base, grid[i]));
+    control::check_controller_options(scenarios.back());
+  }
+  const std::string dir = args.out.empty() ? "results/sweep_" + base.name : args.out;
+  control::make_directory(dir);
+  std::filesystem::remove(dir + "/sweep.csv");
+  if (!quiet) {
+    std::printf("sweep %s: %zu points (shard %d/%d: %zu here), %d jobs -> %s\n", base.name.c_str(), grid.size(), k,
+                m, mine.size(), jobs, dir.c_str());
+  }
+  // Plans once per distinct planning problem, in this process, before any fork.
+  const control::PlanProvider plan_of = memoized_plans(args.plan_cache);
+  for (const problems::Scenario& s : scenarios) {
+    if (s.simulation.reference == problems::Scenario::Simulation::Reference::plan) (void)plan_of(s);
+    if (!s.simulation.then.empty()) (void)plan_of(control::load_next_phase(s));
+  }
+  std::vector<nlohmann::json> rows(mine.size());
+  int done = 0;
+  const bool tty = !quiet && stdout_is_terminal();
+  const auto work = [&](int j) {
+    const int index = mine[static_cast<std::size_t>(j)];
+    const problems::Scenario& s = scenarios[static_cast<std::size_t>(j)];
+    const std::string point_dir = dir + "/point_" + std::to_string(index);
+    start_run_directory(point_dir, s);
+    const control::ExperimentResult r = control::run_experiment(s, plan_of);
+    nlohmann::json row = figures_of(control::write_run_directory(point_dir, s, r, nlohmann::json::array()));
+    row["dir"] = point_dir;
+    return row.dump() + "\n";
+  };
+  control::run_forked(static_cast<int>(mine.size()), jobs, work, [&](const control::ChildResult& c) {
+    const int index = mine[static_cast<std::size_t>(c.index)];
+    nlohmann::json row;
+    if (!c.crashed) {
+      try {
+        row = nlohmann::json::parse(c.output);
+      } catch (const std::exception&) {
+        row = nlohmann::json::object();
+      }
+    }
+    if (c.crashed || !row.contains("status")) row = {{"status", "crash"}, {"dir", c.message}};
+    row["index"] = index;
+    nlohmann::json ov = nlohmann::json::object();
+    for (const auto& [key, value] : grid[static_cast<std::size_t>(index)]) ov[key] = value;
+    row["overrides"] = ov;
+    rows[static_cast<std::size_t>(c.index)] = row;
+    ++done;
+    if (tty) {
+      std::printf("\r  %d / %zu points", done, mine.size());
+      std::fflush(stdout);
+    }
+  });
+  if (tty) std::printf("\n");
+  std::vector<std::string> keys;
+  nlohmann::json axes_json = nlohmann::json::array();
+  for (const control::SweepAxis& a : axes) {
+    keys.push_back(a.key);
+    axes_json.push_back({{"key", a.key}, {"values", a.values}});
+  }
+  SweepOutcome outcome;
+  outcome.dir = dir;
+  outcome.info = {{"scenario", base.name}, {"scenario_file", base.file}, {"keys", keys},         {"axes", axes_json},
+                  {"points", grid.size()}, {"shard", args.shard},        {"indices", mine}};
+  control::write_file_atomically(dir + "/sweep.json", outcome.info.dump(2) + "\n");
+  control::write_file_atomically(dir + "/sweep.csv", control::sweep_csv(keys, rows));
+  for (const nlohmann::json& r : rows) outcome.failed += r["status"] != "success";
+  if (!quiet) {
+    std::printf("%zu points run, %d not successful; wrote %s/sweep.csv and sweep.json\n", rows.size(),
+                outcome.failed, dir.c_str());
+  }
+  outcome.rows = std::move(rows);
+  return outcome;
+}
+
 int run_sweep(const SweepArgs& args) {
   return run_guarded([&] {
     const problems::Scenario base = problems::load_scenario(problems::resolve_scenario(args.scenario));
-    const std::vector<control::SweepAxis> axes = control::parse_sets(args.sets);
-    const std::vector<control::Overrides> grid = control::expand_grid(axes);
-    const auto [k, m] = control::parse_shard(args.shard);
-    const int jobs = args.jobs;
-    if (jobs < 1) throw core::ValidationError("--jobs", "must be >= 1");
-    // Every point is built (and validated) before anything runs.
-    std::vector<int> mine;
-    std::vector<problems::Scenario> scenarios;
-    for (std::size_t i = 0; i < grid.size(); ++i) {
-      if (!control::in_shard(static_cast<int>(i), k, m)) continue;
-      mine.push_back(static_cast<int>(i));
-      scenarios.push_back(control::apply_overrides(base, grid[i]));
-      control::check_controller_options(scenarios.back());
-    }
-    const std::string dir = args.out.empty() ? "results/sweep_" + base.name : args.out;
-    control::make_directory(dir);
-    std::filesystem::remove(dir + "/sweep.csv");
-    std::printf("sweep %s: %zu points (shard %d/%d: %zu here), %d jobs -> %s\n", base.name.c_str(), grid.size(), k, m,
-                mine.size(), jobs, dir.c_str());
-    // Plans once per distinct planning problem, in this process, before any fork.
-    const control::PlanProvider plan_of = memoized_plans(args.plan_cache);
-    for (const problems::Scenario& s : scenarios) {
-      if (s.simulation.reference == problems::Scenario::Simulation::Reference::plan) (void)plan_of(s);
-      if (!s.simulation.then.empty()) (void)plan_of(control::load_next_phase(s));
-    }
-    std::vector<nlohmann::json> rows(mine.size());
-    int done = 0;
-    const bool tty = stdout_is_terminal();
-    const auto work = [&](int j) {
-      const int index = mine[static_cast<std::size_t>(j)];
-      const problems::Scenario& s = scenarios[static_cast<std::size_t>(j)];
-      const std::string point_dir = dir + "/point_" + std::to_string(index);
-      start_run_directory(point_dir, s);
-      const control::ExperimentResult r = control::run_experiment(s, plan_of);
-      nlohmann::json row = figures_of(control::write_run_directory(point_dir, s, r, nlohmann::json::array()));
-      row["dir"] = point_dir;
-      return row.dump() + "\n";
-    };
-    control::run_forked(static_cast<int>(mine.size()), jobs, work, [&](const control::ChildResult& c) {
-      const int index = mine[static_cast<std::size_t>(c.index)];
-      nlohmann::json row;
-      if (!c.crashed) {
-        try {
-          row = nlohmann::json::parse(c.output);
-        } catch (const std::exception&) {
-          row = nlohmann::json::object();
-        }
-      }
-      if (c.crashed || !row.contains("status")) row = {{"status", "crash"}, {"dir", c.message}};
-      row["index"] = index;
-      nlohmann::json ov = nlohmann::json::object();
-      for (const auto& [key, value] : grid[static_cast<std::size_t>(index)]) ov[key] = value;
-      row["overrides"] = ov;
-      rows[static_cast<std::size_t>(c.index)] = row;
-      ++done;
-      if (tty) {
-        std::printf("\r  %d / %zu points", done, mine.size());
-        std::fflush(stdout);
-      }
-    });
-    if (tty) std::printf("\n");
-    std::vector<std::string> keys;
-    nlohmann::json axes_json = nlohmann::json::array();
-    for (const control::SweepAxis& a : axes) {
-      keys.push_back(a.key);
-      axes_json.push_back({{"key", a.key}, {"values", a.values}});
-    }
-    control::write_file_atomically(dir + "/sweep.json", nlohmann::json{{"scenario", base.name},
-                                                                       {"scenario_file", base.file},
-                                                                       {"keys", keys},
-                                                                       {"axes", axes_json},
-                                                                       {"points", grid.size()},
-                                                                       {"shard", args.shard},
-                                                                       {"indices", mine}}
-                                                                .dump(2) +
-                                                            "\n");
-    control::write_file_atomically(dir + "/sweep.csv", control::sweep_csv(keys, rows));
-    int failed = 0;
-    for (const nlohmann::json& r : rows) failed += r["status"] != "success";
-    std::printf("%zu points run, %d not successful; wrote %s/sweep.csv and sweep.json\n", rows.size(), failed,
-                dir.c_str());
-    return failed == 0 ? 0 : 1;
+    return sweep(base, args, false).failed == 0 ? 0 : 1;
   });
 }
 

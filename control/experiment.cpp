@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "core/interrupt.hpp"
 #include "control/flight.hpp"
 #include "core/manifold.hpp"
 #include "core/validation.hpp"
@@ -288,6 +289,7 @@ class Experiment {
       }
     }
     if (options_.progress) options_.progress(plant_->time(), t_end, loop.records().back());
+    core::interruption_point();
     return true;
   }
 

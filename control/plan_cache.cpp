@@ -127,9 +127,7 @@ backends::OcpResult cached_plan(const problems::Scenario& s, const PlanCacheOpti
       // A damaged entry is solved again and overwritten.
     }
   }
-  backends::SolverConfig config;
-  config.transcription = s.planner.transcription;
-  config.options = s.planner.options;
+  backends::SolverConfig config = planner_config(s, "", "");
   if (options.progress) {
     config.progress = [](const backends::IterationRecord& r) {
       std::printf("\r  planning: iteration %4d  objective %.6e  primal inf %.2e  %7.1f s", r.iteration, r.objective,

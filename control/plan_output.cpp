@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+
+#include "control/run_files.hpp"
 
 namespace ocplab::control {
 namespace {
@@ -71,6 +74,33 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
   }
   j["iterations_log"] = log;
   return j;
+}
+
+backends::SolverConfig planner_config(const problems::Scenario& scenario, const std::string& backend,
+                                      const std::string& transcription) {
+  // The scenario's transcription and options belong to its backend: another backend
+  // gets its own defaults.
+  const bool scenario_backend = backend.empty() || backend == scenario.planner.backend;
+  backends::SolverConfig config;
+  config.transcription = !transcription.empty() ? transcription
+                         : scenario_backend     ? scenario.planner.transcription
+                                                : std::string();
+  if (scenario_backend) config.options = scenario.planner.options;
+  return config;
+}
+
+bool write_plan_directory(const std::string& dir, const problems::Scenario& scenario, const core::Ocp& ocp,
+                          const backends::OcpResult& result) {
+  make_directory(dir);
+  const std::string csv_path = dir + "/plan.csv";
+  const bool usable = result.summary.status.ok() && result.trajectory.x.cols() == ocp.horizon() + 1;
+  if (usable) {
+    write_file_atomically(csv_path, plan_csv(ocp.model(), result.trajectory));
+  } else {
+    std::filesystem::remove(csv_path);
+  }
+  write_file_atomically(dir + "/plan.json", plan_json(scenario, ocp, result).dump(2) + "\n");
+  return usable;
 }
 
 }  // namespace ocplab::control

@@ -22,4 +22,16 @@ std::string plan_csv(const core::Model& model, const core::Trajectory& trajector
 /// "input_names", "iterations_log" (objective, primal and dual infeasibility per iteration).
 nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& ocp, const backends::OcpResult& result);
 
+/// The solver configuration of `ocplab plan`: backend "" or the scenario's planner.backend
+/// gets the scenario's transcription and options; another backend its own defaults
+/// (nlopt-slsqp: single shooting).  A non-empty `transcription` overrides either.
+backends::SolverConfig planner_config(const problems::Scenario& scenario, const std::string& backend,
+                                      const std::string& transcription);
+
+/// The directory of `ocplab plan`: plan.json always (it carries the status), plan.csv only
+/// for a usable plan (success and every knot; a stale one is removed, so no trajectory
+/// file outlives a failed solve).  Returns whether plan.csv was written.
+bool write_plan_directory(const std::string& dir, const problems::Scenario& scenario, const core::Ocp& ocp,
+                          const backends::OcpResult& result);
+
 }  // namespace ocplab::control

@@ -6,9 +6,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <stdexcept>
 #include <vector>
+
+#include "core/interrupt.hpp"
 
 namespace ocplab::control {
 namespace {
@@ -34,6 +38,20 @@ void run_forked(int count, int jobs, const std::function<std::string(int)>& work
     std::string output;
   };
   std::vector<Child> children;
+  // The parent unwinding (on_done threw, or core::Interrupted): no child outlives the call.
+  struct Reaper {
+    std::vector<Child>& children;
+    ~Reaper() {
+      for (const Child& c : children) {
+        if (c.fd < 0) continue;
+        ::kill(c.pid, SIGKILL);
+        ::close(c.fd);
+        int status = 0;
+        while (::waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+        }
+      }
+    }
+  } reaper{children};
   int next = 0;
   const auto launch = [&](int index) {
     int fds[2];
@@ -43,6 +61,7 @@ void run_forked(int count, int jobs, const std::function<std::string(int)>& work
     const pid_t pid = ::fork();
     if (pid < 0) throw std::runtime_error("fork() failed");
     if (pid == 0) {
+      core::set_interrupt_check(nullptr);  // the parent's check is the parent's (the Python module's GIL)
       ::close(fds[0]);
       for (const Child& c : children) ::close(c.fd);  // the siblings' pipes are not ours
       int code = 0;
@@ -64,7 +83,11 @@ void run_forked(int count, int jobs, const std::function<std::string(int)>& work
     // pipe reaches end-of-file has finished: reap it.
     std::vector<pollfd> fds;
     for (const Child& c : children) fds.push_back({c.fd, POLLIN, 0});
-    if (::poll(fds.data(), fds.size(), -1) < 0) throw std::runtime_error("poll() failed");
+    if (::poll(fds.data(), fds.size(), -1) < 0) {
+      if (errno != EINTR) throw std::runtime_error("poll() failed");
+      core::interruption_point();  // a signal (Ctrl-C in the Python module) woke the wait
+      continue;
+    }
     for (std::size_t i = 0; i < fds.size(); ++i) {
       if (fds[i].revents == 0) continue;
       Child& c = *std::find_if(children.begin(), children.end(), [&](const Child& x) { return x.fd == fds[i].fd; });
@@ -91,6 +114,7 @@ void run_forked(int count, int jobs, const std::function<std::string(int)>& work
       }
       c.fd = -1;
       on_done(r);
+      core::interruption_point();
     }
     children.erase(std::remove_if(children.begin(), children.end(), [](const Child& c) { return c.fd < 0; }),
                    children.end());

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <limits>
+#include <optional>
 
 #include "control/plan_output.hpp"
 #include "control/run_files.hpp"
@@ -59,62 +62,128 @@ namespace {
 
 }  // namespace
 
-std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult& r) {
+StepTable steps_table(const problems::Scenario& scenario, const ExperimentResult& r) {
+  using Kind = StepTable::Kind;
   const std::vector<std::string> names = scenario.model.model->state_names();
   Eigen::Index m = 0;
   for (const LoopRecord& rec : r.records) m = std::max(m, rec.u.size());
-  std::string out = "t,phase,controller";
-  for (const std::string& n : names) out += "," + n;
-  for (const std::string& n : names) out += ",ref_" + n;
-  for (const std::string& label : r.summary.error_labels) out += ",e_" + label;
   const problems::ModelFamily& family = problems::model_family(scenario.model_family);
   const std::string unit = family.report_unit();
-  for (Eigen::Index i = 0; i < m; ++i) out += ",u" + std::to_string(i + 1);
-  if (!unit.empty()) {
-    for (Eigen::Index i = 0; i < m; ++i) out += "," + unit + std::to_string(i + 1);
-  }
-  out += ",delay_s,feedback_s,preparation_s,kkt,objective,qp_iterations,active_set_iterations,fast_path,status,source,"
-         "max_slack\n";
-  char buf[48];
-  auto add = [&](double v) {
-    std::snprintf(buf, sizeof buf, ",%.10g", v);
-    out += buf;
+  StepTable table;
+  table.rows = r.records.size();
+  auto column = [&](const std::string& name, Kind kind) -> StepTable::Column& {
+    StepTable::Column& c = table.columns.emplace_back();
+    c.name = name;
+    c.kind = kind;
+    if (kind == Kind::text) c.texts.reserve(table.rows);
+    else c.values.reserve(table.rows);
+    return c;
   };
-  for (std::size_t k = 0; k < r.records.size(); ++k) {
-    const LoopRecord& rec = r.records[k];
-    const control::PhaseInfo& ph = r.phases[static_cast<std::size_t>(r.record_phase[k])];
-    std::snprintf(buf, sizeof buf, "%.6f,%d,", rec.t, r.record_phase[k]);
-    out += buf;
-    out += ph.controllers[static_cast<std::size_t>(rec.controller)];
-    for (Eigen::Index i = 0; i < rec.x.size(); ++i) add(rec.x[i]);
-    for (Eigen::Index i = 0; i < rec.x_ref.size(); ++i) add(rec.x_ref[i]);
-    // By label: a later phase's model may order its groups differently (or lack one).
-    const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
-    for (const std::string& label : r.summary.error_labels) {
+  // Columns in file order; each lambda fills its column from one record.
+  struct Filler {
+    std::size_t column;
+    std::function<void(std::size_t, StepTable::Column&)> fill;
+  };
+  std::vector<Filler> fillers;
+  auto add = [&](const std::string& name, Kind kind, std::function<void(std::size_t, StepTable::Column&)> fill) {
+    column(name, kind);
+    fillers.push_back({table.columns.size() - 1, std::move(fill)});
+  };
+  auto real = [&](const std::string& name, Kind kind, std::function<double(std::size_t)> value) {
+    add(name, kind, [value = std::move(value)](std::size_t k, StepTable::Column& c) { c.values.push_back(value(k)); });
+  };
+  // A cell some records lack: NaN in values, and marked missing (a NaN value is not).
+  auto optional = [&](const std::string& name, std::function<std::optional<double>(std::size_t)> value) {
+    add(name, Kind::optional_real, [value = std::move(value)](std::size_t k, StepTable::Column& c) {
+      const std::optional<double> v = value(k);
+      c.values.push_back(v.value_or(std::numeric_limits<double>::quiet_NaN()));
+      c.missing.push_back(!v.has_value());
+    });
+  };
+  const auto& rec = [&](std::size_t k) -> const LoopRecord& { return r.records[k]; };
+  real("t", Kind::time, [&](std::size_t k) { return rec(k).t; });
+  real("phase", Kind::integer, [&](std::size_t k) { return r.record_phase[k]; });
+  add("controller", Kind::text, [&](std::size_t k, StepTable::Column& c) {
+    c.texts.push_back(r.phases[static_cast<std::size_t>(r.record_phase[k])]
+                          .controllers[static_cast<std::size_t>(rec(k).controller)]);
+  });
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    real(names[i], Kind::real, [&, i](std::size_t k) { return rec(k).x[static_cast<Eigen::Index>(i)]; });
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    real("ref_" + names[i], Kind::real, [&, i](std::size_t k) { return rec(k).x_ref[static_cast<Eigen::Index>(i)]; });
+  }
+  // By label: a later phase's model may order its groups differently (or lack one).
+  for (const std::string& label : r.summary.error_labels) {
+    optional("e_" + label, [&, label](std::size_t k) -> std::optional<double> {
+      const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
       const auto it = std::find(labels.begin(), labels.end(), label);
-      if (it == labels.end()) out += ",";
-      else add(rec.errors[it - labels.begin()]);
+      if (it == labels.end()) return std::nullopt;
+      return rec(k).errors[static_cast<std::size_t>(it - labels.begin())];
+    });
+  }
+  for (Eigen::Index i = 0; i < m; ++i) {
+    optional("u" + std::to_string(i + 1), [&, i](std::size_t k) -> std::optional<double> {
+      if (i >= rec(k).u.size()) return std::nullopt;
+      return rec(k).u[i];
+    });
+  }
+  for (Eigen::Index i = 0; i < m && !unit.empty(); ++i) {
+    optional(unit + std::to_string(i + 1), [&, i](std::size_t k) -> std::optional<double> {
+      if (i >= rec(k).u.size()) return std::nullopt;
+      return family.input_to_report_unit(rec(k).u[i]);
+    });
+  }
+  real("delay_s", Kind::real, [&](std::size_t k) { return rec(k).delay_s; });
+  real("feedback_s", Kind::real, [&](std::size_t k) { return rec(k).step.feedback_s; });
+  real("preparation_s", Kind::real, [&](std::size_t k) { return rec(k).step.preparation_s; });
+  real("kkt", Kind::real, [&](std::size_t k) { return rec(k).step.kkt; });
+  real("objective", Kind::real, [&](std::size_t k) { return rec(k).step.objective; });
+  real("qp_iterations", Kind::integer, [&](std::size_t k) { return rec(k).step.qp_iterations; });
+  real("active_set_iterations", Kind::integer, [&](std::size_t k) { return rec(k).step.active_set_iterations; });
+  real("fast_path", Kind::integer, [&](std::size_t k) { return rec(k).step.fast_path ? 1.0 : 0.0; });
+  add("status", Kind::text, [&](std::size_t k, StepTable::Column& c) {
+    c.texts.emplace_back(core::to_string(rec(k).step.status));
+  });
+  add("source", Kind::text, [&](std::size_t k, StepTable::Column& c) {
+    c.texts.emplace_back(backends::rti::to_string(rec(k).step.source));
+  });
+  real("max_slack", Kind::real, [&](std::size_t k) { return rec(k).step.max_slack; });
+  for (std::size_t k = 0; k < table.rows; ++k) {
+    for (const Filler& f : fillers) f.fill(k, table.columns[f.column]);
+  }
+  return table;
+}
+
+std::string steps_csv(const StepTable& table) {
+  using Kind = StepTable::Kind;
+  std::string out;
+  for (std::size_t j = 0; j < table.columns.size(); ++j) out += (j ? "," : "") + table.columns[j].name;
+  out += "\n";
+  char buf[48];
+  for (std::size_t k = 0; k < table.rows; ++k) {
+    for (std::size_t j = 0; j < table.columns.size(); ++j) {
+      const StepTable::Column& c = table.columns[j];
+      if (j) out += ",";
+      switch (c.kind) {
+        case Kind::text: out += c.texts[k]; continue;
+        case Kind::time: std::snprintf(buf, sizeof buf, "%.6f", c.values[k]); break;
+        case Kind::integer: std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(c.values[k])); break;
+        case Kind::optional_real:
+          if (c.missing[k]) continue;
+          std::snprintf(buf, sizeof buf, "%.10g", c.values[k]);
+          break;
+        case Kind::real: std::snprintf(buf, sizeof buf, "%.10g", c.values[k]); break;
+      }
+      out += buf;
     }
-    for (Eigen::Index i = 0; i < m; ++i) {
-      if (i < rec.u.size()) add(rec.u[i]);
-      else out += ",";
-    }
-    for (Eigen::Index i = 0; i < m && !unit.empty(); ++i) {
-      if (i < rec.u.size()) add(family.input_to_report_unit(rec.u[i]));
-      else out += ",";
-    }
-    add(rec.delay_s);
-    add(rec.step.feedback_s);
-    add(rec.step.preparation_s);
-    add(rec.step.kkt);
-    add(rec.step.objective);
-    out += "," + std::to_string(rec.step.qp_iterations) + "," + std::to_string(rec.step.active_set_iterations) + "," +
-           (rec.step.fast_path ? "1" : "0") + "," + std::string(core::to_string(rec.step.status)) + "," +
-           backends::rti::to_string(rec.step.source);
-    add(rec.step.max_slack);
     out += "\n";
   }
   return out;
+}
+
+std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult& r) {
+  return steps_csv(steps_table(scenario, r));
 }
 
 std::string predictions_csv(const problems::Scenario& scenario, const ExperimentResult& r) {

@@ -10,10 +10,29 @@
 
 namespace ocplab::control {
 
-/// Header: t, phase, controller, the true state (state names), the reference
-/// (ref_<name>), e_p, e_v, e_att, e_w, the applied inputs u1..um [N] and
-/// rpm1..rpmm, delay_s, feedback_s, preparation_s, kkt, objective,
-/// qp_iterations, active_set_iterations, fast_path, status, source.
+/// The per-step log as columns, one row per controller and tick: t, phase, controller,
+/// the true state (state names), the reference (ref_<name>), e_<label> of every error,
+/// the applied inputs u1..um [N] (and the family's report unit, e.g. rpm1..rpmm),
+/// delay_s, feedback_s, preparation_s, kkt, objective, qp_iterations,
+/// active_set_iterations, fast_path, status, source, max_slack.  Numbers are kept at full
+/// precision; a cell a record does not have (an error label or input of another phase's
+/// model) is NaN and marked missing.  steps.csv and the Python module's RunResult.steps are both this table.
+struct StepTable {
+  enum class Kind { time, integer, real, optional_real, text };
+  struct Column {
+    std::string name;
+    Kind kind = Kind::real;
+    std::vector<double> values;      // every kind but text
+    std::vector<std::string> texts;  // text
+    std::vector<bool> missing;       // optional_real: the record has no such cell (values: NaN)
+  };
+  std::vector<Column> columns;
+  std::size_t rows = 0;
+};
+StepTable steps_table(const problems::Scenario& scenario, const ExperimentResult& result);
+/// steps_table as CSV: t with 6 decimals, integers as integers, numbers with 10
+/// significant digits, a missing optional cell empty.
+std::string steps_csv(const StepTable& table);
 std::string steps_csv(const problems::Scenario& scenario, const ExperimentResult& result);
 
 /// predictions.csv: t, phase, controller, stage, t_stage, px, py, pz of every

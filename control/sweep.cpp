@@ -119,28 +119,37 @@ std::vector<Overrides> expand_grid(const std::vector<SweepAxis>& axes) {
   return points;
 }
 
-problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides) {
-  if (base.file.empty()) throw core::ValidationError("scenario", "a sweep needs a scenario file");
-  YAML::Node root = YAML::LoadFile(base.file);
+problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides,
+                                   const std::string& field_prefix) {
+  YAML::Node root;
+  if (!base.source_yaml.empty()) {
+    root = YAML::Load(base.source_yaml);
+  } else if (!base.file.empty()) {
+    root = YAML::LoadFile(base.file);
+  } else {
+    throw core::ValidationError("scenario", "overrides need the scenario's text (a scenario built in code has none)");
+  }
   for (const auto& [key, value] : overrides) {
+    const std::string field = field_prefix + key;
     std::vector<std::string> path;
     std::stringstream ss(key);
     for (std::string part; std::getline(ss, part, '.');) path.push_back(part);
-    if (path.empty() || std::any_of(path.begin(), path.end(), [](const std::string& p) { return p.empty(); })) {
-      throw core::ValidationError("--set " + key, "not a scenario path");
+    if (path.empty() || key.back() == '.' ||
+        std::any_of(path.begin(), path.end(), [](const std::string& p) { return p.empty(); })) {
+      throw core::ValidationError(field, "not a scenario path");
     }
     YAML::Node node = root;
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
       if (!node[path[i]]) node[path[i]] = YAML::Node(YAML::NodeType::Map);
       if (!node[path[i]].IsMap()) {
-        throw core::ValidationError("--set " + key, "'" + path[i] + "' is not a section");
+        throw core::ValidationError(field, "'" + path[i] + "' is not a section");
       }
       node.reset(node[path[i]]);
     }
     try {
       node[path.back()] = YAML::Load(value);
     } catch (const YAML::Exception& e) {
-      throw core::ValidationError("--set " + key, "value '" + value + "' is not YAML: " + e.what());
+      throw core::ValidationError(field, "value '" + value + "' is not YAML: " + e.what());
     }
   }
   YAML::Emitter out;
@@ -156,13 +165,13 @@ problems::Scenario apply_overrides(const problems::Scenario& base, const Overrid
     for (const auto& [key, value] : overrides) {
       for (std::string prefix = key; !prefix.empty();) {
         if (what.find(" " + prefix + ":") != std::string::npos || what.find(" " + prefix + ".") != std::string::npos) {
-          throw core::ValidationError("--set " + key, what);
+          throw core::ValidationError(field_prefix + key, what);
         }
         const auto dot = prefix.rfind('.');
         prefix = dot == std::string::npos ? "" : prefix.substr(0, dot);
       }
     }
-    throw core::ValidationError("--set", what);
+    throw core::ValidationError(field_prefix.empty() ? "scenario" : "--set", what);
   }
 }
 

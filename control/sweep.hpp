@@ -30,8 +30,12 @@ std::vector<SweepAxis> parse_sets(const std::vector<std::string>& sets);
 /// The grid, point-major with the last axis fastest: point i's overrides.
 std::vector<Overrides> expand_grid(const std::vector<SweepAxis>& axes);
 
-/// The scenario with the overrides (validated: errors name "--set <key>: ...").
-problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides);
+/// The scenario with the overrides applied to its text as written (base.source_yaml, or
+/// its file), read back by the strict loader; base.file is kept (phases resolve next to
+/// it).  Errors name "<field_prefix><key>: ..." (the CLI's "--set <key>"; the Python
+/// module's plain key).
+problems::Scenario apply_overrides(const problems::Scenario& base, const Overrides& overrides,
+                                   const std::string& field_prefix = "--set ");
 
 /// sweep.csv from the rows (one object per point: index, overrides, figures).
 std::string sweep_csv(const std::vector<std::string>& keys, const std::vector<nlohmann::json>& rows);

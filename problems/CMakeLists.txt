@@ -24,9 +24,12 @@ add_library(ocplab_problems
   scenario.cpp
   scenario_yaml.cpp
   scenario_schema.cpp
+  data_directory.cpp
   ${OCPLAB_MODEL_FAMILY_FILES}
   ${CMAKE_CURRENT_BINARY_DIR}/model_families.cpp
 )
 target_link_libraries(ocplab_problems PUBLIC ocplab_core ocplab_integrators yaml-cpp nlohmann_json::nlohmann_json PRIVATE ocplab_warnings)
-# scenario_directory(): the shipped scenarios live in the source tree.
-target_compile_definitions(ocplab_problems PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# data_directory(): the shipped scenarios and report scripts, in the source tree or installed.
+include(GNUInstallDirs)
+set_source_files_properties(data_directory.cpp PROPERTIES COMPILE_DEFINITIONS
+  "OCPLAB_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";OCPLAB_INSTALL_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/ocplab\"")

@@ -4,14 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <optional>
 
 #include "core/validation.hpp"
-
-#ifndef OCPLAB_SOURCE_DIR
-#error "OCPLAB_SOURCE_DIR must be defined by the build (problems/CMakeLists.txt)"
-#endif
+#include "problems/data_directory.hpp"
 
 namespace ocplab::problems {
 namespace {
@@ -550,11 +549,15 @@ std::string Scenario::where(const std::string& field) const {
 Scenario load_scenario(const std::string& path) {
   Scenario s = read_scenario(YamlReader::from_file(path), stem_of(path));
   s.file = path;
+  std::ifstream in(path, std::ios::binary);
+  s.source_yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   return s;
 }
 
 Scenario load_scenario_from_string(const std::string& yaml, const std::string& name) {
-  return read_scenario(YamlReader::from_string(yaml, name), stem_of(name));
+  Scenario s = read_scenario(YamlReader::from_string(yaml, name), stem_of(name));
+  s.source_yaml = yaml;
+  return s;
 }
 
 core::Ocp build_planning_ocp(const Scenario& s) {
@@ -701,10 +704,10 @@ core::Trajectory initial_guess(const Scenario& s, const core::Ocp& ocp) {
   return guess;
 }
 
-std::string scenario_directory() { return std::string(OCPLAB_SOURCE_DIR) + "/problems/freeflyer/scenarios"; }
+std::string scenario_directory() { return data_directory() + "/problems/freeflyer/scenarios"; }
 
 std::vector<std::string> scenario_directories() {
-  return {scenario_directory(), std::string(OCPLAB_SOURCE_DIR) + "/problems/models/scenarios"};
+  return {scenario_directory(), data_directory() + "/problems/models/scenarios"};
 }
 
 std::vector<std::string> shipped_scenarios() {

@@ -48,6 +48,8 @@ struct Scenario {
   std::string name;         // `name`, default the file's stem
   std::string description;  // `description`, default ""
   std::string file;         // the path it was loaded from ("" when loaded from a string)
+  /// The text it was read from, as written (control::apply_overrides edits it); "" when built in code.
+  std::string source_yaml;
   std::string model_family = "freeflyer";
   ModelSetup model;
   std::string model_yaml;  // the model section as read (for scenario_yaml); "" when built in code
@@ -207,10 +209,10 @@ core::Ocp build_nmpc_ocp(const Scenario& scenario);
 /// state bounds.  The guess is not dynamically consistent.
 core::Trajectory initial_guess(const Scenario& scenario, const core::Ocp& ocp);
 
-/// The folder of the shipped free-flyer scenarios (<source>/problems/freeflyer/scenarios).
+/// The folder of the shipped free-flyer scenarios (<data>/problems/freeflyer/scenarios, data_directory()).
 std::string scenario_directory();
 /// Every folder of shipped scenarios: the free-flyer's, then the other families'
-/// (<source>/problems/models/scenarios); a name resolves in the first that has it.
+/// (<data>/problems/models/scenarios); a name resolves in the first that has it.
 std::vector<std::string> scenario_directories();
 /// The stems of the shipped scenario files of every folder, sorted.
 std::vector<std::string> shipped_scenarios();

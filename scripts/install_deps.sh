@@ -6,6 +6,7 @@ packages=(
   coinor-libipopt-dev libnlopt-cxx-dev libsundials-dev libeigen3-dev libsuitesparse-dev
   libbenchmark-dev libgtest-dev libgmock-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   python3-matplotlib python3-numpy
+  pybind11-dev python3-dev python3-pytest  # the Python module (python/) and its tests
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan runtimes for clang
 )
 missing=()

@@ -5,7 +5,8 @@
     sim beside control, below it: sim may use core, integrators, problems.
 
 A folder includes only itself and the folders it may use (`#include "<folder>/..."`).
-Benchmarks and fuzz targets sit beside apps and may use every library but apps.
+Benchmarks and fuzz targets sit beside apps and may use every library but apps; the
+Python module (python/) sits above apps and may use everything.
 Exit 0 when every include is allowed; 1 with one line per violation.
 
 `--core-group-names` checks instead that core/ knows no model's state group: no
@@ -30,6 +31,7 @@ ALLOWED = {
     "apps": set(LIBRARIES) | {"apps"},
     "benchmarks": set(LIBRARIES) | {"benchmarks"},
     "fuzz": set(LIBRARIES) | {"fuzz"},
+    "python": set(LIBRARIES) | {"apps", "python"},
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/')
 MODEL_GROUP_NAMES = {"p", "v", "q", "w"}

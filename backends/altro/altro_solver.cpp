@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/interrupt.hpp"
 #include "backends/altro/projection.hpp"
 #include "backends/transcription/transcription.hpp"
 #include "core/validation.hpp"
@@ -484,6 +485,7 @@ void AltroSolver::record(AltroResult& result, double objective, double viol, dou
   }
   if (options_.progress) options_.progress(r);
   result.log.push_back(r);
+  core::interruption_point();
 }
 
 // --- Starting points, multipliers, the infeasible start ------------------------

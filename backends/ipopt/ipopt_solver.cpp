@@ -13,6 +13,7 @@
 
 #include "backends/ipopt/ipopt_options.hpp"
 #include "backends/ipopt/ipopt_tnlp.hpp"
+#include "core/interrupt.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends {
@@ -387,6 +388,7 @@ NlpSummary solve_with_ipopt(core::Nlp& nlp, const IpoptOptions& options, NlpSolu
     }
     ipopt_errors = errors->text();
   }
+  if (tnlp->interrupted()) throw core::Interrupted{};  // Ipopt has returned and released its lock
 
   Status status = map_ipopt_status(static_cast<int>(rc));
   const detail::EvaluationFault& fault = tnlp->fault();

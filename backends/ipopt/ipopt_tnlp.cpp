@@ -7,6 +7,7 @@
 #include <exception>
 #include <utility>
 
+#include "core/interrupt.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends::detail {
@@ -239,6 +240,10 @@ bool NlpTnlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter
     r.time_s = elapsed;
     log_.push_back(r);
     if (setup_.progress) setup_.progress(r);
+    core::interruption_point();
+  } catch (const core::Interrupted&) {
+    interrupted_ = true;  // rethrown by IpoptSolver once Ipopt has returned
+    return false;
   } catch (...) {
     // Losing a log record or a progress line must not stop the solve.
   }

@@ -85,6 +85,8 @@ class NlpTnlp final : public Ipopt::TNLP {
   [[nodiscard]] bool finalized() const { return finalized_; }
   [[nodiscard]] const NlpSolution& final_point() const { return final_; }
   [[nodiscard]] bool timed_out() const { return timed_out_; }
+  /// The progress callback threw core::Interrupted (the solve was stopped).
+  [[nodiscard]] bool interrupted() const { return interrupted_; }
   [[nodiscard]] const EvaluationFault& fault() const { return fault_; }
   [[nodiscard]] double function_time_s() const { return function_time_s_; }
   [[nodiscard]] double derivative_time_s() const { return derivative_time_s_; }
@@ -105,6 +107,7 @@ class NlpTnlp final : public Ipopt::TNLP {
   int m_;
   bool finalized_ = false;
   bool timed_out_ = false;
+  bool interrupted_ = false;
   NlpSolution final_;
   EvaluationFault fault_;
   double function_time_s_ = 0.0;
