@@ -2,7 +2,11 @@
 # when it exists (numpy and matplotlib come as Debian packages there), else the first
 # python3 found; -DPython_EXECUTABLE=... chooses another (same major.minor at run time).
 set(OCPLAB_HAVE_PYTHON OFF)
-if(OCPLAB_BUILD_PYTHON)
+if(OCPLAB_BUILD_PYTHON AND OCPLAB_SANITIZE)
+  # An ASan-instrumented extension cannot be loaded by an uninstrumented interpreter; the
+  # sanitizer build checks the same C++ through the GoogleTest suite.
+  message(STATUS "ocplab: no Python module in a sanitizer build")
+elseif(OCPLAB_BUILD_PYTHON)
   if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python of the ocplab module")
   endif()

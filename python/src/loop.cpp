@@ -1,4 +1,5 @@
 // ocplab.run (the closed loop, steps as arrays), ocplab.sweep, ocplab.montecarlo, ocplab.tune.
+#include <cmath>
 #include <cstdio>
 
 #include "apps/command_support.hpp"
@@ -56,10 +57,13 @@ RunResult run(const py::object& scenario_arg, const py::object& out, const py::o
   control::StepTable table;
   without_gil([&] {
     control::ExperimentOptions options;
-    int ticks = 0;
+    double next_line_t = 0.0;  // printed: a line per simulated second; a callback: every tick
     if (progress.active()) {
       options.progress = [&](double t, double t_end, const control::LoopRecord& last) {
-        if (progress.print && ++ticks % 100 != 0 && progress.callback.is_none()) return;  // a line a second at 0.01 s
+        if (progress.print) {
+          if (t + 1e-9 < next_line_t) return;
+          next_line_t = std::floor(t + 1e-9) + 1.0;
+        }
         char line[160];
         std::snprintf(line, sizeof line, "  t %7.2f / %.2f s  e_p %.4f m  e_att %.4f  fd %6.1f us", t, t_end, last.e_p,
                       last.e_att, 1e6 * last.step.feedback_s);

@@ -79,3 +79,15 @@ def test_bad_controller_settings_are_rejected_before_anything_runs(small_step, t
     with pytest.raises(ocplab.ValidationError):
         ocplab.run(bad, out=str(tmp_path / "bad"), plan_cache=cache)
     assert not (tmp_path / "bad" / "steps.csv").exists()
+
+
+def test_progress_true_prints_a_line_per_simulated_second(small_step, cache, capfd):
+    r = ocplab.run(small_step, plan_cache=cache, progress=True)
+    assert r.ok
+    lines = capfd.readouterr().out.splitlines()
+    flight = [line for line in lines if line.strip().startswith("t ")]
+    assert len([line for line in lines if line.startswith("plan step")]) == 1
+    assert len(flight) == 11  # the first tick, then every whole second of the 10 s
+    quiet = ocplab.run(small_step, plan_cache=cache)
+    assert quiet.ok
+    assert capfd.readouterr().out == ""
