@@ -50,3 +50,13 @@ def test_tune_returns_the_tuned_scenario(small_step, tmp_path, cache):
     assert res["tuned"]["controller.W_p"] == pytest.approx(best, rel=1e-9)
     with pytest.raises(ocplab.ValidationError):
         ocplab.tune(small_step, ["controller.no_such_weight"], plan_cache=cache)
+
+
+def test_sweep_of_a_scenario_built_from_text(small_step, tmp_path, cache):
+    # No file behind it: the sweep edits the scenario's own text.
+    s = ocplab.Scenario.from_yaml(small_step.source_yaml, "from_text")
+    assert s.file == ""
+    assert s["horizon.knots"] == 51
+    res = ocplab.sweep(s, {"controller.W_u": [1, 2]}, out=str(tmp_path / "t"), plan_cache=cache)
+    assert res["failed"] == 0
+    assert res["scenario_file"] == ""

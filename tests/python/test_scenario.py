@@ -118,3 +118,12 @@ def test_backends_registry():
 
 def test_data_directory_holds_the_scenarios():
     assert os.path.isdir(os.path.join(ocplab.data_directory(), "problems", "freeflyer", "scenarios"))
+
+
+def test_list_items_by_index():
+    s = ocplab.Scenario.load("two_obstacles")
+    first = s["obstacles.0"]
+    assert set(first) >= {"center", "radius"}
+    assert s["obstacles.1.radius"] > 0
+    assert s.get("obstacles.9") is None
+    assert s.get("obstacles.x") is None
