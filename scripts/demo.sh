@@ -23,4 +23,8 @@ echo
 echo "Results: $out/summary.json (status, tracking errors, feedback delay, obstacle clearance, energy),"
 echo "         $out/steps.csv (one row per control step), $out/predictions.csv, $out/run.yaml (the resolved scenario)."
 echo "Report:  $out/report/index.html (figures as PNG and PDF)."
+if [ -d "$build/python/ocplab" ]; then
+  echo "Python:  PYTHONPATH=$build/python /usr/bin/python3 -c 'import ocplab; print(ocplab.plan(\"step\", backend=\"altro\"))'"
+  echo "         (docs/python.md; examples in examples/python/)."
+fi
 exit $status
