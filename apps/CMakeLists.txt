@@ -16,6 +16,14 @@ target_link_libraries(ocplab_apps PUBLIC ocplab_control ocplab_sim ocplab_backen
 
 add_executable(ocplab main.cpp)
 target_compile_definitions(ocplab PRIVATE OCPLAB_VERSION="${PROJECT_VERSION}")
+# `ocplab --version` names the git commit it was built from (version_info.cmake).
+add_custom_target(ocplab_version_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/version_info.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version_info.hpp
+  COMMENT "ocplab: git commit for --version")
+add_dependencies(ocplab ocplab_version_info)
+target_include_directories(ocplab PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ocplab PRIVATE ocplab_apps ocplab_warnings)
 # The report command runs reports/ocplab_report.py from the source tree.
 target_compile_definitions(ocplab_apps PRIVATE OCPLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -74,7 +74,15 @@ TEST(Cli, TheBinaryExitsWithTheCodeAndOutputOfTheCommand) {
 TEST(Cli, VersionPrintsTheProjectVersion) {
   const CliRun r = run("--version");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(r.output, "ocplab " OCPLAB_TEST_VERSION "\n");
+  // The git commit of the source tree, when it is a checkout with git available.
+  const CliRun git = ocplab::testing::run_command("git -C '" OCPLAB_TEST_SOURCE_DIR "' rev-parse --short=12 HEAD 2>/dev/null");
+  if (git.exit_code != 0 || git.output.size() < 12) {
+    EXPECT_EQ(r.output, "ocplab " OCPLAB_TEST_VERSION "\n");
+    return;
+  }
+  const std::string prefix = "ocplab " OCPLAB_TEST_VERSION " (commit " + git.output.substr(0, 12);
+  EXPECT_EQ(r.output.rfind(prefix, 0), 0u) << r.output << " (expected it to start with '" << prefix << "')";
+  EXPECT_TRUE(r.output.ends_with(")\n")) << r.output;
 }
 
 TEST(Cli, ParseErrorsAreCli11s) {

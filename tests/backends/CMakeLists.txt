@@ -1,5 +1,5 @@
 ocplab_add_test(test_backends
-  SOURCES test_ipopt.cpp test_ipopt_ocp.cpp test_model_plugin.cpp test_transcription.cpp test_slsqp.cpp test_option_tables.cpp test_soft_ocp.cpp
+  SOURCES test_ipopt.cpp test_ipopt_ocp.cpp test_model_plugin.cpp extending_example.cpp test_transcription.cpp test_slsqp.cpp test_option_tables.cpp test_soft_ocp.cpp
           ../support/nlp_check.cpp
   LIBS ocplab_backends ocplab_problems)
 target_compile_definitions(test_backends PRIVATE OCPLAB_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
