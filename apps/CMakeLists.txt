@@ -3,6 +3,7 @@ add_library(ocplab_apps
   commands.cpp
   verify_plant_command.cpp
   plan_command.cpp
+  compare_command.cpp
   qp_output.cpp
   qp_command.cpp
   run_command.cpp

@@ -15,6 +15,7 @@ void register_commands(CLI::App& app) {
   register_model_command(app);
   register_verify_plant_command(app);
   register_plan_command(app);
+  register_compare_commands(app);
   register_qp_command(app);
   register_run_command(app);
   register_montecarlo_commands(app);

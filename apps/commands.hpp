@@ -34,11 +34,12 @@ struct VerifyPlantArgs {
 };
 int run_verify_plant(const VerifyPlantArgs& args);
 
-/// `ocplab plan SCENARIO [--backend ID] [--transcription T] [--out DIR]`.
+/// `ocplab plan SCENARIO [--backend ID] [--transcription T] [--guess plan.csv] [--out DIR]`.
 struct PlanArgs {
   std::string scenario;       // required
   std::string backend;        // "": the scenario's planner.backend
   std::string transcription;  // "": the scenario's (or the other backend's default)
+  std::string guess;          // "": the scenario's initial guess
   std::string out;            // "": results/plan_<scenario>
 };
 int run_plan(const PlanArgs& args);
@@ -111,6 +112,28 @@ struct SweepMergeArgs {
 };
 int run_sweep_merge(const SweepMergeArgs& args);
 
+/// `ocplab compare SCENARIO... [--backends IDS] [--transcriptions TS] [--repeat R] [--jobs J]
+/// [--option ID.KEY=VALUE ...] [--guess plan.csv] [--shard K/M] [--out DIR]`.
+struct CompareArgs {
+  std::vector<std::string> scenarios;  // required
+  std::string backends = "ipopt,altro,nlopt-slsqp,rti";
+  std::string transcriptions;  // "": each NLP backend's default
+  int repeat = 1;
+  int jobs = 1;
+  std::vector<std::string> options;
+  std::string guess;
+  std::string shard = "1/1";
+  std::string out;  // "": results/compare
+};
+int run_compare(const CompareArgs& args);
+
+/// `ocplab compare-merge DIR... --out DIR`.
+struct CompareMergeArgs {
+  std::vector<std::string> dirs;  // required
+  std::string out;                // required
+};
+int run_compare_merge(const CompareMergeArgs& args);
+
 /// `ocplab tune SCENARIO --param KEY [--param ...] [--algorithm A] [--metric M] ...`.
 struct TuneArgs {
   std::string scenario;             // required
@@ -134,6 +157,7 @@ void register_montecarlo_commands(CLI::App& app);  // montecarlo and montecarlo-
 void register_report_command(CLI::App& app);
 void register_sweep_commands(CLI::App& app);  // sweep and sweep-merge
 void register_tune_command(CLI::App& app);
+void register_compare_commands(CLI::App& app);  // compare and compare-merge
 /// Every subcommand, in the order of `ocplab --help`.
 void register_commands(CLI::App& app);
 

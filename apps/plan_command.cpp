@@ -4,6 +4,7 @@
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
 #include "backends/solver.hpp"
+#include "control/compare.hpp"
 #include "control/plan_output.hpp"
 #include "control/run_files.hpp"
 #include "problems/scenario.hpp"
@@ -33,13 +34,15 @@ int run_plan(const PlanArgs& args) {
       };
     }
     auto solver = backends::make_solver(id, config);
+    core::Trajectory guess = problems::initial_guess(scenario, ocp);
+    if (!args.guess.empty()) guess = control::read_guess_csv(args.guess, ocp, guess);
     const std::string dir = args.out.empty() ? "results/plan_" + scenario.name : args.out;
     control::make_directory(dir);
     std::printf("planning %s (%d knots, nx %d, nu %d) with %s / %s ...\n", scenario.name.c_str(), ocp.horizon() + 1,
                 ocp.nx(), ocp.nu(), id.c_str(),
                 config.transcription.empty() ? "its default transcription" : config.transcription.c_str());
     std::fflush(stdout);
-    const backends::OcpResult result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
+    const backends::OcpResult result = solver->solve(ocp, guess);
     if (tty) std::printf("\n");
     // plan.csv only for a usable plan (a stale one from an earlier run is removed, so no
     // trajectory file outlives a failed solve); plan.json always, it carries the status.
@@ -67,6 +70,8 @@ void register_plan_command(CLI::App& app) {
                                "ms | multiple_shooting | collocation | single_shooting (default: the scenario's "
                                "planner.transcription, or the backend's own default when --backend differs from the "
                                "scenario's)");
+                cmd.add_option("--guess", args.guess,
+                               "A plan.csv as the initial guess (default: the scenario's straight line)");
                 cmd.add_option("--out", args.out, "Output directory (default: results/plan_<scenario>)");
               });
 }

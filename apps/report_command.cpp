@@ -1,4 +1,4 @@
-// `ocplab report DIR`: figures and index.html for a run or plan directory, drawn by
+// `ocplab report DIR`: figures and index.html for a run, plan, sweep or compare directory, drawn by
 // reports/ocplab_report.py with a Python 3 that has matplotlib and numpy.
 #include <cstdio>
 #include <cstdlib>
@@ -64,10 +64,11 @@ int run_report(const ReportArgs& args) {
 }
 
 void register_report_command(CLI::App& app) {
-  add_command(app, "report", "Figures (PNG, PDF) and DIR/report/index.html for a run or plan directory", run_report,
+  add_command(app, "report", "Figures (PNG, PDF) and DIR/report/index.html for a run, plan, sweep or compare directory", run_report,
               [](CLI::App& cmd, ReportArgs& args) {
                 cmd.add_option("dir", args.dir,
-                               "A directory written by `ocplab run` (steps.csv) or `ocplab plan` (plan.csv)")
+                               "A directory written by `ocplab run` (steps.csv), `plan` (plan.csv), `sweep` (sweep.csv) or `compare` "
+                               "(compare.json)")
                     ->required();
               });
 }

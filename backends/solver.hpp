@@ -51,6 +51,9 @@ class OcpSolver {
   /// bounds) are priced as such; solve() refuses an OCP with them otherwise,
   /// rather than treating them as hard.
   [[nodiscard]] virtual bool handles_soft_constraints() const { return false; }
+  /// The transcription this backend solves, canonical name (config.transcription or its
+  /// default); "" for backends that work on the stage-wise OCP and ignore it (rti, altro).
+  [[nodiscard]] virtual std::string transcription() const { return ""; }
 
   /// Validates the OCP (a ValidationError becomes status invalid_input with the
   /// message), checks support, solves from `guess` (x: nx x (N+1), u: nu x N),

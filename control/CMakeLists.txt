@@ -15,6 +15,8 @@ add_library(ocplab_control STATIC
   process_pool.cpp
   montecarlo.cpp
   shard.cpp
+  csv.cpp
+  compare.cpp
   sweep.cpp
   tune.cpp
 )

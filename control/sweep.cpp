@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "control/csv.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::control {
@@ -37,47 +38,6 @@ std::vector<std::string> split_values(const std::string& text) {
   }
   out.push_back(cur);
   return out;
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-std::vector<std::string> parse_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cur += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
-std::string cell(const nlohmann::json& v) {
-  if (v.is_null()) return "";
-  if (v.is_string()) return v.get<std::string>();
-  return v.dump();
 }
 
 }  // namespace
@@ -174,7 +134,7 @@ std::string sweep_csv(const std::vector<std::string>& keys, const std::vector<nl
   for (const nlohmann::json& r : rows) {
     out += std::to_string(r.at("index").get<int>());
     for (const std::string& k : keys) out += "," + csv_field(r.at("overrides").value(k, ""));
-    for (const std::string& f : kFigures) out += "," + csv_field(r.contains(f) ? cell(r.at(f)) : "");
+    for (const std::string& f : kFigures) out += "," + csv_field(r.contains(f) ? csv_cell(r.at(f)) : "");
     out += "\n";
   }
   return out;

@@ -1,5 +1,6 @@
 #include "problems/model_family.hpp"
 
+#include <cmath>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -25,6 +26,16 @@ void ensure_registered() {
 double ModelFamily::input_from_unit(double value, const std::string& unit, const io::YamlReader& where) const {
   if (unit.empty()) return value;
   where.fail("model family " + name() + " has no input unit '" + unit + "'");
+}
+
+double read_family_scalar(const io::YamlReader& section, const std::string& key, double fallback,
+                          const std::function<bool(double)>& ok, const std::string& requirement) {
+  const auto node = section.optional(key);
+  if (!node) return fallback;
+  const double v = node->as_double();
+  if (!std::isfinite(v)) node->fail("must be finite (got " + core::format_number(v) + ")");
+  if (!ok(v)) node->fail(requirement + " (got " + core::format_number(v) + ")");
+  return v;
 }
 
 void register_model_family(std::shared_ptr<const ModelFamily> family) {

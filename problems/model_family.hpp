@@ -45,6 +45,11 @@ class ModelFamily {
   [[nodiscard]] virtual double input_to_report_unit(double value) const { return value; }
 };
 
+/// A family's optional scalar key: its finite value when it passes `ok`, `fallback` when the
+/// key is absent; otherwise fails at the key with "<requirement> (got <value>)".
+double read_family_scalar(const io::YamlReader& section, const std::string& key, double fallback,
+                          const std::function<bool(double)>& ok, const std::string& requirement);
+
 /// Registers a family (throws std::logic_error on a duplicate name).
 void register_model_family(std::shared_ptr<const ModelFamily> family);
 /// The family of that name; ValidationError listing the known ones otherwise.

@@ -3,7 +3,9 @@
 
 Usage: ocplab_report.py DIR
 
-A run directory (`ocplab run`) has steps.csv, summary.json and predictions.csv; a
+A compare directory (`ocplab compare`, `ocplab compare-merge`) has compare.json and
+compare.csv: convergence figures per scenario and performance profiles over the set
+(reports/profiles.py).  A run directory (`ocplab run`) has steps.csv, summary.json and predictions.csv; a
 plan directory (`ocplab plan`) has plan.csv and plan.json; a sweep directory
 (`ocplab sweep`, `ocplab sweep-merge`) has sweep.csv and sweep.json, and its
 points' run directories point_<i>/ when they are there.  The figures go to
@@ -22,6 +24,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import profiles  # noqa: E402
 
 
 class ReportError(Exception):
@@ -414,6 +419,122 @@ def sweep_report(d, figs):
     return summary
 
 
+
+def log_positive(values):
+    """Values for a log axis: non-positive and missing ones as NaN (gaps in the line)."""
+    return [v if isinstance(v, (int, float)) and v > 0 else float("nan") for v in values]
+
+
+def compare_convergence(figs, scenario, rows, index):
+    """Primal infeasibility and objective against iteration and against time, one line per solver."""
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    drawn = 0
+    for r in rows:
+        log = r.get("iterations_log") or []
+        if not log:
+            continue
+        drawn += 1
+        it = [e.get("iteration", i) for i, e in enumerate(log)]
+        t = [e.get("time_s") for e in log]
+        obj = [e.get("objective") if e.get("objective") is not None else float("nan") for e in log]
+        inf = log_positive([e.get("primal_infeasibility") for e in log])
+        label = f"{r['solver']} ({r.get('status', '')})"
+        axes[0][0].semilogy(it, inf, lw=1, label=label)
+        axes[0][1].semilogy(t, inf, lw=1, label=label)
+        axes[1][0].plot(it, obj, lw=1, label=label)
+        axes[1][1].plot(t, obj, lw=1, label=label)
+    if drawn == 0:
+        plt.close(fig)
+        return
+    axes[0][0].set_ylabel("primal infeasibility")
+    axes[1][0].set_ylabel("objective")
+    for ax in axes[1]:
+        finite = [v for r in rows for e in (r.get("iterations_log") or []) for v in [e.get("objective")]
+                  if isinstance(v, (int, float)) and math.isfinite(v)]
+        if finite and min(finite) > 0 and max(finite) / min(finite) > 100:
+            ax.set_yscale("log")
+    axes[1][0].set_xlabel("iteration")
+    axes[1][1].set_xlabel("time [s]")
+    for row in axes:
+        for ax in row:
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    figs.save(fig, f"convergence_{index}_{scenario}",
+              f"{scenario}: primal infeasibility and objective per iteration, against the iteration and the "
+              "wall time, one line per solver (the solvers' own measures: each reports its own iterate).")
+
+
+def profile_taus(profile_ratios):
+    finite = [r for per in profile_ratios.values() for r in per.values() if math.isfinite(r)]
+    top = max(finite + [2.0]) * 1.5
+    n = 200
+    return [top ** (i / (n - 1)) for i in range(n)]
+
+
+def compare_profiles(figs, rows, tolerance):
+    solvers = sorted({r["solver"] for r in rows})
+    problems = sorted({r["scenario"] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, (key, floor, what) in zip(axes, [("time_median_s", 0.0, "time"), ("iterations", 1.0, "iterations")]):
+        measures = profiles.measures_from_rows(rows, key)
+        taus = profile_taus(profiles.performance_ratios(measures, floor))
+        rho = profiles.performance_profile(measures, taus, floor)
+        for s in solvers:
+            ax.step(taus, rho[s], where="post", lw=1.2, label=s)
+        ax.set_xscale("log", base=2)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel(f"τ (within τ × the best {what})")
+        ax.set_ylabel(f"fraction of the {len(problems)} problems solved")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    figs.save(fig, "performance_profiles",
+              f"Dolan–Moré performance profiles over {len(problems)} problems: the fraction each solver solved "
+              f"within τ times the best median time (left) and the best iteration count (right); solved = status "
+              f"success or acceptable with c_max ≤ {tolerance:g}.")
+
+
+def compare_table_html(rows):
+    cols = ["scenario", "solver", "status", "optimum", "cost", "gap", "c_max", "kkt", "iterations",
+            "time_median_s", "time_min_s", "time_max_s", "clearance_m", "message"]
+
+    def cell(v):
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        return "" if v is None else str(v)
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(cell(r.get(c)))}</td>" for c in cols) + "</tr>"
+                   for r in rows)
+    return f"<h2>compare.csv</h2><table class=\"rows\"><tr>{head}</tr>{body}</table>"
+
+
+def compare_report(d, figs):
+    path = os.path.join(d, "compare.json")
+    with open(path) as f:
+        try:
+            doc = json.load(f)
+        except ValueError as e:
+            raise ReportError(f"{path}: not JSON ({e})")
+    rows = doc.get("rows")
+    if not isinstance(rows, list) or not rows:
+        raise ReportError(f"{path}: no rows")
+    scenarios = []
+    for r in rows:
+        if r["scenario"] not in scenarios:
+            scenarios.append(r["scenario"])
+    for i, sc in enumerate(scenarios):
+        compare_convergence(figs, sc, [r for r in rows if r["scenario"] == sc], i)
+    tolerance = doc.get("c_max_tolerance", float("nan"))
+    compare_profiles(figs, rows, tolerance)
+    solved = sum(1 for r in rows if r.get("solved"))
+    summary = {"status": f"{solved} of {len(rows)} rows solved (c_max ≤ {tolerance:g})",
+               "scenario": ", ".join(scenarios), "points": len(rows)}
+    others = [f"{e['scenario']}: {', '.join(e['other_optima'])}" for e in doc.get("scenarios", []) if e.get("other_optima")]
+    if others:
+        summary["message"] = "other local optima than the best: " + "; ".join(others)
+    summary["extra_html"] = compare_table_html(rows)
+    return summary
+
+
 def write_index(d, out, figs, summary, kind):
     rows = []
     for key in ["status", "message", "scenario", "points", "keys", "steps", "simulated_s", "wall_time_s", "backend", "iterations", "cost",
@@ -426,12 +547,16 @@ def write_index(d, out, figs, summary, kind):
                 rows.append(f"<tr><th>{html.escape(group)}.{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>")
     body = [f"<h1>ocplab {kind} report: {html.escape(os.path.basename(os.path.abspath(d)))}</h1>",
             "<table>" + "".join(rows) + "</table>"]
+    if "extra_html" in summary:
+        body.append(summary["extra_html"])
     for stem, caption in figs.items:
         body.append(f'<figure><img src="{stem}.png" alt="{stem}"><figcaption>{html.escape(caption)} '
                     f'(<a href="{stem}.pdf">PDF</a>)</figcaption></figure>')
     page = ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>ocplab report</title><style>"
             "body{font-family:sans-serif;max-width:1100px;margin:auto}img{max-width:100%}"
-            "th{text-align:left;padding-right:1em}figure{margin:2em 0}</style></head><body>"
+            "th{text-align:left;padding-right:1em}figure{margin:2em 0}"
+            "table.rows{border-collapse:collapse;font-size:80%}table.rows td,table.rows th{border:1px solid #ccc;"
+            "padding:2px 4px}</style></head><body>"
             + "\n".join(body) + "</body></html>\n")
     tmp = os.path.join(out, "index.html.tmp")
     with open(tmp, "w") as f:
@@ -450,14 +575,17 @@ def main(argv):
         out = os.path.join(d, "report")
         os.makedirs(out, exist_ok=True)
         figs = Figures(out)
-        if os.path.isfile(os.path.join(d, "steps.csv")):
+        if os.path.isfile(os.path.join(d, "compare.json")):
+            summary, kind = compare_report(d, figs), "compare"
+        elif os.path.isfile(os.path.join(d, "steps.csv")):
             summary, kind = run_report(d, figs), "run"
         elif os.path.isfile(os.path.join(d, "plan.csv")):
             summary, kind = plan_report(d, figs), "plan"
         elif os.path.isfile(os.path.join(d, "sweep.csv")):
             summary, kind = sweep_report(d, figs), "sweep"
         else:
-            raise ReportError(f"{d}: not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory")
+            raise ReportError(f"{d}: not a run (steps.csv), plan (plan.csv), sweep (sweep.csv) or compare "
+                              "(compare.json) directory")
         write_index(d, out, figs, summary, kind)
     except ReportError as e:
         print(f"ocplab report: error: {e}", file=sys.stderr)

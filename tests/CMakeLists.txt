@@ -25,6 +25,7 @@ add_subdirectory(backends)
 add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(apps)
+add_subdirectory(reports)
 
 # The include layering of docs/design.md (core <- integrators <- problems <- backends <- control <- apps;
 # sim beside control, below it), core/ naming no model's state group (problems/freeflyer/ names p, v, q, w),

@@ -32,7 +32,7 @@ class IpoptOcpSolver : public OcpSolver {
   /// Soft constraints as slack variables (transcription::SoftTranscription).
   [[nodiscard]] bool handles_soft_constraints() const override { return true; }
   [[nodiscard]] const IpoptOptions& options() const { return options_; }
-  [[nodiscard]] const std::string& transcription() const { return transcription_; }
+  [[nodiscard]] std::string transcription() const override { return transcription_; }
 
  protected:
   OcpResult do_solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) override;

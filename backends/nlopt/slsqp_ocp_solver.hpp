@@ -19,6 +19,7 @@ class SlsqpOcpSolver : public OcpSolver {
   [[nodiscard]] Support supports(const core::Ocp& ocp) const override;
   /// Soft constraints as slack variables (transcription::SoftTranscription), counted in max_variables.
   [[nodiscard]] bool handles_soft_constraints() const override { return true; }
+  [[nodiscard]] std::string transcription() const override { return transcription_; }
   [[nodiscard]] const nlopt::SlsqpOptions& options() const { return options_; }
 
  protected:

@@ -233,18 +233,6 @@ Eigen::Vector2d read_vector2(const io::YamlReader& node) {
   return v;
 }
 
-/// A finite number of an optional key (`fallback` when absent) that passes `ok`.
-template <class Ok>
-double read_scalar(const io::YamlReader& section, const std::string& key, double fallback, Ok ok,
-                   const std::string& requirement) {
-  const auto node = section.optional(key);
-  if (!node) return fallback;
-  const double v = node->as_double();
-  if (!std::isfinite(v)) node->fail("must be finite (got " + core::format_number(v) + ")");
-  if (!ok(v)) node->fail(requirement + " (got " + core::format_number(v) + ")");
-  return v;
-}
-
 std::vector<Thruster> read_thrusters(const io::YamlReader& list) {
   if (!list.is_sequence()) list.fail("must be a list of {position: [x, y], direction: [dx, dy]}");
   std::vector<Thruster> out;
@@ -279,12 +267,12 @@ class PlanarFamily : public ModelFamily {
   }
 
   ModelSetup build(const io::YamlReader& section) const override {
-    const double mass = read_scalar(section, "mass", 10.0, [](double v) { return v > 0.0; }, "must be positive");
+    const double mass = read_family_scalar(section, "mass", 10.0, [](double v) { return v > 0.0; }, "must be positive");
     const double inertia =
-        read_scalar(section, "inertia", 0.25, [](double v) { return v > 0.0; }, "must be positive");
+        read_family_scalar(section, "inertia", 0.25, [](double v) { return v > 0.0; }, "must be positive");
     const double friction =
-        read_scalar(section, "friction", 0.0, [](double v) { return v >= 0.0; }, "must be non-negative");
-    const double clearance = read_scalar(
+        read_family_scalar(section, "friction", 0.0, [](double v) { return v >= 0.0; }, "must be non-negative");
+    const double clearance = read_family_scalar(
         section, "clearance_radius", 0.3, [](double v) { return v >= 0.0; }, "must be non-negative");
     const auto list = section.optional("thrusters");
     const std::vector<Thruster> thrusters = list ? read_thrusters(*list) : default_thrusters();

@@ -302,7 +302,9 @@ TEST(ReportCommand, RunAndPlanDirectoriesGetEveryFigure) {
 TEST(ReportCommand, FailsClearlyWithoutMatplotlibOrWithAWrongDirectory) {
   const CommandCall none = report(::testing::TempDir());
   EXPECT_EQ(none.exit_code, 2) << none.out << none.err;
-  EXPECT_NE(none.err.find("not a run (steps.csv), plan (plan.csv) or sweep (sweep.csv) directory"), std::string::npos)
+  EXPECT_NE(none.err.find("not a run (steps.csv), plan (plan.csv), sweep (sweep.csv) or compare (compare.json) "
+                          "directory"),
+            std::string::npos)
       << none.err;
   // OCPLAB_PYTHON for this call only.
   const char* was = std::getenv("OCPLAB_PYTHON");

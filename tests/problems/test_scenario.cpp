@@ -52,6 +52,7 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
+  names.push_back("cartpole_swingup");
   std::sort(names.begin(), names.end());
   EXPECT_EQ(shipped_scenarios(), names);
 }
@@ -537,7 +538,8 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     ADD_FAILURE() << "resolved";
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "scenario: no file or shipped scenario 'stpe' (shipped: formation_approach, formation_payload, "
+              "scenario: no file or shipped scenario 'stpe' (shipped: cartpole_swingup, formation_approach, "
+              "formation_payload, "
               "formation_transport, obstacle, obstacle_payload, planar_slalom, step, step_payload, step_unconstrained, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }

@@ -1,0 +1,12 @@
+# The report code's computations (Python, no matplotlib needed), run by ctest with
+# Debian's interpreter when it is there.
+find_program(OCPLAB_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT OCPLAB_TEST_PYTHON)
+  find_program(OCPLAB_TEST_PYTHON NAMES python3)
+endif()
+if(OCPLAB_TEST_PYTHON)
+  add_test(NAME reports.PerformanceProfile
+           COMMAND ${OCPLAB_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_profiles.py)
+else()
+  message(WARNING "ocplab: no python3, tests/reports/test_profiles.py is not registered")
+endif()
