@@ -35,6 +35,16 @@ IpoptOcpSolver::IpoptOcpSolver(const SolverConfig& config)
                                               : transcription::HessianMode::exact;
   o.ipopt.hessian_approximation = o.hessian == "limited-memory" ? "limited-memory" : "exact";
   options_ = std::move(o.ipopt);
+  // A pass-through option Ipopt rejects is named by its key, as the typed ones are
+  // (IpoptOptions::is_valid calls the k-th one "extra[k]").
+  std::string error;
+  if (!options_.is_valid(&error) && error.rfind("extra[", 0) == 0) {
+    const std::size_t k = std::stoul(error.substr(6));
+    const auto colon = error.find(": ");
+    if (k < options_.extra.size() && colon != std::string::npos) {
+      throw core::ValidationError(config.option_prefix + "." + options_.extra[k].first, error.substr(colon + 2));
+    }
+  }
   core::require_valid(config.option_prefix, options_);
   options_.progress = config.progress;
 }

@@ -15,24 +15,13 @@
 #include "problems/io/yaml_reader.hpp"
 #include "problems/model_family.hpp"
 #include "problems/scenario.hpp"
+#include "tests/problems/family_test_support.hpp"
 
 namespace ocplab::problems {
 namespace {
 
-ModelSetup build(const std::string& yaml) {
-  const io::YamlReader root = io::YamlReader::from_string(yaml, "cartpole.yaml");
-  const io::YamlReader section = root["model"];
-  return model_family(section["family"].as_string()).build(section);
-}
-
-std::string error_of(const std::string& yaml) {
-  try {
-    (void)build(yaml);
-  } catch (const core::ValidationError& e) {
-    return e.what();
-  }
-  return "";
-}
+ModelSetup build(const std::string& yaml) { return testing::build_family(yaml, "cartpole.yaml"); }
+std::string error_of(const std::string& yaml) { return testing::family_error(yaml, "cartpole.yaml"); }
 
 constexpr double m1 = 1.3, m2 = 0.4, l = 0.6, g = 9.81;
 const std::string kModel = "model: {family: cartpole, cart_mass: 1.3, pole_mass: 0.4, length: 0.6}\n";

@@ -52,7 +52,9 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
-  names.push_back("cartpole_swingup");
+  for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
+    names.push_back(n);
+  }
   std::sort(names.begin(), names.end());
   EXPECT_EQ(shipped_scenarios(), names);
 }
@@ -538,9 +540,10 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     ADD_FAILURE() << "resolved";
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "scenario: no file or shipped scenario 'stpe' (shipped: cartpole_swingup, formation_approach, "
-              "formation_payload, "
-              "formation_transport, obstacle, obstacle_payload, planar_slalom, step, step_payload, step_unconstrained, "
+              "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
+              "chain_of_masses, formation_approach, formation_payload, "
+              "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, step, step_payload, "
+              "step_unconstrained, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }
 }
