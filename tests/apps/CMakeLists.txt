@@ -4,4 +4,6 @@ ocplab_add_test(test_apps
 target_compile_definitions(test_apps PRIVATE OCPLAB_CLI="$<TARGET_FILE:ocplab>"
                                             OCPLAB_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             OCPLAB_TEST_VERSION="${PROJECT_VERSION}")
-add_dependencies(test_apps ocplab)
+add_dependencies(test_apps ocplab ocplab_version_info)
+# version_info.hpp: the commit the binary under test was built from (apps/version_info.cmake).
+target_include_directories(test_apps PRIVATE ${PROJECT_BINARY_DIR}/apps)

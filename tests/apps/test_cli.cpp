@@ -10,6 +10,7 @@
 
 #include "tests/apps/command_call.hpp"
 #include "tests/support/cli_run.hpp"
+#include "version_info.hpp"  // OCPLAB_GIT_COMMIT of this build
 
 namespace {
 
@@ -71,18 +72,23 @@ TEST(Cli, TheBinaryExitsWithTheCodeAndOutputOfTheCommand) {
   EXPECT_EQ(err.output.rfind("ocplab: error: configuration: unknown configuration 'triple'", 0), 0u) << err.output;
 }
 
-TEST(Cli, VersionPrintsTheProjectVersion) {
+TEST(Cli, VersionPrintsTheProjectVersionAndCommit) {
   const CliRun r = run("--version");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  // The git commit of the source tree, when it is a checkout with git available.
-  const CliRun git = ocplab::testing::run_command("git -C '" OCPLAB_TEST_SOURCE_DIR "' rev-parse --short=12 HEAD 2>/dev/null");
-  if (git.exit_code != 0 || git.output.size() < 12) {
+  // The commit the build saw (the same generated header the binary was compiled with).
+  const std::string commit = OCPLAB_GIT_COMMIT;
+  if (commit.empty()) {
     EXPECT_EQ(r.output, "ocplab " OCPLAB_TEST_VERSION "\n");
     return;
   }
-  const std::string prefix = "ocplab " OCPLAB_TEST_VERSION " (commit " + git.output.substr(0, 12);
-  EXPECT_EQ(r.output.rfind(prefix, 0), 0u) << r.output << " (expected it to start with '" << prefix << "')";
-  EXPECT_TRUE(r.output.ends_with(")\n")) << r.output;
+  EXPECT_EQ(r.output, "ocplab " OCPLAB_TEST_VERSION " (commit " + commit + ")\n");
+  // 12 hex digits of a commit the repository has, "-dirty" when the tree differed from it.
+  const std::string hash = commit.substr(0, 12);
+  EXPECT_EQ(hash.find_first_not_of("0123456789abcdef"), std::string::npos) << commit;
+  EXPECT_TRUE(commit.size() == 12 || commit.substr(12) == "-dirty") << commit;
+  const CliRun known = ocplab::testing::run_command("git -C '" OCPLAB_TEST_SOURCE_DIR "' cat-file -e " + hash +
+                                                    "^{commit} 2>&1");
+  EXPECT_EQ(known.exit_code, 0) << hash << ": " << known.output;
 }
 
 TEST(Cli, ParseErrorsAreCli11s) {
