@@ -86,7 +86,7 @@ bool row_solved(const nlohmann::json& r) {
 /// The compare.csv columns, in order (every row field but the iteration log).
 const std::vector<std::string> kColumns = {
     "index",         "scenario",      "solver",        "backend",    "transcription", "status",
-    "solved",        "optimum",       "cost",          "gap",        "c_max",         "kkt",
+    "solved",        "discretization", "optimum",     "cost",       "gap",           "c_max",   "kkt",
     "iterations",    "time_median_s", "time_min_s",    "time_max_s", "repeat",        "clearance_m",
     "knots",         "plan",          "message"};
 
@@ -284,24 +284,41 @@ nlohmann::json crashed_compare_row(const CompareCase& c, const std::string& scen
   return row;
 }
 
+std::string compare_discretization(const std::string& transcription) {
+  return transcription == "collocation" ? "collocation" : "rk4";
+}
+
 void rank_compare_rows(std::vector<nlohmann::json>& rows) {
-  std::map<std::string, double> best;
+  std::map<std::string, double> best, best_same;  // by scenario; by scenario and discretization
+  const auto same_key = [](const nlohmann::json& r) {
+    return r.at("scenario").get<std::string>() + "\n" +
+           compare_discretization(r.value("transcription", std::string()));
+  };
+  const auto lower = [](std::map<std::string, double>& m, const std::string& key, double v) {
+    if (!m.count(key) || v < m[key]) m[key] = v;
+  };
   for (nlohmann::json& r : rows) {
     r["solved"] = row_solved(r);
-    if (!r["solved"].get<bool>()) continue;
+    r["discretization"] = compare_discretization(r.value("transcription", std::string()));
     const double cost = number_or_nan(r.value("cost", nlohmann::json()));
-    const std::string scenario = r.at("scenario").get<std::string>();
-    if (std::isfinite(cost) && (!best.count(scenario) || cost < best[scenario])) best[scenario] = cost;
+    if (!r["solved"].get<bool>() || !std::isfinite(cost)) continue;
+    lower(best, r.at("scenario").get<std::string>(), cost);
+    lower(best_same, same_key(r), cost);
   }
+  const auto relative = [](double cost, double reference) {
+    return (cost - reference) / std::max(1.0, std::abs(reference));
+  };
   for (nlohmann::json& r : rows) {
     const auto it = best.find(r.at("scenario").get<std::string>());
     const double cost = number_or_nan(r.value("cost", nlohmann::json()));
     r["gap"] = nullptr;
     r["optimum"] = "";
     if (it == best.end() || !std::isfinite(cost)) continue;
-    const double gap = (cost - it->second) / std::max(1.0, std::abs(it->second));
-    r["gap"] = gap;
-    if (r["solved"].get<bool>()) r["optimum"] = gap <= kCompareSameOptimumGap ? "best" : "other";
+    r["gap"] = relative(cost, it->second);
+    const auto same = best_same.find(same_key(r));
+    if (r["solved"].get<bool>() && same != best_same.end()) {
+      r["optimum"] = relative(cost, same->second) <= kCompareSameOptimumGap ? "best" : "other";
+    }
   }
 }
 
@@ -313,8 +330,9 @@ nlohmann::json compare_scenario_summary(const std::vector<nlohmann::json>& rows)
     const std::string name = r.at("scenario").get<std::string>();
     if (!by.count(name)) {
       order.push_back(name);
-      by[name] = {{"scenario", name}, {"rows", 0}, {"solved", 0}, {"unsupported", 0}, {"best_cost", nullptr},
-                  {"best_solver", nullptr}, {"other_optima", nlohmann::json::array()}};
+      by[name] = {{"scenario", name},         {"rows", 0},           {"solved", 0},
+                  {"unsupported", 0},         {"best_cost", nullptr}, {"best_solver", nullptr},
+                  {"best_by_discretization", nlohmann::json::object()}, {"other_optima", nlohmann::json::array()}};
     }
     nlohmann::json& e = by[name];
     e["rows"] = e["rows"].get<int>() + 1;
@@ -326,6 +344,8 @@ nlohmann::json compare_scenario_summary(const std::vector<nlohmann::json>& rows)
       e["best_cost"] = cost;
       e["best_solver"] = r.at("solver");
     }
+    nlohmann::json& same = e["best_by_discretization"][r.value("discretization", "rk4")];
+    if (same.is_null() || cost < same["cost"].get<double>()) same = {{"cost", cost}, {"solver", r.at("solver")}};
     if (r.value("optimum", "") == "other") e["other_optima"].push_back(r.at("solver"));
   }
   for (const std::string& name : order) out.push_back(by[name]);

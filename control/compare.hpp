@@ -9,7 +9,8 @@
 // reason is the row's message), or "crash" when the solving process died.  A row is
 // *solved* when its status is success or acceptable and c_max <= kCompareFeasibilityTolerance;
 // the gap of a row is (cost - best) / max(1, |best|), best the least cost of a solved
-// row of the same scenario.
+// row of the same scenario; whether it is at another local optimum is judged against the
+// rows of the same discretization of the dynamics (compare_discretization).
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -96,11 +97,19 @@ class CompareCampaign {
 /// The row of a case that did not produce a result (status "crash", the reason as message).
 nlohmann::json crashed_compare_row(const CompareCase& c, const std::string& scenario, const std::string& reason);
 
-/// Sets every row's "solved", "gap" and "optimum" ("best", "other" for a solved row
-/// more than kCompareSameOptimumGap above the best, "" otherwise) from the rows of its scenario.
+/// The NLP a transcription makes of the dynamics: "collocation" (Hermite-Simpson) or "rk4"
+/// (multiple and single shooting, and the stage-wise backends: RK4 over the same grid, so
+/// one NLP whose optima they share).
+std::string compare_discretization(const std::string& transcription);
+
+/// Sets every row's "solved", "discretization", "gap" (to the best solved cost of its
+/// scenario) and "optimum": for a solved row "best" within kCompareSameOptimumGap of the best
+/// solved cost of the same scenario and discretization, "other" above it (another local
+/// optimum of the same NLP), "" otherwise.
 void rank_compare_rows(std::vector<nlohmann::json>& rows);
 
-/// Per scenario: best cost and solver, rows solved, solvers at another optimum.
+/// Per scenario: rows, solved and unsupported ones, best cost and solver (overall and per
+/// discretization), the solvers at another local optimum.
 nlohmann::json compare_scenario_summary(const std::vector<nlohmann::json>& rows);
 
 /// compare.csv: one line per row (every field but the iteration log).

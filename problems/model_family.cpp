@@ -24,8 +24,9 @@ void ensure_registered() {
 }  // namespace
 
 double ModelFamily::input_from_unit(double value, const std::string& unit, const io::YamlReader& where) const {
-  if (unit.empty()) return value;
-  where.fail("model family " + name() + " has no input unit '" + unit + "'");
+  if (unit.empty() || unit == input_unit()) return value;
+  where.fail("model family " + name() + " has no input unit '" + unit + "'" +
+             (input_unit().empty() ? std::string() : " (its inputs are in " + input_unit() + ")"));
 }
 
 double read_family_scalar(const io::YamlReader& section, const std::string& key, double fallback,

@@ -34,8 +34,11 @@ class ModelFamily {
   /// Reads the family's keys of the `model` section (the `family` key is already
   /// consumed) and builds the model.  Errors go through section.fail(...).
   [[nodiscard]] virtual ModelSetup build(const io::YamlReader& section) const = 0;
+  /// The name of the model's native input unit (e.g. "N"), accepted by the default
+  /// input_from_unit besides ""; "" (the default) for none.
+  [[nodiscard]] virtual std::string input_unit() const { return ""; }
   /// Converts an input value given in `unit` (e.g. "rpm") to the model's input
-  /// units; the default knows only the native unit "" and fails otherwise.
+  /// units; the default knows only the native unit ("" or input_unit()) and fails otherwise.
   [[nodiscard]] virtual double input_from_unit(double value, const std::string& unit,
                                                const io::YamlReader& where) const;
   /// A second unit in which run files also report the inputs (the free-flyer's

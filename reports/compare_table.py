@@ -50,12 +50,14 @@ def table(doc):
         if r["solver"] not in solvers:
             solvers.append(r["solver"])
     by = {(r["scenario"], r["solver"]): r for r in rows}
-    lines = ["| scenario | " + " | ".join(solvers) + " | best (solver) | other local optima |",
+    lines = ["| scenario | " + " | ".join(solvers) + " | best cost (solver) per discretization | other local optima (same discretization) |",
              "|---" * (len(solvers) + 3) + "|"]
     for e in doc["scenarios"]:
         sc = e["scenario"]
         cells = [cell(by[(sc, s)]) if (sc, s) in by else "" for s in solvers]
-        best = "none solved" if e["best_cost"] is None else f"{fmt(e['best_cost'])} ({e['best_solver']})"
+        per = e.get("best_by_discretization") or {}
+        best = "; ".join(f"{d}: {fmt(b['cost'])} ({b['solver']})" for d, b in sorted(per.items(), reverse=True))
+        best = best or "none solved"
         others = ", ".join(e["other_optima"]) or "—"
         lines.append(f"| {sc} | " + " | ".join(cells) + f" | {best} | {others} |")
     tol = doc.get("c_max_tolerance")

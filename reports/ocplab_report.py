@@ -425,8 +425,9 @@ def log_positive(values):
     return [v if isinstance(v, (int, float)) and v > 0 else float("nan") for v in values]
 
 
-def compare_convergence(figs, scenario, rows, index):
-    """Primal infeasibility and objective against iteration and against time, one line per solver."""
+def compare_convergence(figs, scenario, rows, index, colors):
+    """Primal infeasibility and objective against iteration and against time (log axis), one line
+    per solver, each solver in its color of `colors` in every figure."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     drawn = 0
     for r in rows:
@@ -439,10 +440,12 @@ def compare_convergence(figs, scenario, rows, index):
         obj = [e.get("objective") if e.get("objective") is not None else float("nan") for e in log]
         inf = log_positive([e.get("primal_infeasibility") for e in log])
         label = f"{r['solver']} ({r.get('status', '')})"
-        axes[0][0].semilogy(it, inf, lw=1, label=label)
-        axes[0][1].semilogy(t, inf, lw=1, label=label)
-        axes[1][0].plot(it, obj, lw=1, label=label)
-        axes[1][1].plot(t, obj, lw=1, label=label)
+        style = {"lw": 1, "label": label, "color": colors[r["solver"]]}
+        t = log_positive(t)  # the starting point (t = 0) has no place on the log axis
+        axes[0][0].semilogy(it, inf, **style)
+        axes[0][1].loglog(t, inf, **style)
+        axes[1][0].plot(it, obj, **style)
+        axes[1][1].semilogx(t, obj, **style)
     if drawn == 0:
         plt.close(fig)
         return
@@ -454,7 +457,7 @@ def compare_convergence(figs, scenario, rows, index):
         if finite and min(finite) > 0 and max(finite) / min(finite) > 100:
             ax.set_yscale("log")
     axes[1][0].set_xlabel("iteration")
-    axes[1][1].set_xlabel("time [s]")
+    axes[1][1].set_xlabel("time [s] (log)")
     for row in axes:
         for ax in row:
             ax.grid(alpha=0.3)
@@ -471,7 +474,7 @@ def profile_taus(profile_ratios):
     return [top ** (i / (n - 1)) for i in range(n)]
 
 
-def compare_profiles(figs, rows, tolerance):
+def compare_profiles(figs, rows, tolerance, colors):
     solvers = sorted({r["solver"] for r in rows})
     problems = sorted({r["scenario"] for r in rows})
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
@@ -480,7 +483,7 @@ def compare_profiles(figs, rows, tolerance):
         taus = profile_taus(profiles.performance_ratios(measures, floor))
         rho = profiles.performance_profile(measures, taus, floor)
         for s in solvers:
-            ax.step(taus, rho[s], where="post", lw=1.2, label=s)
+            ax.step(taus, rho[s], where="post", lw=1.2, label=s, color=colors[s])
         ax.set_xscale("log", base=2)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel(f"τ (within τ × the best {what})")
@@ -521,10 +524,11 @@ def compare_report(d, figs):
     for r in rows:
         if r["scenario"] not in scenarios:
             scenarios.append(r["scenario"])
+    colors = {s: f"C{i % 10}" for i, s in enumerate(sorted({r["solver"] for r in rows}))}
     for i, sc in enumerate(scenarios):
-        compare_convergence(figs, sc, [r for r in rows if r["scenario"] == sc], i)
+        compare_convergence(figs, sc, [r for r in rows if r["scenario"] == sc], i, colors)
     tolerance = doc.get("c_max_tolerance", float("nan"))
-    compare_profiles(figs, rows, tolerance)
+    compare_profiles(figs, rows, tolerance, colors)
     solved = sum(1 for r in rows if r.get("solved"))
     summary = {"status": f"{solved} of {len(rows)} rows solved (c_max ≤ {tolerance:g})",
                "scenario": ", ".join(scenarios), "points": len(rows)}

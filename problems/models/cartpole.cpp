@@ -104,10 +104,7 @@ class CartPoleFamily : public ModelFamily {
     return setup;
   }
 
-  double input_from_unit(double value, const std::string& unit, const io::YamlReader& where) const override {
-    if (unit.empty() || unit == "N") return value;
-    where.fail("unknown input unit '" + unit + "' (the cartpole family's input is a force: N)");
-  }
+  std::string input_unit() const override { return "N"; }
 };
 
 }  // namespace

@@ -133,10 +133,7 @@ class QuadrotorFamily : public ModelFamily {
     return setup;
   }
 
-  double input_from_unit(double value, const std::string& unit, const io::YamlReader& where) const override {
-    if (unit.empty() || unit == "N") return value;
-    where.fail("unknown input unit '" + unit + "' (the quadrotor family's inputs are thrusts: N)");
-  }
+  std::string input_unit() const override { return "N"; }
 };
 
 }  // namespace
