@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "control/compare.hpp"
@@ -225,11 +226,10 @@ TEST(Compare, ShardsMergeToTheUnshardedTable) {
 }
 
 TEST(Compare, GuessFromTheBestPlanMakesTheSolversAgreeOnTheCartPole) {
-  // From the straight-line guess the backends stop at different points of the swing-up;
-  // from the best of them the NLP solvers converge to one optimum.
+  // The shipped swing-up (51 knots): from the straight-line guess the backends stop at
+  // different local optima; from the best of their plans all three reach one optimum.
   const std::string root = ocplab::testing::fresh_directory("compare_guess");
-  const std::string swing = write_swingup(root);
-  apps::CompareArgs a = args_of({swing}, "ipopt,altro,nlopt-slsqp", root + "/line");
+  apps::CompareArgs a = args_of({"cartpole_swingup"}, "ipopt,altro,nlopt-slsqp", root + "/line");
   a.transcriptions = "multiple_shooting";  // one discretization of the dynamics: one NLP
   ASSERT_EQ(call(apps::run_compare, a).exit_code, 0);
   const nlohmann::json line = read_json(root + "/line/compare.json");
@@ -246,22 +246,18 @@ TEST(Compare, GuessFromTheBestPlanMakesTheSolversAgreeOnTheCartPole) {
   const nlohmann::json warm = read_json(root + "/warm/compare.json");
   ASSERT_EQ(warm["rows"].size(), 3u);
   ASSERT_EQ(warm["campaign"]["guess"]["file"], best_plan);
-  // ipopt and SLSQP from that plan: one cost to 1e-4, no higher than the plan's own.
-  // (ALTRO is not asserted: on this problem it ends at a point of higher cost that is not
-  // stationary for the shared NLP from every start tried, its own optimum included; see
-  // docs/benchmarks.md.)
-  const nlohmann::json& ipopt = warm["rows"][0];
-  const nlohmann::json& slsqp = warm["rows"][2];
-  ASSERT_EQ(ipopt["solver"], "ipopt/multiple_shooting");
-  ASSERT_EQ(slsqp["solver"], "nlopt-slsqp/multiple_shooting");
-  for (const nlohmann::json* row : {&ipopt, &slsqp}) {
-    ASSERT_TRUE((*row)["solved"].get<bool>()) << row->dump();
-    EXPECT_LE((*row)["cost"].get<double>(), best["best_cost"].get<double>() * (1.0 + 1e-4)) << (*row)["solver"];
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const nlohmann::json& row : warm["rows"]) {
+    ASSERT_TRUE(row["solved"].get<bool>()) << row.dump();
+    lowest = std::min(lowest, row["cost"].get<double>());
   }
-  const double c = ipopt["cost"].get<double>();
-  EXPECT_NEAR(slsqp["cost"].get<double>(), c, 1e-4 * std::abs(c));
-  EXPECT_EQ(ipopt["optimum"], "best");
-  EXPECT_EQ(slsqp["optimum"], "best");
+  for (const nlohmann::json& row : warm["rows"]) {
+    EXPECT_NEAR(row["cost"].get<double>(), lowest, 1e-4 * std::abs(lowest)) << row["solver"];
+    EXPECT_EQ(row["optimum"], "best") << row["solver"];
+  }
+  EXPECT_TRUE(warm["scenarios"][0]["other_optima"].empty());
+  // None of them left the plan for a worse point.
+  EXPECT_LE(lowest, best["best_cost"].get<double>() * (1.0 + 1e-4));
 }
 
 }  // namespace
