@@ -15,6 +15,9 @@ import json
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import markers  # noqa: E402
+
 
 def fmt(v, digits=6):
     if v is None:
@@ -92,18 +95,10 @@ def main(argv):
     if update is None:
         sys.stdout.write(text)
         return 0
-    with open(update) as f:
-        page = f.read()
-    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
-    if begin not in page or end not in page:
-        print(f"compare_table: error: {update}: no {begin} ... {end} markers", file=sys.stderr)
+    error = markers.replace_between(update, f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->", text)
+    if error:
+        print(f"compare_table: error: {error}", file=sys.stderr)
         return 2
-    head, rest = page.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    tmp = update + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(head + begin + "\n" + text + end + tail)
-    os.replace(tmp, update)
     return 0
 
 

@@ -16,6 +16,9 @@ import json
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import markers  # noqa: E402
+
 # The thesis's statements per experiment: where it reports the experiment, and
 # its mean feedback delay where it gives one (Secs. 6.3-6.6).
 THESIS = [
@@ -77,17 +80,10 @@ def main(argv):
         sys.stdout.write(text)
         return 0
     target = argv[3]
-    with open(target) as f:
-        doc = f.read()
-    if BEGIN not in doc or END not in doc or doc.index(BEGIN) > doc.index(END):
-        print(f"experiments_table: error: {target}: no {BEGIN} ... {END} markers", file=sys.stderr)
+    error = markers.replace_between(target, BEGIN, END, text)
+    if error:
+        print(f"experiments_table: error: {error}", file=sys.stderr)
         return 2
-    head, rest = doc.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    tmp = target + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(head + BEGIN + "\n" + text + END + tail)
-    os.replace(tmp, target)
     print(f"experiments_table: updated {target}")
     return 0
 

@@ -7,6 +7,8 @@ endif()
 if(OCPLAB_TEST_PYTHON)
   add_test(NAME reports.PerformanceProfile
            COMMAND ${OCPLAB_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_profiles.py)
+  add_test(NAME reports.MarkersReplaceTheGeneratedText
+           COMMAND ${OCPLAB_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_markers.py)
 else()
-  message(WARNING "ocplab: no python3, tests/reports/test_profiles.py is not registered")
+  message(WARNING "ocplab: no python3, tests/reports/test_profiles.py and test_markers.py are not registered")
 endif()
