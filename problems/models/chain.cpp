@@ -5,7 +5,8 @@
 //
 //   model:
 //     family: chain
-//     masses: 3           # M free masses, 1..9 (nx = 6 M + 3; exact Hessians need M <= 3)
+//     masses: 3           # M free masses, 1..9 (nx = 6 M + 3; ipopt: exact Hessians for M <= 3,
+//                         # limited-memory above, as for any nx + nu > 28)
 //     mass: 0.033         # of each free mass [kg], > 0
 //     stiffness: 1.0      # D [N/m], > 0
 //     rest_length: 0.033  # L of each spring [m], >= 0

@@ -225,6 +225,29 @@ TEST(Compare, ShardsMergeToTheUnshardedTable) {
   EXPECT_FALSE(fs::exists(root + "/mixed"));
 }
 
+TEST(Compare, PlanTakesAGuessCheckedAgainstTheModel) {
+  const std::string root = ocplab::testing::fresh_directory("plan_guess");
+  apps::PlanArgs a;
+  a.scenario = write_push(root);
+  a.backend = "ipopt";
+  a.out = root + "/cold";
+  const CommandCall cold = call(apps::run_plan, a);
+  ASSERT_EQ(cold.exit_code, 0) << cold.out << cold.err;
+  a.guess = root + "/cold/plan.csv";
+  a.out = root + "/warm";
+  const CommandCall warm = call(apps::run_plan, a);
+  ASSERT_EQ(warm.exit_code, 0) << warm.out << warm.err;
+  const nlohmann::json c = read_json(root + "/cold/plan.json"), w = read_json(root + "/warm/plan.json");
+  EXPECT_NEAR(w["cost"].get<double>(), c["cost"].get<double>(), 1e-6 * std::abs(c["cost"].get<double>()));
+  EXPECT_LT(w["iterations"].get<int>(), c["iterations"].get<int>());  // it starts at the optimum
+  const std::string other = root + "/other.csv";
+  std::ofstream(other) << "t,px,py\n0,0,0\n0.1,0,0\n";
+  a.guess = other;
+  a.out = root + "/bad";
+  EXPECT_TRUE(IsBadInput(call(apps::run_plan, a), other + ":1"));
+  EXPECT_FALSE(fs::exists(root + "/bad/plan.json"));
+}
+
 TEST(Compare, GuessFromTheBestPlanMakesTheSolversAgreeOnTheCartPole) {
   // The shipped swing-up (51 knots): from the straight-line guess the backends stop at
   // different local optima; from the best of their plans all three reach one optimum.
