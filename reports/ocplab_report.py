@@ -462,7 +462,8 @@ def compare_convergence(figs, scenario, rows, index, colors):
         for ax in row:
             ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    figs.save(fig, f"convergence_{index}_{scenario}",
+    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in scenario)  # a name is free text
+    figs.save(fig, f"convergence_{index}_{stem}",
               f"{scenario}: primal infeasibility and objective per iteration, against the iteration and the "
               "wall time, one line per solver (the solvers' own measures: each reports its own iterate).")
 
