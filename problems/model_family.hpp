@@ -34,8 +34,11 @@ class ModelFamily {
   /// Reads the family's keys of the `model` section (the `family` key is already
   /// consumed) and builds the model.  Errors go through section.fail(...).
   [[nodiscard]] virtual ModelSetup build(const io::YamlReader& section) const = 0;
+  /// The name of the model's native input unit (e.g. "N"), accepted by the default
+  /// input_from_unit besides ""; "" (the default) for none.
+  [[nodiscard]] virtual std::string input_unit() const { return ""; }
   /// Converts an input value given in `unit` (e.g. "rpm") to the model's input
-  /// units; the default knows only the native unit "" and fails otherwise.
+  /// units; the default knows only the native unit ("" or input_unit()) and fails otherwise.
   [[nodiscard]] virtual double input_from_unit(double value, const std::string& unit,
                                                const io::YamlReader& where) const;
   /// A second unit in which run files also report the inputs (the free-flyer's
@@ -44,6 +47,11 @@ class ModelFamily {
   /// An input value (model units) in report_unit().
   [[nodiscard]] virtual double input_to_report_unit(double value) const { return value; }
 };
+
+/// A family's optional scalar key: its finite value when it passes `ok`, `fallback` when the
+/// key is absent; otherwise fails at the key with "<requirement> (got <value>)".
+double read_family_scalar(const io::YamlReader& section, const std::string& key, double fallback,
+                          const std::function<bool(double)>& ok, const std::string& requirement);
 
 /// Registers a family (throws std::logic_error on a duplicate name).
 void register_model_family(std::shared_ptr<const ModelFamily> family);
