@@ -8,6 +8,7 @@
 #include "backends/rti/rti_sqp.hpp"
 #include "backends/solver.hpp"
 #include "bindings.hpp"
+#include "control/compare.hpp"
 #include "control/plan_cache.hpp"
 #include "control/plan_output.hpp"
 #include "control/run_files.hpp"
@@ -37,13 +38,16 @@ std::vector<std::string> option_keys(const std::string& id) {
 }
 
 PlanResult plan(const py::object& scenario_arg, const std::string& backend, const std::string& transcription,
-                const py::object& out, const py::object& progress_arg) {
+                const py::object& guess_arg, const py::object& out, const py::object& progress_arg) {
   const problems::Scenario scenario = scenario_of(scenario_arg);
   const Progress progress(progress_arg);
   const std::string dir = out.is_none() ? "" : py::str(out).cast<std::string>();
   const std::string id = backend.empty() ? scenario.planner.backend : backend;
   backends::OcpResult result;
   const core::Ocp ocp = problems::build_planning_ocp(scenario);
+  core::Trajectory guess = problems::initial_guess(scenario, ocp);
+  // A plan.csv as the guess, checked against the model and the knots (like `plan --guess`).
+  if (!guess_arg.is_none()) guess = control::read_guess_csv(py::str(guess_arg).cast<std::string>(), ocp, guess);
   nlohmann::json summary;
   without_gil([&] {
     backends::SolverConfig config = control::planner_config(scenario, id, transcription);
@@ -62,7 +66,7 @@ PlanResult plan(const py::object& scenario_arg, const std::string& backend, cons
     }
     auto solver = backends::make_solver(id, config);  // a bad id or option: ValidationError
     if (!dir.empty()) control::make_directory(dir);
-    result = solver->solve(ocp, problems::initial_guess(scenario, ocp));
+    result = solver->solve(ocp, guess);
     summary = control::plan_json(scenario, ocp, result);
     if (!dir.empty()) control::write_plan_directory(dir, scenario, ocp, result);
   });
@@ -140,9 +144,10 @@ void bind_solve(py::module_& m) {
         return std::string(buf);
       });
   m.def("plan", &plan, py::arg("scenario"), py::kw_only(), py::arg("backend") = "", py::arg("transcription") = "",
-        py::arg("out") = py::none(), py::arg("progress") = false,
+        py::arg("guess") = py::none(), py::arg("out") = py::none(), py::arg("progress") = false,
         "Plans a scenario offline (as `ocplab plan`): backend and transcription default to the scenario's; "
-        "out=DIR also writes plan.csv and plan.json there. The GIL is released; Ctrl-C interrupts.");
+        "guess=plan.csv starts from that plan; out=DIR also writes plan.csv and plan.json there. The GIL is "
+        "released; Ctrl-C interrupts.");
 }
 
 }  // namespace ocplab::python

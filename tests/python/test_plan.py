@@ -106,3 +106,18 @@ def test_a_failed_plan_writes_no_plan_csv(small_step, tmp_path):
     assert not p.ok
     assert not os.path.exists(tmp_path / "plan.csv")
     assert os.path.exists(tmp_path / "plan.json")
+
+
+def test_guess_from_a_plan(small_step, tmp_path):
+    first = ocplab.plan(small_step, backend="ipopt", out=str(tmp_path / "first"))
+    assert first.ok
+    again = ocplab.plan(small_step, backend="ipopt", guess=str(tmp_path / "first" / "plan.csv"))
+    assert again.ok
+    assert again.cost == pytest.approx(first.cost, rel=1e-6)
+    assert again.iterations < first.iterations
+    # Another model's plan is refused with the file named.
+    other = ocplab.plan("planar_slalom", backend="altro", out=str(tmp_path / "planar"))
+    assert other.ok
+    with pytest.raises(ocplab.ValidationError) as e:
+        ocplab.plan(small_step, guess=str(tmp_path / "planar" / "plan.csv"))
+    assert "plan.csv" in str(e.value)
