@@ -154,6 +154,13 @@ struct CompareArgs {
   std::string out;  // "": results/compare
 };
 int run_compare(const CompareArgs& args);
+/// The work of `ocplab compare` (the Python module's ocplab.compare): everything checked
+/// before anything runs (ValidationError), then the cases and DIR/compare.csv, compare.json.
+struct CompareOutcome {
+  std::string dir;
+  int crashes = 0;
+};
+CompareOutcome compare(const CompareArgs& args, bool quiet);
 
 /// `ocplab compare-merge DIR... --out DIR`.
 struct CompareMergeArgs {

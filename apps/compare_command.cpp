@@ -20,13 +20,15 @@ namespace fs = std::filesystem;
 
 /// compare.json and compare.csv of `rows` (ranked here), written whole; one line per scenario printed.
 void write_compare_tables(const std::string& dir, const nlohmann::json& identity, const std::string& shard,
-                          std::vector<nlohmann::json> rows, const nlohmann::json* merged_from = nullptr) {
+                          std::vector<nlohmann::json> rows, const nlohmann::json* merged_from = nullptr,
+                          bool quiet = false) {
   control::rank_compare_rows(rows);
   nlohmann::json doc = control::compare_document(identity, shard, rows);
   if (merged_from) doc["merged_from"] = *merged_from;
   control::write_file_atomically(dir + "/compare.json", doc.dump(2) + "\n");
   control::write_file_atomically(dir + "/compare.csv", control::compare_csv(rows));
   for (const nlohmann::json& e : doc["scenarios"]) {
+    if (quiet) break;
     std::string line = "  " + e["scenario"].get<std::string>() + ": " + std::to_string(e["solved"].get<int>()) +
                        " of " + std::to_string(e["rows"].get<int>()) + " solved";
     if (e["unsupported"].get<int>() > 0) line += " (" + std::to_string(e["unsupported"].get<int>()) + " unsupported)";
@@ -46,75 +48,79 @@ void write_compare_tables(const std::string& dir, const nlohmann::json& identity
 
 }  // namespace
 
-int run_compare(const CompareArgs& args) {
-  return run_guarded([&] {
-    control::CompareOptions o;
-    o.scenarios = args.scenarios;
-    o.backends = control::parse_backend_list(args.backends);
-    if (!args.transcriptions.empty()) o.transcriptions = control::parse_transcription_list(args.transcriptions);
-    o.options = control::parse_backend_options(args.options, o.backends);
-    o.repeat = args.repeat;
-    o.guess = args.guess;
-    std::tie(o.shard, o.shards) = control::parse_shard(args.shard);
-    if (args.jobs < 1) throw core::ValidationError("--jobs", "must be >= 1 (got " + std::to_string(args.jobs) + ")");
-    // Everything is loaded and every backend built (options checked) before anything runs.
-    const control::CompareCampaign campaign(o);
-    const std::vector<int> mine = campaign.shard_cases();
-    const std::string dir = args.out.empty() ? "results/compare" : args.out;
-    control::make_directory(dir);
-    for (const char* f : {"compare.csv", "compare.json"}) fs::remove(dir + "/" + f);
-    fs::remove_all(dir + "/plans");
-    control::make_directory(dir + "/plans");
+CompareOutcome compare(const CompareArgs& args, bool quiet) {
+  control::CompareOptions o;
+  o.scenarios = args.scenarios;
+  o.backends = control::parse_backend_list(args.backends);
+  if (!args.transcriptions.empty()) o.transcriptions = control::parse_transcription_list(args.transcriptions);
+  o.options = control::parse_backend_options(args.options, o.backends);
+  o.repeat = args.repeat;
+  o.guess = args.guess;
+  std::tie(o.shard, o.shards) = control::parse_shard(args.shard);
+  if (args.jobs < 1) throw core::ValidationError("--jobs", "must be >= 1 (got " + std::to_string(args.jobs) + ")");
+  // Everything is loaded and every backend built (options checked) before anything runs.
+  const control::CompareCampaign campaign(o);
+  const std::vector<int> mine = campaign.shard_cases();
+  const std::string dir = args.out.empty() ? "results/compare" : args.out;
+  control::make_directory(dir);
+  for (const char* f : {"compare.csv", "compare.json"}) fs::remove(dir + "/" + f);
+  fs::remove_all(dir + "/plans");
+  control::make_directory(dir + "/plans");
+  if (!quiet) {
     std::printf("compare: %zu scenarios x %zu backends: %zu cases (shard %s: %zu here), %d repeats, %d jobs -> %s\n",
                 campaign.scenarios().size(), o.backends.size(), campaign.cases().size(), args.shard.c_str(),
                 mine.size(), o.repeat, args.jobs, dir.c_str());
     std::fflush(stdout);
-    std::vector<nlohmann::json> rows(mine.size());
-    const bool tty = stdout_is_terminal();
-    int done = 0;
-    const auto work = [&](int j) {
-      const int index = mine[static_cast<std::size_t>(j)];
-      core::Trajectory plan;
-      nlohmann::json row = campaign.solve(index, &plan);
-      row["plan"] = "";
-      if (plan.x.cols() > 0) {
-        const control::CompareCase& c = campaign.cases()[static_cast<std::size_t>(index)];
-        const std::string file = "plans/row_" + std::to_string(index) + ".csv";
-        const core::Model& model = *campaign.scenarios()[static_cast<std::size_t>(c.scenario)].model.model;
-        control::write_file_atomically(dir + "/" + file, control::plan_csv(model, plan));
-        row["plan"] = file;
-      }
-      return row.dump() + "\n";
-    };
-    int crashes = 0;
-    control::run_forked(static_cast<int>(mine.size()), args.jobs, work, [&](const control::ChildResult& r) {
-      const int index = mine[static_cast<std::size_t>(r.index)];
+  }
+  std::vector<nlohmann::json> rows(mine.size());
+  const bool tty = !quiet && stdout_is_terminal();
+  int done = 0;
+  const auto work = [&](int j) {
+    const int index = mine[static_cast<std::size_t>(j)];
+    core::Trajectory plan;
+    nlohmann::json row = campaign.solve(index, &plan);
+    row["plan"] = "";
+    if (plan.x.cols() > 0) {
       const control::CompareCase& c = campaign.cases()[static_cast<std::size_t>(index)];
-      const std::string& scenario = campaign.scenarios()[static_cast<std::size_t>(c.scenario)].name;
-      nlohmann::json row;
-      if (!r.crashed) {
-        try {
-          row = nlohmann::json::parse(r.output);
-        } catch (const std::exception&) {
-          row = nlohmann::json::object();
-        }
+      const std::string file = "plans/row_" + std::to_string(index) + ".csv";
+      const core::Model& model = *campaign.scenarios()[static_cast<std::size_t>(c.scenario)].model.model;
+      control::write_file_atomically(dir + "/" + file, control::plan_csv(model, plan));
+      row["plan"] = file;
+    }
+    return row.dump() + "\n";
+  };
+  int crashes = 0;
+  control::run_forked(static_cast<int>(mine.size()), args.jobs, work, [&](const control::ChildResult& r) {
+    const int index = mine[static_cast<std::size_t>(r.index)];
+    const control::CompareCase& c = campaign.cases()[static_cast<std::size_t>(index)];
+    const std::string& scenario = campaign.scenarios()[static_cast<std::size_t>(c.scenario)].name;
+    nlohmann::json row;
+    if (!r.crashed) {
+      try {
+        row = nlohmann::json::parse(r.output);
+      } catch (const std::exception&) {
+        row = nlohmann::json::object();
       }
-      if (r.crashed || !row.contains("status")) {
-        row = control::crashed_compare_row(c, scenario, r.crashed ? r.message : "no result");
-        ++crashes;
-      }
-      rows[static_cast<std::size_t>(r.index)] = row;
-      ++done;
-      if (tty) {
-        std::printf("\r  %d / %zu cases", done, mine.size());
-        std::fflush(stdout);
-      }
-    });
-    if (tty) std::printf("\n");
-    write_compare_tables(dir, campaign.identity(), args.shard, rows);
-    std::printf("wrote %s/compare.csv and compare.json (%d crashed)\n", dir.c_str(), crashes);
-    return crashes == 0 ? 0 : 1;
+    }
+    if (r.crashed || !row.contains("status")) {
+      row = control::crashed_compare_row(c, scenario, r.crashed ? r.message : "no result");
+      ++crashes;
+    }
+    rows[static_cast<std::size_t>(r.index)] = row;
+    ++done;
+    if (tty) {
+      std::printf("\r  %d / %zu cases", done, mine.size());
+      std::fflush(stdout);
+    }
   });
+  if (tty) std::printf("\n");
+  write_compare_tables(dir, campaign.identity(), args.shard, rows, nullptr, quiet);
+  if (!quiet) std::printf("wrote %s/compare.csv and compare.json (%d crashed)\n", dir.c_str(), crashes);
+  return {dir, crashes};
+}
+
+int run_compare(const CompareArgs& args) {
+  return run_guarded([&] { return compare(args, false).crashes == 0 ? 0 : 1; });
 }
 
 int run_compare_merge(const CompareMergeArgs& args) {

@@ -20,6 +20,7 @@ from ._ocplab import (  # noqa: F401  (the public API)
     ValidationError,
     __version__,
     backends,
+    compare,
     data_directory,
     model,
     montecarlo,
@@ -31,6 +32,6 @@ from ._ocplab import (  # noqa: F401  (the public API)
 )
 
 __all__ = [
-    "PlanResult", "QP", "RunResult", "Scenario", "ValidationError", "__version__", "backends",
+    "PlanResult", "QP", "RunResult", "Scenario", "ValidationError", "__version__", "backends", "compare",
     "data_directory", "model", "montecarlo", "plan", "run", "shipped_scenarios", "sweep", "tune",
 ]

@@ -1,6 +1,7 @@
 // ocplab.run (the closed loop, steps as arrays), ocplab.sweep, ocplab.montecarlo, ocplab.tune.
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
@@ -201,6 +202,46 @@ py::object tune(const py::object& scenario_arg, const std::vector<std::string>& 
   return d;
 }
 
+/// A list of names or a comma-separated string -> "a,b" (the CLI's form).
+std::string joined(const py::object& items) {
+  if (py::isinstance<py::str>(items)) return items.cast<std::string>();
+  std::string out;
+  for (const py::handle& h : items) out += (out.empty() ? "" : ",") + py::str(h).cast<std::string>();
+  return out;
+}
+
+py::object compare(const py::object& scenarios, const py::object& backends, const py::object& transcriptions,
+                   int repeat, int jobs, const py::object& options, const py::object& guess, const std::string& shard,
+                   const py::object& out, bool progress) {
+  apps::CompareArgs args;
+  const py::list list = py::isinstance<py::str>(scenarios) ? py::list(py::make_tuple(scenarios)) : py::list(scenarios);
+  for (const py::handle& h : list) args.scenarios.push_back(py::str(h).cast<std::string>());
+  args.backends = joined(backends);
+  args.transcriptions = transcriptions.is_none() ? "" : joined(transcriptions);
+  args.repeat = repeat;
+  args.jobs = jobs;
+  // {"ipopt.max_iter": 50} or ["ipopt.max_iter=50"] (the CLI's --option).
+  if (py::isinstance<py::dict>(options)) {
+    for (const auto& [k, v] : options.cast<py::dict>()) {
+      const std::string key = py::str(k).cast<std::string>();
+      const nlohmann::json value = to_json(v, key);
+      args.options.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
+    }
+  } else if (!options.is_none()) {
+    args.options = options.cast<std::vector<std::string>>();
+  }
+  if (!guess.is_none()) args.guess = py::str(guess).cast<std::string>();
+  args.shard = shard;
+  args.out = out_dir(out, "");
+  const apps::CompareOutcome outcome = without_gil([&] { return apps::compare(args, !progress); });
+  std::ifstream in(outcome.dir + "/compare.json");
+  const nlohmann::json document = nlohmann::json::parse(in);
+  py::dict d = to_python(document);
+  d["dir"] = outcome.dir;
+  d["crashes"] = outcome.crashes;
+  return d;
+}
+
 }  // namespace
 
 void bind_loop(py::module_& m) {
@@ -240,6 +281,13 @@ void bind_loop(py::module_& m) {
         py::arg("plan_cache") = mc.plan_cache, py::arg("progress") = false,
         "Seeded perturbed runs (as `ocplab montecarlo`): the summary dict plus run_figures (one dict per run); "
         "out=DIR writes the campaign directory");
+  const apps::CompareArgs cmp;
+  m.def("compare", &compare, py::arg("scenarios"), py::kw_only(), py::arg("backends") = cmp.backends,
+        py::arg("transcriptions") = py::none(), py::arg("repeat") = cmp.repeat, py::arg("jobs") = cmp.jobs,
+        py::arg("options") = py::none(), py::arg("guess") = py::none(), py::arg("shard") = cmp.shard,
+        py::arg("out") = py::none(), py::arg("progress") = false,
+        "Every (scenario, backend, transcription) from the same guess (as `ocplab compare`; out defaults to "
+        "results/compare): compare.json as a dict (rows, per-scenario summary) plus dir and crashes");
   const apps::TuneArgs tu;
   m.def("tune", &tune, py::arg("scenario"), py::arg("params"), py::kw_only(), py::arg("algorithm") = tu.algorithm,
         py::arg("metric") = tu.metric, py::arg("max_evals") = tu.max_evals, py::arg("lower") = tu.lower,

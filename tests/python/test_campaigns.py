@@ -60,3 +60,25 @@ def test_sweep_of_a_scenario_built_from_text(small_step, tmp_path, cache):
     res = ocplab.sweep(s, {"controller.W_u": [1, 2]}, out=str(tmp_path / "t"), plan_cache=cache)
     assert res["failed"] == 0
     assert res["scenario_file"] == ""
+
+
+def test_compare_rows_and_unsupported(tmp_path, capfd):
+    out = tmp_path / "compare"
+    res = ocplab.compare(["cartpole_swingup", "planar_slalom"], backends=["altro", "rti"],
+                         options={"altro.max_iterations_total": 2000}, out=str(out))
+    assert res["dir"] == str(out)
+    assert res["crashes"] == 0
+    rows = res["rows"]
+    assert len(rows) == 4
+    assert {(r["scenario"], r["backend"]) for r in rows} == {
+        (s, b) for s in ("cartpole_swingup", "planar_slalom") for b in ("altro", "rti")}
+    # rti refuses terminal goals: rows with the reason, not failures.
+    rti = [r for r in rows if r["backend"] == "rti"]
+    assert all(r["status"] == "unsupported" and "terminal goal" in r["message"] for r in rti)
+    altro = [r for r in rows if r["backend"] == "altro"]
+    assert all(r["status"] in ("success", "acceptable") for r in altro)
+    assert (out / "compare.csv").exists()
+    assert capfd.readouterr().out == ""  # quiet without progress=True
+    with pytest.raises(ocplab.ValidationError) as e:
+        ocplab.compare("cartpole_swingup", backends="altro,no-such", out=str(tmp_path / "bad"))
+    assert e.value.field == "--backends"
