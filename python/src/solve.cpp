@@ -138,9 +138,9 @@ void bind_solve(py::module_& m) {
       .def_readonly("dir", &PlanResult::dir, "the directory written ('' when out was None)")
       .def("__repr__", [](const PlanResult& p) {
         char buf[256];
-        std::snprintf(buf, sizeof buf, "<ocplab.PlanResult %s %s/%s: %s, %d iterations, cost %.6g, c_max %.2e>",
-                      p.scenario.c_str(), p.backend.c_str(), p.transcription.c_str(), p.status.c_str(), p.iterations,
-                      p.cost, p.c_max);
+        const std::string solver = p.transcription.empty() ? p.backend : p.backend + "/" + p.transcription;
+        std::snprintf(buf, sizeof buf, "<ocplab.PlanResult %s %s: %s, %d iterations, cost %.6g, c_max %.2e>",
+                      p.scenario.c_str(), solver.c_str(), p.status.c_str(), p.iterations, p.cost, p.c_max);
         return std::string(buf);
       });
   m.def("plan", &plan, py::arg("scenario"), py::kw_only(), py::arg("backend") = "", py::arg("transcription") = "",
