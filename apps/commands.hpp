@@ -99,6 +99,9 @@ struct MonteCarloArgs {
   std::string shard = "1/1";  // K/M: only the runs i with i % M == K - 1
 };
 int run_montecarlo(const MonteCarloArgs& args);
+/// The campaign of `args` on a loaded scenario (args.scenario unused), controller and
+/// campaign checked (ValidationError naming the field); progress and child_hook empty.
+control::MonteCarloOptions campaign_options(const problems::Scenario& scenario, const MonteCarloArgs& args);
 
 /// `ocplab montecarlo-merge DIR... --out DIR`.
 struct MonteCarloMergeArgs {
@@ -182,6 +185,11 @@ struct TuneArgs {
   std::string plan_cache = control::PlanCacheOptions{}.directory;
 };
 int run_tune(const TuneArgs& args);
+/// The search of `args` on a loaded base scenario (args.scenario unused), checked
+/// (ValidationError naming the field); and the files of a finished one (tune.csv,
+/// tune.json, tuned.yaml, each atomically).
+control::TuneProblem tune_problem(const problems::Scenario& base, const TuneArgs& args);
+void write_tune_directory(const std::string& dir, const control::TuneResult& result);
 
 void register_model_command(CLI::App& app);
 void register_verify_plant_command(CLI::App& app);

@@ -55,23 +55,28 @@ int print_campaign(const nlohmann::json& summary, const std::string& dir) {
 
 }  // namespace
 
+control::MonteCarloOptions campaign_options(const problems::Scenario& scenario, const MonteCarloArgs& args) {
+  control::check_controller_options(scenario);
+  control::MonteCarloOptions options;
+  options.runs = args.runs;
+  options.seed = args.seed;
+  options.jobs = args.jobs;
+  options.deadline_s = args.deadline_s;
+  options.fault_probability = args.fault_probability;
+  std::tie(options.shard, options.shards) = control::parse_shard(args.shard);
+  control::check_campaign(scenario, options);
+  return options;
+}
+
 int run_montecarlo(const MonteCarloArgs& args) {
   return run_guarded([&] {
     const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(args.scenario));
-    control::check_controller_options(scenario);
+    control::MonteCarloOptions options = campaign_options(scenario, args);  // before any directory is made
     control::PlanCacheOptions cache_options;
     cache_options.directory = args.plan_cache;
     const control::PlanProvider planner = [&](const problems::Scenario& s) {
       return control::cached_plan(s, cache_options);
     };
-    control::MonteCarloOptions options;
-    options.runs = args.runs;
-    options.seed = args.seed;
-    options.jobs = args.jobs;
-    options.deadline_s = args.deadline_s;
-    options.fault_probability = args.fault_probability;
-    std::tie(options.shard, options.shards) = control::parse_shard(args.shard);
-    control::check_campaign(scenario, options);  // before any directory is made
     if (args.replay) {
       const std::string dir = args.out.empty() ? "results/montecarlo_" + scenario.name + "/replay_" +
                                                      std::to_string(options.seed) + "_" + std::to_string(*args.replay)

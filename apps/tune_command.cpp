@@ -10,18 +10,28 @@
 
 namespace ocplab::apps {
 
+control::TuneProblem tune_problem(const problems::Scenario& base, const TuneArgs& args) {
+  control::check_controller_options(base);
+  control::TuneOptions options;
+  options.params = args.params;
+  options.algorithm = args.algorithm;
+  options.metric = args.metric;
+  options.max_evaluations = args.max_evals;
+  options.lower = args.lower;
+  options.upper = args.upper;
+  return control::make_tune_problem(base, options);
+}
+
+void write_tune_directory(const std::string& dir, const control::TuneResult& result) {
+  control::write_file_atomically(dir + "/tune.csv", result.csv);
+  control::write_file_atomically(dir + "/tune.json", result.summary.dump(2) + "\n");
+  control::write_file_atomically(dir + "/tuned.yaml", problems::scenario_yaml(result.tuned));
+}
+
 int run_tune(const TuneArgs& args) {
   return run_guarded([&] {
     const problems::Scenario base = problems::load_scenario(problems::resolve_scenario(args.scenario));
-    control::check_controller_options(base);
-    control::TuneOptions options;
-    options.params = args.params;
-    options.algorithm = args.algorithm;
-    options.metric = args.metric;
-    options.max_evaluations = args.max_evals;
-    options.lower = args.lower;
-    options.upper = args.upper;
-    const control::TuneProblem problem = control::make_tune_problem(base, options);
+    const control::TuneProblem problem = tune_problem(base, args);
     const std::string dir = args.out.empty() ? "results/tune_" + base.name : args.out;
     control::make_directory(dir);
     std::printf("tune %s: %zu weights, %s, metric %s, at most %d closed-loop runs\n", base.name.c_str(),
@@ -34,9 +44,7 @@ int run_tune(const TuneArgs& args) {
                       std::string(core::to_string(r.status.code)).c_str());
           std::fflush(stdout);
         });
-    control::write_file_atomically(dir + "/tune.csv", res.csv);
-    control::write_file_atomically(dir + "/tune.json", res.summary.dump(2) + "\n");
-    control::write_file_atomically(dir + "/tuned.yaml", problems::scenario_yaml(res.tuned));
+    write_tune_directory(dir, res);
     std::printf("best J %.6g (scenario's weights %.6g, %.1f %% better) after %d runs; wrote %s/tune.json, tune.csv, "
                 "tuned.yaml\n",
                 res.best, res.baseline, 100.0 * res.summary["improvement"].get<double>(), res.evaluations,

@@ -24,8 +24,8 @@ py::object to_python(const nlohmann::json& j);
 /// else is a TypeError naming `field`.
 nlohmann::json to_json(const py::handle& value, const std::string& field);
 
-/// A float64 numpy array of `shape` (C order) that owns `values`: moved, not copied.
-py::array take_array(std::vector<double>&& values, std::vector<py::ssize_t> shape);
+/// A 1-D float64 numpy array that owns `values`: moved, not copied.
+py::array take_vector(std::vector<double>&& values);
 /// An nr x nc column-major Eigen matrix as a (nc, nr) C-order array over the same memory
 /// (a trajectory stored one knot per column becomes one knot per row): moved, not copied.
 py::array take_transposed(Eigen::MatrixXd&& m);

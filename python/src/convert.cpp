@@ -62,16 +62,10 @@ nlohmann::json to_json(const py::handle& value, const std::string& field) {
                        "; expected a number, string, bool, None, list, dict or numpy array)");
 }
 
-py::array take_array(std::vector<double>&& values, std::vector<py::ssize_t> shape) {
+py::array take_vector(std::vector<double>&& values) {
   auto* owner = new std::vector<double>(std::move(values));
   py::capsule free_when_done(owner, [](void* p) { delete static_cast<std::vector<double>*>(p); });
-  std::vector<py::ssize_t> strides(shape.size());
-  py::ssize_t stride = sizeof(double);
-  for (std::size_t i = shape.size(); i-- > 0;) {
-    strides[i] = stride;
-    stride *= shape[i];
-  }
-  return py::array(py::dtype::of<double>(), std::move(shape), std::move(strides), owner->data(), free_when_done);
+  return py::array(py::dtype::of<double>(), {static_cast<py::ssize_t>(owner->size())}, owner->data(), free_when_done);
 }
 
 py::array take_transposed(Eigen::MatrixXd&& m) {

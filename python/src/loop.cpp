@@ -6,7 +6,6 @@
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
 #include "bindings.hpp"
-#include "control/flight.hpp"
 #include "control/montecarlo.hpp"
 #include "control/run_output.hpp"
 #include "control/tune.hpp"
@@ -33,8 +32,7 @@ py::dict steps_dict(control::StepTable&& table, std::vector<std::string>* names)
     if (c.kind == control::StepTable::Kind::text) {
       out[py::str(c.name)] = py::cast(c.texts);
     } else {
-      const auto n = static_cast<py::ssize_t>(c.values.size());
-      out[py::str(c.name)] = take_array(std::move(c.values), {n});
+      out[py::str(c.name)] = take_vector(std::move(c.values));
     }
   }
   return out;
@@ -133,15 +131,14 @@ py::object montecarlo(const py::object& scenario_arg, int runs, unsigned long lo
                       const std::string& plan_cache, const py::object& progress_arg) {
   const problems::Scenario scenario = scenario_of(scenario_arg);
   const Progress progress(progress_arg);
-  control::check_controller_options(scenario);
-  control::MonteCarloOptions options;
-  options.runs = runs;
-  options.seed = seed;
-  options.jobs = jobs;
-  options.deadline_s = deadline_s;
-  options.fault_probability = fault_probability;
-  std::tie(options.shard, options.shards) = control::parse_shard(shard);
-  control::check_campaign(scenario, options);
+  apps::MonteCarloArgs args;
+  args.runs = runs;
+  args.seed = seed;
+  args.jobs = jobs;
+  args.deadline_s = deadline_s;
+  args.fault_probability = fault_probability;
+  args.shard = shard;
+  control::MonteCarloOptions options = apps::campaign_options(scenario, args);
   const std::string dir = out_dir(out, "");
   std::vector<control::MonteCarloRun> done;
   const nlohmann::json summary = without_gil([&] {
@@ -170,15 +167,14 @@ py::object tune(const py::object& scenario_arg, const std::vector<std::string>& 
                 const std::string& plan_cache, const py::object& progress_arg) {
   const problems::Scenario base = scenario_of(scenario_arg);
   const Progress progress(progress_arg);
-  control::check_controller_options(base);
-  control::TuneOptions options;
-  options.params = params;
-  options.algorithm = algorithm;
-  options.metric = metric;
-  options.max_evaluations = max_evals;
-  options.lower = lower;
-  options.upper = upper;
-  const control::TuneProblem problem = control::make_tune_problem(base, options);
+  apps::TuneArgs args;
+  args.params = params;
+  args.algorithm = algorithm;
+  args.metric = metric;
+  args.max_evals = max_evals;
+  args.lower = lower;
+  args.upper = upper;
+  const control::TuneProblem problem = apps::tune_problem(base, args);
   const std::string dir = out_dir(out, "");
   control::TuneResult res = without_gil([&] {
     if (!dir.empty()) control::make_directory(dir);
@@ -189,11 +185,7 @@ py::object tune(const py::object& scenario_arg, const std::vector<std::string>& 
                                                     std::snprintf(line, sizeof line, "  %3d  J %.6g", e.index, e.metric);
                                                     progress({{"index", e.index}, {"metric", e.metric}}, line);
                                                   });
-    if (!dir.empty()) {
-      control::write_file_atomically(dir + "/tune.csv", t.csv);
-      control::write_file_atomically(dir + "/tune.json", t.summary.dump(2) + "\n");
-      control::write_file_atomically(dir + "/tuned.yaml", problems::scenario_yaml(t.tuned));
-    }
+    if (!dir.empty()) apps::write_tune_directory(dir, t);
     return t;
   });
   py::dict d = to_python(res.summary);

@@ -101,6 +101,13 @@ Scenario with_values(const Scenario& s, const py::dict& values) {
   return control::apply_overrides(s, overrides, "");
 }
 
+/// s[key] = value, assigned only once the whole scenario is valid.
+void set_key(Scenario& s, const std::string& key, const py::object& value) {
+  py::dict d;
+  d[py::str(key)] = value;
+  s = with_values(s, d);
+}
+
 }  // namespace
 
 problems::Scenario scenario_of(const py::handle& scenario) {
@@ -149,20 +156,8 @@ void bind_scenario(py::module_& m) {
              throw py::key_error(key);
            })
       .def("__contains__", [](const Scenario& s, const std::string& key) { return lookup(s, key).has_value(); })
-      .def(
-          "set",
-          [](Scenario& s, const std::string& key, const py::object& value) {
-            py::dict d;
-            d[py::str(key)] = value;
-            s = with_values(s, d);  // assigned only once the whole scenario is valid
-          },
-          py::arg("key"), py::arg("value"), "Sets one key path (validated; unchanged on error)")
-      .def("__setitem__",
-           [](Scenario& s, const std::string& key, const py::object& value) {
-             py::dict d;
-             d[py::str(key)] = value;
-             s = with_values(s, d);
-           })
+      .def("set", &set_key, py::arg("key"), py::arg("value"), "Sets one key path (validated; unchanged on error)")
+      .def("__setitem__", &set_key)
       .def(
           "update", [](Scenario& s, const py::dict& values) { s = with_values(s, values); }, py::arg("values"),
           "Sets several key paths at once (validated together; unchanged on error)")

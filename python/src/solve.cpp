@@ -84,7 +84,7 @@ PlanResult plan(const py::object& scenario_arg, const std::string& backend, cons
   p.solve_time_s = result.summary.solve_time_s;
   p.state_names = ocp.model().state_names();
   p.input_names = ocp.model().input_names();
-  p.t = take_array(std::move(result.trajectory.t), {static_cast<py::ssize_t>(result.trajectory.t.size())});
+  p.t = take_vector(std::move(result.trajectory.t));
   p.states = take_transposed(std::move(result.trajectory.x));
   p.inputs = take_transposed(std::move(result.trajectory.u));
   p.summary = to_python(summary);
