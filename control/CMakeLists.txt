@@ -6,6 +6,7 @@ add_library(ocplab_control STATIC
   tracking.cpp
   closed_loop.cpp
   experiment.cpp
+  online_planner.cpp
   freeflyer_flight.cpp
   model_flight.cpp
   run_files.cpp

@@ -8,6 +8,7 @@
 
 #include "core/interrupt.hpp"
 #include "control/flight.hpp"
+#include "control/online_planner.hpp"
 #include "core/manifold.hpp"
 #include "core/validation.hpp"
 
@@ -27,6 +28,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 core::Trajectory phase_reference(const Scenario& s, const PlanProvider& planner, double t0, double duration,
                                  PhaseInfo& phase, core::Status& status, double& planning_s) {
   core::Trajectory ref;
+  if (s.simulation.reference == Scenario::Simulation::Reference::online) {
+    // Replaced by the first online plan once the controllers measure the plant (Experiment::fly).
+    ref.t = {t0};
+    ref.x = s.initial_state;
+    return ref;
+  }
   if (s.simulation.reference == Scenario::Simulation::Reference::plan) {
     if (!planner) throw core::ValidationError("planner", "no planner given for a plan reference");
     const auto t_plan = Clock::now();
@@ -68,6 +75,7 @@ core::Trajectory phase_reference(const Scenario& s, const PlanProvider& planner,
 double phase_duration(const Scenario& s, const core::Trajectory& ref, double t0) {
   if (s.simulation.duration > 0.0) return s.simulation.duration;
   if (s.simulation.reference == Scenario::Simulation::Reference::plan && !ref.t.empty()) return ref.t.back() - t0;
+  // online: the scenario's arrival time, (knots - 1) dt, like its offline plan's.
   return (s.knots - 1) * s.dt;
 }
 
@@ -125,7 +133,10 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
       // Each measured point against the barriers of its own model's clearance radius.
       const Eigen::Vector3d p = position_of(*s.model.model, rec.x);
       for (const core::SphereObstacle& o : s.obstacles) {
-        sm.min_obstacle_clearance_m = std::min(sm.min_obstacle_clearance_m, (p - o.center).norm() - o.barrier_radius());
+        // A moving obstacle where it is at the record's time (and only while it exists).
+        if (!o.active_at(rec.t)) continue;
+        sm.min_obstacle_clearance_m =
+            std::min(sm.min_obstacle_clearance_m, (p - o.center_at(rec.t)).norm() - o.barrier_radius());
       }
       const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
       for (std::size_t e = 0; e < labels.size(); ++e) {
@@ -175,6 +186,15 @@ class Experiment {
     }
     if (!(pert.payload_scale > 0.0) || !std::isfinite(pert.payload_scale)) {
       throw core::ValidationError("perturbation.payload_scale", "must be positive and finite");
+    }
+    if (scenario_.simulation.reference == Scenario::Simulation::Reference::online) {
+      // Bad online settings are input errors, raised before anything flies.
+      if (!next.empty() || flight_.configuration(scenario_) == "pair") {
+        throw core::ValidationError(field_of(scenario_, "simulation.reference"),
+                                    "online planning flies one phase of one model (not the pair's approach or "
+                                    "simulation.then)");
+      }
+      (void)OnlinePlanner(scenario_);
     }
     plant_ = flight_.make_plant(scenario_, pert);
     // Bad input has been rejected above (ValidationError); from here on a failure
@@ -241,6 +261,11 @@ class Experiment {
     if (!prepare_phase(ph, info)) return false;
     flight_.make_controllers(ph, *plant_);
     for (const LoopController& c : ph.controllers) info.controllers.push_back(c.name);
+    std::unique_ptr<OnlinePlanner> online;
+    if (ph.scenario.simulation.reference == Scenario::Simulation::Reference::online) {
+      online = std::make_unique<OnlinePlanner>(ph.scenario);
+      if (!first_online_plan(ph, info, *online)) return false;
+    }
     ClosedLoopOptions lo = loop_options(ph.scenario, options_.perturbation);
     if (options_.after_feedback) {
       const std::size_t offset = result_.records.size();
@@ -255,10 +280,29 @@ class Experiment {
     const double deadline = until_event ? ph.t_end + ph.scenario.simulation.grasp_timeout : ph.t_end;
     const auto event = [&] { return plant_->time() + 0.5 * ts >= ph.t_end && flight_.event_ready(ph, loop); };
     bool ok = true;
+    std::vector<OnlineTick> ticks;
     while (plant_->time() + 0.5 * ts < deadline) {
       ok = tick(loop, ph, deadline);
       if (!ok) break;
+      if (online) {
+        // The planner sees the state the first controller measures; a plan it finished
+        // in time is taken up by every controller for the next feedback.
+        OnlineTick t;
+        const double now = plant_->time();
+        if (std::optional<core::Trajectory> plan = online->update(now, loop.measure(ph.controllers.front()), t)) {
+          for (LoopController& c : ph.controllers) {
+            c.mpc->set_reference(*plan);
+            c.mpc->prepare(now);
+          }
+          ph.reference = std::move(*plan);
+        }
+        for (std::size_t c = 0; c < ph.controllers.size(); ++c) ticks.push_back(t);
+      }
       if (until_event && event()) break;
+    }
+    if (online) {
+      online->stop();
+      record_online(*online, ticks, loop.records().size());
     }
     for (const LoopRecord& r : loop.records()) {
       result_.records.push_back(r);
@@ -273,6 +317,41 @@ class Experiment {
       ok = false;
     }
     return ok;
+  }
+
+  /// The first plan of an online phase, from the state its first controller measures
+  /// (planning time, like an offline plan's); false (status set) when it failed.
+  bool first_online_plan(Phase& ph, PhaseInfo& info, OnlinePlanner& online) {
+    const LoopController& first = ph.controllers.front();
+    const Eigen::VectorXd x0 = plant_->measure(first.measured_body, first.measure_cluster);
+    const auto t_plan = Clock::now();
+    const backends::OcpResult plan = online.first_plan(ph.t_start, x0);
+    result_.planning_time_s += std::chrono::duration<double>(Clock::now() - t_plan).count();
+    info.plan_status = std::string(core::to_string(plan.summary.status.code));
+    if (!plan.summary.status.ok() || plan.trajectory.x.cols() < 2) {
+      result_.status = plan.summary.status;
+      result_.status.message = "online plan of " + ph.scenario.name + " failed: " + core::describe(plan.summary.status);
+      if (result_.status.ok()) result_.status.code = core::StatusCode::internal_error;
+      info.t_end = ph.t_start;
+      result_.phases.push_back(info);
+      online.stop();
+      result_.online_plans = online.plans();
+      return false;
+    }
+    ph.reference = plan.trajectory;
+    for (LoopController& c : ph.controllers) c.mpc->set_reference(ph.reference);
+    return true;
+  }
+
+  /// An online phase's plans and per-record ticks (aligned with the records to come).
+  void record_online(const OnlinePlanner& online, const std::vector<OnlineTick>& ticks, std::size_t records) {
+    // Records of the phase: the ones before the run, then this phase's (one tick entry
+    // per record, the last tick's when the loop stopped on a failure).
+    result_.online_ticks.resize(result_.records.size());
+    for (std::size_t k = 0; k < records; ++k) {
+      result_.online_ticks.push_back(k < ticks.size() ? ticks[k] : OnlineTick{});
+    }
+    result_.online_plans.insert(result_.online_plans.end(), online.plans().begin(), online.plans().end());
   }
 
   /// One tick of the loop; false (status set) on a failed step or a non-finite state.

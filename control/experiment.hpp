@@ -18,6 +18,7 @@
 #include "backends/solver.hpp"
 #include "problems/scenario.hpp"
 #include "control/closed_loop.hpp"
+#include "control/online_planner.hpp"
 
 namespace ocplab::control {
 
@@ -85,6 +86,10 @@ struct ExperimentResult {
   double wall_time_s = 0.0;      // the closed loop's wall time (planning excluded)
   double planning_time_s = 0.0;  // spent in the PlanProvider
   sim::PlantCounters plant;           // what the plant's integrator did over the whole run
+  /// reference online: every plan made in flight, and per record the plan in use
+  /// (aligned with `records`; empty when no phase planned online).
+  std::vector<OnlinePlanRecord> online_plans;
+  std::vector<OnlineTick> online_ticks;
 };
 
 /// Departures of the simulated world from the scenario (`ocplab montecarlo`).

@@ -99,31 +99,37 @@ void MpcController::set_problem(core::Ocp ocp) {
   has_plan_ = has_plan_ && plan_.x.rows() == ocp_->nx() && (plan_.u.size() == 0 || plan_.u.rows() == ocp_->nu());
 }
 
-void MpcController::sample_reference(double t) {
-  // Per stage: the plan's state at t + t_k, linear between knots (quaternions
-  // the short way, renormalized), and its input held over the interval.
+std::size_t sample_plan(const core::Trajectory& plan, double t, std::size_t hint, const std::vector<int>& quaternions,
+                        Eigen::VectorXd& x) {
+  // The state at t, linear between knots (quaternions the short way, renormalized).
   // A sample within kKnotTolerance of a knot is at that knot: clock sums (t + d +
   // (ts - d)) and plan times read from text differ from the knots by rounding, and
   // the held input must not jump to the neighbouring interval because of it.
   constexpr double kKnotTolerance = 1e-9;  // [s]
-  const std::vector<double>& pt = plan_.t;
+  const std::vector<double>& pt = plan.t;
   const auto m = pt.size();
+  while (hint + 1 < m && pt[hint + 1] <= t + kKnotTolerance) ++hint;
+  while (hint > 0 && pt[hint] > t + kKnotTolerance) --hint;
+  const std::size_t i = hint;
+  const bool inside = i + 1 < m && t > pt[i] + kKnotTolerance;
+  const double a = inside ? std::clamp((t - pt[i]) / (pt[i + 1] - pt[i]), 0.0, 1.0) : 0.0;
+  const auto ci = static_cast<Eigen::Index>(i);
+  x = plan.x.col(ci);
+  if (inside) x += a * (plan.x.col(ci + 1) - plan.x.col(ci));
+  for (const int q : quaternions) {
+    // The shorter way between the two knots' quaternions.
+    if (inside && plan.x.col(ci).segment<4>(q).dot(plan.x.col(ci + 1).segment<4>(q)) < 0.0)
+      x.segment<4>(q) = plan.x.col(ci).segment<4>(q) - a * (plan.x.col(ci + 1).segment<4>(q) + plan.x.col(ci).segment<4>(q));
+    x.segment<4>(q).normalize();
+  }
+  return i;
+}
+
+void MpcController::sample_reference(double t) {
+  // Per stage: the plan's state at t + t_k and its input held over the interval.
   for (int k = 0; k <= ocp_->horizon(); ++k) {
-    const double tk = t + ocp_->time_at(k);
-    while (hint_ + 1 < m && pt[hint_ + 1] <= tk + kKnotTolerance) ++hint_;
-    while (hint_ > 0 && pt[hint_] > tk + kKnotTolerance) --hint_;
-    const std::size_t i = hint_;
-    const bool inside = i + 1 < m && tk > pt[i] + kKnotTolerance;
-    const double a = inside ? std::clamp((tk - pt[i]) / (pt[i + 1] - pt[i]), 0.0, 1.0) : 0.0;
-    const auto ci = static_cast<Eigen::Index>(i);
-    xr_ = plan_.x.col(ci);
-    if (inside) xr_ += a * (plan_.x.col(ci + 1) - plan_.x.col(ci));
-    for (const int q : quaternions_) {
-      // The shorter way between the two knots' quaternions.
-      if (inside && plan_.x.col(ci).segment<4>(q).dot(plan_.x.col(ci + 1).segment<4>(q)) < 0.0)
-        xr_.segment<4>(q) = plan_.x.col(ci).segment<4>(q) - a * (plan_.x.col(ci + 1).segment<4>(q) + plan_.x.col(ci).segment<4>(q));
-      xr_.segment<4>(q).normalize();
-    }
+    hint_ = sample_plan(plan_, t + ocp_->time_at(k), hint_, quaternions_, xr_);
+    const auto ci = static_cast<Eigen::Index>(hint_);
     ocp_->set_state_reference(k, xr_);
     if (k < ocp_->horizon()) {
       if (plan_.u.cols() > 0) {
@@ -153,6 +159,8 @@ void MpcController::initialize(const Eigen::VectorXd& x0) {
 PrepareInfo MpcController::prepare(double t) {
   const auto t0 = Clock::now();
   if (has_plan_) sample_reference(t);
+  // Moving obstacles where they will be at each stage's time.
+  if (ocp_->has_moving_obstacles()) ocp_->set_time_origin(t);
   // The iterated schemes have nothing to prepare without the state.
   prep_ = options_.scheme == Scheme::rti ? rti_->prepare() : PrepareInfo{};
   prep_time_ = seconds_since(t0);

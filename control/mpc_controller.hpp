@@ -57,6 +57,13 @@ void set_scheme(MpcOptions& options, const std::string& name, const std::string&
 /// deadline as the backend's own time limit.
 backends::SolverConfig nlp_config(const MpcOptions& options);
 
+/// A plan's state at time t (linear between knots, quaternions at `quaternions` the
+/// short way and renormalized; held before the first and after the last knot) into
+/// x (sized nx: no allocation).  `hint` is where the search starts (the previous
+/// call's result); returns the interval t lies in (its held input's column).
+std::size_t sample_plan(const core::Trajectory& plan, double t, std::size_t hint, const std::vector<int>& quaternions,
+                        Eigen::VectorXd& x);
+
 /// One control step's statistics (the thesis's Figs. 6.5 and 6.13 and more).
 struct MpcStep {
   double t = 0.0;

@@ -149,6 +149,14 @@ StepTable steps_table(const problems::Scenario& scenario, const ExperimentResult
     c.texts.emplace_back(backends::rti::to_string(rec(k).step.source));
   });
   real("max_slack", Kind::real, [&](std::size_t k) { return rec(k).step.max_slack; });
+  if (!r.online_ticks.empty()) {
+    // reference online: the plan in use, its age, whether a re-plan ran, and what happened.
+    const auto tick = [&](std::size_t k) -> const OnlineTick& { return r.online_ticks[k]; };
+    real("plan_id", Kind::integer, [&](std::size_t k) { return tick(k).plan; });
+    real("plan_age_s", Kind::real, [&](std::size_t k) { return tick(k).plan_age_s; });
+    real("replanning", Kind::integer, [&](std::size_t k) { return tick(k).in_flight ? 1.0 : 0.0; });
+    add("planner_event", Kind::text, [&](std::size_t k, StepTable::Column& c) { c.texts.emplace_back(tick(k).event); });
+  }
   for (std::size_t k = 0; k < table.rows; ++k) {
     for (const Filler& f : fillers) f.fill(k, table.columns[f.column]);
   }
@@ -203,6 +211,40 @@ std::string predictions_csv(const problems::Scenario& scenario, const Experiment
   return out;
 }
 
+/// reference online: the re-plans (each with its trigger, latency and outcome) and
+/// their statistics; latency and plan age in seconds.
+nlohmann::json online_json(const ExperimentResult& r) {
+  nlohmann::json plans = nlohmann::json::array();
+  std::vector<double> latency, age;
+  int used = 0, failed = 0, late = 0;
+  for (const OnlinePlanRecord& p : r.online_plans) {
+    plans.push_back({{"id", p.id},
+                     {"trigger", p.trigger},
+                     {"t_start", p.t_start},
+                     {"t_available", number(p.t_available)},
+                     {"t_used", p.t_used < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(p.t_used)},
+                     {"latency_s", p.latency_s},
+                     {"outcome", p.outcome},
+                     {"status", p.status},
+                     {"iterations", p.iterations},
+                     {"cost", number(p.cost)},
+                     {"c_max", number(p.c_max)},
+                     {"knots", p.knots}});
+    if (p.id > 0) latency.push_back(p.latency_s);
+    used += p.outcome == "used" ? 1 : 0;
+    failed += p.outcome == "failed" ? 1 : 0;
+    late += p.outcome == "late" ? 1 : 0;
+  }
+  for (const OnlineTick& t : r.online_ticks) age.push_back(t.plan_age_s);
+  return {{"plans", plans},
+          {"replans", static_cast<int>(r.online_plans.size()) - 1},
+          {"used", used},
+          {"failed", failed},
+          {"late", late},
+          {"latency_s", stats_json(stats_of(latency))},
+          {"plan_age_s", stats_json(stats_of(age))}};
+}
+
 nlohmann::json summary_json(const problems::Scenario& scenario, const ExperimentResult& r,
                             const nlohmann::json& plans) {
   const control::ExperimentSummary& s = r.summary;
@@ -239,6 +281,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
                 {"rhs_evals", pc.rhs_evals},         {"jacobian_evals", pc.jacobian_evals},
                 {"error_test_fails", pc.error_test_fails}, {"nonlinear_conv_fails", pc.nonlinear_conv_fails},
                 {"failures", pc.failures}};
+  j["online"] = r.online_plans.empty() ? nlohmann::json(nullptr) : online_json(r);
   j["step_response"] = scenario.simulation.reference == problems::Scenario::Simulation::Reference::setpoint
                            ? step_response_json(r)
                            : nlohmann::json(nullptr);

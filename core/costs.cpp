@@ -115,8 +115,8 @@ Eigen::VectorXd TrackingResidual::weights() const {
 }
 
 SphereObstacleConstraint::SphereObstacleConstraint(const Model& model, const std::string& position_group,
-                                                   const SphereObstacle& obstacle)
-    : nx_(model.nx()), nu_(model.nu()), center_(obstacle.center) {
+                                                   const SphereObstacle& obstacle, int data_row)
+    : nx_(model.nx()), nu_(model.nu()), center_(obstacle.center), data_row_(data_row) {
   const StateGroup g = model.group(position_group);
   if (g.kind != GroupKind::vector || g.size < 2 || g.size > 3) {
     throw ValidationError("obstacle", "state group '" + position_group + "' is not a 2- or 3-D position");
@@ -129,13 +129,21 @@ SphereObstacleConstraint::SphereObstacleConstraint(const Model& model, const std
 
 bool SphereObstacleConstraint::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x,
                                                  const Eigen::Ref<const Eigen::VectorXd>& /*u*/,
-                                                 std::span<const double> /*data*/, Eigen::Ref<Eigen::VectorXd> out,
+                                                 std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
                                                  Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const {
   jx.setZero();
   ju.setZero();
+  const double* c = center_.data();
+  if (data_row_ >= 0) {
+    if (!(data[static_cast<std::size_t>(data_row_) + 3] > 0.5)) {
+      out[0] = -radius2_;
+      return true;
+    }
+    c = data.data() + data_row_;
+  }
   double d2 = 0.0;
   for (int i = 0; i < dim_; ++i) {
-    const double d = x[offset_ + i] - center_[i];
+    const double d = x[offset_ + i] - c[i];
     d2 += d * d;
     jx(0, offset_ + i) = -2.0 * d;
   }

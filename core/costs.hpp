@@ -93,10 +93,13 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
 };
 
 /// g = R^2 - ||p - c||^2 <= 0 on a position group of size 2 or 3 (the center's
-/// first components are used for a 2-D position group).
+/// first components are used for a 2-D position group).  A moving obstacle reads
+/// its center from the stage data at `data_row` (3 rows) and whether it exists
+/// from the row after them; where it does not, g = -R^2 (inactive, no gradient).
 class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
  public:
-  SphereObstacleConstraint(const Model& model, const std::string& position_group, const SphereObstacle& obstacle);
+  SphereObstacleConstraint(const Model& model, const std::string& position_group, const SphereObstacle& obstacle,
+                           int data_row = -1);
   [[nodiscard]] int nx() const override { return nx_; }
   [[nodiscard]] int nu() const override { return nu_; }
   [[nodiscard]] int size() const override { return 1; }
@@ -107,10 +110,18 @@ class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
                          Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const override;
 
   template <class T>
-  void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> /*ref*/, std::span<T> g) const {
+  void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> data, std::span<T> g) const {
+    const double* c = center_.data();
+    if (data_row_ >= 0) {
+      if (!(data[static_cast<std::size_t>(data_row_) + 3] > 0.5)) {
+        g[0] = T(-radius2_);
+        return;
+      }
+      c = data.data() + data_row_;
+    }
     T d2 = T(0.0);
     for (int i = 0; i < dim_; ++i) {
-      const T d = x[offset_ + i] - center_[i];
+      const T d = x[offset_ + i] - c[i];
       d2 += d * d;
     }
     g[0] = radius2_ - d2;
@@ -123,6 +134,7 @@ class SphereObstacleConstraint : public FunctionBase<SphereObstacleConstraint> {
   int dim_;
   Eigen::Vector3d center_;
   double radius2_;
+  int data_row_ = -1;
 };
 
 /// The cost term r^T W r of a TrackingResidual over `segments` (state groups by

@@ -60,6 +60,7 @@ void Ocp::set_time_steps(std::vector<double> dt) {
   require_size("time_steps", static_cast<Eigen::Index>(dt.size()), horizon());
   for (std::size_t k = 0; k < dt.size(); ++k) require_positive("time_steps[" + std::to_string(k) + "]", dt[k]);
   dt_ = std::move(dt);
+  write_obstacle_data();
 }
 
 double Ocp::time_at(int k) const {
@@ -94,15 +95,15 @@ void Ocp::set_input_reference(int k, const Eigen::VectorXd& u_ref) {
   require_size("input_reference", u_ref.size(), nu());
   if (k < 0 || k > horizon()) throw ValidationError("input_reference", "stage " + std::to_string(k) + " outside 0..N");
   if (!u_ref.allFinite()) require_finite("input_reference[" + std::to_string(k) + "]", u_ref);
-  if (k < horizon()) references_.col(k).tail(nu()) = u_ref;
+  if (k < horizon()) references_.col(k).segment(nx(), nu()) = u_ref;
 }
 
 std::span<const double> Ocp::stage_data(int k) const {
-  return {references_.col(k).data(), static_cast<std::size_t>(nx() + nu())};
+  return {references_.col(k).data(), static_cast<std::size_t>(references_.rows())};
 }
 
 Eigen::VectorXd Ocp::state_reference(int k) const { return references_.col(k).head(nx()); }
-Eigen::VectorXd Ocp::input_reference(int k) const { return references_.col(k).tail(nu()); }
+Eigen::VectorXd Ocp::input_reference(int k) const { return references_.col(k).segment(nx(), nu()); }
 
 void Ocp::check_cost(const CostTerm& term, const std::string& where) const {
   if (!term.residual) throw ValidationError(where + ".residual", "must not be null");
@@ -194,11 +195,69 @@ void Ocp::add_obstacle(const SphereObstacle& obstacle, const std::string& positi
   }
   position_offset_ = offset;
   position_dim_ = model_->group(position_group).size;
-  auto g = std::make_shared<SphereObstacleConstraint>(*model_, position_group, obstacle);
+  require_finite(where + ".velocity", obstacle.velocity);
+  for (std::size_t i = 0; i < obstacle.path.size(); ++i) {
+    const std::string at = where + ".path[" + std::to_string(i) + "]";
+    require_finite(at + ".center", obstacle.path[i].center);
+    if (!std::isfinite(obstacle.path[i].t) || (i > 0 && !(obstacle.path[i].t > obstacle.path[i - 1].t))) {
+      throw ValidationError(at + ".t", "must be finite and increase along the path");
+    }
+  }
+  if (std::isnan(obstacle.from) || std::isnan(obstacle.until) || !(obstacle.from < obstacle.until)) {
+    throw ValidationError(where + ".until", "must be later than from");
+  }
+  int data_row = -1;
+  if (obstacle.time_varying()) {
+    // Four stage-data rows: the center at the stage's time and whether it exists then.
+    data_row = static_cast<int>(references_.rows());
+    references_.conservativeResize(data_row + 4, Eigen::NoChange);
+    references_.bottomRows(4).setZero();
+    ++moving_obstacles_;
+  }
+  auto g = std::make_shared<SphereObstacleConstraint>(*model_, position_group, obstacle, data_row);
   constraints_.push_back(PathConstraint{"obstacle" + std::to_string(obstacles_.size()), std::move(g),
                                         StageRange{false, true, true}, soft});
   obstacles_.push_back(obstacle);
   obstacle_soft_.push_back(soft.has_value());
+  obstacle_data_.push_back(data_row);
+  if (data_row >= 0) write_obstacle_data();
+}
+
+void Ocp::set_time_origin(double t0) {
+  if (!std::isfinite(t0)) throw ValidationError("time_origin", "must be finite");
+  t0_ = t0;
+  write_obstacle_data();
+}
+
+void Ocp::write_obstacle_data() {
+  if (moving_obstacles_ == 0) return;
+  double t = t0_;
+  for (int k = 0; k <= horizon(); ++k) {
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+      const int row = obstacle_data_[i];
+      if (row < 0) continue;
+      const Eigen::Vector3d c = obstacles_[i].center_at(t);
+      for (int j = 0; j < 3; ++j) references_(row + j, k) = c[j];
+      references_(row + 3, k) = obstacles_[i].active_at(t) ? 1.0 : 0.0;
+    }
+    if (k < horizon()) t += dt_[static_cast<std::size_t>(k)];
+  }
+}
+
+bool SphereObstacle::time_varying() const {
+  return !path.empty() || velocity.squaredNorm() > 0.0 || std::isfinite(from) || std::isfinite(until);
+}
+
+Eigen::Vector3d SphereObstacle::center_at(double t) const {
+  if (path.empty()) return center + t * velocity;
+  if (t <= path.front().t) return path.front().center;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    if (t < path[i].t) {
+      const double a = (t - path[i - 1].t) / (path[i].t - path[i - 1].t);
+      return path[i - 1].center + a * (path[i].center - path[i - 1].center);
+    }
+  }
+  return path.back().center;
 }
 
 void Ocp::validate() const {
@@ -219,8 +278,9 @@ void Ocp::validate() const {
       }
     }
   }
+  const double t_end = t0_ + time_at(horizon());
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const double d = clearance_to(obstacles_[i], x0_);
+    const double d = clearance_to(obstacles_[i], x0_, t0_);
     if (d < 0.0 && !obstacle_soft_[i]) {
       throw ValidationError("obstacles[" + std::to_string(i) + "]",
                             "the initial position is inside the safety barrier (" + format_number(-d) + " m deep)");
@@ -229,14 +289,21 @@ void Ocp::validate() const {
     for (int k = 0; k < position_dim_ && goal_fixes_position; ++k) {
       goal_fixes_position = goal_mask_[static_cast<std::size_t>(position_offset_ + k)];
     }
-    if (goal_fixes_position && clearance_to(obstacles_[i], goal_) < 0.0) {
-      throw ValidationError("obstacles[" + std::to_string(i) + "]", "the goal position is inside the safety barrier");
+    if (goal_fixes_position && clearance_to(obstacles_[i], goal_, t_end) < 0.0) {
+      throw ValidationError("obstacles[" + std::to_string(i) + "]", obstacles_[i].time_varying()
+                                                                      ? "the goal position is inside the safety barrier at the horizon's end"
+                                                                      : "the goal position is inside the safety barrier");
     }
   }
 }
 
-double Ocp::clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x) const {
-  return (x.segment(position_offset_, position_dim_) - o.center.head(position_dim_)).norm() - o.barrier_radius();
+double Ocp::clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x, double t) const {
+  if (!o.active_at(t)) return kInf;
+  const Eigen::Vector3d c = o.center_at(t);
+  // (by coefficient: a dynamic head() of a 3-vector trips GCC 12's -Warray-bounds under AVX)
+  double d2 = 0.0;
+  for (int i = 0; i < position_dim_; ++i) d2 += (x[position_offset_ + i] - c[i]) * (x[position_offset_ + i] - c[i]);
+  return std::sqrt(d2) - o.barrier_radius();
 }
 
 double Ocp::cost(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const {
@@ -314,8 +381,10 @@ Ocp::SoftViolation Ocp::soft_violation(const Eigen::MatrixXd& x, const Eigen::Ma
 
 double Ocp::min_obstacle_clearance(const Eigen::MatrixXd& x) const {
   double best = kInf;
+  double t = t0_;
   for (Eigen::Index k = 0; k < x.cols(); ++k) {
-    for (const SphereObstacle& o : obstacles_) best = std::min(best, clearance_to(o, x.col(k)));
+    for (const SphereObstacle& o : obstacles_) best = std::min(best, clearance_to(o, x.col(k), t));
+    if (k < horizon()) t += dt_[static_cast<std::size_t>(k)];
   }
   return best;
 }

@@ -16,6 +16,7 @@
 // references and parameters are runtime values; changing the parameters (a
 // model switch) rebuilds nothing.
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -61,12 +62,37 @@ struct PathConstraint {
 
 /// Sphere obstacle with the eq. 6.12 barrier (sign corrected):
 /// ||p - center||^2 >= (radius + margin + clearance)^2.
+/// A moving obstacle (issue 17) follows `velocity` from `center` at t = 0, or a
+/// `path` of waypoints (center linear in time between them, held before the first
+/// and after the last); it exists while from <= t < until.  A static obstacle has
+/// none of these, and its constraint reads no stage data.
+struct ObstacleWaypoint {
+  double t = 0.0;                                   // [s]
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // [m]
+};
 struct SphereObstacle {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   double radius = 0.0;     // the obstacle [m]
   double margin = 0.0;     // safety margin [m]
   double clearance = 0.0;  // radius of the sphere enclosing the vehicle [m]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s] (without a path)
+  std::vector<ObstacleWaypoint> path;                  // times increasing; overrides center and velocity
+  double from = -std::numeric_limits<double>::infinity();
+  double until = std::numeric_limits<double>::infinity();
+  /// A static obstacle.
+  static SphereObstacle fixed(const Eigen::Vector3d& center, double radius, double margin, double clearance) {
+    SphereObstacle o;
+    o.center = center;
+    o.radius = radius;
+    o.margin = margin;
+    o.clearance = clearance;
+    return o;
+  }
   [[nodiscard]] double barrier_radius() const { return radius + margin + clearance; }
+  /// Whether the center or the existence depends on time.
+  [[nodiscard]] bool time_varying() const;
+  [[nodiscard]] Eigen::Vector3d center_at(double t) const;
+  [[nodiscard]] bool active_at(double t) const { return t >= from && t < until; }
 };
 
 class Ocp {
@@ -91,7 +117,8 @@ class Ocp {
   void set_initial_state(const Eigen::VectorXd& x0);
   [[nodiscard]] const Eigen::VectorXd& initial_state() const { return x0_; }
 
-  // References: column k of the (nx + nu) x (N + 1) matrix is the data of stage k.
+  // References: column k of the (nx + nu) x (N + 1) matrix is the data of stage k
+  // (followed by 4 rows per moving obstacle: its center and 1/0 for its existence).
   void set_state_reference(const Eigen::VectorXd& x_ref);          // every stage
   void set_state_reference(int k, const Eigen::VectorXd& x_ref);
   void set_input_reference(const Eigen::VectorXd& u_ref);          // stages 0..N-1
@@ -139,6 +166,13 @@ class Ocp {
                     std::optional<SoftPenalty> soft = std::nullopt);
   [[nodiscard]] const std::vector<SphereObstacle>& obstacles() const { return obstacles_; }
   [[nodiscard]] int position_offset() const { return position_offset_; }
+  /// The absolute time of stage 0 [s] (default 0): a moving obstacle is imposed at
+  /// stage k where it is at time_origin() + time_at(k).  Its center and existence are
+  /// stage data (rows after [x_ref; u_ref]), rewritten here without allocating (the
+  /// controller calls it every step).
+  void set_time_origin(double t0);
+  [[nodiscard]] double time_origin() const { return t0_; }
+  [[nodiscard]] bool has_moving_obstacles() const { return moving_obstacles_ > 0; }
 
   /// Consistency checks (throws ValidationError naming the field): bounds ordered,
   /// initial state finite, its quaternions unit and inside the bounds' and
@@ -161,7 +195,8 @@ class Ocp {
   };
   [[nodiscard]] SoftViolation soft_violation(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u) const;
   /// Smallest distance from the position to any obstacle's barrier surface over
-  /// the trajectory (negative = inside); +inf without obstacles.
+  /// the trajectory (negative = inside); +inf without obstacles.  Column k is at
+  /// time_origin() + time_at(k) (the last stage's time beyond N).
   [[nodiscard]] double min_obstacle_clearance(const Eigen::MatrixXd& x) const;
 
  private:
@@ -170,8 +205,12 @@ class Ocp {
   /// margin, the side's soft price or nullptr).
   template <class Visit>
   void visit_constraints(const Eigen::MatrixXd& x, const Eigen::MatrixXd& u, Visit&& visit) const;
-  /// Distance from x's position to the obstacle's barrier surface (negative = inside).
-  [[nodiscard]] double clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x) const;
+  /// Distance from x's position to the obstacle's barrier surface (negative = inside),
+  /// at time t (+inf while the obstacle does not exist).
+  [[nodiscard]] double clearance_to(const SphereObstacle& o, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                    double t) const;
+  /// Writes the moving obstacles' stage data for the current time origin and grid.
+  void write_obstacle_data();
 
   std::shared_ptr<const Model> model_;
   std::vector<double> parameters_;
@@ -186,6 +225,9 @@ class Ocp {
   std::vector<PathConstraint> constraints_;
   std::vector<SphereObstacle> obstacles_;
   std::vector<bool> obstacle_soft_;
+  std::vector<int> obstacle_data_;  // per obstacle: its first stage-data row (-1: static)
+  int moving_obstacles_ = 0;
+  double t0_ = 0.0;
   std::optional<SoftPenalty> x_soft_;
   int position_offset_ = -1;
   int position_dim_ = 0;

@@ -239,15 +239,53 @@ void read_obstacles(const YamlReader& o, Scenario& s) {
   for (std::size_t i = 0; i < o.size(); ++i) {
     const YamlReader r = o[i];
     if (!r.is_map()) r.fail("must be a map with center and radius");
-    require_known_keys(r, {"center", "radius", "margin", "clearance"});
+    require_known_keys(r, {"center", "radius", "margin", "clearance", "velocity", "path", "from", "until"});
     core::SphereObstacle ob;
-    const YamlReader center = r["center"];
-    const Eigen::VectorXd c = center.as_vector(dim);
-    if (!c.allFinite()) center.fail("must be finite");
-    ob.center.head(dim) = c;
+    const auto point = [&](const YamlReader& v) {
+      const Eigen::VectorXd c = v.as_vector(dim);
+      if (!c.allFinite()) v.fail("must be finite");
+      Eigen::Vector3d out = Eigen::Vector3d::Zero();
+      for (int k = 0; k < dim; ++k) out[k] = c[k];  // (by coefficient: GCC 12's -Warray-bounds under AVX)
+      return out;
+    };
+    const auto path = r.optional("path");
+    if (path) {
+      // Waypoints {t, center}: the center linear in time between them, held outside.
+      if (!path->is_sequence() || path->size() == 0) path->fail("must be a non-empty list of {t, center}");
+      if (r.has("center")) r["center"].fail("an obstacle with a path starts at its path's first center");
+      if (r.has("velocity")) r["velocity"].fail("an obstacle with a path moves along it (velocity or path, not both)");
+      for (std::size_t k = 0; k < path->size(); ++k) {
+        const YamlReader w = (*path)[k];
+        require_known_keys(w, {"t", "center"});
+        core::ObstacleWaypoint wp;
+        wp.t = finite(w["t"]);
+        if (k > 0 && !(wp.t > ob.path.back().t)) w["t"].fail("must be later than the previous waypoint's");
+        wp.center = point(w["center"]);
+        ob.path.push_back(wp);
+      }
+      ob.center = ob.path.front().center;
+    } else {
+      ob.center = point(r["center"]);
+      if (const auto v = r.optional("velocity")) ob.velocity = point(*v);
+    }
     ob.radius = positive(r["radius"]);
     ob.margin = optional_value(r, "margin", 0.5, nonnegative);
     ob.clearance = optional_value(r, "clearance", s.model.clearance_radius, nonnegative);
+    if (const auto f = r.optional("from")) ob.from = finite(*f);
+    if (const auto u = r.optional("until")) {
+      ob.until = finite(*u);
+      if (!(ob.until > ob.from)) u->fail("must be later than from");
+    }
+    if (ob.time_varying() && ob.active_at(0.0)) {
+      // A moving obstacle on top of the start is a scenario error, soft or not.
+      Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+      for (int k = 0; k < dim; ++k) p0[k] = s.initial_state[p->offset + k];
+      const double d = (p0 - ob.center_at(0.0)).norm() - ob.barrier_radius();
+      if (d < 0.0) {
+        r.fail("the moving obstacle starts with the initial position inside its safety barrier (" +
+               core::format_number(-d) + " m deep)");
+      }
+    }
     s.obstacles.push_back(ob);
     s.locations[r.path()] = r.where();
   }
@@ -320,7 +358,7 @@ void read_planner(const YamlReader& p, Scenario::Planner& planner) {
 
 void read_simulation(const YamlReader& r, Scenario& s) {
   Scenario::Simulation& sim = s.simulation;
-  io::read_table(r, simulation_table(), sim, {"waypoints", "noise", "plant", "then", "grasp"});
+  io::read_table(r, simulation_table(), sim, {"waypoints", "noise", "plant", "then", "grasp", "online"});
   const core::Model& model = *s.model.model;
   s.locations["simulation"] = r.where();
   if (const auto w = r.optional("waypoints")) {
@@ -358,6 +396,11 @@ void read_simulation(const YamlReader& r, Scenario& s) {
     r.fail("simulation.delay: constant needs delay_s");
   }
   if (const auto n = r.optional("noise")) io::read_table(*n, noise_table(), sim);
+  if (const auto o = r.optional("online")) {
+    if (sim.reference != Scenario::Simulation::Reference::online) o->fail("needs simulation.reference: online");
+    io::read_table(*o, online_table(), sim.online);
+    s.locations["simulation.online"] = o->where();
+  }
   if (const auto p = r.optional("plant")) {
     io::read_table(*p, plant_table(), sim);
     s.locations["simulation.plant"] = p->where();
@@ -515,11 +558,14 @@ void detour_obstacles(const core::Ocp& ocp, const core::StateGroup& p, const Eig
   const Eigen::Vector3d upper = padded(ocp.state_upper(), p, kInf);
   for (const core::SphereObstacle& o : ocp.obstacles()) {
     const double r = o.barrier_radius();
-    Eigen::Vector3d c = o.center;
-    if (p.size == 2) c.z() = 0.0;
-    const Eigen::Vector3d fallback =
-        room_along(c, -side, lower, upper) > room_along(c, side, lower, upper) ? -side : side;
     for (Eigen::Index k = 1; k < x.cols(); ++k) {
+      // A moving obstacle where it is at the knot's time.
+      const double t = ocp.time_origin() + ocp.time_at(static_cast<int>(std::min<Eigen::Index>(k, ocp.horizon())));
+      if (!o.active_at(t)) continue;
+      Eigen::Vector3d c = o.center_at(t);
+      if (p.size == 2) c.z() = 0.0;
+      const Eigen::Vector3d fallback =
+          room_along(c, -side, lower, upper) > room_along(c, side, lower, upper) ? -side : side;
       const Eigen::Vector3d rel = padded(x.col(k), p, 0.0) - c;
       if (rel.norm() >= r) continue;
       const double along = rel.dot(dir);

@@ -97,7 +97,7 @@ struct Scenario {
 
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.
   struct Simulation {
-    enum class Reference { plan, setpoint };
+    enum class Reference { plan, setpoint, online };
     using Delay = DelayMode;
     struct Waypoint {
       double t = 0.0;           // from this time on [s]
@@ -123,6 +123,22 @@ struct Scenario {
     double grasp_tolerance_p = 0.05;  // every vehicle within this of its pickup position [m]
     double grasp_tolerance_v = 0.05;  // and slower than this relative to it [m/s]
     double grasp_timeout = 30.0;      // [s] after the approach plan's end: no grasp = failure
+    /// reference online (simulation.online, control/online_planner.hpp): a slow planner
+    /// re-plans from the measured state while the NMPC tracks its latest finished plan.
+    struct Online {
+      std::string backend = "altro";                    // any planner backend
+      std::string transcription = "multiple_shooting";  // for the backends that transcribe
+      double dt = 0.5;             // the re-plans' interval [s]
+      double period_s = 5.0;       // re-plan this long after the last re-plan started [s] (0: never by time)
+      double deviation_p = 0.25;   // ... or when the position is this far from the plan's [m] (0: off)
+      double obstacle_shift = 0.25;  // ... or when an obstacle moved this far since the plan's snapshot [m] (0: off)
+      double min_horizon_s = 10.0;   // the re-plan's horizon ends at the scenario's (knots-1) dt, or this long after now
+      std::string obstacles = "snapshot";  // snapshot (frozen where they are) | predicted (their known motion)
+      bool replan = true;          // false: the first plan only
+      bool synchronous = false;    // plan in the loop's thread at the trigger tick (deterministic), else in its own thread
+      double latency_s = 0.0;      // synchronous: the plan is used from this long after its start [s]
+      double timeout_s = 0.0;      // a plan later than this [s] is discarded (0: period_s; no limit without a period)
+    } online;
   } simulation;
 
   /// How to plan offline.
@@ -166,6 +182,7 @@ const core::OptionTable<Scenario::Simulation>& simulation_table();     // simula
 const core::OptionTable<Scenario::Simulation>& noise_table();          // simulation.noise
 const core::OptionTable<Scenario::Simulation>& plant_table();          // simulation.plant
 const core::OptionTable<Scenario::Simulation>& grasp_table();          // simulation.grasp
+const core::OptionTable<Scenario::Simulation::Online>& online_table();  // simulation.online
 
 /// Reads a scenario file (throws core::ValidationError "<file>:<line>: <path>: <reason>").
 Scenario load_scenario(const std::string& path);

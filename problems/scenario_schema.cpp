@@ -35,7 +35,8 @@ const core::EnumTable<core::AttitudeResidual>& attitude_residual_table() {
 
 const core::EnumTable<Scenario::Simulation::Reference>& reference_table() {
   using Ref = Scenario::Simulation::Reference;
-  static const core::EnumTable<Ref> table("reference", {{Ref::plan, "plan"}, {Ref::setpoint, "setpoint"}});
+  static const core::EnumTable<Ref> table("reference",
+                                          {{Ref::plan, "plan"}, {Ref::setpoint, "setpoint"}, {Ref::online, "online"}});
   return table;
 }
 
@@ -93,7 +94,7 @@ const core::OptionTable<Scenario::Simulation>& simulation_table() {
   static const T table(
       "simulation",
       {T::real("duration", &S::duration, R::nonnegative(), "simulated time [s] (0 = the plan's duration)"),
-       T::enumeration("reference", &S::reference, reference_table(), "track the offline plan, or set points"),
+       T::enumeration("reference", &S::reference, reference_table(), "track the offline plan, set points, or plans made in flight"),
        T::enumeration("delay", &S::delay, delay_table(), "when a new command takes effect after its tick"),
        // Written only with delay: constant (elsewhere it is an error).
        T::custom(
@@ -161,6 +162,32 @@ const core::OptionTable<Scenario::Simulation>& grasp_table() {
                         T::real("tolerance_v", &S::grasp_tolerance_v, R::positive(), "arrival speed [m/s]"),
                         T::real("timeout", &S::grasp_timeout, R::positive(),
                                 "after the approach plan's end [s]")});
+  return table;
+}
+
+const core::OptionTable<Scenario::Simulation::Online>& online_table() {
+  using O = Scenario::Simulation::Online;
+  using T = core::OptionTable<O>;
+  static const T table(
+      "simulation.online",
+      {T::choice("backend", &O::backend, {"ipopt", "altro", "rti", "nlopt-slsqp"}, "the re-plans' solver"),
+       T::name_in("transcription", &O::transcription, core::transcription_table(), "for the backends that transcribe"),
+       T::real("dt", &O::dt, R::positive(), "the re-plans' interval length [s]"),
+       T::real("period_s", &O::period_s, R::nonnegative(), "re-plan this long after the last one started [s] (0: never by time)"),
+       T::real("deviation_p", &O::deviation_p, R::nonnegative(),
+               "re-plan when the position is this far from the plan's [m] (0: off)"),
+       T::real("obstacle_shift", &O::obstacle_shift, R::nonnegative(),
+               "re-plan when an obstacle moved this far from the plan's snapshot, or appeared or vanished [m] (0: off)"),
+       T::real("min_horizon_s", &O::min_horizon_s, R::positive(),
+               "a re-plan ends at the scenario's (knots - 1) dt, or this long after its start if later [s]"),
+       T::choice("obstacles", &O::obstacles, {"snapshot", "predicted"},
+                 "what the planner knows of moving obstacles: where they are, or their motion"),
+       T::flag("replan", &O::replan, "re-plan in flight (false: the first plan only)"),
+       T::flag("synchronous", &O::synchronous,
+               "plan in the loop's thread at the trigger tick, used latency_s later (deterministic)"),
+       T::real("latency_s", &O::latency_s, R::nonnegative(), "synchronous: the plan is used from this long after its start [s]"),
+       T::real("timeout_s", &O::timeout_s, R::nonnegative(),
+               "a plan that takes longer is discarded [s] (0: period_s; none without a period)")});
   return table;
 }
 

@@ -123,10 +123,28 @@ void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
     }();
     e << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
     for (const core::SphereObstacle& o : s.obstacles) {
-      e << YAML::Flow << YAML::BeginMap << YAML::Key << "center" << YAML::Value;
-      emit_vector(e, o.center.head(dim));
+      e << YAML::Flow << YAML::BeginMap;
+      if (o.path.empty()) {
+        e << YAML::Key << "center" << YAML::Value;
+        emit_vector(e, o.center.head(dim));
+      } else {
+        e << YAML::Key << "path" << YAML::Value << YAML::BeginSeq;
+        for (const core::ObstacleWaypoint& w : o.path) {
+          e << YAML::BeginMap << YAML::Key << "t" << YAML::Value << number(w.t) << YAML::Key << "center" << YAML::Value;
+          emit_vector(e, w.center.head(dim));
+          e << YAML::EndMap;
+        }
+        e << YAML::EndSeq;
+      }
       e << YAML::Key << "radius" << YAML::Value << number(o.radius) << YAML::Key << "margin" << YAML::Value
-        << number(o.margin) << YAML::Key << "clearance" << YAML::Value << number(o.clearance) << YAML::EndMap;
+        << number(o.margin) << YAML::Key << "clearance" << YAML::Value << number(o.clearance);
+      if (o.velocity.squaredNorm() > 0.0) {
+        e << YAML::Key << "velocity" << YAML::Value;
+        emit_vector(e, o.velocity.head(dim));
+      }
+      if (std::isfinite(o.from)) e << YAML::Key << "from" << YAML::Value << number(o.from);
+      if (std::isfinite(o.until)) e << YAML::Key << "until" << YAML::Value << number(o.until);
+      e << YAML::EndMap;
     }
     e << YAML::EndSeq;
   }
@@ -176,6 +194,11 @@ std::string scenario_yaml(const Scenario& s) {
       e << YAML::EndMap;
     }
     e << YAML::EndSeq;
+  }
+  if (m.reference == Scenario::Simulation::Reference::online) {
+    e << YAML::Key << "online" << YAML::Value;
+    emit_table(e, online_table(), m.online, true);
+    e << YAML::EndMap;
   }
   e << YAML::Key << "noise" << YAML::Value;
   emit_table(e, noise_table(), m, true);

@@ -45,7 +45,7 @@ core::Ocp step_ocp(int knots, bool obstacle = false, double distance = 1.0, doub
   ocp.set_state_reference(state(0, distance, 5));
   problems::freeflyer::add_lqr_tracking_cost(ocp, 10.0, 400.0, 100.0, 10.0, core::AttitudeResidual::raw);
   ocplab::testing::set_step_bounds(ocp, assembly);
-  if (obstacle) ocp.add_obstacle({Eigen::Vector3d(0.0, 0.5 * distance, 5.05), 0.1, 0.05, 0.1}, "p");
+  if (obstacle) ocp.add_obstacle(core::SphereObstacle::fixed(Eigen::Vector3d(0.0, 0.5 * distance, 5.05), 0.1, 0.05, 0.1), "p");
   return ocp;
 }
 
@@ -307,7 +307,7 @@ TEST(Altro, InfeasibleObstacleLayoutEndsWithAClearStatusWithinTheLimits) {
   lo.head<3>() << -2, -1, 3;
   hi.head<3>() << 2, 15, 7;
   ocp.set_state_bounds(lo, hi);
-  ocp.add_obstacle({Eigen::Vector3d(0.0, 4.0, 5.0), 2.0, 0.5, 0.5}, "p");
+  ocp.add_obstacle(core::SphereObstacle::fixed(Eigen::Vector3d(0.0, 4.0, 5.0), 2.0, 0.5, 0.5), "p");
   auto solver = make_solver("altro", {.options = {{"max_iterations_outer", "15"}, {"max_iterations_total", "400"}}});
   const OcpResult r = solver->solve(ocp, line_guess(ocp, 8.0, 0.0));
   EXPECT_FALSE(r.summary.status.ok()) << r.summary.brief_report();

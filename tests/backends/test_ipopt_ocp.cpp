@@ -38,7 +38,7 @@ core::Ocp step_ocp(int knots, bool obstacle = false, bool bounded = true) {
   problems::freeflyer::add_lqr_tracking_cost(ocp, 10.0, 400.0, 100.0, 10.0, core::AttitudeResidual::raw);
   if (!bounded) return ocp;
   ocplab::testing::set_step_bounds(ocp, assembly);
-  if (obstacle) ocp.add_obstacle({Eigen::Vector3d(0.0, 0.5, 5.05), 0.1, 0.05, 0.1}, "p");
+  if (obstacle) ocp.add_obstacle(core::SphereObstacle::fixed(Eigen::Vector3d(0.0, 0.5, 5.05), 0.1, 0.05, 0.1), "p");
   return ocp;
 }
 
@@ -105,7 +105,7 @@ TEST(IpoptOcp, WarmStartAtTheOptimumTakesAtMostOneIteration) {
 
 TEST(IpoptOcp, StartInsideAnObstacleIsAnInvalidInputNotACrash) {
   core::Ocp ocp = step_ocp(21);
-  ocp.add_obstacle({Eigen::Vector3d(0.0, 0.0, 5.0), 0.5, 0.1, 0.1}, "p");
+  ocp.add_obstacle(core::SphereObstacle::fixed(Eigen::Vector3d(0.0, 0.0, 5.0), 0.5, 0.1, 0.1), "p");
   auto solver = make_solver("ipopt");
   const OcpResult r = solver->solve(ocp, hold_guess(ocp));
   EXPECT_EQ(r.summary.status.code, core::StatusCode::invalid_input);

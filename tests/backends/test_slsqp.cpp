@@ -140,7 +140,7 @@ core::Ocp step_ocp(int horizon) {
   ocp.set_state_reference(goal);
   problems::freeflyer::add_nmpc_cost(ocp, 20.0, 20.0, 1.0, 20.0, 20.0);
   ocplab::testing::set_step_bounds(ocp, assembly);
-  ocp.add_obstacle({Eigen::Vector3d(0.05, 0.25, 0.0), 0.02, 0.01, 0.02}, "p");
+  ocp.add_obstacle(core::SphereObstacle::fixed(Eigen::Vector3d(0.05, 0.25, 0.0), 0.02, 0.01, 0.02), "p");
   return ocp;
 }
 

@@ -5,6 +5,8 @@
 #include <random>
 
 #include "core/costs.hpp"
+#include "core/ocp.hpp"
+#include "core/validation.hpp"
 #include "tests/support/test_models.hpp"
 
 namespace ocplab::core {
@@ -146,6 +148,91 @@ TEST(SphereObstacleConstraint, AnalyticJacobianEqualsAd) {
       EXPECT_LT((jx_a - jx_d).lpNorm<Eigen::Infinity>(), 1e-14);
       EXPECT_LT((ju_a - ju_d).lpNorm<Eigen::Infinity>(), 1e-14);
     }
+  }
+}
+
+TEST(SphereObstacleConstraint, AMovingObstacleReadsItsCenterAndExistenceFromTheStageData) {
+  const PointMass3 point;  // 3-D position at offset 3
+  SphereObstacle o = SphereObstacle::fixed(Eigen::Vector3d(9.0, 9.0, 9.0), 0.5, 0.1, 0.2);  // ignored: the data rule
+  const int row = point.nx() + point.nu();
+  const SphereObstacleConstraint g(point, "p", o, row);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n;
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd x(point.nx()), u(point.nu()), data = Eigen::VectorXd::Zero(row + 4);
+    for (int i = 0; i < x.size(); ++i) x[i] = n(rng);
+    for (int i = 0; i < u.size(); ++i) u[i] = n(rng);
+    const Eigen::Vector3d c(n(rng), n(rng), n(rng));
+    data.segment<3>(row) = c;
+    data[row + 3] = 1.0;
+    const std::span<const double> d(data.data(), static_cast<std::size_t>(data.size()));
+    Eigen::VectorXd out_a(1), out_d(1);
+    Eigen::MatrixXd jx_a(1, point.nx()), ju_a(1, point.nu()), jx_d = jx_a, ju_d = ju_a;
+    ASSERT_TRUE(g.analytic_jacobian(x, u, d, out_a, jx_a, ju_a));
+    g.ad_jacobian(x, u, d, out_d, jx_d, ju_d);
+    const double r = o.barrier_radius();
+    EXPECT_NEAR(out_a[0], r * r - (x.segment<3>(3) - c).squaredNorm(), 1e-12);
+    EXPECT_LT(std::abs(out_a[0] - out_d[0]), 1e-14);
+    EXPECT_LT((jx_a - jx_d).lpNorm<Eigen::Infinity>(), 1e-14);
+    EXPECT_NEAR(jx_a(0, 3), -2.0 * (x[3] - c[0]), 1e-12);
+    // Where the obstacle does not exist: inactive, no gradient.
+    data[row + 3] = 0.0;
+    ASSERT_TRUE(g.analytic_jacobian(x, u, d, out_a, jx_a, ju_a));
+    g.ad_jacobian(x, u, d, out_d, jx_d, ju_d);
+    EXPECT_LT(out_a[0], 0.0);
+    EXPECT_EQ(out_a[0], out_d[0]);
+    EXPECT_EQ(jx_a.lpNorm<Eigen::Infinity>(), 0.0);
+    EXPECT_EQ(jx_d.lpNorm<Eigen::Infinity>(), 0.0);
+  }
+}
+
+TEST(Ocp, AMovingObstacleIsImposedWhereItIsAtEachStagesTime) {
+  auto point = std::make_shared<PointMass3>();
+  Ocp fixed_only(point, {}, 10, 0.5);
+  fixed_only.add_obstacle(SphereObstacle::fixed(Eigen::Vector3d(5.0, 5.0, 5.0), 0.5, 0.0, 0.0), "p");
+  EXPECT_EQ(fixed_only.stage_data(3).size(), 9u);  // a static obstacle adds no stage data
+  EXPECT_FALSE(fixed_only.has_moving_obstacles());
+
+  Ocp ocp(point, {}, 10, 0.5);
+  SphereObstacle o;
+  o.center = Eigen::Vector3d(0.0, 1.0, 0.0);
+  o.velocity = Eigen::Vector3d(1.0, 0.0, 0.0);
+  o.radius = 0.5;
+  o.from = 2.0;
+  o.until = 4.0;
+  ASSERT_TRUE(o.time_varying());
+  ocp.add_obstacle(o, "p");
+  ASSERT_TRUE(ocp.has_moving_obstacles());
+  for (const double t0 : {0.0, 1.5, 3.25}) {
+    ocp.set_time_origin(t0);
+    for (int k = 0; k <= 10; ++k) {
+      const double t = t0 + 0.5 * k;
+      const std::span<const double> d = ocp.stage_data(k);
+      ASSERT_EQ(d.size(), 13u);
+      EXPECT_DOUBLE_EQ(d[9], t);
+      EXPECT_DOUBLE_EQ(d[10], 1.0);
+      EXPECT_EQ(d[12], (t >= 2.0 && t < 4.0) ? 1.0 : 0.0) << "t0 " << t0 << " k " << k;
+    }
+  }
+  // A trajectory resting at the origin: the sphere passes 1 m away (y) at t = 0 only,
+  // but exists from 2 s (x = 2 .. 4): the closest approach in existence is at t = 2.
+  ocp.set_time_origin(0.0);
+  const Eigen::MatrixXd x = Eigen::MatrixXd::Zero(6, 11);
+  EXPECT_NEAR(ocp.min_obstacle_clearance(x), std::sqrt(4.0 + 1.0) - 0.5, 1e-12);
+  // The start inside its barrier is an error only while it exists.
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(6);
+  x0.segment<3>(3) = o.center_at(2.5);
+  ocp.set_initial_state(x0);
+  EXPECT_NO_THROW(ocp.validate());  // t0 = 0: not there yet
+  ocp.set_time_origin(2.5);
+  EXPECT_THROW(ocp.validate(), ValidationError);
+  SphereObstacle bad = o;
+  bad.until = 1.0;
+  try {
+    ocp.add_obstacle(bad, "p");
+    FAIL() << "until before from accepted";
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.field(), "obstacles[1].until");
   }
 }
 
