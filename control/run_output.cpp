@@ -211,6 +211,25 @@ std::string predictions_csv(const problems::Scenario& scenario, const Experiment
   return out;
 }
 
+/// How far the last record's position (group p) is from the goal's: the run's
+/// settling against where it was to arrive (null without a position goal or records, or
+/// with more than one phase).
+nlohmann::json final_goal_distance(const problems::Scenario& scenario, const ExperimentResult& r) {
+  if (r.records.empty() || r.phases.size() != 1) return nullptr;  // a later phase has its own goal
+  for (const core::StateGroup& g : scenario.model.model->state_groups()) {
+    if (g.name != "p" || g.kind != core::GroupKind::vector) continue;
+    const Eigen::VectorXd& x = r.records.back().x;
+    if (x.size() != scenario.model.model->nx()) return nullptr;  // a later phase's model
+    double d2 = 0.0;
+    for (int i = g.offset; i < g.offset + g.size; ++i) {
+      if (!scenario.goal_mask[static_cast<std::size_t>(i)]) return nullptr;
+      d2 += (x[i] - scenario.goal_state[i]) * (x[i] - scenario.goal_state[i]);
+    }
+    return number(std::sqrt(d2));
+  }
+  return nullptr;
+}
+
 /// reference online: the re-plans (each with its trigger, latency and outcome) and
 /// their statistics; latency and plan age in seconds.
 nlohmann::json online_json(const ExperimentResult& r) {
@@ -282,6 +301,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
                 {"error_test_fails", pc.error_test_fails}, {"nonlinear_conv_fails", pc.nonlinear_conv_fails},
                 {"failures", pc.failures}};
   j["online"] = r.online_plans.empty() ? nlohmann::json(nullptr) : online_json(r);
+  j["final_goal_distance_m"] = final_goal_distance(scenario, r);
   j["step_response"] = scenario.simulation.reference == problems::Scenario::Simulation::Reference::setpoint
                            ? step_response_json(r)
                            : nlohmann::json(nullptr);

@@ -152,7 +152,7 @@ TEST(OnlinePlanning, AThreadedPlanIsUsedFromTheTickAfterItsMeasuredLatency) {
 
 TEST(OnlinePlanning, StopEndsAnInFlightPlan) {
   Scenario s = shipped("online_obstacle");
-  s.simulation.online.dt = 0.1;  // 1001 knots: long enough to be in flight when stopped
+  s.simulation.online.dt = 0.25;  // 401 knots: still in flight when stopped at once
   OnlinePlanner planner(s);
   const backends::OcpResult first = planner.first_plan(0.0, s.initial_state);
   ASSERT_TRUE(first.summary.status.ok()) << first.summary.status.message;

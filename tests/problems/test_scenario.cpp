@@ -50,6 +50,8 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const Expected& e : kShipped) names.push_back(e.name);
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
+  // Beyond the thesis: planned in flight, a moving obstacle (issue 17).
+  for (const char* n : {"online_obstacle", "crossing_obstacle"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
   for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
@@ -541,8 +543,8 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
               "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
-              "chain_of_masses, formation_approach, formation_payload, "
-              "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, step, step_payload, "
+              "chain_of_masses, crossing_obstacle, formation_approach, formation_payload, "
+              "formation_transport, obstacle, obstacle_payload, online_obstacle, planar_slalom, quadrotor_obstacles, step, step_payload, "
               "step_unconstrained, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }
