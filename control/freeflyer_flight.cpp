@@ -1,23 +1,27 @@
 // The free-flyer's flight (control/flight.hpp): the high-fidelity plant of rigid
 // clusters (sim/plant.hpp) and the thesis's cases.
 //
+//   The model is a named configuration or a model.assembly; its case
+//   (problems/freeflyer/assembly_spec.hpp) picks the flight, for any number of vehicles:
 //   model single/payload/formation, plant the same: one rigid cluster; one
-//       controller (a formation: one per vehicle, each solving the joint 12-input
-//       model and applying its own 6, or one central controller);
+//       controller (a formation: one per vehicle, each solving the joint model
+//       and applying its own inputs, or one central controller);
 //   model single, plant payload: the unmodelled payload (Fig. 6.14): the
 //       controller measures the vehicle's own CoM and does not know the payload;
-//   model pair (formation approach, Sec. 6.6.1): two free vehicles, each with
-//       the single-vehicle NMPC tracking the pair plan moved by its own offset;
-//       with simulation.then the payload waits at the pickup pose, is grasped
-//       when both vehicles arrive (all three bodies attached: momentum kept) and
-//       the experiment continues with the `then` scenario (transport: the
-//       formation model, Sec. 6.6.2) from where the grasp happened.
+//   model pair (formation approach, Sec. 6.6.1; any assembly of vehicles without
+//       payload): free vehicles, each with the single-vehicle NMPC tracking the
+//       plan moved by its own offset; with simulation.then the `then` phase's
+//       payloads wait at the pickup pose, are grasped when every vehicle arrives
+//       (all bodies attached: momentum kept) and the experiment continues with
+//       the `then` scenario (transport: its formation model, Sec. 6.6.2) from
+//       where the grasp happened.
 #include <Eigen/Geometry>
 #include <memory>
 #include <utility>
 
 #include "control/flight.hpp"
 #include "core/validation.hpp"
+#include "problems/freeflyer/assembly_spec.hpp"
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/model_family.hpp"
 #include "sim/plant.hpp"
@@ -40,6 +44,9 @@ std::string configuration_of(const Scenario& s) {
   }
   return s.model.properties["configuration"].get<std::string>();
 }
+
+/// The rigid assembly of the scenario's model (its configuration or model.assembly).
+fr::RigidAssembly assembly_of(const Scenario& s) { return fr::assembly_of(s.model.properties); }
 
 /// The scenario with another freeflyer configuration (the input bounds of the
 /// controller cut or repeated per vehicle: every vehicle has the same limits).
@@ -104,7 +111,7 @@ void build_controllers(Phase& ph, const sim::Plant& plant) {
   const std::vector<std::string> vehicles = plant.vehicle_names();
   if (config == "pair") {
     // Each vehicle: the single model, the pair plan moved to its own offset (Sec. 6.6.1).
-    const fr::RigidAssembly pair = fr::pair_configuration();
+    const fr::RigidAssembly pair = assembly_of(s);
     const Scenario single = with_configuration(s, "single");
     for (std::size_t v = 0; v < pair.vehicles.size(); ++v) {
       const std::string& name = pair.vehicles[v].name;
@@ -126,7 +133,7 @@ void build_controllers(Phase& ph, const sim::Plant& plant) {
   const bool unmodelled = config == "single" && plant.cluster_members(plant.cluster_of(vehicles.front())).size() > 1;
   if (config == "formation" && s.controller.formation == "distributed") {
     // One NMPC per vehicle, each solving the joint model, applying its own inputs (Sec. 6.6.2).
-    const fr::RigidAssembly a = fr::formation_configuration();
+    const fr::RigidAssembly a = assembly_of(s);
     for (const fr::VehicleMount& v : a.vehicles) {
       MpcController* mpc = own_mpc(s);
       mpc->set_reference(ph.reference);
@@ -169,9 +176,9 @@ sim::Plant build_plant(const Scenario& s, const std::string& config, const std::
   const RigidLayout layout(*s.model.model);
   const Eigen::VectorXd x0 = perturbed_state(*s.model.model, s.initial_state, pert.initial_error);
   if (config == "pair") {
-    // Two free vehicles at their offsets; with a next phase, the formation's payload
-    // waiting at the pickup pose (the approach's goal) where the formation holds it.
-    const fr::RigidAssembly pair = fr::pair_configuration();
+    // The free vehicles at their offsets; with a next phase, its payloads waiting at
+    // the pickup pose (the approach's goal) where the next phase's assembly holds them.
+    const fr::RigidAssembly pair = assembly_of(s);
     std::vector<sim::PlantBody> bodies;
     for (const fr::Body& b : pair.bodies) {
       sim::PlantBody pb;
@@ -180,7 +187,7 @@ sim::Plant build_plant(const Scenario& s, const std::string& config, const std::
       bodies.push_back(std::move(pb));
     }
     if (!s.simulation.then.empty()) {
-      const fr::RigidAssembly f = fr::formation_configuration();
+      const fr::RigidAssembly f = assembly_of(load_next_phase(s));
       Eigen::Vector3d vehicles_mid = Eigen::Vector3d::Zero();
       for (const fr::VehicleMount& v : f.vehicles) vehicles_mid += f.bodies[static_cast<std::size_t>(f.vehicle_index(v.name))].position;
       vehicles_mid /= static_cast<double>(f.vehicles.size());
@@ -205,7 +212,7 @@ sim::Plant build_plant(const Scenario& s, const std::string& config, const std::
     }
     return sim::Plant::from_bodies(std::move(bodies), options);
   }
-  fr::RigidAssembly a = fr::configuration_by_name(plant_config);
+  fr::RigidAssembly a = plant_config == config ? assembly_of(s) : fr::configuration_by_name(plant_config);
   if (pert.payload_scale != 1.0) {
     std::vector<fr::Body> bodies = a.bodies;
     scale_payloads(bodies, pert.payload_scale);
@@ -230,6 +237,32 @@ const sim::Plant& rigid(const sim::System& system) {
 
 sim::Plant& rigid(sim::System& system) { return const_cast<sim::Plant&>(rigid(std::as_const(system))); }
 
+/// The vehicles' CoMs relative to their mean (assembly axes), by name in order.
+std::vector<std::pair<std::string, Eigen::Vector3d>> vehicle_layout(const fr::RigidAssembly& a) {
+  Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+  for (const fr::VehicleMount& v : a.vehicles) mid += v.offset;
+  mid /= static_cast<double>(a.vehicles.size());
+  std::vector<std::pair<std::string, Eigen::Vector3d>> out;
+  for (const fr::VehicleMount& v : a.vehicles) out.emplace_back(v.name, v.offset - mid);
+  return out;
+}
+
+/// The grasp joins the approach's vehicles where they stand: the next phase's
+/// assembly must hold the same vehicles (names, order) at the same relative mounts.
+void check_same_vehicles(const Scenario& approach, const Scenario& next) {
+  const auto a = vehicle_layout(assembly_of(approach));
+  const auto b = vehicle_layout(assembly_of(next));
+  bool same = a.size() == b.size();
+  for (std::size_t i = 0; same && i < a.size(); ++i) {
+    same = a[i].first == b[i].first && (a[i].second - b[i].second).norm() <= 1e-9;
+  }
+  if (!same) {
+    throw core::ValidationError(field_of(approach, "simulation.then"),
+                                "the phase after the grasp must hold the approach's vehicles (same names, order and "
+                                "relative positions)");
+  }
+}
+
 class FreeflyerFlight final : public Flight {
  public:
   std::string configuration(const Scenario& s) const override { return configuration_of(s); }
@@ -250,8 +283,9 @@ class FreeflyerFlight final : public Flight {
     Scenario next = load_next_phase(s);
     if (next.model_family != "freeflyer" || configuration_of(next) != "formation") {
       throw core::ValidationError(field_of(s, "simulation.then"),
-                                  "the phase after the grasp must fly model configuration formation");
+                                  "the phase after the grasp must fly a formation (several vehicles and a payload)");
     }
+    check_same_vehicles(s, next);
     return {std::move(next)};
   }
 
@@ -276,8 +310,9 @@ class FreeflyerFlight final : public Flight {
     // Every vehicle at its pickup position, at rest relative to it.
     const Eigen::VectorXd pickup = pickup_pose(ph.scenario);
     const RigidLayout l(ph.controllers.front().mpc->ocp().model());
+    const fr::RigidAssembly approach = assembly_of(ph.scenario);
     for (const LoopController& c : ph.controllers) {
-      const Eigen::VectorXd target = moved_state(l, pickup, pair_offset(fr::pair_configuration(), c.measured_body));
+      const Eigen::VectorXd target = moved_state(l, pickup, pair_offset(approach, c.measured_body));
       const Eigen::VectorXd x = loop.measure(c);
       if ((x.segment<3>(l.p.offset) - target.segment<3>(l.p.offset)).norm() > ph.scenario.simulation.grasp_tolerance_p) return false;
       if ((x.segment<3>(l.v.offset) - target.segment<3>(l.v.offset)).norm() > ph.scenario.simulation.grasp_tolerance_v) return false;
@@ -301,8 +336,9 @@ class FreeflyerFlight final : public Flight {
   }
 
   FaultTarget fault_target(const Scenario& s) const override {
-    const fr::RigidAssembly a =
-        configuration_of(s) == "pair" ? fr::pair_configuration() : fr::configuration_by_name(plant_configuration(s));
+    const std::string config = configuration_of(s);
+    const std::string plant_config = plant_configuration(s);
+    const fr::RigidAssembly a = plant_config == config ? assembly_of(s) : fr::configuration_by_name(plant_config);
     const fr::VehicleMount& v = a.vehicles.front();
     return {v.name, static_cast<int>(v.design.rotors.size())};
   }

@@ -18,6 +18,7 @@ add_library(ocplab_problems
   freeflyer/freeflyer_model.cpp
   freeflyer/rotor_aero.cpp
   freeflyer/assembly_report.cpp
+  freeflyer/assembly_spec.cpp
   freeflyer/costs.cpp
   io/yaml_reader.cpp
   model_family.cpp

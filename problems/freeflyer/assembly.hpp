@@ -87,6 +87,8 @@ class AssemblyBuilder {
 
   /// Validates every body (errors name "bodies[i].field") and builds the composite.
   [[nodiscard]] RigidAssembly build() const;
+  /// The bodies added so far, placed in the assembly frame (what build() composes).
+  [[nodiscard]] const std::vector<Body>& bodies() const { return bodies_; }
 
  private:
   std::vector<Body> bodies_;

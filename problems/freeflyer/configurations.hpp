@@ -21,6 +21,10 @@ RigidAssembly formation_configuration();
 RigidAssembly pair_configuration();
 /// "single" | "payload" | "formation"; throws core::ValidationError("configuration", ...).
 RigidAssembly configuration_by_name(const std::string& name);
+/// The bodies of a named configuration placed in its assembly frame, as
+/// configuration_by_name (or pair_configuration for "pair") composes them;
+/// throws core::ValidationError("configuration", ...) for an unknown name.
+std::vector<Body> configuration_bodies(const std::string& name);
 /// The names configuration_by_name accepts.
 std::vector<std::string> configuration_names();
 
