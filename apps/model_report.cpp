@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/validation.hpp"
+#include "problems/freeflyer/assembly_spec.hpp"
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/scenario.hpp"
 
@@ -93,7 +94,14 @@ std::string scenario_model_text(const nlohmann::json& j) {
     os << " " << g["name"].get<std::string>() << "[" << g["offset"] << ".." << g["offset"].get<int>() + g["size"].get<int>() - 1
        << "]" << (g["kind"] == "vector" ? "" : " (" + g["kind"].get<std::string>() + ")");
   }
-  os << "\nclearance radius [m]: " << j["clearance_radius"] << "\nproperties:\n" << j["properties"].dump(2) << "\n";
+  os << "\nclearance radius [m]: " << j["clearance_radius"] << "\n";
+  if (j["family"] == "freeflyer") {
+    // The assembly (named or model.assembly) derived as `ocplab model <configuration>` prints it.
+    const nlohmann::json& p = j["properties"];
+    os << model_text(p["configuration"].get<std::string>(), problems::freeflyer::assembly_of(p));
+  } else {
+    os << "properties:\n" << j["properties"].dump(2) << "\n";
+  }
   return os.str();
 }
 

@@ -3,9 +3,11 @@
 # equilateral triangle of 0.8 m sides (the thesis formation's spacing) in the
 # assembly's x-y plane; the 0.9 x 0.9 x 0.1 m cuboid hangs 0.2 m below the
 # triangle's centroid (18 inputs, written out under model.assembly: docs/scenarios.md).
-# Bounds and weights follow the formation transport (Table 6.8, Sec. 6.6.2); the
-# position bounds allow the right deviation only (p_x >= 0, as eq. 6.17), so the
-# plan has one way round the obstacle.
+# Bounds and weights follow the formation transport (Table 6.8, Sec. 6.6.2).  The
+# position bounds leave one way round the obstacle: the right deviation (p_x >= 0,
+# as eq. 6.17) within 4 <= p_z <= 6.  With the formation's 3 <= p_z <= 7 the NLP
+# has a second local optimum over the top of the barrier (p_z = 7, cost +3.8 %),
+# where ALTRO settles; Ipopt started from it stays there (docs/experiments.md).
 name: three_vehicle_transport
 description: Three Space CoBots carry a 9 kg cuboid past one obstacle (18 inputs, model.assembly)
 model:
@@ -32,7 +34,7 @@ bounds:
   u: {lower: -4000, upper: 4000, unit: rpm}   # eq. 6.2, all 18 rotors
   v: [-0.4, 0.4]                              # eq. 6.3
   w: [-0.3, 0.3]                              # eq. 6.4
-  p: {lower: [0, -1, 3], upper: [4, 15, 7]}   # right deviation only (as eq. 6.17)
+  p: {lower: [0, -1, 4], upper: [4, 15, 6]}   # right deviation only (as eq. 6.17), 4 <= p_z <= 6
 obstacles:
   - {center: [0, 4, 5], radius: 1, margin: 0.5}
 controller:
@@ -50,6 +52,9 @@ controller:
 planner:
   backend: ipopt
   transcription: multiple_shooting
+  # nx + nu = 31 is past the exact Hessian's 28 inputs (core::VectorFunction::kMaxHessianInputs):
+  # Ipopt's limited-memory fallback stalls (Restoration_Failed); the Gauss-Newton Hessian converges.
+  options: {hessian_approximation: gauss-newton}
 simulation:            # one NMPC per vehicle on the joint 18-input model, each applying its own 6 inputs
   reference: plan
   delay: measured
