@@ -50,6 +50,8 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const Expected& e : kShipped) names.push_back(e.name);
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
+  // Beyond the thesis: an assembly written out in the file (issue 17).
+  names.push_back("three_vehicle_transport");
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
   for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
@@ -378,7 +380,7 @@ TEST(Scenario, MalformedFilesNameTheField) {
       {"infinite initial value", "p: [0, 0, 5], q", "p: [0, .inf, 5], q",
        "bad.yaml:6: initial.p: must be finite (got inf)"},
       {"missing required key", "  configuration: single\n", "",
-       "bad.yaml:3: model: missing required key 'configuration'"},
+       "bad.yaml:3: model: needs configuration (single | payload | formation | pair) or assembly"},
       {"missing cost", "cost:\n  weights: {p: 10, v: 10, q: 400, w: 400, u: 100}\n", "",
        "bad.yaml:1: missing required key 'cost'"},
       {"unknown unit", "unit: rpm", "unit: rps",
@@ -543,7 +545,7 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
               "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
               "chain_of_masses, formation_approach, formation_payload, "
               "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, step, step_payload, "
-              "step_unconstrained, "
+              "step_unconstrained, three_vehicle_transport, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }
 }
