@@ -12,35 +12,16 @@
 #include "control/plan_output.hpp"
 #include "problems/freeflyer/assembly_spec.hpp"
 #include "problems/scenario.hpp"
+#include "tests/support/flight_scenarios.hpp"
 
 namespace ocplab::control {
 namespace {
 
 using problems::Scenario;
 
-Scenario shipped(const std::string& name) { return problems::load_scenario(problems::resolve_scenario(name)); }
-
-/// A set-point experiment of `duration` seconds with a 0.3 m step along y.
-Scenario setpoint_run(Scenario s, double duration) {
-  s.simulation.reference = Scenario::Simulation::Reference::setpoint;
-  s.simulation.duration = duration;
-  Scenario::Simulation::Waypoint w;
-  w.t = 0.0;
-  w.state = s.initial_state;
-  w.state[1] += 0.3;
-  s.simulation.waypoints = {w};
-  return s;
-}
-
-/// A plan that holds the scenario's initial state for `seconds`.
-backends::OcpResult hold_plan(const Scenario& s, double seconds) {
-  backends::OcpResult r;
-  const int knots = static_cast<int>(std::lround(seconds / s.dt)) + 1;
-  r.trajectory.x = s.initial_state.replicate(1, knots);
-  r.trajectory.u = Eigen::MatrixXd::Zero(s.model.model->nu(), knots - 1);
-  for (int k = 0; k < knots; ++k) r.trajectory.t.push_back(k * s.dt);
-  return r;
-}
+using testing::hold_plan;
+using testing::setpoint_run;
+using testing::shipped;
 
 TEST(AssemblyFlight, ThreeDistributedControllersShareTheJointModel) {
   const ExperimentResult r = run_experiment(setpoint_run(shipped("three_vehicle_transport"), 3.0), {});
@@ -107,17 +88,8 @@ TEST(AssemblyFlight, ThreeVehiclesApproachGraspAndTransport) {
   const Scenario s = problems::load_scenario_from_string(kApproach, "three_vehicle_approach.yaml");
   EXPECT_EQ(s.model.properties["configuration"], "pair");  // vehicles only: each flies free
   const ExperimentResult r = run_experiment(s, [](const Scenario& sc) { return hold_plan(sc, 2.0); });
-  ASSERT_TRUE(r.status.ok()) << r.status.message;
-  ASSERT_EQ(r.phases.size(), 2u);
-  EXPECT_EQ(r.phases[0].controllers.size(), 3u);
-  EXPECT_EQ(r.phases[1].controllers.size(), 3u);
-  EXPECT_EQ(r.phases[1].scenario, "three_vehicle_transport");
-  EXPECT_GE(r.grasp.t, 2.0 - 1e-9);
-  EXPECT_EQ(r.grasp.model_switches, 3);
-  const double scale_l = std::max(1e-6, r.grasp.linear_momentum_before.norm());
-  const double scale_h = std::max(1e-6, r.grasp.angular_momentum_before.norm());
-  EXPECT_LE((r.grasp.linear_momentum_after - r.grasp.linear_momentum_before).norm(), 1e-9 * scale_l + 1e-12);
-  EXPECT_LE((r.grasp.angular_momentum_after - r.grasp.angular_momentum_before).norm(), 1e-9 * scale_h + 1e-12);
+  testing::expect_grasp_and_transport(r, 3, "three_vehicle_transport", 2.0);
+  if (::testing::Test::HasFatalFailure()) return;
   // Before the grasp each vehicle measures its own CoM (6 inputs); after it all measure the cluster (18-input model).
   std::size_t before = 0, after = 0;
   for (std::size_t k = 0; k < r.records.size(); ++k) {

@@ -11,6 +11,7 @@
 #include "problems/freeflyer/configurations.hpp"
 #include "problems/freeflyer/vehicle.hpp"
 #include "problems/scenario.hpp"
+#include "tests/support/flight_scenarios.hpp"
 #include "control/closed_loop.hpp"
 #include "control/experiment.hpp"
 #include "sim/plant.hpp"
@@ -22,30 +23,9 @@ namespace {
 namespace fr = problems::freeflyer;
 using problems::Scenario;
 
-Scenario shipped(const std::string& name) { return problems::load_scenario(problems::resolve_scenario(name)); }
-
-/// A set-point experiment of `duration` seconds with a 0.3 m step along y.
-Scenario setpoint_run(const std::string& name, double duration) {
-  Scenario s = shipped(name);
-  s.simulation.reference = Scenario::Simulation::Reference::setpoint;
-  s.simulation.duration = duration;
-  Scenario::Simulation::Waypoint w;
-  w.t = 0.0;
-  w.state = s.initial_state;
-  w.state[1] += 0.3;
-  s.simulation.waypoints = {w};
-  return s;
-}
-
-/// A plan that holds the scenario's initial state for `seconds`.
-backends::OcpResult hold_plan(const Scenario& s, double seconds) {
-  backends::OcpResult r;
-  const int knots = static_cast<int>(std::lround(seconds / s.dt)) + 1;
-  r.trajectory.x = s.initial_state.replicate(1, knots);
-  r.trajectory.u = Eigen::MatrixXd::Zero(s.model.model->nu(), knots - 1);
-  for (int k = 0; k < knots; ++k) r.trajectory.t.push_back(k * s.dt);
-  return r;
-}
+using testing::hold_plan;
+using testing::setpoint_run;
+using testing::shipped;
 
 void expect_healthy(const ExperimentResult& r, double p_max) {
   ASSERT_TRUE(r.status.ok()) << r.status.message;
@@ -115,19 +95,9 @@ TEST(Experiment, FormationApproachGraspAndTransport) {
     return hold_plan(held, 2.0);
   };
   const ExperimentResult r = run_experiment(s, planner);
-  ASSERT_TRUE(r.status.ok()) << r.status.message;
-  ASSERT_EQ(r.phases.size(), 2u);
-  EXPECT_EQ(r.phases[0].controllers.size(), 2u);
-  EXPECT_EQ(r.phases[1].controllers.size(), 2u);
-  EXPECT_EQ(r.phases[1].scenario, "formation_transport");
   // Grasped once, when the approach plan had ended, and the model switched once per controller.
-  EXPECT_GE(r.grasp.t, 2.0 - 1e-9);
-  EXPECT_EQ(r.grasp.model_switches, 2);
-  EXPECT_NEAR(r.phases[1].t_start, r.grasp.t, 1e-12);
-  const double scale_l = std::max(1e-6, r.grasp.linear_momentum_before.norm());
-  const double scale_h = std::max(1e-6, r.grasp.angular_momentum_before.norm());
-  EXPECT_LE((r.grasp.linear_momentum_after - r.grasp.linear_momentum_before).norm(), 1e-9 * scale_l + 1e-12);
-  EXPECT_LE((r.grasp.angular_momentum_after - r.grasp.angular_momentum_before).norm(), 1e-9 * scale_h + 1e-12);
+  testing::expect_grasp_and_transport(r, 2, "formation_transport", 2.0);
+  if (::testing::Test::HasFatalFailure()) return;
   // Before the grasp each vehicle flies the single model (6 inputs) of its own
   // CoM; after it, both measure the formation's common CoM.
   std::size_t before = 0, after = 0;
