@@ -91,9 +91,10 @@ freeflyer::Shape read_shape(const YamlReader& item) {
 /// model.assembly: its bodies placed in the assembly frame, vehicles first (Space CoBots).
 std::vector<freeflyer::Body> read_assembly(const YamlReader& a) {
   if (!a.is_map()) a.fail("must be a map with vehicles and payloads");
-  const YamlReader vehicles = a["vehicles"];
+  (void)a.optional("vehicles");
   const auto payloads = a.optional("payloads");
-  a.reject_unknown_keys();
+  a.reject_unknown_keys();  // a misspelt key is named before a missing one
+  const YamlReader vehicles = a["vehicles"];
   if (!vehicles.is_sequence() || vehicles.size() == 0) vehicles.fail("an assembly needs at least one vehicle");
   if (payloads && !payloads->is_sequence()) payloads->fail("must be a list of payloads");
 
@@ -152,7 +153,11 @@ class FreeFlyerFamily : public ModelFamily {
     const bool named = section.has("configuration");
     const bool written = section.has("assembly");
     if (named && written) section["assembly"].fail("give either configuration or assembly, not both");
-    if (!named && !written) section.fail("needs configuration (single | payload | formation | pair) or assembly");
+    if (!named && !written) {
+      (void)section.optional("clearance_radius");
+      section.reject_unknown_keys();  // a misspelt `assembly` is named as such
+      section.fail("needs configuration (single | payload | formation | pair) or assembly");
+    }
     std::string config;
     std::vector<freeflyer::Body> bodies;
     if (named) {

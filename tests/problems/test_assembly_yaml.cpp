@@ -157,6 +157,8 @@ TEST(AssemblyYaml, BadAssembliesNameTheField) {
        "model.assembly.vehicles[0].colour: unknown key"},
       {"unknown payload key", "  assembly:\n" + v1 + "    payloads: [{shape: point, mass: 1, position: [0, 0, 0], glue: 1}]\n",
        "model.assembly.payloads[0].glue: unknown key"},
+      {"misspelt vehicles", "  assembly:\n    vehicle: [{position: [0, 0, 0]}]\n", "model.assembly.vehicle: unknown key"},
+      {"misspelt assembly", "  assembyl:\n" + v1, "model.assembyl: unknown key"},
       {"unknown assembly key", "  assembly:\n" + v1 + "    tethers: []\n", "model.assembly.tethers: unknown key"},
       {"duplicate name",
        "  assembly:\n    vehicles: [{name: a, position: [0, 0, 0]}]\n    payloads: [{name: a, shape: point, mass: 1, "
