@@ -120,6 +120,35 @@ TEST(AssemblyFlight, TheTransportMustHoldTheApproachsVehicles) {
   }
 }
 
+/// Plans `s` with its planner (Ipopt) and with ALTRO from the scenario's guess: both
+/// succeed, meet every constraint to 1e-5, clear the obstacle, and agree within 1 %.
+backends::OcpResult plan_with_both_backends(const Scenario& s) {
+  const core::Ocp ocp = problems::build_planning_ocp(s);
+  const core::Trajectory guess = problems::initial_guess(s, ocp);
+  auto plan_with = [&](const std::string& backend) {
+    return backends::make_solver(backend, planner_config(s, backend, ""))->solve(ocp, guess);
+  };
+  const backends::OcpResult ipopt = plan_with(s.planner.backend);
+  const backends::OcpResult altro = plan_with("altro");
+  for (const backends::OcpResult* r : {&ipopt, &altro}) {
+    EXPECT_TRUE(r->summary.status.ok()) << r->summary.status.message;
+    EXPECT_LE(ocp.constraint_violation(r->trajectory.x, r->trajectory.u), 1e-5);
+    EXPECT_GE(ocp.min_obstacle_clearance(r->trajectory.x), -1e-5);
+  }
+  EXPECT_LE(std::abs(altro.summary.cost - ipopt.summary.cost), 0.01 * ipopt.summary.cost)
+      << "ipopt " << ipopt.summary.cost << ", altro " << altro.summary.cost;
+  return ipopt;
+}
+
+// The shipped problem on a coarse grid (101 knots at 1 s: the same 100 s), in every
+// build: a few seconds optimized.
+TEST(AssemblyFlight, ThreeVehicleTransportOnACoarseGridPlansAlikeWithIpoptAndAltro) {
+  Scenario s = shipped("three_vehicle_transport");
+  s.knots = 101;
+  s.dt = 1.0;
+  (void)plan_with_both_backends(s);
+}
+
 // The shipped scenario at its full size (1001 knots, 18 inputs): Ipopt (the
 // scenario's planner: Gauss-Newton Hessian) and ALTRO reach the same optimum
 // within 1 %, both meet every constraint, and the three distributed NMPCs fly
@@ -130,22 +159,9 @@ TEST(AssemblyFlight, ThreeVehicleTransportPlansWithIpoptAndAltroAndFlies) {
   GTEST_SKIP() << "optimized builds only (NDEBUG): 1001 knots with 18 inputs take minutes without optimization";
 #endif
   const Scenario s = shipped("three_vehicle_transport");
-  const core::Ocp ocp = problems::build_planning_ocp(s);
-  ASSERT_EQ(ocp.horizon(), 1000);
-  const core::Trajectory guess = problems::initial_guess(s, ocp);
-  auto plan_with = [&](const std::string& backend) {
-    const backends::SolverConfig config = planner_config(s, backend, "");
-    return backends::make_solver(backend.empty() ? s.planner.backend : backend, config)->solve(ocp, guess);
-  };
-  const backends::OcpResult ipopt = plan_with("");
-  const backends::OcpResult altro = plan_with("altro");
-  for (const backends::OcpResult* r : {&ipopt, &altro}) {
-    ASSERT_TRUE(r->summary.status.ok()) << r->summary.status.message;
-    EXPECT_LE(ocp.constraint_violation(r->trajectory.x, r->trajectory.u), 1e-5);
-    EXPECT_GE(ocp.min_obstacle_clearance(r->trajectory.x), -1e-5);
-  }
-  EXPECT_LE(std::abs(altro.summary.cost - ipopt.summary.cost), 0.01 * ipopt.summary.cost)
-      << "ipopt " << ipopt.summary.cost << ", altro " << altro.summary.cost;
+  ASSERT_EQ(s.knots, 1001);
+  const backends::OcpResult ipopt = plan_with_both_backends(s);
+  ASSERT_TRUE(ipopt.summary.status.ok());
   const ExperimentResult run = run_experiment(s, [&](const Scenario&) { return ipopt; });
   ASSERT_TRUE(run.status.ok()) << run.status.message;
   EXPECT_EQ(run.phases[0].controllers.size(), 3u);
