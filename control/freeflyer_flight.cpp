@@ -270,6 +270,10 @@ class FreeflyerFlight final : public Flight {
   std::vector<Scenario> following_phases(const Scenario& s) const override {
     const std::string config = configuration_of(s);
     const std::string plant_config = plant_configuration(s);
+    if (s.model.properties.contains("assembly") && !s.simulation.plant_configuration.empty()) {
+      throw core::ValidationError(field_of(s, "simulation.plant.configuration"),
+                                  "a model.assembly flies on its own bodies: leave the plant's configuration out");
+    }
     if (!(config == plant_config || (config == "single" && plant_config == "payload"))) {
       throw core::ValidationError(field_of(s, "simulation.plant"),
                                   "plant configuration " + plant_config + " with model " + config +

@@ -120,6 +120,17 @@ TEST(AssemblyFlight, TheTransportMustHoldTheApproachsVehicles) {
   }
 }
 
+TEST(AssemblyFlight, AnAssemblyFliesOnItsOwnBodiesOnly) {
+  Scenario s = shipped("three_vehicle_transport");
+  s.simulation.plant_configuration = "formation";
+  try {
+    (void)run_experiment(s, [](const Scenario& sc) { return hold_plan(sc, 1.0); });
+    ADD_FAILURE() << "ran";
+  } catch (const core::ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.plant.configuration"), std::string::npos) << e.what();
+  }
+}
+
 /// Plans `s` with its planner (Ipopt) and with ALTRO from the scenario's guess: both
 /// succeed, meet every constraint to 1e-5, clear the obstacle, and agree within 1 %.
 backends::OcpResult plan_with_both_backends(const Scenario& s) {
