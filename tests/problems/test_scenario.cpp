@@ -51,7 +51,7 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   // Beyond the thesis: an assembly written out in the file (issue 17).
-  names.push_back("three_vehicle_transport");
+  for (const char* n : {"three_vehicle_payload", "three_vehicle_transport"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
   for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
@@ -545,7 +545,7 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
               "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
               "chain_of_masses, formation_approach, formation_payload, "
               "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, step, step_payload, "
-              "step_unconstrained, three_vehicle_transport, "
+              "step_unconstrained, three_vehicle_payload, three_vehicle_transport, "
               "two_obstacles, unmodelled_payload, waypoint_step)");
   }
 }
