@@ -237,13 +237,19 @@ const sim::Plant& rigid(const sim::System& system) {
 
 sim::Plant& rigid(sim::System& system) { return const_cast<sim::Plant&>(rigid(std::as_const(system))); }
 
-/// The vehicles' CoMs relative to their mean (assembly axes), by name in order.
-std::vector<std::pair<std::string, Eigen::Vector3d>> vehicle_layout(const fr::RigidAssembly& a) {
+/// A vehicle's mount relative to the vehicles' mean: name, CoM offset, axes.
+struct RelativeMount {
+  std::string name;
+  Eigen::Vector3d offset;
+  Eigen::Matrix3d rotation;
+};
+
+std::vector<RelativeMount> vehicle_layout(const fr::RigidAssembly& a) {
   Eigen::Vector3d mid = Eigen::Vector3d::Zero();
   for (const fr::VehicleMount& v : a.vehicles) mid += v.offset;
   mid /= static_cast<double>(a.vehicles.size());
-  std::vector<std::pair<std::string, Eigen::Vector3d>> out;
-  for (const fr::VehicleMount& v : a.vehicles) out.emplace_back(v.name, v.offset - mid);
+  std::vector<RelativeMount> out;
+  for (const fr::VehicleMount& v : a.vehicles) out.push_back({v.name, v.offset - mid, v.rotation});
   return out;
 }
 
@@ -254,12 +260,13 @@ void check_same_vehicles(const Scenario& approach, const Scenario& next) {
   const auto b = vehicle_layout(assembly_of(next));
   bool same = a.size() == b.size();
   for (std::size_t i = 0; same && i < a.size(); ++i) {
-    same = a[i].first == b[i].first && (a[i].second - b[i].second).norm() <= 1e-9;
+    same = a[i].name == b[i].name && (a[i].offset - b[i].offset).norm() <= 1e-9 &&
+           (a[i].rotation - b[i].rotation).norm() <= 1e-9;
   }
   if (!same) {
     throw core::ValidationError(field_of(approach, "simulation.then"),
-                                "the phase after the grasp must hold the approach's vehicles (same names, order and "
-                                "relative positions)");
+                                "the phase after the grasp must hold the approach's vehicles (same names, order, "
+                                "relative positions and orientations)");
   }
 }
 

@@ -116,8 +116,13 @@ TEST(AssemblyFlight, TheTransportMustHoldTheApproachsVehicles) {
     ADD_FAILURE() << "ran";
   } catch (const core::ValidationError& e) {
     EXPECT_NE(std::string(e.what()).find("simulation.then"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("same names, order and relative positions"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("same names, order, relative positions and orientations"), std::string::npos)
+        << e.what();
   }
+  text = kApproach;
+  text.replace(text.find("[0.6928203230275509, 0, 0]}"), 27, "[0.6928203230275509, 0, 0], orientation: [0, 0, 0, 1]}");
+  const Scenario turned = problems::load_scenario_from_string(text, "turned.yaml");
+  EXPECT_THROW((void)run_experiment(turned, [](const Scenario& sc) { return hold_plan(sc, 1.0); }), core::ValidationError);
 }
 
 TEST(AssemblyFlight, AnAssemblyFliesOnItsOwnBodiesOnly) {
