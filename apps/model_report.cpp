@@ -98,7 +98,8 @@ std::string scenario_model_text(const nlohmann::json& j) {
   if (j["family"] == "freeflyer") {
     // The assembly (named or model.assembly) derived as `ocplab model <configuration>` prints it.
     const nlohmann::json& p = j["properties"];
-    os << model_text(p["configuration"].get<std::string>(), problems::freeflyer::assembly_of(p));
+    const std::string label = p["configuration"].get<std::string>() + (p.contains("assembly") ? " (model.assembly)" : "");
+    os << model_text(label, problems::freeflyer::assembly_of(p));
   } else {
     os << "properties:\n" << j["properties"].dump(2) << "\n";
   }

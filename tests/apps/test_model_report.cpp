@@ -88,6 +88,7 @@ TEST(ModelReport, ThreeVehicleAssemblyMatchesAHandDerivation) {
   }
   EXPECT_NE(d.text.find("mass [kg]: 27.141"), std::string::npos) << d.text;
   EXPECT_NE(d.text.find("vehicle cobot3"), std::string::npos) << d.text;
+  EXPECT_NE(d.text.find("configuration: formation (model.assembly)"), std::string::npos) << d.text;
   EXPECT_NE(d.text.find("inertia about the CoM"), std::string::npos) << d.text;
 }
 
