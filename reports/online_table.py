@@ -18,6 +18,7 @@ import markers  # noqa: E402
 RUNS = [
     ("online_obstacle", "no offline plan: ALTRO re-plans in flight"),
     ("obstacle_altro_offline", "the same flight on ALTRO's offline plan"),
+    ("appearing_obstacle", "a sphere appears on the path at t = 8 s"),
     ("crossing_obstacle", "crossing sphere, re-planned (shipped)"),
     ("crossing_no_replanning", "crossing sphere, the first plan only"),
     ("crossing_thesis_nmpc_no_replanning", "the same, NMPC without barriers (the thesis's)"),

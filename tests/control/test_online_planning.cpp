@@ -123,6 +123,28 @@ TEST(OnlinePlanning, ReplanningIsWhatKeepsTheCrossingSphereOffThePlan) {
   EXPECT_LT(r2.summary.min_obstacle_clearance_m, -0.5);
 }
 
+TEST(OnlinePlanning, AnObstacleThatAppearsTriggersAReplanAndIsKeptClear) {
+  if (!kOptimized) GTEST_SKIP() << "a 100 s flight with re-plans: Release builds only";
+  Scenario s = shipped("appearing_obstacle");
+  s.simulation.online.synchronous = true;
+  s.simulation.online.latency_s = 0.3;
+  const core::SphereObstacle& o = s.obstacles.at(0);
+  ASSERT_DOUBLE_EQ(o.from, 8.0);
+  const ExperimentResult r = run_experiment(s, kNoPlan);
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  EXPECT_GE(r.summary.min_obstacle_clearance_m, 0.0);
+  bool replanned = false;
+  for (const OnlinePlanRecord& p : r.online_plans) {
+    if (p.trigger == "obstacle") {
+      EXPECT_NEAR(p.t_start, 8.0, s.controller.ts + 1e-9);  // at the tick it appeared
+      EXPECT_EQ(p.outcome, "used");
+      replanned = true;
+    }
+  }
+  EXPECT_TRUE(replanned);
+  EXPECT_LT(final_error(s, r), 0.05);
+}
+
 TEST(OnlinePlanning, AThreadedPlanIsUsedFromTheTickAfterItsMeasuredLatency) {
   Scenario s = shipped("online_obstacle");
   s.simulation.duration = 12.0;

@@ -51,7 +51,7 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   // Beyond the thesis: planned in flight, a moving obstacle (issue 17).
-  for (const char* n : {"online_obstacle", "crossing_obstacle"}) names.push_back(n);
+  for (const char* n : {"online_obstacle", "crossing_obstacle", "appearing_obstacle"}) names.push_back(n);
   // Beyond the thesis: an assembly written out in the file (issue 17).
   for (const char* n : {"three_vehicle_payload", "three_vehicle_transport"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
@@ -544,7 +544,7 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     ADD_FAILURE() << "resolved";
   } catch (const core::ValidationError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
+              "scenario: no file or shipped scenario 'stpe' (shipped: appearing_obstacle, car_parallel_park, cartpole_swingup, "
               "chain_of_masses, crossing_obstacle, formation_approach, formation_payload, "
               "formation_transport, obstacle, obstacle_payload, online_obstacle, planar_slalom, quadrotor_obstacles, step, step_payload, "
               "step_unconstrained, three_vehicle_payload, three_vehicle_transport, "

@@ -91,3 +91,21 @@ def test_progress_true_prints_a_line_per_simulated_second(small_step, cache, cap
     quiet = ocplab.run(small_step, plan_cache=cache)
     assert quiet.ok
     assert capfd.readouterr().out == ""
+
+
+def test_an_online_run_reports_its_plans_and_the_plan_in_use_per_step(tmp_path):
+    s = ocplab.Scenario.load("online_obstacle")
+    s["simulation.duration"] = 8.0
+    s["simulation.online.period_s"] = 3.0
+    s["simulation.online.synchronous"] = True
+    s["simulation.online.latency_s"] = 0.2
+    r = ocplab.run(s, out=str(tmp_path / "online"))
+    assert r.ok, r.message
+    online = r.summary["online"]
+    assert online["replans"] == 2 and online["failed"] == 0
+    used = [p for p in online["plans"] if p["outcome"] == "used" and p["id"] > 0]
+    assert used and all(p["t_used"] >= p["t_start"] + 0.2 - 1e-9 for p in used)
+    ids = r.steps["plan_id"]
+    assert ids[0] == 0 and ids[-1] == used[-1]["id"]
+    assert np.all(r.steps["plan_age_s"] >= 0.0)
+    assert "started" in r.steps["planner_event"] and "used" in r.steps["planner_event"]
