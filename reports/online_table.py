@@ -22,6 +22,7 @@ RUNS = [
     ("crossing_obstacle", "crossing sphere, re-planned (shipped)"),
     ("crossing_no_replanning", "crossing sphere, the first plan only"),
     ("crossing_thesis_nmpc_no_replanning", "the same, NMPC without barriers (the thesis's)"),
+    ("crossing_thesis_nmpc", "NMPC without barriers, re-planned from snapshots"),
     ("crossing_thesis_nmpc_predicted", "NMPC without barriers, planner knows the motion"),
 ]
 BEGIN, END = "<!-- online-table:begin -->", "<!-- online-table:end -->"
@@ -45,7 +46,7 @@ def table(data):
         if o:
             plans = f"{o['used']} / {o['failed']} / {o['late']}"
             lat = o["latency_s"]
-            latency = f"{lat['p50'] * 1e3:.0f} / {lat['max'] * 1e3:.0f} ms"
+            latency = f"{lat['p50'] * 1e3:.0f} / {lat['max'] * 1e3:.0f} ms" if o["replans"] > 0 else "—"
             age = f"{o['plan_age_s']['max']:.1f} s"
         else:
             plans, latency, age = "offline", "—", "—"

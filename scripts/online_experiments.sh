@@ -21,11 +21,14 @@ sed 's/^name: crossing_obstacle$/name: crossing_no_replanning/; s/min_horizon_s:
   "$scenarios/crossing_obstacle.yaml" > "$variants/crossing_no_replanning.yaml"
 sed 's/^name: crossing_obstacle$/name: crossing_thesis_nmpc_no_replanning/; s/min_horizon_s: 10}/min_horizon_s: 10, replan: false}/; s/^  obstacles: true$/  obstacles: false/' \
   "$scenarios/crossing_obstacle.yaml" > "$variants/crossing_thesis_nmpc_no_replanning.yaml"
+sed 's/^name: crossing_obstacle$/name: crossing_thesis_nmpc/; s/^  obstacles: true$/  obstacles: false/' \
+  "$scenarios/crossing_obstacle.yaml" > "$variants/crossing_thesis_nmpc.yaml"
 sed 's/^name: crossing_obstacle$/name: crossing_thesis_nmpc_predicted/; s/min_horizon_s: 10}/min_horizon_s: 10, obstacles: predicted}/; s/^  obstacles: true$/  obstacles: false/' \
   "$scenarios/crossing_obstacle.yaml" > "$variants/crossing_thesis_nmpc_predicted.yaml"
 status=0
 for run in online_obstacle "$variants/obstacle_altro_offline.yaml" appearing_obstacle crossing_obstacle \
            "$variants/crossing_no_replanning.yaml" "$variants/crossing_thesis_nmpc_no_replanning.yaml" \
+           "$variants/crossing_thesis_nmpc.yaml" \
            "$variants/crossing_thesis_nmpc_predicted.yaml"; do
   name="$(basename "$run" .yaml)"
   echo "online_experiments.sh: $name"
