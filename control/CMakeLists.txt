@@ -3,6 +3,7 @@
 # and their result files.  Library code that the CLI (apps/) only parses and prints for.
 add_library(ocplab_control STATIC
   mpc_controller.cpp
+  baseline.cpp
   tracking.cpp
   closed_loop.cpp
   experiment.cpp

@@ -307,6 +307,7 @@ class Experiment {
 MpcOptions mpc_options(const Scenario& s) {
   MpcOptions o;
   set_scheme(o, s.controller.scheme);
+  o.baseline.gains = s.controller.baseline;
   if (o.scheme == Scheme::nlp) {
     o.nlp_options = s.controller.options;  // the backend parses them when the controller is built
   } else {

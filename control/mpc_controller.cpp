@@ -26,8 +26,12 @@ void set_scheme(MpcOptions& options, const std::string& name, const std::string&
     options.scheme = Scheme::rti;
   } else if (name == "sqp") {
     options.scheme = Scheme::sqp;
+  } else if (name == "pid" || name == "geometric" || name == "lqr") {
+    options.scheme = Scheme::baseline;
+    options.baseline.kind = name == "pid" ? BaselineKind::pid : name == "geometric" ? BaselineKind::geometric : BaselineKind::lqr;
   } else if (name != "ipopt" && name != "altro" && name != "nlopt-slsqp") {
-    throw core::ValidationError(field, "unknown scheme '" + name + "' (expected rti, sqp, ipopt, altro or nlopt-slsqp)");
+    throw core::ValidationError(field, "unknown scheme '" + name +
+                                           "' (expected rti, sqp, ipopt, altro, nlopt-slsqp, pid, geometric or lqr)");
   } else {
     options.scheme = Scheme::nlp;
     options.nlp_backend = name;
@@ -50,6 +54,7 @@ void MpcController::rebuild() {
   ocp_->validate();
   rti_ = std::make_unique<RtiSqp>(*ocp_, options_.rti);
   nlp_.reset();
+  baseline_.reset();
   has_guess_ = false;
   const double deadline = options_.rti.feedback_deadline_s;
   if (options_.scheme == Scheme::sqp && deadline > 0.0)
@@ -59,6 +64,7 @@ void MpcController::rebuild() {
     const backends::Support s = nlp_->supports(*ocp_);
     if (!s.ok) throw core::ValidationError("controller.scheme", options_.nlp_backend + ": " + s.explanation);
   }
+  if (options_.scheme == Scheme::baseline) baseline_ = std::make_unique<BaselineController>(*ocp_, options_.baseline);
   xr_ = Eigen::VectorXd::Zero(ocp_->nx());
   ur_ = Eigen::VectorXd::Zero(ocp_->nu());
   quaternions_ = ocp_->model().quaternion_offsets();
@@ -91,7 +97,10 @@ void MpcController::set_setpoint(const Eigen::VectorXd& x_ref) {
   ocp_->set_input_reference(Eigen::VectorXd::Zero(ocp_->nu()));
 }
 
-void MpcController::set_parameters(std::vector<double> parameters) { ocp_->set_parameters(std::move(parameters)); }
+void MpcController::set_parameters(std::vector<double> parameters) {
+  ocp_->set_parameters(std::move(parameters));
+  if (baseline_) baseline_->set_parameters(*ocp_);
+}
 
 void MpcController::set_problem(core::Ocp ocp) {
   *ocp_ = std::move(ocp);
@@ -144,10 +153,11 @@ void MpcController::initialize(const Eigen::VectorXd& x0) {
   } else {
     rti_->initialize_from_reference();
   }
-  if (options_.scheme != Scheme::rti) {
+  if (options_.scheme == Scheme::sqp || options_.scheme == Scheme::nlp) {
     guess_ = rti_->trajectory();
     has_guess_ = true;
   }
+  if (baseline_) baseline_->reset();
 }
 
 PrepareInfo MpcController::prepare(double t) {
@@ -245,11 +255,42 @@ void MpcController::solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, 
   }
 }
 
+void MpcController::baseline_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0) {
+  const InjectedFault fault = fault_;
+  fault_ = {};
+  step_.source = ControlSource::optimal;
+  step_.fast_path = true;  // no QP: nothing left the fast path
+  step_.qp_iterations = 0;
+  step_.kkt = std::numeric_limits<double>::quiet_NaN();
+  step_.objective = std::numeric_limits<double>::quiet_NaN();
+  step_.nan_origin = core::NanOrigin::none;
+  step_.status = core::StatusCode::success;
+  message_ = to_string(options_.baseline.kind);
+  if (x0.size() != ocp_->nx() || !x0.allFinite() || fault.qp_failure) {
+    // What the other schemes do with a failed step: the input reference, clamped.
+    step_.status = x0.size() != ocp_->nx() ? core::StatusCode::invalid_input
+                   : fault.qp_failure      ? core::StatusCode::qp_numerical_failure
+                                           : core::StatusCode::nan_detected;
+    if (step_.status == core::StatusCode::nan_detected) step_.nan_origin = core::NanOrigin::input;
+    previous_control(u0);
+    return;
+  }
+  const std::span<const double> ref = ocp_->stage_data(0);
+  const Eigen::Map<const Eigen::VectorXd> x_ref(ref.data(), ocp_->nx());
+  const Eigen::Map<const Eigen::VectorXd> u_ref(ref.data() + ocp_->nx(), ocp_->nu());
+  baseline_->compute(x0, x_ref, u_ref, ocp_->input_lower(), ocp_->input_upper(), u0);
+  if (baseline_->last_allocation().saturated()) message_ = "saturated";  // (short: no allocation on the clock)
+}
+
 const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::VectorXd>& x0,
                                        Eigen::Ref<Eigen::VectorXd> u0) {
   if (options_.scheme != Scheme::rti) {
     const auto t0 = Clock::now();
-    solve_feedback(x0, u0);
+    if (options_.scheme == Scheme::baseline) {
+      baseline_feedback(x0, u0);
+    } else {
+      solve_feedback(x0, u0);
+    }
     step_.feedback_s = seconds_since(t0);
     step_.t = t;
     step_.preparation_s = prep_time_;
@@ -278,6 +319,7 @@ const MpcStep& MpcController::feedback(double t, const Eigen::Ref<const Eigen::V
 }
 
 void MpcController::shift() {
+  if (options_.scheme == Scheme::baseline) return;  // no guess to shift
   if (options_.scheme != Scheme::nlp) {
     rti_->shift();
     return;

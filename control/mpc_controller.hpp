@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "backends/rti/rti_sqp.hpp"
+#include "control/baseline.hpp"
 #include "backends/solver.hpp"
 #include "core/ocp.hpp"
 
@@ -36,9 +37,12 @@ enum class Initialization { reference, bounds };
 ///  - sqp: the same SQP iterated to convergence at the measured state, all of it feedback;
 ///  - nlp: a general NLP backend (make_solver: ipopt, altro, nlopt-slsqp) solves the
 ///    OCP at the measured state from the shifted previous solution.
+///  - baseline: no OCP solve; a baseline controller (control/baseline.hpp: pid,
+///    geometric, lqr) computes the input from the measured state and the same
+///    reference at t (stage 0 of the sampled reference: the plan's state and input).
 /// The iterated schemes apply the shifted previous solution when the solve fails
 /// or passes the deadline (nlp backends get the deadline as their time limit).
-enum class Scheme { rti, sqp, nlp };
+enum class Scheme { rti, sqp, nlp, baseline };
 
 struct MpcOptions {
   RtiOptions rti{};
@@ -47,10 +51,12 @@ struct MpcOptions {
   std::string nlp_backend = "ipopt";  // with Scheme::nlp: a make_solver() id
   /// With Scheme::nlp: the backend's options (errors name controller.options.<key>).
   std::vector<std::pair<std::string, std::string>> nlp_options;
+  /// With Scheme::baseline: which one and its gains.
+  BaselineOptions baseline{};
 };
 
-/// "rti", "sqp" or an NLP backend id (ipopt, altro, nlopt-slsqp) -> the options'
-/// scheme and backend; ValidationError(field, ...) for anything else.
+/// "rti", "sqp", an NLP backend id (ipopt, altro, nlopt-slsqp) or a baseline (pid,
+/// geometric, lqr) -> the options' scheme and backend; ValidationError(field, ...) for anything else.
 void set_scheme(MpcOptions& options, const std::string& name, const std::string& field = "controller.scheme");
 
 /// The NLP scheme's backend configuration: controller.options, and the feedback
@@ -85,7 +91,9 @@ class MpcController {
   [[nodiscard]] const core::Ocp& ocp() const { return *ocp_; }
   [[nodiscard]] const RtiSqp& solver() const { return *rti_; }
   /// Whether a step solves solver().qp() (schemes rti and sqp; an NLP backend does not).
-  [[nodiscard]] bool solves_qp() const { return options_.scheme != Scheme::nlp; }
+  [[nodiscard]] bool solves_qp() const { return options_.scheme == Scheme::rti || options_.scheme == Scheme::sqp; }
+  /// The baseline controller (Scheme::baseline), else null.
+  [[nodiscard]] const BaselineController* baseline() const { return baseline_.get(); }
   [[nodiscard]] int nu() const { return ocp_->nu(); }
   [[nodiscard]] int nx() const { return ocp_->nx(); }
 
@@ -124,6 +132,8 @@ class MpcController {
   void solve_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
   /// The shifted previous solution's first input (clamped), or the safe control; sets the step's source.
   void previous_control(Eigen::Ref<Eigen::VectorXd> u0);
+  /// The feedback of Scheme::baseline.
+  void baseline_feedback(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> u0);
 
   std::unique_ptr<core::Ocp> ocp_;
   MpcOptions options_;
@@ -142,6 +152,7 @@ class MpcController {
   bool has_guess_ = false;
   InjectedFault fault_{};
   std::string message_;
+  std::unique_ptr<BaselineController> baseline_;  // Scheme::baseline
 };
 
 }  // namespace ocplab::control

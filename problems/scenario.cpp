@@ -282,7 +282,10 @@ void read_option_map(const YamlReader& o, std::vector<std::pair<std::string, std
 
 void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family) {
   Scenario::Controller& ctl = s.controller;
-  io::read_table(c, controller_table(), ctl, {"bounds", "soft", "options"});
+  io::read_table(c, controller_table(), ctl, {"bounds", "soft", "options", "pid", "geometric", "lqr"});
+  if (const auto g = c.optional("pid")) io::read_table(*g, pid_table(), ctl.baseline);
+  if (const auto g = c.optional("geometric")) io::read_table(*g, geometric_table(), ctl.baseline);
+  if (const auto g = c.optional("lqr")) io::read_table(*g, lqr_table(), ctl.baseline);
   if (const auto o = c.optional("options")) {
     read_option_map(*o, ctl.options);
     for (const auto& [key, value] : ctl.options) {
@@ -302,6 +305,11 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
   if (const auto d = c.optional("deadline_s"); d && !(ctl.deadline_s < ctl.ts)) d->fail("must be shorter than controller.ts");
   if (const auto m = c.optional("scheme"); m && ctl.scheme == "sqp" && ctl.deadline_s > 0.0) {
     m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
+  }
+  if (const auto m = c.optional("scheme");
+      m && (ctl.scheme == "pid" || ctl.scheme == "geometric" || ctl.scheme == "lqr") && s.model_family != "freeflyer") {
+    m->fail("the baseline controller " + ctl.scheme + " flies the free-flyer family only (this model is " +
+            s.model_family + ")");
   }
   if (const auto soft = c.optional("soft"); soft && ctl.scheme != "rti" && ctl.scheme != "sqp") {
     soft->fail("soft constraints are priced by the rti and sqp schemes only (controller.scheme is " + ctl.scheme + ")");

@@ -44,6 +44,34 @@ struct ScenarioBounds {
   std::vector<std::string> groups;           // the bounded groups ("u" included), in file order
 };
 
+/// The baseline controllers' gains (controller.pid, controller.geometric,
+/// controller.lqr; control/baseline.hpp).  Position and attitude gains act on
+/// accelerations (per unit mass, per unit inertia), so the payload
+/// configurations keep the same bandwidths; the defaults fly every shipped
+/// experiment (docs/energy.md).
+struct BaselineGains {
+  // pid: cascaded position (PID) -> attitude (P, a body-rate command) -> rate (PI).
+  double pid_kp = 1.0;       // [1/s^2] position error -> acceleration
+  double pid_ki = 0.1;       // [1/s^3] integrated position error -> acceleration
+  double pid_kd = 2.0;       // [1/s] velocity error -> acceleration
+  double pid_i_limit = 0.2;  // [m s] bound on each component of the integrated position error
+  double pid_k_att = 2.0;    // [1/s] rotation-vector error -> body-rate command
+  double pid_k_rate = 6.0;   // [1/s] body-rate error -> angular acceleration
+  double pid_ki_rate = 0.0;  // [1/s^2] integrated body-rate error -> angular acceleration
+  // geometric: Lee, Leok and McClamroch's SE(3) tracking law, fully actuated.
+  double geo_kx = 1.0;  // [1/s^2] position
+  double geo_kv = 2.0;  // [1/s] velocity
+  double geo_kr = 4.0;  // [1/s^2] attitude (e_R)
+  double geo_kw = 4.0;  // [1/s] body rate (e_Omega)
+  // lqr: infinite-horizon discrete LQR about hover; stage cost e'Qe + u'Ru on the
+  // tangent-space error (reference body axes) and the rotor forces.
+  double lqr_q_p = 100.0;   // [1/m^2]
+  double lqr_q_v = 10.0;    // [s^2/m^2]
+  double lqr_q_att = 100.0; // [1/rad^2]
+  double lqr_q_w = 10.0;    // [s^2/rad^2]
+  double lqr_r = 1.0;       // [1/N^2] per rotor force
+};
+
 struct Scenario {
   std::string name;         // `name`, default the file's stem
   std::string description;  // `description`, default ""
@@ -93,6 +121,8 @@ struct Scenario {
     /// scheme: that backend's).  qp_solver and feedback_deadline_s are controller.qp_solver
     /// and controller.deadline_s.
     std::vector<std::pair<std::string, std::string>> options;
+    /// controller.pid, controller.geometric, controller.lqr: the baseline schemes' gains.
+    BaselineGains baseline;
   } controller;
 
   /// The closed-loop experiment (`ocplab run`), Sec. 6.3.2.
@@ -161,6 +191,9 @@ struct SoftSetting {
   double l2 = 100.0;
 };
 const core::OptionTable<SoftSetting>& soft_setting_table();          // also planner.soft.<family>
+const core::OptionTable<BaselineGains>& pid_table();                 // controller.pid
+const core::OptionTable<BaselineGains>& geometric_table();           // controller.geometric
+const core::OptionTable<BaselineGains>& lqr_table();                 // controller.lqr
 const core::OptionTable<Scenario::Planner>& planner_table();           // planner (but options, soft)
 const core::OptionTable<Scenario::Simulation>& simulation_table();     // simulation's scalars
 const core::OptionTable<Scenario::Simulation>& noise_table();          // simulation.noise

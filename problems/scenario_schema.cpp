@@ -62,8 +62,8 @@ const core::OptionTable<Scenario::Controller>& controller_table() {
        T::real("obstacle_backoff", &C::obstacle_backoff, R::nonnegative(),
                "added to every obstacle's margin in the NMPC only [m]"),
        T::choice("qp_solver", &C::qp_solver, {"structured", "condensed"}, "the RTI's QP solver"),
-       T::choice("scheme", &C::scheme, {"rti", "sqp", "ipopt", "altro", "nlopt-slsqp"},
-                 "how a control step solves the OCP"),
+       T::choice("scheme", &C::scheme, {"rti", "sqp", "ipopt", "altro", "nlopt-slsqp", "pid", "geometric", "lqr"},
+                 "how a control step solves the OCP, or a baseline controller (pid, geometric, lqr)"),
        T::choice("formation", &C::formation, {"distributed", "central"}, "one NMPC per vehicle or one for all"),
        T::real("deadline_s", &C::deadline_s, R::nonnegative(), "feedback deadline [s] (0 = none), < ts")});
   return table;
@@ -74,6 +74,44 @@ const core::OptionTable<SoftSetting>& soft_setting_table() {
   static const T table("soft constraints (controller.soft, planner.soft)",
                        {T::real("l1", &SoftSetting::l1, R::nonnegative(), "price per unit of violation (exact above the multipliers)"),
                         T::real("l2", &SoftSetting::l2, R::nonnegative(), "price of the squared violation / 2")});
+  return table;
+}
+
+const core::OptionTable<BaselineGains>& pid_table() {
+  using G = BaselineGains;
+  using T = core::OptionTable<G>;
+  static const T table(
+      "controller.pid (cascaded PID, scheme pid)",
+      {T::real("kp", &G::pid_kp, R::positive(), "position error -> acceleration [1/s^2]"),
+       T::real("ki", &G::pid_ki, R::nonnegative(), "integrated position error -> acceleration [1/s^3]"),
+       T::real("kd", &G::pid_kd, R::positive(), "velocity error -> acceleration [1/s]"),
+       T::real("i_limit", &G::pid_i_limit, R::nonnegative(), "bound on each integrated position error [m s]"),
+       T::real("k_att", &G::pid_k_att, R::positive(), "rotation-vector error -> body-rate command [1/s]"),
+       T::real("k_rate", &G::pid_k_rate, R::positive(), "body-rate error -> angular acceleration [1/s]"),
+       T::real("ki_rate", &G::pid_ki_rate, R::nonnegative(), "integrated body-rate error -> angular acceleration [1/s^2]")});
+  return table;
+}
+
+const core::OptionTable<BaselineGains>& geometric_table() {
+  using G = BaselineGains;
+  using T = core::OptionTable<G>;
+  static const T table("controller.geometric (Lee's SE(3) controller, scheme geometric)",
+                       {T::real("kx", &G::geo_kx, R::positive(), "position error -> acceleration [1/s^2]"),
+                        T::real("kv", &G::geo_kv, R::positive(), "velocity error -> acceleration [1/s]"),
+                        T::real("kr", &G::geo_kr, R::positive(), "attitude error e_R -> angular acceleration [1/s^2]"),
+                        T::real("kw", &G::geo_kw, R::positive(), "rate error e_Omega -> angular acceleration [1/s]")});
+  return table;
+}
+
+const core::OptionTable<BaselineGains>& lqr_table() {
+  using G = BaselineGains;
+  using T = core::OptionTable<G>;
+  static const T table("controller.lqr (discrete LQR about hover, scheme lqr)",
+                       {T::real("q_p", &G::lqr_q_p, R::positive(), "position error weight [1/m^2]"),
+                        T::real("q_v", &G::lqr_q_v, R::nonnegative(), "velocity error weight [s^2/m^2]"),
+                        T::real("q_att", &G::lqr_q_att, R::positive(), "rotation-vector error weight [1/rad^2]"),
+                        T::real("q_w", &G::lqr_q_w, R::nonnegative(), "body-rate error weight [s^2/rad^2]"),
+                        T::real("r", &G::lqr_r, R::positive(), "weight of each rotor force [1/N^2]")});
   return table;
 }
 

@@ -161,6 +161,12 @@ std::string scenario_yaml(const Scenario& s) {
   emit_bounds(e, model, c.bounds.state_lower.size() == model.nx() ? c.bounds : s.bounds);
   emit_soft(e, c.soft_obstacles, c.soft_state_bounds);
   emit_options(e, c.options);
+  for (const auto& [key, table] : {std::pair{"pid", &pid_table()}, std::pair{"geometric", &geometric_table()},
+                                   std::pair{"lqr", &lqr_table()}}) {
+    e << YAML::Key << key << YAML::Value;
+    emit_table(e, *table, c.baseline, true);
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
   const Scenario::Simulation& m = s.simulation;
   e << YAML::Key << "simulation" << YAML::Value;
