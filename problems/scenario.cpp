@@ -306,12 +306,13 @@ void read_controller(const YamlReader& c, Scenario& s, const ModelFamily& family
   if (const auto m = c.optional("scheme"); m && ctl.scheme == "sqp" && ctl.deadline_s > 0.0) {
     m->fail("sqp has no deadline (controller.deadline_s): use rti or an NLP backend");
   }
-  if (const auto m = c.optional("scheme");
-      m && (ctl.scheme == "pid" || ctl.scheme == "geometric" || ctl.scheme == "lqr") && s.model_family != "freeflyer") {
+  // The baselines solve no OCP: they ignore the NMPC's weights, obstacles and soft constraints.
+  const bool baseline = ctl.scheme == "pid" || ctl.scheme == "geometric" || ctl.scheme == "lqr";
+  if (const auto m = c.optional("scheme"); m && baseline && s.model_family != "freeflyer") {
     m->fail("the baseline controller " + ctl.scheme + " flies the free-flyer family only (this model is " +
             s.model_family + ")");
   }
-  if (const auto soft = c.optional("soft"); soft && ctl.scheme != "rti" && ctl.scheme != "sqp") {
+  if (const auto soft = c.optional("soft"); soft && ctl.scheme != "rti" && ctl.scheme != "sqp" && !baseline) {
     soft->fail("soft constraints are priced by the rti and sqp schemes only (controller.scheme is " + ctl.scheme + ")");
   }
 }
