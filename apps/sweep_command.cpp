@@ -39,7 +39,8 @@ nlohmann::json figures_of(const nlohmann::json& summary) {
           {"non_optimal_steps", summary["non_optimal_steps"]},
           {"off_fast_path_steps", summary["off_fast_path_steps"]},
           {"overshoot", get("step_response", "overshoot")},
-          {"settling_time_s", get("step_response", "settling_time_s")}};
+          {"settling_time_s", get("step_response", "settling_time_s")},
+          {"shaft_energy_J", summary.contains("shaft_energy_J") ? summary["shaft_energy_J"] : nlohmann::json(nullptr)}};
 }
 
 }  // namespace

@@ -84,6 +84,17 @@ Scenario phase_scenario(Scenario s, const Perturbation& pert) {
   return s;
 }
 
+/// One experiment, one controller: a following phase (simulation.then) flies the first
+/// phase's control scheme -- controller.scheme, its options, deadline and baseline gains
+/// (a sweep's or the command line's choice of scheme reaches every phase).
+Scenario inherit_control(Scenario next, const Scenario& first) {
+  next.controller.scheme = first.controller.scheme;
+  next.controller.options = first.controller.options;
+  next.controller.deadline_s = first.controller.deadline_s;
+  next.controller.baseline = first.controller.baseline;
+  return next;
+}
+
 ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   ClosedLoopOptions o;
   o.ts = s.controller.ts;
@@ -189,6 +200,7 @@ class Experiment {
     }
     summarize(result_, clearance_);
     result_.plant = plant_->counters();
+    result_.summary.shaft_energy_J = plant_->shaft_energy_J();
     result_.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count() - result_.planning_time_s;
     return std::move(result_);
   }
@@ -202,7 +214,7 @@ class Experiment {
     for (std::size_t i = 0; i < next.size(); ++i) {
       Phase phase;
       phase.configuration = flight_.transition(*plant_, result_.grasp);
-      phase.scenario = phase_scenario(next[i], options_.perturbation);
+      phase.scenario = phase_scenario(inherit_control(next[i], scenario_), options_.perturbation);
       phase.t_start = plant_->time();
       // The next phase's plan is the offline one from its file (Sec. 6.6: two problems);
       // the NMPC takes it up from wherever the transition left the system.

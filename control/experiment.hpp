@@ -10,6 +10,7 @@
 // status, never an exception.
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,7 +57,10 @@ struct ExperimentSummary {
   Stats feedback;                     // measured feedback wall time [s]
   Stats preparation;                  // [s]
   double min_obstacle_clearance_m = 0.0;  // +inf without obstacles
-  double energy = 0.0;                // integral of sum_i f_i^2 dt over every applied input [N^2 s]
+  double energy = 0.0;                // integral of sum_i f_i^2 dt over every applied input [N^2 s] (the effort)
+  /// The rotors' shaft energy [J], integrated exactly by the plant (sim::System::shaft_energy_J;
+  /// NaN without a power model).
+  double shaft_energy_J = std::numeric_limits<double>::quiet_NaN();
   int non_optimal_steps = 0;          // records whose control source was not the QP solution
   int relaxed_steps = 0;              // of which the QP was infeasible and solved relaxed (closed loop)
   /// Records whose control did not come from the active-set sweep (the rti scheme's

@@ -226,6 +226,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
   j["min_obstacle_clearance_m"] = number(s.min_obstacle_clearance_m);
   j["energy"] = number(s.energy);
   j["energy_unit"] = "N^2 s";
+  j["shaft_energy_J"] = number(s.shaft_energy_J);
   j["non_optimal_steps"] = s.non_optimal_steps;
   j["off_fast_path_steps"] = s.off_fast_path_steps;
   j["relaxed_steps"] = s.relaxed_steps;

@@ -19,7 +19,7 @@ const std::vector<std::string> kFigures = {
     "status",  "steps",      "wall_time_s", "p_rms",       "p_max",         "v_rms",           "att_rms",
     "att_max", "w_rms",      "fd_mean_s",   "fd_p50_s",    "fd_p99_s",      "fd_max_s",        "feedback_mean_s",
     "preparation_mean_s",    "min_obstacle_clearance_m",   "energy",        "non_optimal_steps", "off_fast_path_steps", "overshoot",
-    "settling_time_s",       "dir"};
+    "settling_time_s",       "shaft_energy_J",             "dir"};
 
 /// Splits "v1,v2,[a,b],c" at the commas outside brackets.
 std::vector<std::string> split_values(const std::string& text) {

@@ -310,6 +310,7 @@ SWEEP_FIGURES = [
     ("p_max", "p_max [m]", True),
     ("att_max", "att_max [−]", True),
     ("energy", "energy [N² s]", False),
+    ("shaft_energy_J", "rotor shaft energy [J]", False),
     ("overshoot", "overshoot [fraction of the step]", False),
     ("settling_time_s", "settling time (2 % band) [s]", False),
     ("wall_time_s", "wall time [s]", True),

@@ -23,6 +23,7 @@ struct Plant::BodyRecord {
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // world [N m]
   std::vector<double> command;  // clamped [rpm] (vehicles)
   std::vector<double> speed;    // rotor speeds [rpm] as of the last sync (vehicles with motor lag)
+  double shaft_energy = 0.0;    // [J] (vehicles)
 };
 
 /// A member's motion in the world: CoM position and velocity, attitude, angular velocity.
@@ -513,6 +514,17 @@ core::Status Plant::advance(double dt) {
       return result.status;
     }
   }
+  // Every cluster advanced: the rotors' shaft energy over [time_, t_out], from the speeds at time_.
+  for (std::size_t k = 0; k < clusters_.size(); ++k) {
+    const detail::Cluster& c = *clusters_[k];
+    for (std::size_t v = 0; v < c.vehicles.size(); ++v) {
+      const detail::ClusterVehicle& veh = c.vehicles[v];
+      const std::span<const double> s0 = c.speeds(saved_[k], static_cast<int>(v));
+      double e = 0.0;
+      for (std::size_t i = 0; i < veh.command.size(); ++i) e += fr::rotor_shaft_energy(veh.aero, veh.command[i], s0[i], dt);
+      bodies_[static_cast<std::size_t>(veh.body)].shaft_energy += e;
+    }
+  }
   for (const auto& c : clusters_) {
     if (!options_.renormalize_quaternions) break;
     Eigen::Map<Eigen::Vector4d> q(c->x.data() + 6);
@@ -600,6 +612,28 @@ fr::RotorWrench Plant::rotor_wrench(const std::string& vehicle) const {
   const int i = body_index(vehicle, "vehicle");
   const detail::Cluster& c = *clusters_[static_cast<std::size_t>(bodies_[static_cast<std::size_t>(i)].cluster)];
   return c.rotor_wrench(c.x, vehicle_slot(i, "vehicle"));
+}
+
+double Plant::shaft_energy_J() const {
+  double e = 0.0;
+  for (const BodyRecord& r : bodies_) e += r.shaft_energy;
+  return e;
+}
+
+double Plant::shaft_energy_J(const std::string& vehicle) const {
+  const int i = body_index(vehicle, "vehicle");
+  vehicle_slot(i, "vehicle");
+  return bodies_[static_cast<std::size_t>(i)].shaft_energy;
+}
+
+double Plant::shaft_power_W() const {
+  double p = 0.0;
+  for (const auto& c : clusters_) {
+    for (std::size_t v = 0; v < c->vehicles.size(); ++v) {
+      for (const double s : c->speeds(c->x, static_cast<int>(v))) p += fr::rotor_shaft_power(c->vehicles[v].aero, s);
+    }
+  }
+  return p;
 }
 
 Eigen::Vector3d Plant::linear_momentum() const {

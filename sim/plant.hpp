@@ -149,6 +149,14 @@ class Plant final : public System {
   [[nodiscard]] Eigen::Vector3d linear_momentum() const;   // [kg m/s], world
   [[nodiscard]] Eigen::Vector3d angular_momentum() const;  // [kg m^2/s], about the world origin, world axes
   [[nodiscard]] double kinetic_energy() const;             // [J]
+  /// Shaft energy of every rotor since the plant was built [J]: each advance() adds
+  /// the closed-form integral of the shaft power over its interval (rotor_shaft_energy:
+  /// the motor lag's exponential speed under the held command), so the figure is exact
+  /// for the plant's rotor model whatever the tick; kept across attach/detach.
+  [[nodiscard]] double shaft_energy_J() const override;
+  [[nodiscard]] double shaft_energy_J(const std::string& vehicle) const;
+  /// The current shaft power of every rotor [W] (rotor_shaft_power at the rotor speeds).
+  [[nodiscard]] double shaft_power_W() const;
 
  private:
   struct BodyRecord;

@@ -10,6 +10,7 @@
 // dynamics; one point and one actuator, "system").  control/ builds either from
 // a scenario and never looks inside.
 #include <Eigen/Core>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -68,6 +69,11 @@ class System {
   virtual void apply(const std::string& actuator, std::span<const double> u) = 0;
 
   [[nodiscard]] virtual PlantCounters counters() const = 0;
+
+  /// The actuators' shaft energy since the system was built [J], integrated exactly
+  /// by the system (the free-flyer's rotors: Plant::shaft_energy_J); NaN for a system
+  /// without a power model (the generic plant).
+  [[nodiscard]] virtual double shaft_energy_J() const { return std::numeric_limits<double>::quiet_NaN(); }
 };
 
 }  // namespace ocplab::sim

@@ -54,6 +54,39 @@ RotorWrench rotor_wrench(const RotorAero& aero, std::span<const MountedRotor> ro
   return w;
 }
 
+namespace {
+
+constexpr double kRadPerSecPerRpm = 2.0 * 3.14159265358979323846 / 60.0;
+
+/// int_0^T |c + d e^{-t/tau}|^3 dt where c + d e^{-t/tau} keeps one sign on [0, T].
+double cube_integral(double c, double d, double tau, double T) {
+  if (T <= 0.0) return 0.0;
+  const double e1 = -std::expm1(-T / tau), e2 = -std::expm1(-2.0 * T / tau), e3 = -std::expm1(-3.0 * T / tau);
+  const double cubed = c * c * c * T + 3.0 * c * c * d * tau * e1 + 1.5 * c * d * d * tau * e2 + d * d * d * tau / 3.0 * e3;
+  return std::abs(cubed);
+}
+
+}  // namespace
+
+double rotor_shaft_power(const RotorAero& aero, double speed_rpm) {
+  return aero.drag_moment_constant * aero.thrust_constant * speed_rpm * speed_rpm * std::abs(speed_rpm) *
+         kRadPerSecPerRpm;
+}
+
+double rotor_shaft_energy(const RotorAero& aero, double command_rpm, double speed_rpm, double dt) {
+  const double k = aero.drag_moment_constant * aero.thrust_constant * kRadPerSecPerRpm;
+  if (!aero.motor_lag) return rotor_shaft_power(aero, command_rpm) * dt;
+  const double s0 = speed_rpm, cmd = command_rpm;
+  if (motor_spins_up(cmd, s0)) return k * cube_integral(cmd, s0 - cmd, aero.time_constant_up, dt);
+  const double tau = aero.time_constant_down;
+  const bool reversing = (s0 > 0.0 && cmd < 0.0) || (s0 < 0.0 && cmd > 0.0);
+  if (!reversing) return k * cube_integral(cmd, s0 - cmd, tau, dt);
+  // Braking to zero at t0 = tau ln(1 - s0 / cmd), then spinning up from rest toward cmd.
+  const double t0 = tau * std::log1p(-s0 / cmd);
+  if (t0 >= dt) return k * cube_integral(cmd, s0 - cmd, tau, dt);
+  return k * (cube_integral(cmd, s0 - cmd, tau, t0) + cube_integral(cmd, -cmd, aero.time_constant_up, dt - t0));
+}
+
 double clamp_rotor_command(double command_rpm, double max_rpm) {
   if (max_rpm <= 0.0) return command_rpm;
   return std::clamp(command_rpm, -max_rpm, max_rpm);

@@ -159,4 +159,23 @@ T motor_lag_rate(const RotorAero& aero, double command_rpm, const T& speed_rpm) 
 /// The command the motor can follow: clamped to +-max_rpm (max_rpm = 0: unlimited).
 double clamp_rotor_command(double command_rpm, double max_rpm);
 
+// --- Shaft power (issue 18, docs/energy.md) ---------------------------------------
+// A rotor turning at Omega [rpm] against its drag moment M_D = C_M F_T = C_M C_T Omega^2
+// (eq. 5.20; C_M is RotorS's "moment constant", gazebo_motor_model's
+// rotor_drag_moment = thrust * moment_constant) takes the shaft power
+//   P = M_D |omega| = C_M C_T Omega^2 |Omega| (2 pi / 60)   [W],  omega in rad/s.
+// It is the aerodynamic power at the shaft: no motor, ESC or battery losses
+// (electrical power = P / efficiency, which the thesis does not give).
+
+/// Shaft power of one rotor at speed_rpm [W].
+double rotor_shaft_power(const RotorAero& aero, double speed_rpm);
+
+/// The exact integral [J] of rotor_shaft_power over dt >= 0 for a rotor at speed_rpm
+/// under a held command: the motor lag's speed Omega(t) = cmd + (Omega_0 - cmd)
+/// e^{-t / tau} (tau chosen as motor_spins_up does; a reversing rotor brakes with
+/// tau_down to zero, then spins up with tau_up) makes |Omega|^3 a sum of exponentials
+/// on each piece of constant sign, integrated in closed form; without motor lag the
+/// speed is the command and the energy P dt.
+double rotor_shaft_energy(const RotorAero& aero, double command_rpm, double speed_rpm, double dt);
+
 }  // namespace ocplab::problems::freeflyer
