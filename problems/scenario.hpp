@@ -51,9 +51,9 @@ struct ScenarioBounds {
 /// experiment (docs/energy.md).
 struct BaselineGains {
   // pid: cascaded position (PID) -> attitude (P, a body-rate command) -> rate (PI).
-  double pid_kp = 1.0;       // [1/s^2] position error -> acceleration
-  double pid_ki = 0.1;       // [1/s^3] integrated position error -> acceleration
-  double pid_kd = 2.0;       // [1/s] velocity error -> acceleration
+  double pid_kp = 1.5;       // [1/s^2] position error -> acceleration
+  double pid_ki = 0.3;       // [1/s^3] integrated position error -> acceleration
+  double pid_kd = 2.5;       // [1/s] velocity error -> acceleration
   double pid_i_limit = 0.2;  // [m s] bound on each component of the integrated position error
   double pid_k_att = 2.0;    // [1/s] rotation-vector error -> body-rate command
   double pid_k_rate = 6.0;   // [1/s] body-rate error -> angular acceleration

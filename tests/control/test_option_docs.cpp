@@ -37,6 +37,9 @@ std::string generated() {
   section("`controller.soft.obstacles`, `controller.soft.state_bounds`, `planner.soft.obstacles`, "
           "`planner.soft.state_bounds` (`{}`: the defaults)",
           problems::soft_setting_table().markdown());
+  section("`controller.pid` (scheme pid: the cascaded PID)", problems::pid_table().markdown());
+  section("`controller.geometric` (scheme geometric: Lee's SE(3) controller)", problems::geometric_table().markdown());
+  section("`controller.lqr` (scheme lqr: the discrete LQR about hover)", problems::lqr_table().markdown());
   section("`planner` (and `options`, the backend's options below; `soft`, as `controller.soft`)", problems::planner_table().markdown());
   section("`simulation` (and `waypoints`, `then`)", problems::simulation_table().markdown());
   section("`simulation.noise`", problems::noise_table().markdown());
