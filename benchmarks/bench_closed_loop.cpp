@@ -9,6 +9,7 @@
 #include "control/plan_cache.hpp"
 #include "problems/scenario.hpp"
 #include "control/experiment.hpp"
+#include "control/mpc_controller.hpp"
 
 namespace {
 
@@ -38,7 +39,32 @@ void experiment(benchmark::State& state, const std::string& name) {
   state.counters["simulated_s"] = simulated;
 }
 
+/// One feedback of a baseline controller (docs/energy.md's compute per tick): the
+/// single Space CoBot's OCP of `step`, a set point 10 cm and 0.1 rad away.
+void baseline_feedback(benchmark::State& state, const std::string& scheme) {
+  const Scenario scenario = ocplab::problems::load_scenario(ocplab::problems::resolve_scenario("step"));
+  ocplab::control::MpcOptions options = ocplab::control::mpc_options(scenario);
+  ocplab::control::set_scheme(options, scheme);
+  ocplab::control::MpcController mpc(ocplab::problems::build_nmpc_ocp(scenario), options);
+  Eigen::VectorXd x = scenario.initial_state, x_ref = scenario.initial_state;
+  x_ref[1] += 0.1;
+  x[7] = 0.05;  // a 0.1 rad roll (normalized below)
+  x.segment<4>(6).normalize();
+  mpc.set_setpoint(x_ref);
+  mpc.initialize(x);
+  mpc.prepare(0.0);
+  Eigen::VectorXd u(mpc.nu());
+  for (auto _ : state) {
+    mpc.feedback(0.0, x, u);
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+
 }  // namespace
+
+BENCHMARK_CAPTURE(baseline_feedback, pid, std::string("pid"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(baseline_feedback, geometric, std::string("geometric"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(baseline_feedback, lqr, std::string("lqr"))->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_CAPTURE(experiment, step, std::string("step"))->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(experiment, obstacle, std::string("obstacle"))
