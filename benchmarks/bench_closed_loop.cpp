@@ -9,6 +9,7 @@
 #include "control/plan_cache.hpp"
 #include "problems/scenario.hpp"
 #include "control/experiment.hpp"
+#include "control/flight.hpp"
 #include "control/mpc_controller.hpp"
 
 namespace {

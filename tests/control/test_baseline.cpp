@@ -185,6 +185,37 @@ TEST(Baseline, AnUnsupportedFamilyIsRejected) {
   EXPECT_NE(what.find("controller.scheme"), std::string::npos) << what;
 }
 
+TEST(Baseline, FliesEveryPhaseOfTheFormationWithTheGrasp) {
+  // formation_payload: the pair approach (two single-vehicle controllers), the grasp, then
+  // formation_transport's distributed formation (each vehicle the joint 12-input law, its own
+  // half applied) -- the transport phase flies the first phase's scheme, not its file's rti.
+  // As Experiment.FormationApproachGraspAndTransport: plans that hold the pickup pose for 2 s.
+  Scenario s = apply_overrides(shipped("formation_payload"), {{"controller.scheme", "lqr"}});
+  for (int i = 0; i < 3; ++i) s.goal_state[i] = s.initial_state[i];
+  const auto planner = [](const Scenario& sc) {
+    Eigen::VectorXd x = sc.initial_state;
+    if (sc.name == "formation_transport") x.head<3>() << 0.0, 0.0, 5.0;
+    backends::OcpResult plan;
+    const int knots = static_cast<int>(std::lround(2.0 / sc.dt)) + 1;
+    plan.trajectory.x = x.replicate(1, knots);
+    plan.trajectory.u = Eigen::MatrixXd::Zero(sc.model.model->nu(), knots - 1);
+    for (int k = 0; k < knots; ++k) plan.trajectory.t.push_back(k * sc.dt);
+    return plan;
+  };
+  const ExperimentResult r = run_experiment(s, planner);
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  ASSERT_EQ(r.phases.size(), 2u);
+  EXPECT_GE(r.grasp.t, 0.0);
+  int transport = 0;
+  for (std::size_t i = 0; i < r.records.size(); ++i) {
+    if (r.record_phase[i] != 1) continue;
+    ++transport;
+    EXPECT_TRUE(std::isnan(r.records[i].step.kkt));  // no QP: the baseline, not the NMPC (whose KKT is a number)
+    EXPECT_LT(r.records[i].e_p, 0.1);
+  }
+  EXPECT_GT(transport, 10);
+}
+
 TEST(Baseline, RoundTripsThroughTheScenarioWriter) {
   Scenario s = apply_overrides(shipped("waypoint_step"), {{"controller.scheme", "geometric"}, {"controller.geometric.kx", "0.5"}});
   const Scenario back = problems::load_scenario_from_string(problems::scenario_yaml(s), "back");
