@@ -2,6 +2,7 @@ add_library(ocplab_apps
   model_report.cpp
   commands.cpp
   verify_plant_command.cpp
+  attitude_command.cpp
   plan_command.cpp
   compare_command.cpp
   qp_output.cpp

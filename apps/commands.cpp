@@ -14,6 +14,7 @@ namespace ocplab::apps {
 void register_commands(CLI::App& app) {
   register_model_command(app);
   register_verify_plant_command(app);
+  register_attitude_errors_command(app);
   register_plan_command(app);
   register_compare_commands(app);
   register_qp_command(app);

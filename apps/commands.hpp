@@ -37,6 +37,15 @@ struct VerifyPlantArgs {
 };
 int run_verify_plant(const VerifyPlantArgs& args);
 
+/// `ocplab attitude-errors [--out DIR] [--step DEG]`: DIR/attitude_errors.csv, every
+/// attitude residual (dtheta, psi, e_R, log), its norm, cost r^T r and d cost / d angle
+/// over a 0..360 degree sweep, beside Psi and e_R by their matrix forms (eqs. A.13, A.14).
+struct AttitudeErrorsArgs {
+  std::string out = "results/attitude_errors";
+  double step_deg = 1.0;
+};
+int run_attitude_errors(const AttitudeErrorsArgs& args);
+
 /// `ocplab plan SCENARIO [--backend ID] [--transcription T] [--guess plan.csv] [--out DIR]`.
 struct PlanArgs {
   std::string scenario;       // required
@@ -193,6 +202,7 @@ void write_tune_directory(const std::string& dir, const control::TuneResult& res
 
 void register_model_command(CLI::App& app);
 void register_verify_plant_command(CLI::App& app);
+void register_attitude_errors_command(CLI::App& app);
 void register_plan_command(CLI::App& app);
 void register_qp_command(CLI::App& app);
 void register_run_command(CLI::App& app);

@@ -1,5 +1,10 @@
 #pragma once
-// The three attitude errors compared in the thesis's Appendix A.2.
+// The three attitude errors compared in the thesis's Appendix A.2, and the
+// residual forms in which they (and the unbounded log map) enter the NMPC's
+// least-squares cost (core/costs.hpp, controller.attitude_error, docs/attitude.md).
+#include <algorithm>
+#include <cmath>
+
 #include "core/quaternion.hpp"
 
 namespace ocplab::core {
@@ -37,6 +42,52 @@ inline Vec3<double> attitude_error_eR(const Mat3<double>& r, const Mat3<double>&
   const double den = 2.0 * std::sqrt(std::max(0.0, 1.0 + tr));
   // vee(E - E^T) = [E32 - E23, E13 - E31, E21 - E12]
   return {(e[2][1] - e[1][2]) / den, (e[0][2] - e[2][0]) / den, (e[1][0] - e[0][1]) / den};
+}
+
+/// w_e, the scalar part of q_e = q_ref^* (x) q (its vector part is Delta Theta).
+template <class T>
+T attitude_error_scalar(const Quat<T>& q, const Quat<double>& qr) {
+  return qr[0] * q[0] + qr[1] * q[1] + qr[2] * q[2] + qr[3] * q[3];
+}
+
+/// Psi as a least-squares residual: r = sqrt(2 / (1 + |w_e|)) v_e.  On unit
+/// quaternions |v_e|^2 = 1 - w_e^2, so r^T r = 2 (1 - |w_e|) = Psi (eq. A.13): the
+/// cost W r^T r is W Psi, quadratic near the reference like Delta Theta's.  (r = Psi
+/// would make the cost W Psi^2, quartic in the angle with no curvature at the
+/// reference; r = sqrt(Psi) is not differentiable there.)  Continuous everywhere;
+/// its gradient flips at 180 degrees, where |w_e| has its kink.
+template <class T>
+Vec3<T> attitude_error_psi_residual(const Quat<T>& q, const Quat<double>& qr) {
+  using std::abs;
+  using std::sqrt;
+  using ad::abs;
+  using ad::sqrt;
+  const T k = sqrt(2.0 / (1.0 + abs(attitude_error_scalar(q, qr))));
+  const Vec3<T> v = attitude_error_dtheta(q, qr);
+  return {k * v[0], k * v[1], k * v[2]};
+}
+
+/// e_R (eq. A.14, corrected) written on unit quaternions: with E = R(q_e),
+/// (E - E^T)^vee = 4 w_e v_e and sqrt(1 + tr E) = 2 |w_e|, so e_R = sign(w_e) v_e.
+/// Sign invariant; jumps at 180 degrees (w_e = 0), where A.14 is 0/0 and this
+/// form takes sign +1 (= Delta Theta).  Equal to attitude_error_eR off 180 degrees.
+template <class T>
+Vec3<T> attitude_error_eR_quaternion(const Quat<T>& q, const Quat<double>& qr) {
+  const Vec3<T> v = attitude_error_dtheta(q, qr);
+  if (ad::value_of(attitude_error_scalar(q, qr)) < 0.0) return {-v[0], -v[1], -v[2]};
+  return v;
+}
+
+/// The unbounded error: the rotation vector 2 log(q_e) of the shortest rotation from
+/// q_ref to q (q_e is negated when w_e < 0), so its norm is the rotation angle in
+/// [0, pi] and grows linearly with it instead of saturating like sin(angle/2).  Sign
+/// invariant; at exactly 180 degrees both directions are as short and the vector
+/// jumps from +pi a to -pi a (w_e = 0 keeps q_e as it is).  Scale invariant in q
+/// (atan2), so a predicted quaternion slightly off the unit sphere keeps its angle.
+template <class T>
+Vec3<T> attitude_error_log(const Quat<T>& q, const Quat<double>& qr) {
+  const Vec3<T> v = attitude_error_dtheta(q, qr);
+  return quat_log(Quat<T>{attitude_error_scalar(q, qr), v[0], v[1], v[2]});
 }
 
 }  // namespace ocplab::core

@@ -20,7 +20,7 @@ TrackingResidual::TrackingResidual(const Model& model, const std::vector<Residua
       b.offset = g.offset;
       b.size = g.size;
       b.kind = g.kind;
-      b.rows = g.kind == GroupKind::quaternion && s.attitude == AttitudeResidual::dtheta ? 3
+      b.rows = g.kind == GroupKind::quaternion && s.attitude != AttitudeResidual::raw ? 3
                : g.kind == GroupKind::angle                                              ? 1
                                                                                          : g.size;
     }
@@ -36,6 +36,20 @@ void dtheta_matrix(const double* qr, double m[3][4]) {
   const double rows[3][4] = {{-a, w, d, -c}, {-c, -d, w, a}, {-d, c, -a, w}};
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 4; ++k) m[i][k] = rows[i][k];
+}
+
+/// The 3 x 4 Jacobian of a 3-row attitude residual in the quaternion's components:
+/// Delta Theta's constant matrix, the nonlinear ones by forward-mode AD on 4 directions.
+void attitude_rows(AttitudeResidual a, const double* q, const double* qr, double m[3][4]) {
+  if (!nonlinear_attitude(a)) {
+    dtheta_matrix(qr, m);
+    return;
+  }
+  using D4 = ad::Dual<double, 4>;
+  const Quat<D4> qd{D4(q[0], 0), D4(q[1], 1), D4(q[2], 2), D4(q[3], 3)};
+  const Vec3<D4> e = attitude_residual(a, qd, Quat<double>{qr[0], qr[1], qr[2], qr[3]});
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 4; ++k) m[i][k] = e[i].d[k];
 }
 }  // namespace
 
@@ -56,9 +70,9 @@ bool TrackingResidual::accumulate_gauss_newton(const Eigen::Ref<const Eigen::Vec
         }
       }
       row += nu_;
-    } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+    } else if (b.kind == GroupKind::quaternion && b.attitude != AttitudeResidual::raw) {
       double m[3][4];
-      dtheta_matrix(data.data() + b.offset, m);
+      attitude_rows(b.attitude, x.data() + b.offset, data.data() + b.offset, m);
       for (int i = 0; i < 3; ++i) {
         const double wi = 2.0 * w[row + i];
         for (int k = 0; k < 4; ++k) {
@@ -90,9 +104,9 @@ bool TrackingResidual::analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>
   for (const Block& b : blocks_) {
     if (b.input) {
       for (int i = 0; i < nu_; ++i) ju(row++, i) = 1.0;
-    } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+    } else if (b.kind == GroupKind::quaternion && b.attitude != AttitudeResidual::raw) {
       double m[3][4];
-      dtheta_matrix(data.data() + b.offset, m);
+      attitude_rows(b.attitude, x.data() + b.offset, data.data() + b.offset, m);
       for (int i = 0; i < 3; ++i, ++row)
         for (int k = 0; k < 4; ++k) jx(row, b.offset + k) = m[i][k];
     } else if (b.kind == GroupKind::angle) {

@@ -17,7 +17,33 @@ namespace ocplab::core {
 enum class AttitudeResidual {
   raw,     // the 4 components q - q_ref (ALTRO's LQR cost as in the thesis, eq. 5.36)
   dtheta,  // Delta Theta (eq. 5.32): the vector part of q_ref^* (x) q (3 components)
+  // The alternatives of the thesis's Appendix A and an unbounded one (docs/attitude.md),
+  // all 3 components of q_e = q_ref^* (x) q = [w_e, v_e] (core/attitude_error.hpp):
+  psi,     // sqrt(2 / (1 + |w_e|)) v_e, whose squared norm is Psi (eq. A.13) on unit quaternions
+  e_R,     // sign(w_e) v_e: e_R (eq. A.14, corrected) on unit quaternions
+  log,     // the rotation vector 2 log(q_e) of the shortest rotation (angle in [0, pi])
 };
+
+/// True for the residuals that are nonlinear in q (psi, e_R, log): their Jacobian
+/// and Gauss-Newton blocks are formed from a 3 x 4 AD block.
+constexpr bool nonlinear_attitude(AttitudeResidual a) {
+  return a == AttitudeResidual::psi || a == AttitudeResidual::e_R || a == AttitudeResidual::log;
+}
+
+/// The 3-component attitude residual `a` (not raw) of q against q_ref.
+template <class T>
+Vec3<T> attitude_residual(AttitudeResidual a, const Quat<T>& q, const Quat<double>& qr) {
+  switch (a) {
+    case AttitudeResidual::psi:
+      return attitude_error_psi_residual(q, qr);
+    case AttitudeResidual::e_R:
+      return attitude_error_eR_quaternion(q, qr);
+    case AttitudeResidual::log:
+      return attitude_error_log(q, qr);
+    default:
+      return attitude_error_dtheta(q, qr);
+  }
+}
 
 /// One block of a tracking residual: a state group (by name) or the input ("u").
 struct ResidualSegment {
@@ -27,7 +53,8 @@ struct ResidualSegment {
 };
 
 /// r = [x_g (-) x_ref_g for each segment; u - u_ref]: vector groups subtract,
-/// quaternion groups use `attitude`, angle groups wrap the difference to (-pi, pi].
+/// quaternion groups use `attitude` (raw: 4 rows, the others 3), angle groups wrap
+/// the difference to (-pi, pi].
 class TrackingResidual : public FunctionBase<TrackingResidual> {
  public:
   TrackingResidual(const Model& model, const std::vector<ResidualSegment>& segments);
@@ -37,13 +64,14 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
   [[nodiscard]] int size() const override { return size_; }
   /// The diagonal weights matching the residual layout (segment weight repeated).
   [[nodiscard]] Eigen::VectorXd weights() const;
-  /// The residual is affine in (x, u) (Delta Theta is linear in q for a fixed
-  /// q_ref; the wrapped angle has slope 1): its Jacobian is written directly.
+  /// Delta Theta is linear in q for a fixed q_ref and the wrapped angle has slope 1:
+  /// their rows are written directly; the nonlinear attitude residuals (psi, e_R,
+  /// log) by a 3 x 4 forward-mode AD block of their own rows.
   bool analytic_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                          std::span<const double> data, Eigen::Ref<Eigen::VectorXd> out,
                          Eigen::Ref<Eigen::MatrixXd> jx, Eigen::Ref<Eigen::MatrixXd> ju) const override;
   /// Every row depends on one segment (a state group or the input): the Gauss-Newton
-  /// blocks are diagonal per segment (4 x 4 for Delta Theta), hux gets nothing.
+  /// blocks are diagonal per segment (4 x 4 for a 3-row attitude residual), hux gets nothing.
   bool accumulate_gauss_newton(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                                std::span<const double> data, const Eigen::Ref<const Eigen::VectorXd>& w,
                                bool with_input, Eigen::Ref<Eigen::VectorXd> out, Eigen::Ref<Eigen::MatrixXd> hxx,
@@ -62,10 +90,10 @@ class TrackingResidual : public FunctionBase<TrackingResidual> {
     for (const Block& b : blocks_) {
       if (b.input) {
         for (int i = 0; i < nu_; ++i) r[row++] = u[i] - ref[nx_ + i];
-      } else if (b.kind == GroupKind::quaternion && b.attitude == AttitudeResidual::dtheta) {
+      } else if (b.kind == GroupKind::quaternion && b.attitude != AttitudeResidual::raw) {
         const Quat<T> q{x[b.offset], x[b.offset + 1], x[b.offset + 2], x[b.offset + 3]};
         const Quat<double> qr{ref[b.offset], ref[b.offset + 1], ref[b.offset + 2], ref[b.offset + 3]};
-        const Vec3<T> e = attitude_error_dtheta(q, qr);
+        const Vec3<T> e = attitude_residual(b.attitude, q, qr);
         for (int i = 0; i < 3; ++i) r[row++] = e[i];
       } else if (b.kind == GroupKind::angle) {
         const T d = x[b.offset] - ref[b.offset];

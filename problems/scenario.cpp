@@ -596,8 +596,8 @@ core::Ocp build_planning_ocp(const Scenario& s) {
 namespace {
 
 /// The NMPC cost of eq. 5.33 on any model: W_p on state group "p", W_theta on the
-/// orientation (the first quaternion group as Delta Theta, else the first angle
-/// group), W_u on the input; terminal W_pN, W_thetaN.  Groups a model lacks are left out.
+/// orientation (the first quaternion group with controller.attitude_error, default
+/// Delta Theta, else the first angle group), W_u on the input; terminal W_pN, W_thetaN.  Groups a model lacks are left out.
 void add_nmpc_cost(core::Ocp& ocp, const Scenario::Controller& c) {
   const core::Model& model = ocp.model();
   std::optional<core::StateGroup> orientation;
@@ -616,9 +616,13 @@ void add_nmpc_cost(core::Ocp& ocp, const Scenario::Controller& c) {
     stage.push_back({"p", c.W_p});
     terminal.push_back({"p", c.W_pN});
   }
+  if (c.attitude_error != core::AttitudeResidual::dtheta && (!orientation || orientation->kind != core::GroupKind::quaternion)) {
+    throw core::ValidationError("controller.attitude_error",
+                                "model " + model.name() + " has no quaternion orientation (only dtheta applies)");
+  }
   if (orientation) {
-    stage.push_back({orientation->name, c.W_theta, core::AttitudeResidual::dtheta});
-    terminal.push_back({orientation->name, c.W_thetaN, core::AttitudeResidual::dtheta});
+    stage.push_back({orientation->name, c.W_theta, c.attitude_error});
+    terminal.push_back({orientation->name, c.W_thetaN, c.attitude_error});
   }
   stage.push_back({"u", c.W_u});
   ocp.add_stage_cost(core::tracking_cost(model, "nmpc_stage", stage));

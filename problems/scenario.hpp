@@ -71,6 +71,9 @@ struct Scenario {
     double W_u = 1.0;
     double W_pN = 20.0;      // default W_p
     double W_thetaN = 20.0;  // default W_theta
+    /// controller.attitude_error: the NMPC's attitude residual on a quaternion
+    /// orientation (dtheta, psi, e_R, log; docs/attitude.md).
+    core::AttitudeResidual attitude_error = core::AttitudeResidual::dtheta;
     /// The NMPC's own box bounds (controller.bounds); absent: the scenario's bounds.
     /// Sec. 6.3.1: a controller that tracks a feasible plan drops the plan's bounds.
     ScenarioBounds bounds;

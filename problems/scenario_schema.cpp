@@ -29,7 +29,9 @@ const core::EnumTable<ScenarioCost::Type>& cost_type_table() {
 
 const core::EnumTable<core::AttitudeResidual>& attitude_residual_table() {
   using A = core::AttitudeResidual;
-  static const core::EnumTable<A> table("attitude residual", {{A::raw, "raw"}, {A::dtheta, "dtheta"}});
+  static const core::EnumTable<A> table(
+      "attitude residual",
+      {{A::raw, "raw"}, {A::dtheta, "dtheta"}, {A::psi, "psi"}, {A::e_R, "e_R"}, {A::log, "log"}});
   return table;
 }
 
@@ -58,6 +60,8 @@ const core::OptionTable<Scenario::Controller>& controller_table() {
        T::real("W_u", &C::W_u, R::nonnegative(), "input weight"),
        T::real("W_pN", &C::W_pN, R::nonnegative(), "terminal position weight (default W_p)"),
        T::real("W_thetaN", &C::W_thetaN, R::nonnegative(), "terminal attitude weight (default W_theta)"),
+       T::enumeration("attitude_error", &C::attitude_error, attitude_residual_table(),
+                      "the NMPC's attitude residual (docs/attitude.md)"),
        T::flag("obstacles", &C::obstacles, "impose the obstacles in the NMPC"),
        T::real("obstacle_backoff", &C::obstacle_backoff, R::nonnegative(),
                "added to every obstacle's margin in the NMPC only [m]"),

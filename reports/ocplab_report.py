@@ -8,7 +8,8 @@ compare.csv: convergence figures per scenario and performance profiles over the 
 (reports/profiles.py).  A run directory (`ocplab run`) has steps.csv, summary.json and predictions.csv; a
 plan directory (`ocplab plan`) has plan.csv and plan.json; a sweep directory
 (`ocplab sweep`, `ocplab sweep-merge`) has sweep.csv and sweep.json, and its
-points' run directories point_<i>/ when they are there.  The figures go to
+points' run directories point_<i>/ when they are there; an attitude-errors directory
+(`ocplab attitude-errors`) has attitude_errors.csv (Appendix A's figures).  The figures go to
 DIR/report/ as PNG and PDF, with DIR/report/index.html showing them.  Exit code 2
 for a directory that is none of these (the message names the missing file).
 """
@@ -540,6 +541,61 @@ def compare_report(d, figs):
     return summary
 
 
+ATTITUDE_ERRORS = [("dtheta", "ΔΘ (eq. 5.32)"), ("psi", "ψ residual, |r|² = Ψ (eq. A.13)"),
+                   ("e_R", "e_R (eq. A.14, corrected)"), ("log", "log map, 2 log(q_e)")]
+
+
+def attitude_errors_report(d, figs):
+    """Appendix A's figures from `ocplab attitude-errors` (attitude_errors.csv)."""
+    _, cols = read_csv(os.path.join(d, "attitude_errors.csv"))
+    a = floats(cols["angle_deg"])
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    for ax, (key, label) in zip(axes.flat, ATTITUDE_ERRORS):
+        for comp, style in zip("xyz", ["-", "--", ":"]):
+            ax.plot(a, floats(cols[f"{key}_{comp}"]), style, lw=1.2, label=f"{key}_{comp}")
+        if key == "e_R":
+            for comp in "xyz":
+                ax.plot(a, floats(cols[f"e_R_matrix_{comp}"]), ".", ms=2, color="k",
+                        label="matrix form" if comp == "x" else None)
+        ax.set_title(label, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("rotation angle [deg]")
+        ax.set_xticks(range(0, 361, 60))
+    figs.save(fig, "attitude_error_vectors",
+              "Fig. A.1: the attitude error vectors against the rotation angle (about (0, 1, 1)/√2), as the "
+              "NMPC's residuals compute them; e_R's matrix form (eq. A.14) dotted, NaN at 180°.")
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.plot(a, floats(cols["dtheta_norm"]), lw=1.5, label="‖ΔΘ‖ = |sin(θ/2)|")
+    ax.plot(a, floats(cols["psi"]), lw=1.5, label="Ψ (matrix form, eq. A.13)")
+    ax.plot(a, floats(cols["e_R_norm"]), "--", lw=1.2, label="‖e_R‖")
+    ax.plot(a, floats(cols["log_norm"]), lw=1.5, label="‖2 log(q_e)‖ [rad]")
+    ax.set_xlabel("rotation angle [deg]")
+    ax.set_ylabel("error magnitude")
+    ax.set_xticks(range(0, 361, 30))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    figs.save(fig, "attitude_error_magnitudes",
+              "Fig. A.2: the error magnitudes: ‖ΔΘ‖ in [0, 1], Ψ in [0, 2], the log map's angle in [0, π].")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharex=True)
+    for key, label in ATTITUDE_ERRORS:
+        axes[0].plot(a, floats(cols[f"{key}_cost"]), lw=1.3, label=label)
+        axes[1].plot(a, floats(cols[f"{key}_dcost"]), lw=1.3, label=label)
+    axes[0].set_ylabel("cost rᵀr")
+    axes[1].set_ylabel("d(rᵀr)/dθ [1/rad]")
+    for ax in axes:
+        ax.set_xlabel("rotation angle [deg]")
+        ax.set_xticks(range(0, 361, 60))
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=8)
+    figs.save(fig, "attitude_error_gradients",
+              "The costs rᵀr of the NMPC's attitude residuals (weight 1) and their derivatives along the rotation, "
+              "2 rᵀ J dq/dθ with J the residual's AD Jacobian: ΔΘ's and e_R's restoring gradient vanishes at 180°, "
+              "Ψ's is largest there and flips sign, the log map's grows with the angle and flips sign.")
+    return {}
+
+
 def write_index(d, out, figs, summary, kind):
     rows = []
     for key in ["status", "message", "scenario", "points", "keys", "steps", "simulated_s", "wall_time_s", "backend", "iterations", "cost",
@@ -582,6 +638,8 @@ def main(argv):
         figs = Figures(out)
         if os.path.isfile(os.path.join(d, "compare.json")):
             summary, kind = compare_report(d, figs), "compare"
+        elif os.path.isfile(os.path.join(d, "attitude_errors.csv")):
+            summary, kind = attitude_errors_report(d, figs), "attitude errors"
         elif os.path.isfile(os.path.join(d, "steps.csv")):
             summary, kind = run_report(d, figs), "run"
         elif os.path.isfile(os.path.join(d, "plan.csv")):
@@ -590,7 +648,7 @@ def main(argv):
             summary, kind = sweep_report(d, figs), "sweep"
         else:
             raise ReportError(f"{d}: not a run (steps.csv), plan (plan.csv), sweep (sweep.csv) or compare "
-                              "(compare.json) directory")
+                              "(compare.json) directory, nor attitude errors (attitude_errors.csv)")
         write_index(d, out, figs, summary, kind)
     except ReportError as e:
         print(f"ocplab report: error: {e}", file=sys.stderr)

@@ -5,6 +5,8 @@
 #include <random>
 
 #include "core/costs.hpp"
+#include "core/derivative_check.hpp"
+#include "core/manifold.hpp"
 #include "tests/support/test_models.hpp"
 
 namespace ocplab::core {
@@ -100,6 +102,12 @@ TEST(TrackingResidual, GaussNewtonBlocksEqualTheProductsOfItsJacobian) {
   expect_gauss_newton_equals_products(top, {{"q", 3.0, AttitudeResidual::raw}, {"u", 0.5}}, 5);
   // Two segments on one group accumulate.
   expect_gauss_newton_equals_products(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"q", 1.0, AttitudeResidual::raw}}, 6);
+  // The nonlinear attitude residuals (controller.attitude_error) on the direct path too.
+  unsigned seed = 20;
+  for (const AttitudeResidual a : {AttitudeResidual::psi, AttitudeResidual::e_R, AttitudeResidual::log}) {
+    expect_gauss_newton_equals_products(top, {{"q", 3.0, a}, {"w", 2.0}, {"u", 0.5}}, seed++);
+    expect_gauss_newton_equals_products(top, {{"q", 3.0, a}, {"q", 1.0, AttitudeResidual::dtheta}}, seed++);
+  }
   const PlanarBody planar;
   expect_gauss_newton_equals_products(planar, {{"p", 1.0}, {"theta", 4.0}, {"v", 2.0}, {"u", 0.1}}, 7);
 }
@@ -153,8 +161,97 @@ TEST(TrackingResidual, AnalyticJacobianEqualsAd) {
   const testing::TopModel top;
   expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::dtheta}, {"w", 2.0}, {"s", 1.0}, {"u", 0.5}}, 1);
   expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::raw}, {"u", 0.5}}, 2);
+  expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::psi}, {"w", 2.0}, {"u", 0.5}}, 11);
+  expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::e_R}, {"s", 1.0}}, 12);
+  expect_jacobians_equal(top, {{"q", 3.0, AttitudeResidual::log}, {"u", 0.5}}, 13);
   const PlanarBody planar;
   expect_jacobians_equal(planar, {{"p", 1.0}, {"theta", 4.0}, {"v", 2.0}, {"u", 0.1}}, 3);
+}
+
+/// Every 3-row attitude residual's Jacobian (in tangent coordinates, J E(x)) against
+/// central differences of q (+) h e_k, at random attitudes and at small and large
+/// error angles (the log map's series branch near 0, psi's and e_R's kink kept away).
+TEST(TrackingResidual, AttitudeResidualJacobiansMatchFiniteDifferencesOnTheManifold) {
+  const testing::TopModel top;
+  std::mt19937 rng(31);
+  std::normal_distribution<double> n;
+  const std::vector<int> quats = top.quaternion_offsets();
+  for (const AttitudeResidual a :
+       {AttitudeResidual::dtheta, AttitudeResidual::psi, AttitudeResidual::e_R, AttitudeResidual::log}) {
+    SCOPED_TRACE(static_cast<int>(a));
+    const TrackingResidual r(top, {{"q", 2.0, a}, {"w", 1.0}});
+    for (int trial = 0; trial < 30; ++trial) {
+      Eigen::VectorXd x(top.nx()), u = Eigen::VectorXd::Zero(top.nu());
+      for (int i = 0; i < x.size(); ++i) x[i] = n(rng);
+      std::vector<double> data(static_cast<std::size_t>(top.nx() + top.nu()), 0.0);
+      const Quat<double> qr = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
+      for (int i = 0; i < 4; ++i) data[static_cast<std::size_t>(i)] = qr[static_cast<std::size_t>(i)];
+      // Error angles: random, then 1e-5 rad (the log's series), 3 degrees and 170 degrees.
+      const double angles[] = {-1.0, 1e-5, 0.05, 2.967};
+      const double angle = angles[trial % 4];
+      Quat<double> q = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
+      if (angle > 0.0) {
+        const Vec3<double> axis{n(rng), n(rng), n(rng)};
+        const double s = angle / std::sqrt(dot(axis, axis));
+        q = quat_plus(qr, Vec3<double>{s * axis[0], s * axis[1], s * axis[2]});
+        if (trial % 3 == 0) q = {-q[0], -q[1], -q[2], -q[3]};
+      } else if (std::abs(attitude_error_scalar(q, qr)) < 0.05) {
+        continue;  // within 6 degrees of 180: psi and e_R have their kink there
+      }
+      for (int i = 0; i < 4; ++i) x[i] = q[static_cast<std::size_t>(i)];
+      Eigen::VectorXd out(r.size());
+      Eigen::MatrixXd jx(r.size(), top.nx()), ju(r.size(), top.nu());
+      r.jacobian(x, u, data, out, jx, ju);
+      auto f = [&](const Eigen::VectorXd& xx) {
+        Eigen::VectorXd o(r.size());
+        r.evaluate(xx, u, data, o);
+        return o;
+      };
+      DerivativeCheckOptions o;
+      o.step = 1e-6;
+      o.tolerance = 1e-7;
+      const DerivativeCheckResult c = check_jacobian(f, x, jx * tangent_basis(x, quats), quats, o);
+      EXPECT_TRUE(c.ok) << "trial " << trial << ": " << c.report();
+    }
+  }
+}
+
+/// The cost r^T W r of every attitude residual: the same for q and -q; Delta Theta's
+/// and e_R's is sin^2(angle/2) <= 1, psi's Psi = 2 - 2 cos(angle/2) <= 2 and the log's
+/// the angle squared (the shortest rotation: <= pi^2), at random attitudes.
+TEST(TrackingResidual, AttitudeCostsAreSignInvariantAndFollowTheirClosedForms) {
+  const testing::TopModel top;
+  std::mt19937 rng(32);
+  std::normal_distribution<double> n;
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(top.nu());
+  for (int trial = 0; trial < 200; ++trial) {
+    const Quat<double> qr = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
+    const Quat<double> q = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
+    std::vector<double> data(static_cast<std::size_t>(top.nx() + top.nu()), 0.0);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(top.nx()), xm = x;
+    for (int i = 0; i < 4; ++i) {
+      data[static_cast<std::size_t>(i)] = qr[static_cast<std::size_t>(i)];
+      x[i] = q[static_cast<std::size_t>(i)];
+      xm[i] = -q[static_cast<std::size_t>(i)];
+    }
+    const double angle = 2.0 * std::acos(std::min(1.0, std::abs(attitude_error_scalar(q, qr))));  // in [0, pi]
+    const std::pair<AttitudeResidual, double> expected[] = {
+        {AttitudeResidual::dtheta, std::pow(std::sin(angle / 2.0), 2)},
+        {AttitudeResidual::e_R, std::pow(std::sin(angle / 2.0), 2)},
+        {AttitudeResidual::psi, 2.0 - 2.0 * std::cos(angle / 2.0)},
+        {AttitudeResidual::log, angle * angle}};
+    for (const auto& [a, cost] : expected) {
+      const TrackingResidual r(top, {{"q", 1.0, a}});
+      Eigen::VectorXd rp(3), rm(3);
+      r.evaluate(x, u, data, rp);
+      r.evaluate(xm, u, data, rm);
+      EXPECT_NEAR(rp.squaredNorm(), rm.squaredNorm(), 1e-12) << static_cast<int>(a);
+      EXPECT_NEAR(rp.squaredNorm(), cost, 1e-12) << static_cast<int>(a);
+      if (a == AttitudeResidual::dtheta) {
+        EXPECT_LE(rp.norm(), 1.0 + 1e-15);  // |Delta Theta| <= 1 (App. A)
+      }
+    }
+  }
 }
 
 }  // namespace

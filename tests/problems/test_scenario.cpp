@@ -50,6 +50,8 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const Expected& e : kShipped) names.push_back(e.name);
   // Experiments whose offline problem repeats one above (docs/experiments.md).
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
+  // The large-rotation experiments (setpoint re-orientations, docs/attitude.md).
+  for (const char* n : {"yaw170", "roll90"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
   for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
@@ -270,6 +272,7 @@ TEST(Scenario, BaseLoadsWithDefaults) {
   EXPECT_DOUBLE_EQ(s.obstacles[0].clearance, 0.5);  // the family's r_clear of a single vehicle
   EXPECT_EQ(s.controller.N, 20);
   EXPECT_DOUBLE_EQ(s.controller.W_thetaN, 20.0);
+  EXPECT_EQ(s.controller.attitude_error, core::AttitudeResidual::dtheta);
   EXPECT_EQ(s.planner.transcription, "multiple_shooting");
   EXPECT_TRUE(std::isinf(s.bounds.state_upper[3]));
 }
@@ -282,6 +285,14 @@ TEST(Scenario, OptionalSectionsAreRead) {
       "opt.yaml");
   EXPECT_EQ(s.controller.N, 40);
   EXPECT_DOUBLE_EQ(s.controller.W_pN, 7.0);  // defaults to W_p
+  for (const auto& [name, a] : {std::pair{"psi", core::AttitudeResidual::psi}, std::pair{"e_R", core::AttitudeResidual::e_R},
+                                std::pair{"log", core::AttitudeResidual::log}}) {
+    const Scenario e = load_scenario_from_string(kBase + "controller: {attitude_error: " + name + "}\n", "att.yaml");
+    EXPECT_EQ(e.controller.attitude_error, a);
+    // The NMPC's stage residual: 3 (p) + 3 (the attitude residual) + nu rows, with that residual.
+    EXPECT_EQ(build_nmpc_ocp(e).stage_costs()[0].residual->size(), 3 + 3 + 6);
+    EXPECT_EQ(load_scenario_from_string(scenario_yaml(e), "again.yaml").controller.attitude_error, a);
+  }
   EXPECT_EQ(s.planner.backend, "altro");
   ASSERT_EQ(s.planner.options.size(), 2u);
   EXPECT_EQ(s.planner.options[0], std::make_pair(std::string("max_iter"), std::string("50")));
@@ -313,6 +324,15 @@ obstacles: [{center: [2, 0], radius: 0.3, margin: 0.1}]
   EXPECT_NEAR(g.x(1, 10), 0.7, 1e-12);  // round on +y, the side with more room (3 m vs 1 m)
   EXPECT_NEAR(g.x(2, 10), 3.0 + 0.5 * (2.0 * std::numbers::pi - 6.0), 1e-12);  // yaw along the short way round
   EXPECT_GE(ocp.min_obstacle_clearance(g.x), -1e-12);
+  // controller.attitude_error needs a quaternion orientation (the planar yaw is an angle).
+  Scenario psi = s;
+  psi.controller.attitude_error = core::AttitudeResidual::psi;
+  try {
+    (void)build_nmpc_ocp(psi);
+    ADD_FAILURE() << "psi accepted on a planar model";
+  } catch (const core::ValidationError& e) {
+    EXPECT_EQ(e.field(), "controller.attitude_error");
+  }
   EXPECT_EQ(load_error(R"(model: {family: planar}
 initial: {p: [0, 0, 0]}
 cost: {weights: {p: 1}}
@@ -431,6 +451,8 @@ TEST(Scenario, MalformedFilesNameTheField) {
        "bad.yaml:2: simulation.grasp: a grasp needs simulation.then"},
       {"controller QP solver", "name: base", "name: base\ncontroller: {qp_solver: osqp}",
        "bad.yaml:2: controller.qp_solver: unknown value 'osqp' (expected one of: structured, condensed)"},
+      {"controller attitude error", "name: base", "name: base\ncontroller: {attitude_error: quat}",
+       "bad.yaml:2: controller.attitude_error: unknown value 'quat' (expected one of: raw, dtheta, psi, e_R, log)"},
       {"controller bounds group", "name: base", "name: base\ncontroller: {bounds: {x: [0, 1]}}",
        "bad.yaml:2: controller.bounds.x: unknown state group 'x'"},
       {"soft family", "name: base", "name: base\ncontroller: {soft: {walls: {}}}",
@@ -542,9 +564,9 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     EXPECT_EQ(std::string(e.what()),
               "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
               "chain_of_masses, formation_approach, formation_payload, "
-              "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, step, step_payload, "
+              "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, roll90, step, step_payload, "
               "step_unconstrained, "
-              "two_obstacles, unmodelled_payload, waypoint_step)");
+              "two_obstacles, unmodelled_payload, waypoint_step, yaw170)");
   }
 }
 
