@@ -4,13 +4,13 @@
 // their AD Jacobians.  `ocplab report DIR` draws them (docs/attitude.md).
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <numbers>
 #include <sstream>
 
 #include "apps/command_support.hpp"
 #include "apps/commands.hpp"
+#include "control/run_files.hpp"
 #include "core/costs.hpp"
 #include "core/validation.hpp"
 #include "problems/scenario.hpp"
@@ -80,14 +80,9 @@ int run_attitude_errors(const AttitudeErrorsArgs& args) {
       const core::Vec3<double> er = core::attitude_error_eR(rm, rr);  // eq. A.14 (corrected), NaN at 180 degrees
       csv << "," << core::attitude_error_psi(rm, rr) << "," << er[0] << "," << er[1] << "," << er[2] << "\n";
     }
-    std::filesystem::create_directories(args.out);
+    control::make_directory(args.out);
     const std::string path = (std::filesystem::path(args.out) / "attitude_errors.csv").string();
-    {
-      std::ofstream f(path + ".tmp");
-      f << csv.str();
-      if (!f) throw std::runtime_error(path + ": cannot write");
-    }
-    std::filesystem::rename(path + ".tmp", path);
+    control::write_file_atomically(path, csv.str());
     std::cout << "wrote " << path << " (" << n + 1 << " angles; `ocplab report " << args.out << "` draws it)\n";
     return 0;
   });
