@@ -66,6 +66,20 @@ TEST(AttitudeErrorsCommand, WritesTheErrorsTheirCostsAndGradientsOverTheSweep) {
   }
 }
 
+TEST(AttitudeErrorsCommand, ReportDrawsAppendixAsFigures) {
+  AttitudeErrorsArgs args;
+  args.out = (std::filesystem::path(::testing::TempDir()) / "attitude_errors_report").string();
+  args.step_deg = 10.0;
+  ASSERT_EQ(call(run_attitude_errors, args).exit_code, 0);
+  ReportArgs r;
+  r.dir = args.out;
+  const testing::CommandCall c = call(run_report, r);
+  ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+  for (const char* stem : {"attitude_error_vectors", "attitude_error_magnitudes", "attitude_error_gradients"}) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(args.out + "/report/" + stem + ".png")) << stem;
+  }
+}
+
 TEST(AttitudeErrorsCommand, RejectsABadStepNamingTheOption) {
   AttitudeErrorsArgs args;
   args.out = (std::filesystem::path(::testing::TempDir()) / "attitude_errors_bad").string();

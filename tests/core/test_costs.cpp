@@ -186,8 +186,8 @@ TEST(TrackingResidual, AttitudeResidualJacobiansMatchFiniteDifferencesOnTheManif
       std::vector<double> data(static_cast<std::size_t>(top.nx() + top.nu()), 0.0);
       const Quat<double> qr = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
       for (int i = 0; i < 4; ++i) data[static_cast<std::size_t>(i)] = qr[static_cast<std::size_t>(i)];
-      // Error angles: random, then 1e-5 rad (the log's series), 3 degrees and 170 degrees.
-      const double angles[] = {-1.0, 1e-5, 0.05, 2.967};
+      // Error angles: random, then 1e-7 rad (inside the log's series, angle < 2e-6), 3 and 170 degrees.
+      const double angles[] = {-1.0, 1e-7, 0.05, 2.967};
       const double angle = angles[trial % 4];
       Quat<double> q = quat_normalized(Quat<double>{n(rng), n(rng), n(rng), n(rng)});
       if (angle > 0.0) {
