@@ -8,11 +8,22 @@
 #include "backends/ipopt/ipopt_ocp_solver.hpp"
 #include "backends/nlopt/slsqp_ocp_solver.hpp"
 #include "backends/rti/rti_ocp_solver.hpp"
+#include "core/time_scaling.hpp"
 #include "core/validation.hpp"
 
 namespace ocplab::backends {
 
-Support OcpSolver::supports(const core::Ocp& /*ocp*/) const { return {}; }
+Support OcpSolver::supports(const core::Ocp& ocp) const {
+  // A free initial state component (the duration of a free-time problem) is a variable
+  // of the transcriptions that carry x_0: multiple shooting and collocation.
+  const std::string t = transcription();
+  if (ocp.has_free_initial_state() && t != "multiple_shooting" && t != "collocation") {
+    return {false, "a free initial state component (horizon.free_time) needs x_0 among the NLP's variables: "
+                   "multiple_shooting or collocation with ipopt or nlopt-slsqp" +
+                       (t.empty() ? std::string() : " (this is " + t + ")")};
+  }
+  return {};
+}
 
 OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, const OcpResult* warm) {
   const auto start = std::chrono::steady_clock::now();
@@ -35,6 +46,7 @@ OcpResult OcpSolver::solve(const core::Ocp& ocp, const core::Trajectory& guess, 
                                                 "altro and nlopt-slsqp only (make them hard for this backend)");
     } else {
       result = do_solve(ocp, guess, warm);
+      core::to_physical_time(ocp, result.trajectory);  // a free-time plan's knots at k T / N
     }
   } catch (const core::ValidationError& e) {
     fail(core::StatusCode::invalid_input, e.what());

@@ -40,6 +40,9 @@ core::Trajectory phase_reference(const Scenario& s, const PlanProvider& planner,
       return ref;
     }
     ref = plan.trajectory;
+    // A free-time plan carries its duration T as a last state (core/time_scaling.hpp):
+    // the controller tracks the model's states, on the plan's own times.
+    if (const int nx = s.model.model->nx(); ref.x.rows() > nx) ref.x.conservativeResize(nx, Eigen::NoChange);
     for (double& t : ref.t) t += t0;
     return ref;
   }

@@ -60,6 +60,10 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
   j["scenario"] = scenario.name;
   j["scenario_file"] = scenario.file;
   const bool has_traj = r.trajectory.x.cols() == ocp.horizon() + 1;
+  // The plan's duration: horizon.free_time's optimized T (dt = T / N), else (knots - 1) dt.
+  j["final_time_s"] = has_traj && !r.trajectory.t.empty() ? number(r.trajectory.t.back()) : nlohmann::json(nullptr);
+  j["free_time"] = scenario.free_time.has_value();
+  if (scenario.free_time && has_traj && !r.trajectory.t.empty()) j["dt"] = r.trajectory.t.back() / ocp.horizon();
   j["min_obstacle_clearance_m"] =
       has_traj && !ocp.obstacles().empty() ? number(ocp.min_obstacle_clearance(r.trajectory.x)) : nlohmann::json(nullptr);
   j["state_names"] = ocp.model().state_names();

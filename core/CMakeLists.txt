@@ -9,6 +9,7 @@ add_library(ocplab_core
   nlp.cpp
   ocp.cpp
   costs.cpp
+  time_scaling.cpp
   option_table.cpp
   dense_kernels.cpp
   interrupt.cpp

@@ -68,6 +68,26 @@ double Ocp::time_at(int k) const {
   return t;
 }
 
+void Ocp::set_initial_state_free(int i, double lower, double upper) {
+  if (i < 0 || i >= nx()) throw ValidationError("initial_state", "free component " + std::to_string(i) + " out of range");
+  if (!std::isfinite(lower) || !std::isfinite(upper) || !(lower <= upper)) {
+    throw ValidationError("initial_state", "free component " + std::to_string(i) + ": bounds must be finite and ordered");
+  }
+  for (auto& [j, range] : x0_free_) {
+    if (j == i) {
+      range = {lower, upper};
+      return;
+    }
+  }
+  x0_free_.push_back({i, {lower, upper}});
+}
+
+std::pair<double, double> Ocp::initial_state_range(int i) const {
+  for (const auto& [j, range] : x0_free_)
+    if (j == i) return range;
+  return {x0_[i], x0_[i]};
+}
+
 void Ocp::set_initial_state(const Eigen::VectorXd& x0) {
   require_size("initial_state", x0.size(), nx());
   require_finite("initial_state", x0);

@@ -19,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/model.hpp"
@@ -90,6 +91,14 @@ class Ocp {
   // Initial state.
   void set_initial_state(const Eigen::VectorXd& x0);
   [[nodiscard]] const Eigen::VectorXd& initial_state() const { return x0_; }
+  /// Leaves component i of x_0 free in [lower, upper] (a decision variable; its
+  /// initial_state() value is then only the guess), e.g. the duration of a free-time
+  /// problem (core/time_scaling.hpp).  Transcriptions with x_0 among their variables
+  /// (multiple shooting, collocation) honour it; the other backends refuse such an OCP.
+  void set_initial_state_free(int i, double lower, double upper);
+  [[nodiscard]] bool has_free_initial_state() const { return !x0_free_.empty(); }
+  /// The bounds of x_0's component i: [x0_i, x0_i], or its free range.
+  [[nodiscard]] std::pair<double, double> initial_state_range(int i) const;
 
   // References: column k of the (nx + nu) x (N + 1) matrix is the data of stage k.
   void set_state_reference(const Eigen::VectorXd& x_ref);          // every stage
@@ -177,6 +186,7 @@ class Ocp {
   std::vector<double> parameters_;
   std::vector<double> dt_;
   Eigen::VectorXd x0_;
+  std::vector<std::pair<int, std::pair<double, double>>> x0_free_;  // (component, [lower, upper])
   Eigen::MatrixXd references_;
   std::vector<CostTerm> stage_costs_;
   std::vector<CostTerm> terminal_costs_;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 
+#include "core/time_scaling.hpp"
 #include "core/validation.hpp"
 #include "problems/data_directory.hpp"
 
@@ -412,8 +413,16 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
   const core::Model& model = *s.model.model;
 
   if (const auto h = root.optional("horizon")) {
-    io::read_table(*h, horizon_table(), s);
+    io::read_table(*h, horizon_table(), s, {"free_time"});
     s.locations["horizon"] = h->where();
+    if (const auto f = h->optional("free_time")) {
+      Scenario::FreeTime ft;
+      io::read_table(*f, free_time_table(), ft);
+      if (!f->has("min") || !f->has("max")) f->fail("needs min and max [s]");
+      if (!(ft.max > ft.min)) (*f)["max"].fail("must be > min (got " + core::format_real(ft.max) + " <= " + core::format_real(ft.min) + ")");
+      s.free_time = ft;
+      s.locations["horizon.free_time"] = f->where();
+    }
   }
 
   const YamlReader initial = root["initial"];
@@ -565,19 +574,35 @@ core::Ocp build_planning_ocp(const Scenario& s) {
     if (!s.model.model) throw core::ValidationError("model", "the scenario has no model");
     if (s.knots < 2)
       throw core::ValidationError("horizon.knots", "must be at least 2 (got " + std::to_string(s.knots) + ")");
-    core::Ocp ocp(s.model.model, s.model.parameters, s.knots - 1, s.dt);
-    ocp.set_initial_state(s.initial_state);
-    ocp.set_state_reference(s.cost.reference);
+    // horizon.free_time: the model's state gains the duration T (core/time_scaling.hpp),
+    // free in [min, max] from the guess (knots - 1) dt clamped into them.
+    const double nominal = (s.knots - 1) * s.dt;
+    std::shared_ptr<const core::Model> model_ptr = s.model.model;
+    if (s.free_time) model_ptr = std::make_shared<core::TimeScaledModel>(s.model.model, nominal);
+    auto extended = [&](const Eigen::VectorXd& v, double last) {
+      if (!s.free_time) return v;
+      Eigen::VectorXd e(v.size() + 1);
+      e << v, last;
+      return e;
+    };
+    core::Ocp ocp(model_ptr, s.model.parameters, s.knots - 1, s.dt);
+    const double guess_t = s.free_time ? std::clamp(nominal, s.free_time->min, s.free_time->max) : 0.0;
+    ocp.set_initial_state(extended(s.initial_state, guess_t));
+    ocp.set_state_reference(extended(s.cost.reference, 0.0));
     const core::Model& model = ocp.model();
     if (!s.cost.stage.empty()) ocp.add_stage_cost(core::tracking_cost(model, "scenario_stage", s.cost.stage));
     if (!s.cost.terminal.empty()) {
       ocp.add_terminal_cost(core::tracking_cost(model, "scenario_terminal", s.cost.terminal));
     }
-    ocp.set_state_bounds(s.bounds.state_lower, s.bounds.state_upper);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    ocp.set_state_bounds(extended(s.bounds.state_lower, -kInf), extended(s.bounds.state_upper, kInf));
     ocp.set_input_bounds(s.bounds.input_lower, s.bounds.input_upper);
     if (std::find(s.goal_mask.begin(), s.goal_mask.end(), true) != s.goal_mask.end()) {
-      ocp.set_goal(s.goal_state, s.goal_mask);
+      std::vector<bool> mask = s.goal_mask;
+      if (s.free_time) mask.push_back(false);
+      ocp.set_goal(extended(s.goal_state, 0.0), mask);
     }
+    if (s.free_time) core::make_free_time(ocp, s.free_time->min, s.free_time->max, s.free_time->weight);
     for (const core::SphereObstacle& o : s.obstacles) ocp.add_obstacle(o, "p", s.planner.soft_obstacles);
     ocp.set_state_bounds_soft(s.planner.soft_state_bounds);
     ocp.validate();
@@ -667,9 +692,11 @@ core::Trajectory initial_guess(const Scenario& s, const core::Ocp& ocp) {
   for (int k = 0; k < n; ++k)
     guess.t[static_cast<std::size_t>(k) + 1] =
         guess.t[static_cast<std::size_t>(k)] + ocp.time_steps()[static_cast<std::size_t>(k)];
-  const Eigen::VectorXd& from = s.initial_state;
+  // The OCP's initial state: the scenario's, and a free-time OCP's guessed duration.
+  Eigen::VectorXd from = ocp.initial_state();
+  from.head(s.initial_state.size()) = s.initial_state;
   Eigen::VectorXd to = from;
-  for (int i = 0; i < model.nx(); ++i) {
+  for (int i = 0; i < static_cast<int>(s.goal_mask.size()); ++i) {
     if (s.goal_mask[static_cast<std::size_t>(i)]) to[i] = s.goal_state[i];
   }
   guess.x.resize(model.nx(), n + 1);

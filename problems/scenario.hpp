@@ -55,6 +55,16 @@ struct Scenario {
   std::string model_yaml;  // the model section as read (for scenario_yaml); "" when built in code
   int knots = 1001;  // horizon.knots: N + 1 knots = N intervals (Table 6.2)
   double dt = 0.1;   // horizon.dt [s] (Table 6.2)
+  /// horizon.free_time: the duration T a decision variable in [min, max] (the
+  /// intervals equal, dt = T / (knots - 1)) with the cost weight * T added; horizon.dt
+  /// then only sets the nominal grid and the guess T = clamp((knots - 1) dt, min, max).
+  /// build_planning_ocp scales the dynamics by T (core/time_scaling.hpp).
+  struct FreeTime {
+    double min = 0.0;     // [s], > 0
+    double max = 0.0;     // [s], > min
+    double weight = 1.0;  // >= 0
+  };
+  std::optional<FreeTime> free_time;
   Eigen::VectorXd initial_state;
   Eigen::VectorXd goal_state;   // nx; meaningful where goal_mask
   std::vector<bool> goal_mask;  // nx; true for the components of the goal's groups (all false: no goal)
@@ -155,6 +165,7 @@ const core::EnumTable<ScenarioCost::Type>& cost_type_table();
 const core::EnumTable<core::AttitudeResidual>& attitude_residual_table();
 const core::EnumTable<Scenario::Simulation::Reference>& reference_table();
 const core::OptionTable<Scenario>& horizon_table();                    // horizon
+const core::OptionTable<Scenario::FreeTime>& free_time_table();       // horizon.free_time
 const core::OptionTable<Scenario::Controller>& controller_table();     // controller (but bounds, soft)
 /// controller.soft.<family>: its prices as read (defaults: an L1 price well above the
 /// NMPC's obstacle multipliers, tens on the thesis's problems, so that the penalty is

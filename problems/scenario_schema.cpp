@@ -48,6 +48,16 @@ const core::OptionTable<Scenario>& horizon_table() {
   return table;
 }
 
+const core::OptionTable<Scenario::FreeTime>& free_time_table() {
+  using F = Scenario::FreeTime;
+  using T = core::OptionTable<F>;
+  static const T table("horizon.free_time",
+                       {T::real("min", &F::min, R::positive(), "shortest duration T [s] (required)"),
+                        T::real("max", &F::max, R::positive(), "longest duration T [s], > min (required)"),
+                        T::real("weight", &F::weight, R::nonnegative(), "cost weight * T added")});
+  return table;
+}
+
 const core::OptionTable<Scenario::Controller>& controller_table() {
   using C = Scenario::Controller;
   using T = core::OptionTable<C>;

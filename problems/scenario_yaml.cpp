@@ -96,6 +96,11 @@ void emit_planning_sections(YAML::Emitter& e, const Scenario& s) {
   if (!s.model_yaml.empty()) e << YAML::Key << "model" << YAML::Value << YAML::Load(s.model_yaml);
   e << YAML::Key << "horizon" << YAML::Value;
   emit_table(e, horizon_table(), s, true);
+  if (s.free_time) {
+    e << YAML::Key << "free_time" << YAML::Value;
+    emit_table(e, free_time_table(), *s.free_time, true);
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
   e << YAML::Key << "initial" << YAML::Value;
   emit_state(e, model, s.initial_state, nullptr);

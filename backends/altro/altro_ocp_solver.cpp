@@ -11,6 +11,7 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) {
 }
 
 Support AltroOcpSolver::supports(const core::Ocp& ocp) const {
+  if (const Support free = OcpSolver::supports(ocp); !free.ok) return free;
   const std::string why = altro::AltroSolver::unsupported(ocp);
   return {why.empty(), why};
 }

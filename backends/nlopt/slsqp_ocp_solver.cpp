@@ -16,6 +16,7 @@ SlsqpOcpSolver::SlsqpOcpSolver(const SolverConfig& config)
 }
 
 Support SlsqpOcpSolver::supports(const core::Ocp& ocp) const {
+  if (const Support free = OcpSolver::supports(ocp); !free.ok) return free;
   const int inputs = ocp.horizon() * ocp.nu();
   int variables = transcription_ == "single_shooting" ? inputs
                   : transcription_ == "multiple_shooting"

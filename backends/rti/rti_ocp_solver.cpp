@@ -13,6 +13,7 @@ RtiOcpSolver::RtiOcpSolver(const SolverConfig& config) : progress_(config.progre
 }
 
 Support RtiOcpSolver::supports(const core::Ocp& ocp) const {
+  if (const Support free = OcpSolver::supports(ocp); !free.ok) return free;
   const std::string why = rti::RtiSqp::unsupported(ocp);
   return {why.empty(), why};
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "core/validation.hpp"
 
@@ -42,7 +43,7 @@ void HermiteSimpsonNlp::bounds(std::span<double> z_l, std::span<double> z_u, std
     const int o = point_offset(j);
     for (int i = 0; i < nx_; ++i) {
       double lo = ocp_.state_lower()[i], hi = ocp_.state_upper()[i];
-      if (j == 0) lo = hi = ocp_.initial_state()[i];
+      if (j == 0) std::tie(lo, hi) = ocp_.initial_state_range(i);
       if (j == np_ - 1 && terms_.fixed_by_goal(i)) lo = hi = ocp_.goal()[i];
       z_l[o + i] = lo;
       z_u[o + i] = hi;

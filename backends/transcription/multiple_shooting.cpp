@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "core/validation.hpp"
 
@@ -36,7 +37,7 @@ void MultipleShootingNlp::bounds(std::span<double> z_l, std::span<double> z_u, s
   for (int k = 0; k <= n_; ++k) {
     for (int i = 0; i < nx_; ++i) {
       double lo = ocp_.state_lower()[i], hi = ocp_.state_upper()[i];
-      if (k == 0) lo = hi = ocp_.initial_state()[i];
+      if (k == 0) std::tie(lo, hi) = ocp_.initial_state_range(i);
       if (k == n_ && terms_.fixed_by_goal(i)) lo = hi = ocp_.goal()[i];
       z_l[x_offset(k) + i] = lo;
       z_u[x_offset(k) + i] = hi;

@@ -23,3 +23,7 @@ ocplab_add_test(test_nlopt
 ocplab_add_test(test_soft_planners
   SOURCES test_soft_planners.cpp ../support/nlp_check.cpp
   LIBS ocplab_backends ocplab_problems)
+
+ocplab_add_test(test_free_time
+  SOURCES test_free_time.cpp ../support/nlp_check.cpp
+  LIBS ocplab_backends ocplab_problems)

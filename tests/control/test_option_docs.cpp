@@ -33,6 +33,7 @@ std::string generated() {
     md += "### " + title + "\n\n" + table + "\n";
   };
   section("`horizon`", problems::horizon_table().markdown());
+  section("`horizon.free_time`", problems::free_time_table().markdown());
   section("`controller` (and `bounds`, a bounds map)", problems::controller_table().markdown());
   section("`controller.soft.obstacles`, `controller.soft.state_bounds`, `planner.soft.obstacles`, "
           "`planner.soft.state_bounds` (`{}`: the defaults)",

@@ -52,6 +52,8 @@ TEST(Scenario, ShippedListIsTheThesisFilesAndTheClosedLoopExperiments) {
   for (const char* n : {"waypoint_step", "unmodelled_payload", "formation_payload"}) names.push_back(n);
   // The large-rotation experiments (setpoint re-orientations, docs/attitude.md).
   for (const char* n : {"yaw170", "roll90"}) names.push_back(n);
+  // The minimum-time versions of step and obstacle (horizon.free_time).
+  for (const char* n : {"step_min_time", "obstacle_min_time"}) names.push_back(n);
   // Other families' scenarios (problems/models/scenarios/).
   names.push_back("planar_slalom");
   for (const char* n : {"cartpole_swingup", "car_parallel_park", "quadrotor_obstacles", "chain_of_masses"}) {
@@ -451,6 +453,16 @@ TEST(Scenario, MalformedFilesNameTheField) {
        "bad.yaml:2: simulation.grasp: a grasp needs simulation.then"},
       {"controller QP solver", "name: base", "name: base\ncontroller: {qp_solver: osqp}",
        "bad.yaml:2: controller.qp_solver: unknown value 'osqp' (expected one of: structured, condensed)"},
+      {"free time min", "horizon: {knots: 11, dt: 0.1}", "horizon: {knots: 11, dt: 0.1, free_time: {min: 0, max: 5}}",
+       "bad.yaml:5: horizon.free_time.min: must be positive (got 0)"},
+      {"free time max", "horizon: {knots: 11, dt: 0.1}", "horizon: {knots: 11, dt: 0.1, free_time: {min: 5, max: 5}}",
+       "bad.yaml:5: horizon.free_time.max: must be > min (got 5 <= 5)"},
+      {"free time weight", "horizon: {knots: 11, dt: 0.1}", "horizon: {knots: 11, dt: 0.1, free_time: {min: 1, max: 5, weight: -1}}",
+       "bad.yaml:5: horizon.free_time.weight: must be non-negative (got -1)"},
+      {"free time limits", "horizon: {knots: 11, dt: 0.1}", "horizon: {knots: 11, dt: 0.1, free_time: {min: 1}}",
+       "bad.yaml:5: horizon.free_time: needs min and max [s]"},
+      {"free time key", "horizon: {knots: 11, dt: 0.1}", "horizon: {knots: 11, dt: 0.1, free_time: {min: 1, max: 2, T: 3}}",
+       "bad.yaml:5: horizon.free_time.T: unknown key"},
       {"controller attitude error", "name: base", "name: base\ncontroller: {attitude_error: quat}",
        "bad.yaml:2: controller.attitude_error: unknown value 'quat' (expected one of: raw, dtheta, psi, e_R, log)"},
       {"controller bounds group", "name: base", "name: base\ncontroller: {bounds: {x: [0, 1]}}",
@@ -564,7 +576,7 @@ TEST(Scenario, ResolveFindsShippedFilesAndListsThemOtherwise) {
     EXPECT_EQ(std::string(e.what()),
               "scenario: no file or shipped scenario 'stpe' (shipped: car_parallel_park, cartpole_swingup, "
               "chain_of_masses, formation_approach, formation_payload, "
-              "formation_transport, obstacle, obstacle_payload, planar_slalom, quadrotor_obstacles, roll90, step, step_payload, "
+              "formation_transport, obstacle, obstacle_min_time, obstacle_payload, planar_slalom, quadrotor_obstacles, roll90, step, step_min_time, step_payload, "
               "step_unconstrained, "
               "two_obstacles, unmodelled_payload, waypoint_step, yaw170)");
   }

@@ -1,0 +1,177 @@
+// Free final time by time scaling (core/time_scaling.hpp): the NLP's derivatives with
+// respect to the duration T against finite differences (multiple shooting and
+// collocation), Ipopt's minimum time against the analytic bang-bang time of a double
+// integrator, the limits validated with the field named, and the backends that cannot
+// carry a free x_0 refusing through supports().
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "backends/solver.hpp"
+#include "backends/transcription/transcription.hpp"
+#include "core/time_scaling.hpp"
+#include "core/validation.hpp"
+#include "problems/scenario.hpp"
+#include "tests/support/nlp_check.hpp"
+
+namespace ocplab {
+namespace {
+
+/// x = [p, v], u = [a]: p' = v, v' = a.
+class DoubleIntegrator : public core::ModelBase<DoubleIntegrator> {
+ public:
+  std::string name() const override { return "double_integrator"; }
+  int nx() const override { return 2; }
+  int nu() const override { return 1; }
+  int np() const override { return 0; }
+  std::vector<core::StateGroup> state_groups() const override {
+    return {{"p", 0, 1, core::GroupKind::vector}, {"v", 1, 1, core::GroupKind::vector}};
+  }
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
+    xdot[0] = x[1];
+    xdot[1] = u[0];
+  }
+};
+
+/// Rest to rest over distance d with |a| <= a_max in N intervals; T free in [0.5, 10],
+/// guessed (and nominal) t0.  Minimum time: 2 sqrt(d / a_max).
+core::Ocp min_time_ocp(double d, double a_max, double t0, int n, double weight = 1.0) {
+  auto model = std::make_shared<core::TimeScaledModel>(std::make_shared<DoubleIntegrator>(), t0);
+  core::Ocp ocp(model, {}, n, t0 / n);
+  ocp.set_initial_state(Eigen::Vector3d(0.0, 0.0, t0));
+  ocp.set_input_bounds(Eigen::VectorXd::Constant(1, -a_max), Eigen::VectorXd::Constant(1, a_max));
+  ocp.set_goal(Eigen::Vector3d(d, 0.0, 0.0), {true, true, false});
+  core::make_free_time(ocp, 0.5, 10.0, weight);
+  ocp.validate();
+  return ocp;
+}
+
+TEST(FreeTime, NlpDerivativesWithRespectToTheDurationMatchFiniteDifferences) {
+  const core::Ocp ocp = min_time_ocp(1.0, 1.0, 3.0, 8);
+  for (const char* name : {"multiple_shooting", "collocation"}) {
+    SCOPED_TRACE(name);
+    auto nlp = backends::transcription::make_transcription(name, ocp);
+    // A point off the guess: random states and inputs, T = 2.7 (x_0's last component,
+    // variable 2 in both layouts).
+    std::vector<double> z(static_cast<std::size_t>(nlp->num_variables()));
+    nlp->initial_guess(z);
+    std::srand(3);
+    for (double& v : z) v += 0.3 * (std::rand() / double(RAND_MAX) - 0.5);
+    z[2] = 2.7;
+    std::vector<double> lambda(static_cast<std::size_t>(nlp->num_constraints()));
+    for (double& l : lambda) l = std::rand() / double(RAND_MAX) - 0.5;
+    const testing::NlpCheckResult r = testing::check_nlp(*nlp, z, lambda, 0.7);
+    EXPECT_TRUE(r.ok()) << r.report();
+    // The duration enters the objective (weight * T at x_N: d/dT_N = weight = 1) and the
+    // dynamics rows (x_0's T, variable 2, in every layout).  T_N's variable: found by packing
+    // a trajectory whose T row is 100 + k.
+    core::Trajectory marked = backends::transcription::hold_initial_state(ocp);
+    for (int k = 0; k <= ocp.horizon(); ++k) marked.x(2, k) = 100.0 + k;
+    const std::vector<double> packed = nlp->pack(marked);
+    int t_final = -1;
+    for (std::size_t i = 0; i < packed.size(); ++i)
+      if (packed[i] == 100.0 + ocp.horizon()) t_final = static_cast<int>(i);
+    ASSERT_GE(t_final, 0);
+    EXPECT_EQ(packed[2], 100.0);
+    std::vector<double> grad(z.size());
+    ASSERT_TRUE(nlp->gradient(z, grad));
+    EXPECT_NEAR(grad[static_cast<std::size_t>(t_final)], 1.0, 1e-12);
+    std::vector<double> jac(static_cast<std::size_t>(nlp->jacobian_structure().nnz()));
+    ASSERT_TRUE(nlp->jacobian(z, jac));
+    double t_column = 0.0;
+    for (int e = 0; e < nlp->jacobian_structure().nnz(); ++e)
+      if (nlp->jacobian_structure().cols[static_cast<std::size_t>(e)] == 2) t_column += std::abs(jac[static_cast<std::size_t>(e)]);
+    EXPECT_GT(t_column, 0.0);
+  }
+}
+
+TEST(FreeTime, IpoptFindsTheBangBangMinimumTime) {
+  // d = 1 m, a_max = 1 m/s^2: T* = 2 s.  Guess and nominal duration 3 s.
+  const core::Ocp ocp = min_time_ocp(1.0, 1.0, 3.0, 20);
+  for (const char* t : {"multiple_shooting", "collocation"}) {
+    SCOPED_TRACE(t);
+    auto solver = backends::make_solver("ipopt", {.transcription = t});
+    ASSERT_TRUE(solver->supports(ocp).ok);
+    const backends::OcpResult r = solver->solve(ocp, backends::transcription::hold_initial_state(ocp));
+    ASSERT_TRUE(r.summary.status.ok()) << r.summary.status.message;
+    const double duration = r.trajectory.x(2, 0);
+    // Piecewise-constant inputs on an even grid hold the bang-bang optimum exactly (both
+    // transcriptions reach 2.00000003 s or closer; Ipopt's tolerance is 1e-8).
+    EXPECT_NEAR(duration, 2.0, 1e-5);
+    // T is equal at every knot (zero dynamics) and every bound holds.
+    EXPECT_LT((r.trajectory.x.row(2).array() - duration).abs().maxCoeff(), 1e-8);
+    EXPECT_LE(r.trajectory.u.cwiseAbs().maxCoeff(), 1.0 + 1e-8);
+    EXPECT_NEAR(r.trajectory.x(0, 20), 1.0, 1e-8);
+    EXPECT_NEAR(r.trajectory.x(1, 20), 0.0, 1e-8);
+  }
+}
+
+TEST(FreeTime, LimitsAreValidatedWithTheFieldNamed) {
+  auto field = [](double lo, double hi, double w) {
+    auto model = std::make_shared<core::TimeScaledModel>(std::make_shared<DoubleIntegrator>(), 2.0);
+    core::Ocp ocp(model, {}, 4, 0.5);
+    try {
+      core::make_free_time(ocp, lo, hi, w);
+    } catch (const core::ValidationError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(field(1.0, 3.0, 1.0), "accepted");
+  EXPECT_EQ(field(0.0, 3.0, 1.0), "horizon.free_time.min");
+  EXPECT_EQ(field(-1.0, 3.0, 1.0), "horizon.free_time.min");
+  EXPECT_EQ(field(2.0, 2.0, 1.0), "horizon.free_time.max");
+  EXPECT_EQ(field(2.0, 1.0, 1.0), "horizon.free_time.max");
+  EXPECT_EQ(field(1.0, 3.0, -0.1), "horizon.free_time.weight");
+  EXPECT_EQ(field(1.0, std::nan(""), 1.0), "horizon.free_time.max");
+}
+
+TEST(FreeTime, BackendsWithoutAFreeInitialStateSaySoThroughSupports) {
+  const core::Ocp ocp = min_time_ocp(1.0, 1.0, 3.0, 10);
+  for (const auto& [id, t] : {std::pair{"altro", ""}, std::pair{"rti", ""}, std::pair{"ipopt", "single_shooting"},
+                              std::pair{"nlopt-slsqp", "single_shooting"}}) {
+    SCOPED_TRACE(id);
+    backends::SolverConfig c;
+    c.transcription = t;
+    auto solver = backends::make_solver(id, c);
+    if (!solver->available()) continue;
+    const backends::Support s = solver->supports(ocp);
+    EXPECT_FALSE(s.ok);
+    EXPECT_NE(s.explanation.find("free initial state component"), std::string::npos) << s.explanation;
+  }
+}
+
+/// The shipped step_min_time planned by Ipopt with both transcriptions: one final time
+/// (within 1 %), every bound and the goal held, far below the thesis's fixed 100 s; ALTRO
+/// refuses it through supports().  About 10 s in Release; skipped in unoptimized builds.
+TEST(FreeTime, ShippedStepMinTimePlansToOneFinalTimeWithinEveryBound) {
+#ifndef NDEBUG
+  GTEST_SKIP() << "slow without optimization (run it in Release)";
+#endif
+  const problems::Scenario s = problems::load_scenario(problems::resolve_scenario("step_min_time"));
+  ASSERT_TRUE(s.free_time.has_value());
+  const core::Ocp ocp = problems::build_planning_ocp(s);
+  std::vector<double> finals;
+  for (const char* t : {"multiple_shooting", "collocation"}) {
+    SCOPED_TRACE(t);
+    auto solver = backends::make_solver("ipopt", {.transcription = t});
+    const backends::OcpResult r = solver->solve(ocp, problems::initial_guess(s, ocp));
+    ASSERT_TRUE(r.summary.status.ok()) << r.summary.status.message;
+    ASSERT_EQ(r.trajectory.t.size(), static_cast<std::size_t>(ocp.horizon()) + 1);
+    // The knots on the physical grid k T / N, T the duration state.
+    const double final_time = r.trajectory.t.back();
+    EXPECT_NEAR(final_time, r.trajectory.x(ocp.nx() - 1, 0), 1e-12);
+    EXPECT_NEAR(r.trajectory.t[1], final_time / ocp.horizon(), 1e-12);
+    EXPECT_LE(ocp.constraint_violation(r.trajectory.x, r.trajectory.u), 1e-6);
+    finals.push_back(final_time);
+  }
+  EXPECT_LT(std::abs(finals[0] - finals[1]), 0.01 * finals[0]) << finals[0] << " vs " << finals[1];
+  EXPECT_LT(finals[0], 100.0);
+  EXPECT_GT(finals[0], 5.0 / 0.4);  // 5 m at the speed bound 0.4 m/s is a lower bound
+  EXPECT_FALSE(backends::make_solver("altro")->supports(ocp).ok);
+}
+
+}  // namespace
+}  // namespace ocplab
