@@ -14,26 +14,12 @@
 #include "core/validation.hpp"
 #include "problems/scenario.hpp"
 #include "tests/support/nlp_check.hpp"
+#include "tests/support/test_models.hpp"
 
 namespace ocplab {
 namespace {
 
-/// x = [p, v], u = [a]: p' = v, v' = a.
-class DoubleIntegrator : public core::ModelBase<DoubleIntegrator> {
- public:
-  std::string name() const override { return "double_integrator"; }
-  int nx() const override { return 2; }
-  int nu() const override { return 1; }
-  int np() const override { return 0; }
-  std::vector<core::StateGroup> state_groups() const override {
-    return {{"p", 0, 1, core::GroupKind::vector}, {"v", 1, 1, core::GroupKind::vector}};
-  }
-  template <class T>
-  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
-    xdot[0] = x[1];
-    xdot[1] = u[0];
-  }
-};
+using testing::DoubleIntegrator;  // p' = v, v' = a (tests/support/test_models.hpp)
 
 /// Rest to rest over distance d with |a| <= a_max in N intervals; T free in [0.5, 10],
 /// guessed (and nominal) t0.  Minimum time: 2 sqrt(d / a_max).

@@ -16,29 +16,14 @@
 #include "backends/transcription/soft_transcription.hpp"
 #include "core/costs.hpp"
 #include "problems/scenario.hpp"
+#include "tests/support/test_models.hpp"
 
 namespace ocplab::backends {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-/// p' = v, v' = a (nx 2, nu 1): RK4 and Hermite-Simpson are exact for piecewise
-/// constant a.
-class DoubleIntegrator : public core::ModelBase<DoubleIntegrator> {
- public:
-  std::string name() const override { return "double_integrator"; }
-  int nx() const override { return 2; }
-  int nu() const override { return 1; }
-  int np() const override { return 0; }
-  std::vector<core::StateGroup> state_groups() const override {
-    return {{"p", 0, 1, core::GroupKind::vector}, {"v", 1, 1, core::GroupKind::vector}};
-  }
-  template <class T>
-  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
-    xdot[0] = x[1];
-    xdot[1] = u[0];
-  }
-};
+using testing::DoubleIntegrator;  // p' = v, v' = a (tests/support/test_models.hpp)
 
 /// minimize sum_k a_k^2 from v_0 = 2 with |a| <= 1 and v <= 1 at k = 1..N (dt 0.25):
 /// infeasible for k = 1..3.  Soft with a price above the input cost's marginal value,

@@ -49,4 +49,22 @@ class LinearModel : public core::ModelBase<LinearModel> {
   }
 };
 
+/// p' = v, v' = a (nx 2, nu 1): RK4 and Hermite-Simpson are exact for piecewise
+/// constant a.
+class DoubleIntegrator : public core::ModelBase<DoubleIntegrator> {
+ public:
+  std::string name() const override { return "double_integrator"; }
+  int nx() const override { return 2; }
+  int nu() const override { return 1; }
+  int np() const override { return 0; }
+  std::vector<core::StateGroup> state_groups() const override {
+    return {{"p", 0, 1, core::GroupKind::vector}, {"v", 1, 1, core::GroupKind::vector}};
+  }
+  template <class T>
+  void eval(std::span<const T> x, std::span<const T> u, std::span<const double> /*p*/, std::span<T> xdot) const {
+    xdot[0] = x[1];
+    xdot[1] = u[0];
+  }
+};
+
 }  // namespace ocplab::testing
