@@ -94,6 +94,16 @@ TEST(FreeTime, IpoptFindsTheBangBangMinimumTime) {
   }
 }
 
+TEST(FreeTime, SlsqpOnMultipleShootingFindsTheSameMinimumTime) {
+  const core::Ocp ocp = min_time_ocp(1.0, 1.0, 3.0, 10);
+  auto solver = backends::make_solver("nlopt-slsqp", {.transcription = "multiple_shooting"});
+  if (!solver->available()) GTEST_SKIP() << "no NLopt in this build";
+  ASSERT_TRUE(solver->supports(ocp).ok) << solver->supports(ocp).explanation;
+  const backends::OcpResult r = solver->solve(ocp, backends::transcription::hold_initial_state(ocp));
+  ASSERT_TRUE(r.summary.status.ok()) << r.summary.status.message;
+  EXPECT_NEAR(r.trajectory.t.back(), 2.0, 1e-4);
+}
+
 TEST(FreeTime, LimitsAreValidatedWithTheFieldNamed) {
   auto field = [](double lo, double hi, double w) {
     auto model = std::make_shared<core::TimeScaledModel>(std::make_shared<DoubleIntegrator>(), 2.0);
