@@ -70,7 +70,11 @@ Flight fly(const problems::Scenario& scenario, const RunArgs& args, const std::s
   std::optional<backends::OcpResult> given;
   if (!plan_file.empty()) {
     given.emplace();
-    given->trajectory = control::read_plan_csv(plan_file, *scenario.model.model);
+    // A free-time plan (horizon.free_time) carries its duration T as a last column: read
+    // against the planning OCP's model; the experiment tracks the model's states.
+    const bool free_time = scenario.free_time.has_value();
+    given->trajectory = free_time ? control::read_plan_csv(plan_file, problems::build_planning_ocp(scenario).model())
+                                  : control::read_plan_csv(plan_file, *scenario.model.model);
     given->summary.backend = "file";
   }
   Flight flight;

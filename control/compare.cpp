@@ -149,7 +149,8 @@ core::Trajectory read_guess_csv(const std::string& path, const core::Ocp& ocp, c
     throw core::ValidationError(path, "has " + std::to_string(t.x.cols()) + " knots, the problem " +
                                           std::to_string(knots) + " (horizon.knots)");
   }
-  for (std::size_t k = 0; k < t.t.size() && k < grid.t.size(); ++k) {
+  // A free-time problem's plan has its own duration (k T / N): any T is a guess.
+  for (std::size_t k = 0; !ocp.has_free_initial_state() && k < t.t.size() && k < grid.t.size(); ++k) {
     // plan.csv writes t with 6 decimals.
     if (std::abs(t.t[k] - grid.t[k]) > 1e-6 * std::max(1.0, std::abs(grid.t[k]))) {
       throw core::ValidationError(path + ":" + std::to_string(k + 2),

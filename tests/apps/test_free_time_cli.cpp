@@ -1,0 +1,62 @@
+// A free-time plan (horizon.free_time) through the CLI: plan.json's final time and
+// plan.csv's times, `ocplab run --plan` tracking it, `ocplab plan --guess` taking it.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "tests/apps/command_call.hpp"
+
+namespace ocplab::apps {
+namespace {
+
+using testing::call;
+
+TEST(FreeTimeCli, PlanReportsItsFinalTimeAndRunAndGuessTakeThePlan) {
+#ifndef NDEBUG
+  GTEST_SKIP() << "slow without optimization (run it in Release)";
+#endif
+  const std::string dir = (std::filesystem::path(::testing::TempDir()) / "free_time_cli").string();
+  PlanArgs plan;
+  plan.scenario = "step_min_time";
+  plan.out = dir + "/plan";
+  const testing::CommandCall p = call(run_plan, plan);
+  ASSERT_EQ(p.exit_code, 0) << p.out << p.err;
+  std::ifstream in(plan.out + "/plan.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const double final_time = j.at("final_time_s").get<double>();
+  EXPECT_TRUE(j.at("free_time").get<bool>());
+  EXPECT_GT(final_time, 12.5);   // 5 m at the speed bound 0.4 m/s
+  EXPECT_LT(final_time, 100.0);  // the thesis's fixed duration
+  EXPECT_NEAR(j.at("dt").get<double>(), final_time / 100.0, 1e-12);
+  // plan.csv's last row is at the final time (6 decimals).
+  std::ifstream csv(plan.out + "/plan.csv");
+  std::string line, last;
+  while (std::getline(csv, line))
+    if (!line.empty()) last = line;
+  EXPECT_NEAR(std::stod(last.substr(0, last.find(','))), final_time, 1e-6);
+
+  RunArgs run;
+  run.scenario = "step_min_time";
+  run.plan = plan.out + "/plan.csv";
+  run.out = dir + "/run";
+  const testing::CommandCall r = call(run_run, run);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  std::ifstream s(run.out + "/summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(s);
+  EXPECT_EQ(summary.at("status").get<std::string>(), "success");
+  EXPECT_NEAR(summary.at("simulated_s").get<double>(), final_time, 0.1);  // the plan's duration, on ts = 0.1 s
+  EXPECT_LT(summary.at("tracking").at("p_max").get<double>(), 0.02);
+
+  PlanArgs again = plan;
+  again.guess = plan.out + "/plan.csv";
+  again.out = dir + "/again";
+  const testing::CommandCall g = call(run_plan, again);
+  ASSERT_EQ(g.exit_code, 0) << g.out << g.err;
+  std::ifstream in2(again.out + "/plan.json");
+  EXPECT_NEAR(nlohmann::json::parse(in2).at("final_time_s").get<double>(), final_time, 1e-4 * final_time);
+}
+
+}  // namespace
+}  // namespace ocplab::apps
