@@ -29,7 +29,9 @@ const core::EnumTable<ScenarioCost::Type>& cost_type_table() {
 
 const core::EnumTable<core::AttitudeResidual>& attitude_residual_table() {
   using A = core::AttitudeResidual;
-  static const core::EnumTable<A> table("attitude residual", {{A::raw, "raw"}, {A::dtheta, "dtheta"}});
+  static const core::EnumTable<A> table(
+      "attitude residual",
+      {{A::raw, "raw"}, {A::dtheta, "dtheta"}, {A::psi, "psi"}, {A::e_R, "e_R"}, {A::log, "log"}});
   return table;
 }
 
@@ -47,6 +49,16 @@ const core::OptionTable<Scenario>& horizon_table() {
   return table;
 }
 
+const core::OptionTable<Scenario::FreeTime>& free_time_table() {
+  using F = Scenario::FreeTime;
+  using T = core::OptionTable<F>;
+  static const T table("horizon.free_time",
+                       {T::real("min", &F::min, R::positive(), "shortest duration T [s] (required)"),
+                        T::real("max", &F::max, R::positive(), "longest duration T [s], > min (required)"),
+                        T::real("weight", &F::weight, R::nonnegative(), "cost weight * T added")});
+  return table;
+}
+
 const core::OptionTable<Scenario::Controller>& controller_table() {
   using C = Scenario::Controller;
   using T = core::OptionTable<C>;
@@ -59,6 +71,8 @@ const core::OptionTable<Scenario::Controller>& controller_table() {
        T::real("W_u", &C::W_u, R::nonnegative(), "input weight"),
        T::real("W_pN", &C::W_pN, R::nonnegative(), "terminal position weight (default W_p)"),
        T::real("W_thetaN", &C::W_thetaN, R::nonnegative(), "terminal attitude weight (default W_theta)"),
+       T::enumeration("attitude_error", &C::attitude_error, attitude_residual_table(),
+                      "the NMPC's attitude residual (docs/attitude.md)"),
        T::flag("obstacles", &C::obstacles, "impose the obstacles in the NMPC"),
        T::real("obstacle_backoff", &C::obstacle_backoff, R::nonnegative(),
                "added to every obstacle's margin in the NMPC only [m]"),
