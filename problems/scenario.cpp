@@ -501,6 +501,12 @@ Scenario read_scenario(const YamlReader& root, const std::string& default_name) 
   if (const auto o = root.optional("obstacles")) {
     s.locations["obstacles"] = o->where();
     read_obstacles(*o, s);
+    for (std::size_t i = 0; i < s.obstacles.size() && s.free_time; ++i) {
+      // A free-time plan's stages have no fixed times to put a moving obstacle at.
+      if (s.obstacles[i].time_varying()) {
+        (*o)[i].fail("a moving or appearing obstacle cannot be planned with horizon.free_time");
+      }
+    }
   }
   s.controller.bounds = s.bounds;
   if (const auto c = root.optional("controller")) read_controller(*c, s, family);

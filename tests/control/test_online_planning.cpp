@@ -223,6 +223,14 @@ TEST(OnlinePlanning, BadSettingsAreRejectedWithTheFieldNamed) {
                 .find("obstacles[0].until"),
             std::string::npos);
 
+  {
+    // A free-time plan has no stage times to put a moving obstacle at.
+    std::string t = with("{center: [0, 5, 5], radius: 1, margin: 0.5}", "{center: [0, 5, 5], velocity: [0.1, 0, 0], radius: 1}");
+    const std::size_t i = t.find("  dt: 0.1\n");
+    ASSERT_NE(i, std::string::npos);
+    t.insert(i + 10, "  free_time: {min: 10, max: 200}\n");
+    EXPECT_NE(error_of(t).find("obstacles[0]"), std::string::npos) << error_of(t);
+  }
   Scenario short_horizon = base;
   short_horizon.simulation.online.min_horizon_s = 0.1;
   EXPECT_THROW((void)run_experiment(short_horizon, kNoPlan), core::ValidationError);
