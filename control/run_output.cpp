@@ -151,11 +151,13 @@ StepTable steps_table(const problems::Scenario& scenario, const ExperimentResult
   real("max_slack", Kind::real, [&](std::size_t k) { return rec(k).step.max_slack; });
   if (!r.online_ticks.empty()) {
     // reference online: the plan in use, its age, whether a re-plan ran, and what happened.
-    const auto tick = [&](std::size_t k) -> const OnlineTick& { return r.online_ticks[k]; };
-    real("plan_id", Kind::integer, [&](std::size_t k) { return tick(k).plan; });
-    real("plan_age_s", Kind::real, [&](std::size_t k) { return tick(k).plan_age_s; });
-    real("replanning", Kind::integer, [&](std::size_t k) { return tick(k).in_flight ? 1.0 : 0.0; });
-    add("planner_event", Kind::text, [&](std::size_t k, StepTable::Column& c) { c.texts.emplace_back(tick(k).event); });
+    // (The fillers run after this block: they capture r itself, nothing local to it.)
+    const std::vector<OnlineTick>* ticks = &r.online_ticks;
+    real("plan_id", Kind::integer, [ticks](std::size_t k) { return (*ticks)[k].plan; });
+    real("plan_age_s", Kind::real, [ticks](std::size_t k) { return (*ticks)[k].plan_age_s; });
+    real("replanning", Kind::integer, [ticks](std::size_t k) { return (*ticks)[k].in_flight ? 1.0 : 0.0; });
+    add("planner_event", Kind::text,
+        [ticks](std::size_t k, StepTable::Column& c) { c.texts.emplace_back((*ticks)[k].event); });
   }
   for (std::size_t k = 0; k < table.rows; ++k) {
     for (const Filler& f : fillers) f.fill(k, table.columns[f.column]);
