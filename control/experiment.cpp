@@ -302,9 +302,19 @@ class Experiment {
       if (online) {
         // The planner sees the state the first controller measures; a plan it finished
         // in time is taken up by every controller for the next feedback.
+        // The tick's records used the plan in use before this update (the newest used one).
+        const std::vector<OnlinePlanRecord>& plans = online->plans();
+        int in_use = -1;
+        for (const OnlinePlanRecord& p : plans) in_use = p.outcome == "used" ? p.id : in_use;
+        const bool was_in_flight = !plans.empty() && plans.back().outcome.empty();
+        const double t_record = loop.records().back().t;
         OnlineTick t;
         const double now = plant_->time();
-        if (std::optional<core::Trajectory> plan = online->update(now, loop.measure(ph.controllers.front()), t)) {
+        std::optional<core::Trajectory> plan = online->update(now, loop.measure(ph.controllers.front()), t);
+        t.plan = in_use;
+        t.plan_age_s = in_use >= 0 ? t_record - plans[static_cast<std::size_t>(in_use)].t_start : 0.0;
+        t.in_flight = was_in_flight;
+        if (plan) {
           for (LoopController& c : ph.controllers) {
             c.mpc->set_reference(*plan);
             c.mpc->prepare(now);
