@@ -120,17 +120,6 @@ ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   return o;
 }
 
-/// The position of a measured state (group p, zero-padded to 3-D) for clearances.
-Eigen::Vector3d position_of(const core::Model& model, const Eigen::VectorXd& x) {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  for (const core::StateGroup& g : model.state_groups()) {
-    if (g.name != "p" || g.kind != core::GroupKind::vector) continue;
-    // (by coefficient: a dynamic head() of a 3-vector trips GCC 12's -Warray-bounds under AVX)
-    for (int i = 0; i < std::min(3, g.size); ++i) p[i] = x[g.offset + i];
-  }
-  return p;
-}
-
 /// The summary of the records; `clearance[i]` is the scenario whose obstacles apply to phase i.
 void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
   ExperimentSummary& sm = r.summary;

@@ -5,6 +5,7 @@
 
 #include "control/flight.hpp"
 #include "control/mpc_controller.hpp"
+#include "control/tracking.hpp"
 #include "control/plan_output.hpp"
 #include "core/interrupt.hpp"
 #include "core/validation.hpp"
@@ -16,14 +17,6 @@ using problems::Scenario;
 using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-/// The position (group p, zero-padded to 3-D) of a state.
-Eigen::Vector3d position_of(const core::Model& model, const Eigen::VectorXd& x) {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  const core::StateGroup g = model.group("p");
-  for (int i = 0; i < std::min(3, g.size); ++i) p[i] = x[g.offset + i];
-  return p;
-}
 
 /// The obstacles as a planner starting at t sees them.
 std::vector<core::SphereObstacle> snapshot_at(const std::vector<core::SphereObstacle>& obstacles, double t,

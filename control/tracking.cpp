@@ -47,4 +47,14 @@ void TrackingErrors::evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, const 
   }
 }
 
+Eigen::Vector3d position_of(const core::Model& model, const Eigen::VectorXd& x) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (const core::StateGroup& g : model.state_groups()) {
+    if (g.name != "p" || g.kind != core::GroupKind::vector) continue;
+    // (by coefficient: a dynamic head() of a 3-vector trips GCC 12's -Warray-bounds under AVX)
+    for (int i = 0; i < std::min(3, g.size); ++i) p[i] = x[g.offset + i];
+  }
+  return p;
+}
+
 }  // namespace ocplab::control

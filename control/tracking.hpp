@@ -36,4 +36,8 @@ class TrackingErrors {
 /// The label of the orientation group.
 inline constexpr const char* kAttitudeLabel = "att";
 
+/// The position of a state: group "p" zero-padded to 3-D (zero without one), for
+/// clearances and the online planner's deviation trigger.
+Eigen::Vector3d position_of(const core::Model& model, const Eigen::VectorXd& x);
+
 }  // namespace ocplab::control

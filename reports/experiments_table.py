@@ -68,24 +68,7 @@ def table(runs):
 
 
 def main(argv):
-    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--update"):
-        print(__doc__.split("\n\n")[1], file=sys.stderr)
-        return 2
-    try:
-        text = table(argv[1])
-    except (OSError, ValueError, KeyError) as e:
-        print(f"experiments_table: error: {e}", file=sys.stderr)
-        return 2
-    if len(argv) == 2:
-        sys.stdout.write(text)
-        return 0
-    target = argv[3]
-    error = markers.replace_between(target, BEGIN, END, text)
-    if error:
-        print(f"experiments_table: error: {error}", file=sys.stderr)
-        return 2
-    print(f"experiments_table: updated {target}")
-    return 0
+    return markers.table_command(argv, __doc__.split("\n\n")[1], "experiments_table", table, BEGIN, END)
 
 
 if __name__ == "__main__":

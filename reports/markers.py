@@ -16,3 +16,28 @@ def replace_between(path, begin, end, text):
         f.write(head + begin + "\n" + text + end + tail)
     os.replace(tmp, path)
     return None
+
+
+def table_command(argv, usage, name, table, begin, end):
+    """The command line of a table script: `<script> DIR [--update FILE]`.  table(DIR) builds
+    the text; without --update it goes to stdout, with it it replaces the text between the
+    markers in FILE.  Returns the exit code: 2 for bad arguments or an unreadable input (the
+    message prefixed with `name`), else 0."""
+    import sys
+    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--update"):
+        print(usage, file=sys.stderr)
+        return 2
+    try:
+        text = table(argv[1])
+    except (OSError, ValueError, KeyError) as e:
+        print(f"{name}: error: {e}", file=sys.stderr)
+        return 2
+    if len(argv) == 2:
+        sys.stdout.write(text)
+        return 0
+    error = replace_between(argv[3], begin, end, text)
+    if error:
+        print(f"{name}: error: {error}", file=sys.stderr)
+        return 2
+    print(f"{name}: updated {argv[3]}")
+    return 0

@@ -62,23 +62,7 @@ def table(data):
 
 
 def main(argv):
-    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--update"):
-        print(__doc__.split("\n\n")[1], file=sys.stderr)
-        return 2
-    try:
-        text = table(argv[1])
-    except (OSError, ValueError, KeyError) as e:
-        print(f"online_table: error: {e}", file=sys.stderr)
-        return 2
-    if len(argv) == 2:
-        sys.stdout.write(text)
-        return 0
-    error = markers.replace_between(argv[3], BEGIN, END, text)
-    if error:
-        print(f"online_table: error: {error}", file=sys.stderr)
-        return 2
-    print(f"online_table: updated {argv[3]}")
-    return 0
+    return markers.table_command(argv, __doc__.split("\n\n")[1], "online_table", table, BEGIN, END)
 
 
 if __name__ == "__main__":
