@@ -1,6 +1,7 @@
 // The CVODE plant: one 0.1 s control period (the thesis's ts) with a new rotor
 // command each period (so the integrator restarts, as in closed loop), drag and
-// motor lag on.
+// motor lag on.  Arg 1: CVODE restarts at each command change (the default); 0: it
+// steps on across the change (PlantOptions::restart_on_command).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -13,7 +14,7 @@ namespace {
 
 void plant_step(benchmark::State& state, const std::string& config) {
   ocplab::sim::PlantOptions options;
-  options.locate_lag_switches = state.range(0) != 0;  // as in plant_hover
+  options.restart_on_command = state.range(0) != 0;
   const auto assembly = ocplab::problems::freeflyer::configuration_by_name(config);
   ocplab::sim::State13 x0 = ocplab::sim::State13::Zero();
   x0[6] = 1.0;
@@ -28,15 +29,17 @@ void plant_step(benchmark::State& state, const std::string& config) {
     if (!status.ok()) state.SkipWithError("plant step failed");
     ++k;
   }
+  const ocplab::sim::PlantCounters& c = plant.counters();
+  state.counters["error_test_fails_per_tick"] = static_cast<double>(c.error_test_fails) / static_cast<double>(c.advances);
+  state.counters["steps_per_tick"] = static_cast<double>(c.steps) / static_cast<double>(c.advances);
 }
 
 /// Hover-like closed-loop commands: 50 ms ticks, small commands that change sign often
 /// (a reversing rotor brakes through zero: the motor lag's one jump), on the formation
-/// (12 rotors).  Arg 1: the plant stops CVODE at each switch (the default); 0: CVODE's
-/// error control steps across it.
+/// (12 rotors).  Arg as in plant_step.
 void plant_hover(benchmark::State& state) {
   ocplab::sim::PlantOptions options;
-  options.locate_lag_switches = state.range(0) != 0;
+  options.restart_on_command = state.range(0) != 0;
   const auto assembly = ocplab::problems::freeflyer::configuration_by_name("formation");
   ocplab::sim::State13 x0 = ocplab::sim::State13::Zero();
   x0[6] = 1.0;

@@ -242,6 +242,8 @@ struct Cvode::Impl {
   bool jacobian_probed = false;
   bool jacobian_provided = false;
   long steps_before_reset = 0;  // steps of previous reset segments (for total_steps)
+  double seed_step = 0.0;       // the first step CVODE took after the last reset (0: none yet)
+  bool seed_pending = false;    // seed_step not read yet for the current segment
   long user_jacobian_evals = 0;
 
   CallbackFault fault = CallbackFault::none;
@@ -523,6 +525,7 @@ Cvode& Cvode::operator=(Cvode&&) noexcept = default;
 void Cvode::resize(const OdeSystem& system) {
   Impl& s = *impl_;
   s.steps_before_reset += s.ready ? s.cvode_steps() : 0;
+  s.seed_step = 0.0;
   s.free_memory();
   s.system = &system;
   try {
@@ -565,6 +568,10 @@ void Cvode::reset(double t0, std::span<const double> x0) {
   s.t = t0;
   s.last_message[0] = '\0';
   s.check_setup(CVodeReInit(s.mem, t0, s.y), "CVodeReInit");
+  if (s.options.initial_step == 0.0 && s.options.seed_initial_step) {
+    s.check_setup(CVodeSetInitStep(s.mem, s.seed_step), "CVodeSetInitStep");
+  }
+  s.seed_pending = true;
   s.user_jacobian_evals = 0;
 
   if (!s.jacobian_probed) {
@@ -631,6 +638,11 @@ CvodeResult Cvode::advance(double t_out, std::span<double> x_out) {
   if (flag == CV_SUCCESS) flag = CVode(s.mem, t_out, s.y, &t_reached, CV_NORMAL);
 
   result.steps = s.cvode_steps() - steps_before;
+  if (s.seed_pending && s.cvode_steps() > 0) {
+    double h0 = 0.0;
+    if (CVodeGetActualInitStep(s.mem, &h0) == CV_SUCCESS && std::isfinite(h0) && h0 > 0.0) s.seed_step = h0;
+    s.seed_pending = false;
+  }
   std::copy(y, y + s.n, x_out.begin());
   if (std::isfinite(t_reached)) s.t = t_reached;
   result.t = s.t;

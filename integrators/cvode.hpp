@@ -25,6 +25,12 @@ struct CvodeOptions {
   long max_steps = 100000;    // internal steps per advance() call (CVodeSetMaxNumSteps), > 0
   double max_step = 0.0;      // largest internal step, 0 = unlimited
   double initial_step = 0.0;  // first internal step after reset(), 0 = CVODE's estimate
+                              // (or the seed below)
+  // After a reset() following an integrated segment (and initial_step 0), start with the
+  // first step CVODE took in that segment instead of its own estimate: a plant restarted at
+  // every command change meets the same kind of transient each time, and the estimate's
+  // guess from the local second derivative is often too large (error-test failures).
+  bool seed_initial_step = true;
   int max_order = 5;          // BDF order 1..5
   bool use_jacobian = true;   // use OdeSystem::jacobian if it provides one, else CVODE's
                               // difference quotients

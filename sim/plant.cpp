@@ -39,6 +39,8 @@ struct Plant::MemberMotion {
 
 namespace {
 
+constexpr double kQuaternionDrift = 1e-9;  // PlantOptions::renormalize_quaternions
+
 Eigen::Quaterniond quat_of(const double* x) { return Eigen::Quaterniond(x[6], x[7], x[8], x[9]).normalized(); }
 Eigen::Vector4d vec4(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 
@@ -187,7 +189,6 @@ std::unique_ptr<detail::Cluster> Plant::make_cluster(std::vector<int> members, f
     speeds.push_back(r.speed);
   }
   refresh_loads(*c);
-  c->locate_lag_switches = options_.locate_lag_switches;
   c->init(x13, speeds, options_.cvode);
   return c;
 }
@@ -393,7 +394,7 @@ void Plant::store_commands(int body, std::span<const double> rpm, const std::str
   detail::ClusterVehicle& v = c.vehicles[static_cast<std::size_t>(slot)];
   for (std::size_t k = 0; k < rpm.size(); ++k) {
     const double cmd = fr::clamp_rotor_command(rpm[k], r.body.vehicle->max_rpm);
-    if (cmd != v.command[k]) c.needs_reset = true;
+    if (cmd != v.command[k] && options_.restart_on_command) c.needs_reset = true;
     r.command[k] = v.command[k] = cmd;
   }
 }
@@ -464,7 +465,7 @@ void Plant::count(detail::Cluster& c) {
 }
 
 void Plant::restart(detail::Cluster& c, double t) {
-  c.cvode->reset(t, c.x);
+  c.cvode->reset(t, c.rigid_state());
   c.needs_reset = false;
   c.counted = {};
   ++counters_.restarts;
@@ -481,26 +482,16 @@ core::Status Plant::advance(double dt) {
   for (std::size_t k = 0; k < clusters_.size(); ++k) saved_[k] = clusters_[k]->x;
   for (std::size_t k = 0; k < clusters_.size(); ++k) {
     detail::Cluster& c = *clusters_[k];
+    c.begin_segment(time_);
     if (c.needs_reset) {
-      c.set_lag_modes();
+      if (options_.renormalize_quaternions) Eigen::Map<Eigen::Vector4d>(c.x.data() + 6).normalize();
       restart(c, time_);
     }
-    integrators::CvodeResult result = c.cvode->advance(t_out, c.x);
+    integrators::CvodeResult result = c.cvode->advance(t_out, c.rigid_state());
     count(c);
-    // A reversing rotor passed zero speed, where its lag jumps from tau_down to tau_up:
-    // CVODE stopped there; go on from that point in the new mode.  Each rotor reverses
-    // at most once per command, so the bound only guards against a broken root.
-    for (int events = 0; result.status.ok() && !result.roots_found.empty(); ++events) {
-      if (events > c.num_roots()) {
-        result.status = {core::StatusCode::internal_error, core::NanOrigin::none, 0,
-                         "rotor-speed zero crossings did not settle at t = " + core::format_number(result.t)};
-        break;
-      }
-      counters_.lag_switches += static_cast<long>(result.roots_found.size());
-      c.cross_zero(result.roots_found);
-      restart(c, result.t);
-      result = c.cvode->advance(t_out, c.x);
-      count(c);
+    if (result.status.ok()) {
+      // The rotor speeds at t_out, exactly (reversing rotors that passed zero counted).
+      counters_.lag_switches += c.lagged_speeds(t_out, std::span<double>(c.x).subspan(13));
     }
     if (!result.status.ok()) {
       ++counters_.failures;
@@ -525,13 +516,12 @@ core::Status Plant::advance(double dt) {
       bodies_[static_cast<std::size_t>(veh.body)].shaft_energy += e;
     }
   }
+  // A quaternion drifting off the unit sphere is renormalized (and its CVODE restarted) once
+  // its norm is off by kQuaternionDrift; a cluster restarting anyway (its commands changed)
+  // is renormalized at that restart, off by less.
   for (const auto& c : clusters_) {
     if (!options_.renormalize_quaternions) break;
-    Eigen::Map<Eigen::Vector4d> q(c->x.data() + 6);
-    if (std::abs(q.norm() - 1.0) > 1e-12) {
-      q.normalize();
-      c->needs_reset = true;
-    }
+    if (std::abs(Eigen::Map<Eigen::Vector4d>(c->x.data() + 6).norm() - 1.0) > kQuaternionDrift) c->needs_reset = true;
   }
   time_ = t_out;
   return core::Status::Success();
@@ -598,7 +588,7 @@ const fr::RigidAssembly& Plant::cluster_assembly(int cluster) const {
 
 Eigen::VectorXd Plant::cluster_derivative(int cluster) const {
   const detail::Cluster& c = *clusters_.at(static_cast<std::size_t>(cluster));
-  Eigen::VectorXd d(c.size());
+  Eigen::VectorXd d(static_cast<Eigen::Index>(c.x.size()));
   c.derivative(std::span<double>(d.data(), static_cast<std::size_t>(d.size())));
   return d;
 }

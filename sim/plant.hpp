@@ -59,14 +59,16 @@ struct PlantCluster {
 
 struct PlantOptions {
   integrators::CvodeOptions cvode;
-  // After every advance(), a cluster quaternion whose norm is off by more than
-  // 1e-12 is renormalized (and that cluster's CVODE restarted).
+  // Cluster quaternions are renormalized whenever their CVODE restarts (a command change,
+  // a topology change, a lag switch), and a quaternion whose norm is off by more than 1e-9
+  // after an advance() restarts its cluster for that (the norm drifts by CVODE's local
+  // errors only: q' = q (x) [0, w] / 2 keeps it).
   bool renormalize_quaternions = true;
-  // Stop CVODE where a reversing rotor passes zero speed (its motor lag jumps from
-  // tau_down to tau_up there) and restart in the new mode.  Off: the lag's mode follows
-  // the state inside the right-hand side and CVODE's error control steps across the
-  // jump (slower and less robust; kept to measure the difference, bench_plant).
-  bool locate_lag_switches = true;
+  // Restart CVODE where a vehicle's commands change.  The right-hand side stays continuous
+  // there (the rotor speeds follow the motor lag's exact solution from their values, only
+  // their rate jumps), so CVODE can also step on with its history and let its error
+  // control see the kink (false; bench_plant measures both).
+  bool restart_on_command = true;
   bool is_valid(std::string* error) const;
 };
 

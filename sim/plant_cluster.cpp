@@ -28,33 +28,29 @@ void Cluster::init(const State13& x13, const std::vector<std::vector<double>>& s
       x[static_cast<std::size_t>(vehicles[v].speed_offset) + k] = speeds[v][k];
     }
   }
-  spin_up.assign(static_cast<std::size_t>(n - 13), 0);
-  reversing.assign(static_cast<std::size_t>(n - 13), 0);
+  segment_speed.assign(x.begin() + 13, x.end());
+  speed_scratch.assign(x.size() - 13, 0.0);
   cvode = std::make_unique<integrators::Cvode>(*this, options);
   needs_reset = true;
 }
 
-void Cluster::set_lag_modes() {
+void Cluster::begin_segment(double t) {
+  segment_t0 = t;
+  std::copy(x.begin() + 13, x.end(), segment_speed.begin());
+}
+
+int Cluster::lagged_speeds(double t, std::span<double> out) const {
+  const double dt = t - segment_t0;
+  int crossed = 0;
   for (const ClusterVehicle& veh : vehicles) {
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const std::size_t i = static_cast<std::size_t>(veh.speed_offset - 13) + k;
-      const double speed = x[13 + i];
-      spin_up[i] = problems::freeflyer::motor_spins_up(veh.command[k], speed) ? 1 : 0;
-      reversing[i] = (speed > 0.0 && veh.command[k] < 0.0) || (speed < 0.0 && veh.command[k] > 0.0) ? 1 : 0;
+      out[i] = problems::freeflyer::motor_lag_speed(veh.aero, veh.command[k], segment_speed[i], dt);
+      if (problems::freeflyer::motor_lag_zero_time(veh.aero, veh.command[k], segment_speed[i]) < dt) ++crossed;
     }
   }
-}
-
-void Cluster::cross_zero(std::span<const int> roots) {
-  for (const int r : roots) {
-    spin_up[static_cast<std::size_t>(r)] = 1;
-    reversing[static_cast<std::size_t>(r)] = 0;
-  }
-}
-
-void Cluster::roots(double /*t*/, std::span<const double> xs, std::span<double> g) const {
-  for (std::size_t i = 0; i < g.size(); ++i) g[i] = reversing[i] != 0 && locate_lag_switches ? xs[13 + i] : 1.0;
+  return crossed;
 }
 
 std::span<const double> Cluster::speeds(std::span<const double> xs, int v) const {
@@ -74,7 +70,7 @@ problems::freeflyer::RotorWrench Cluster::rotor_wrench(std::span<const double> x
 }
 
 template <class T>
-void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) const {
+void Cluster::eval(std::span<const T> xs, std::span<const double> speeds, std::span<T> xdot) const {
   using core::Quat;
   using core::Vec3;
   const Quat<T> q_raw{xs[6], xs[7], xs[8], xs[9]};
@@ -89,7 +85,7 @@ void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) co
   for (const ClusterVehicle& veh : vehicles) {
     const std::size_t n = veh.rotors.size();
     for (std::size_t k = 0; k < n; ++k) {
-      rpm[k] = veh.speed_offset < 0 ? T(veh.command[k]) : xs[static_cast<std::size_t>(veh.speed_offset) + k];
+      rpm[k] = T(veh.speed_offset < 0 ? veh.command[k] : speeds[static_cast<std::size_t>(veh.speed_offset - 13) + k]);
     }
     problems::freeflyer::accumulate_rotor_wrench<T>(veh.aero, veh.rotors, std::span<const T>(rpm.data(), n), v_body,
                                                     w, thrust, drag);
@@ -120,47 +116,50 @@ void Cluster::eval(std::span<const T> xs, std::span<T> xdot, bool held_modes) co
         inertia_inverse(i, 0) * net[0] + inertia_inverse(i, 1) * net[1] + inertia_inverse(i, 2) * net[2];
   }
   for (int i = 0; i < 4; ++i) xdot[static_cast<std::size_t>(6 + i)] = qdot[static_cast<std::size_t>(i)];
+}
+
+bool Cluster::rhs(double t, std::span<const double> xs, std::span<double> xdot) const {
+  lagged_speeds(t, speed_scratch);
+  eval<double>(xs, speed_scratch, xdot);
+  return true;
+}
+
+void Cluster::derivative(std::span<double> xdot) const {
+  const std::span<const double> speeds = std::span<const double>(x).subspan(13);
+  eval<double>(std::span<const double>(x).first(13), speeds, xdot.first(13));
   for (const ClusterVehicle& veh : vehicles) {
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const auto idx = static_cast<std::size_t>(veh.speed_offset) + k;
-      const double cmd = veh.command[k];
-      xdot[idx] = held_modes && locate_lag_switches
-                      ? problems::freeflyer::motor_lag_rate(veh.aero, cmd, xs[idx], spin_up[idx - 13] != 0)
-                      : problems::freeflyer::motor_lag_rate(veh.aero, cmd, xs[idx]);
+      xdot[idx] = problems::freeflyer::motor_lag_rate(veh.aero, veh.command[k], x[idx]);
     }
   }
 }
-
-bool Cluster::rhs(double /*t*/, std::span<const double> xs, std::span<double> xdot) const {
-  eval<double>(xs, xdot);
-  return true;
-}
-
-void Cluster::derivative(std::span<double> xdot) const { eval<double>(x, xdot, /*held_modes=*/false); }
 
 namespace {
 
 /// The cluster's right-hand side as a VectorFunction of x alone (nu = 0), for the AD drivers.
 class ClusterFunction : public core::FunctionBase<ClusterFunction> {
  public:
-  explicit ClusterFunction(const Cluster& c) : c_(c) {}
+  ClusterFunction(const Cluster& c, std::span<const double> speeds) : c_(c), speeds_(speeds) {}
   [[nodiscard]] int nx() const override { return c_.size(); }
   [[nodiscard]] int nu() const override { return 0; }
   [[nodiscard]] int size() const override { return c_.size(); }
   template <class T>
   void eval(std::span<const T> x, std::span<const T> /*u*/, std::span<const double> /*data*/, std::span<T> out) const {
-    c_.eval<T>(x, out);
+    c_.eval<T>(x, speeds_, out);
   }
 
  private:
   const Cluster& c_;
+  std::span<const double> speeds_;
 };
 
 }  // namespace
 
-bool Cluster::jacobian(double /*t*/, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const {
-  const ClusterFunction f(*this);
+bool Cluster::jacobian(double t, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const {
+  lagged_speeds(t, speed_scratch);
+  const ClusterFunction f(*this, speed_scratch);
   const Eigen::Map<const Eigen::VectorXd> x(xs.data(), static_cast<Eigen::Index>(xs.size()));
   Eigen::VectorXd out(size());
   Eigen::MatrixXd ju(size(), 0);

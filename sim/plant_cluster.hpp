@@ -6,6 +6,12 @@
 // speeds in rpm].  Dynamics: pdot = v, vdot = (R F_b + F_ext) / m, qdot = 0.5 q (x) [0, w],
 // wdot = J^-1 (M_b - w x J w), Omega_dot = motor lag; F_b, M_b are the rotors'
 // wrench (rotor_aero.hpp) plus external loads, about the CoM in cluster axes.
+//
+// CVODE integrates the 13 rigid-body states only.  The motor lag is linear under a
+// constant command, so the rotor speeds are its exact solution (motor_lag_speed) from
+// their values at the start of the advance: the right-hand side is f(t, x13) with the
+// speeds a known function of t, continuous across a command change (the speeds do
+// not jump; only their rate does) and across a reversing rotor's zero crossing.
 #include <Eigen/Core>
 #include <memory>
 #include <span>
@@ -45,36 +51,33 @@ struct Cluster final : integrators::OdeSystem {
   std::unique_ptr<integrators::Cvode> cvode;     // integrates *this; built by init()
   bool needs_reset = true;                       // reset CVODE before the next advance
   integrators::CvodeStats counted{};             // CVODE's counters already added to the plant's
-  // Motor-lag mode of every rotor-speed state (index i: state 13 + i), held while CVODE
-  // integrates so that the right-hand side is smooth: spin_up[i] picks tau_up, and
-  // reversing[i] marks a rotor braking toward zero against its command, whose zero
-  // crossing (the one jump of the lag, motor_spins_up) is a root of the system.
-  std::vector<char> spin_up;
-  std::vector<char> reversing;
-  bool locate_lag_switches = true;  // PlantOptions::locate_lag_switches
+  double segment_t0 = 0.0;                       // the start of the current advance
+  std::vector<double> segment_speed;             // x's rotor speeds at segment_t0 (size x.size() - 13)
+  mutable std::vector<double> speed_scratch;     // the rotor speeds at an rhs() time
 
   /// Sets x from the 13-state and the vehicles' rotor speeds, builds CVODE.
   /// speeds[v] are vehicle v's initial rotor speeds (used with motor lag only).
   void init(const State13& x13, const std::vector<std::vector<double>>& speeds,
             const integrators::CvodeOptions& options);
 
-  [[nodiscard]] int size() const override { return static_cast<int>(x.size()); }
-  /// One root per rotor-speed state: its speed while it is reversing, else 1.
-  [[nodiscard]] int num_roots() const override { return static_cast<int>(x.size()) - 13; }
-  void roots(double t, std::span<const double> xs, std::span<double> g) const override;
-  /// The motor-lag modes from the current state and commands (before a restart).
-  void set_lag_modes();
-  /// Rotor-speed states that crossed zero (CVODE's roots) now spin up toward their command.
-  void cross_zero(std::span<const int> roots);
+  /// CVODE's system: the 13 rigid-body states.
+  [[nodiscard]] int size() const override { return 13; }
+  /// The rigid-body part of x (what CVODE integrates).
+  [[nodiscard]] std::span<double> rigid_state() { return std::span<double>(x).first(13); }
+  /// An advance starts at t from x: the rotor speeds' closed form starts from x's.
+  void begin_segment(double t);
+  /// x's rotor speeds at t (>= segment_t0) into out (size x.size() - 13); returns the
+  /// number of reversing rotors that passed zero by then.
+  int lagged_speeds(double t, std::span<double> out) const;
   bool rhs(double t, std::span<const double> xs, std::span<double> xdot) const override;
-  /// f at the current state x with the modes of x (not the held ones): what an observer sees.
+  /// f at the current state x (the rotor speeds' rates included, size x.size()): what an observer sees.
   void derivative(std::span<double> xdot) const;
-  /// df/dx by forward-mode AD of eval() (CVODE's Newton iterations use it).
+  /// df/dx13 by forward-mode AD of eval() (CVODE's Newton iterations use it).
   bool jacobian(double t, std::span<const double> xs, Eigen::Ref<Eigen::MatrixXd> j) const override;
-  /// The right-hand side for any scalar type (double or an ad::Dual), with the held
-  /// motor-lag modes (CVODE's view) or, held_modes false, the modes of xs itself.
+  /// The rigid-body right-hand side (13) for any scalar type (double or an ad::Dual),
+  /// at the lagged vehicles' rotor speeds `speeds` (layout of x's speed part).
   template <class T>
-  void eval(std::span<const T> xs, std::span<T> xdot, bool held_modes = true) const;
+  void eval(std::span<const T> xs, std::span<const double> speeds, std::span<T> xdot) const;
 
   static constexpr std::size_t kMaxRotors = 64;  // per vehicle
 

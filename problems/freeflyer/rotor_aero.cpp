@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/validation.hpp"
 
@@ -79,12 +80,27 @@ double rotor_shaft_energy(const RotorAero& aero, double command_rpm, double spee
   const double s0 = speed_rpm, cmd = command_rpm;
   if (motor_spins_up(cmd, s0)) return k * cube_integral(cmd, s0 - cmd, aero.time_constant_up, dt);
   const double tau = aero.time_constant_down;
-  const bool reversing = (s0 > 0.0 && cmd < 0.0) || (s0 < 0.0 && cmd > 0.0);
-  if (!reversing) return k * cube_integral(cmd, s0 - cmd, tau, dt);
-  // Braking to zero at t0 = tau ln(1 - s0 / cmd), then spinning up from rest toward cmd.
-  const double t0 = tau * std::log1p(-s0 / cmd);
+  // Braking (to zero at t0 when reversing, then spinning up from rest toward cmd).
+  const double t0 = motor_lag_zero_time(aero, cmd, s0);
   if (t0 >= dt) return k * cube_integral(cmd, s0 - cmd, tau, dt);
   return k * (cube_integral(cmd, s0 - cmd, tau, t0) + cube_integral(cmd, -cmd, aero.time_constant_up, dt - t0));
+}
+
+double motor_lag_zero_time(const RotorAero& aero, double command_rpm, double speed_rpm) {
+  const double s0 = speed_rpm, cmd = command_rpm;
+  const bool reversing = (s0 > 0.0 && cmd < 0.0) || (s0 < 0.0 && cmd > 0.0);
+  if (!aero.motor_lag || !reversing) return std::numeric_limits<double>::infinity();
+  return aero.time_constant_down * std::log1p(-s0 / cmd);
+}
+
+double motor_lag_speed(const RotorAero& aero, double command_rpm, double speed_rpm, double dt) {
+  const double s0 = speed_rpm, cmd = command_rpm;
+  if (!aero.motor_lag) return cmd;
+  // s0 + (cmd - s0)(1 - e^{-dt / tau}): exactly s0 at dt = 0.
+  if (motor_spins_up(cmd, s0)) return s0 - (cmd - s0) * std::expm1(-dt / aero.time_constant_up);
+  const double t0 = motor_lag_zero_time(aero, cmd, s0);
+  if (dt <= t0) return s0 - (cmd - s0) * std::expm1(-dt / aero.time_constant_down);
+  return -cmd * std::expm1(-(dt - t0) / aero.time_constant_up);
 }
 
 double clamp_rotor_command(double command_rpm, double max_rpm) {

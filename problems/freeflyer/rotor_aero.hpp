@@ -156,6 +156,17 @@ T motor_lag_rate(const RotorAero& aero, double command_rpm, const T& speed_rpm) 
   return motor_lag_rate(aero, command_rpm, speed_rpm, motor_spins_up(command_rpm, ad::value_of(speed_rpm)));
 }
 
+/// The time after which a rotor at speed_rpm passes zero under the constant command
+/// (a reversing rotor brakes with tau_down: tau_down ln(1 - speed / command));
+/// +infinity when it does not reverse or has no motor lag.
+double motor_lag_zero_time(const RotorAero& aero, double command_rpm, double speed_rpm);
+
+/// The first-order motor lag solved exactly: the speed dt after speed_rpm under the
+/// constant command, e^{-t / tau} with tau as motor_spins_up chooses; a reversing rotor
+/// brakes with tau_down to zero (motor_lag_zero_time), then spins up from rest with
+/// tau_up.  Without motor lag, the command.
+double motor_lag_speed(const RotorAero& aero, double command_rpm, double speed_rpm, double dt);
+
 /// The command the motor can follow: clamped to +-max_rpm (max_rpm = 0: unlimited).
 double clamp_rotor_command(double command_rpm, double max_rpm);
 

@@ -476,18 +476,74 @@ TEST(Plant, AReversingRotorBrakesWithTauDownThroughZeroThenSpinsUpWithTauUp) {
   }
   EXPECT_EQ(plant.counters().lag_switches, 6);
   EXPECT_EQ(plant.counters().failures, 0);
-  // Without locating the switches CVODE's error control steps across them: the same
-  // solution (to its tolerance), no switches counted.
-  o.locate_lag_switches = false;
+  // Stepping on across the command change instead of restarting: the same solution (to
+  // CVODE's tolerance), the same switches.
+  o.restart_on_command = false;
   Plant stepped = Plant::from_bodies({vehicle("cobot1", make_state(kZero, kZero, Eigen::Quaterniond::Identity(), kZero), false, true)}, o);
+  ASSERT_TRUE(stepped.advance(0.01).ok());  // a history to step on with
   stepped.set_rotor_speeds_rpm("cobot1", s0);
   stepped.set_commands("cobot1", c);
   ASSERT_TRUE(stepped.advance(t).ok());
-  for (std::size_t k = 0; k < 6; ++k) EXPECT_NEAR(stepped.rotor_speeds_rpm("cobot1")[k], speed[k], 1e-5 * std::abs(c[k])) << k;
-  EXPECT_EQ(stepped.counters().lag_switches, 0);
+  for (std::size_t k = 0; k < 6; ++k) EXPECT_NEAR(stepped.rotor_speeds_rpm("cobot1")[k], speed[k], 1e-9 * std::abs(c[k])) << k;
+  EXPECT_EQ(stepped.counters().lag_switches, 6);
   // The same commands again: the rotors spin the commanded way now, no more switches.
   ASSERT_TRUE(plant.advance(t).ok());
   EXPECT_EQ(plant.counters().lag_switches, 6);
+}
+
+TEST(Plant, RigidMotionFollowsTheExactMotorLagAcrossACommandChange) {
+  // Rotor forces B^+ [F; 0] as rpm commands c_i: from rest every rotor spins up with tau_up,
+  // Omega_i(t) = c_i h(t), h = 1 - e^{-t / tau_up}, so the rotor forces are h^2 B^+ [F; 0]
+  // and the body accelerates by h^2 F / m without turning.  At t1 the commands halve: h falls
+  // toward 1/2 with tau_down.  Reference: h in closed form, v and p by Simpson's rule.
+  const fr::VehicleDesign design = fr::space_cobot();
+  const fr::RotorAero aero = aero_with(false, true);
+  const Eigen::MatrixXd B = fr::actuation_matrix(design);
+  Eigen::Matrix<double, 6, 1> wrench;
+  wrench << 0.3, -0.2, 0.4, 0.0, 0.0, 0.0;
+  const Eigen::VectorXd f = B.transpose() * (B * B.transpose()).ldlt().solve(wrench);
+  std::vector<double> c(6), half(6);
+  for (std::size_t k = 0; k < 6; ++k) {
+    c[k] = fr::force_to_rpm(f[static_cast<Eigen::Index>(k)], design.lambda_rpm);
+    half[k] = 0.5 * c[k];
+  }
+  const double t1 = 0.03, t2 = 0.1, m = design.mass;
+  const double h1 = -std::expm1(-t1 / aero.time_constant_up);
+  const auto h = [&](double t) {
+    return t <= t1 ? -std::expm1(-t / aero.time_constant_up)
+                   : 0.5 + (h1 - 0.5) * std::exp(-(t - t1) / aero.time_constant_down);
+  };
+  // v(T) = F/m int_0^T h^2, p(T) = F/m int_0^T (T - s) h(s)^2 ds, each piece by Simpson.
+  const auto simpson = [&](double a, double b, auto&& g) {
+    const int n = 20000;
+    const double dh = (b - a) / n;
+    double sum = g(a) + g(b);
+    for (int i = 1; i < n; ++i) sum += (i % 2 == 1 ? 4.0 : 2.0) * g(a + i * dh);
+    return sum * dh / 3.0;
+  };
+  const auto h2 = [&](double s) { return h(s) * h(s); };
+  const double iv = simpson(0.0, t1, h2) + simpson(t1, t2, h2);
+  const auto lever = [&](double s) { return (t2 - s) * h(s) * h(s); };
+  const double ip = simpson(0.0, t1, lever) + simpson(t1, t2, lever);
+  const Eigen::Vector3d F = wrench.head<3>();
+  for (const bool restart : {true, false}) {
+    PlantOptions o = tight();
+    o.restart_on_command = restart;
+    Plant plant = Plant::from_bodies(
+        {vehicle("cobot1", make_state(kZero, kZero, Eigen::Quaterniond::Identity(), kZero), false, true)}, o);
+    plant.set_commands("cobot1", c);
+    ASSERT_TRUE(plant.advance(t1).ok());
+    plant.set_commands("cobot1", half);
+    ASSERT_TRUE(plant.advance(t2 - t1).ok());
+    const State13 x = plant.body_state("cobot1");
+    const Eigen::Vector3d v_ref = F / m * iv, p_ref = F / m * ip;
+    EXPECT_LT((x.segment<3>(3) - v_ref).norm(), 1e-9 * v_ref.norm()) << restart;
+    EXPECT_LT((x.head<3>() - p_ref).norm(), 1e-9 * p_ref.norm()) << restart;
+    EXPECT_LT(x.tail<3>().norm(), 1e-10) << restart;  // no moment: no rotation
+    const std::vector<double> speed = plant.rotor_speeds_rpm("cobot1");
+    for (std::size_t k = 0; k < 6; ++k) EXPECT_NEAR(speed[k], c[k] * h(t2), 1e-9 * std::abs(c[k])) << k;
+    EXPECT_EQ(plant.counters().restarts, restart ? 2 : 1);
+  }
 }
 
 TEST(Plant, ObservedDerivativeTakesTheLagModeOfTheCurrentSpeed) {
