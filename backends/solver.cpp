@@ -15,11 +15,12 @@ namespace ocplab::backends {
 
 Support OcpSolver::supports(const core::Ocp& ocp) const {
   // A free initial state component (the duration of a free-time problem) is a variable
-  // of the transcriptions that carry x_0: multiple shooting and collocation.
+  // of the transcriptions that carry x_0: multiple shooting and collocation (altro, which
+  // optimizes it in its backward pass, overrides this).
   const std::string t = transcription();
   if (ocp.has_free_initial_state() && t != "multiple_shooting" && t != "collocation") {
     return {false, "a free initial state component (horizon.free_time) needs x_0 among the NLP's variables: "
-                   "multiple_shooting or collocation with ipopt or nlopt-slsqp" +
+                   "multiple_shooting or collocation with ipopt or nlopt-slsqp, or altro" +
                        (t.empty() ? std::string() : " (this is " + t + ")")};
   }
   return {};

@@ -120,7 +120,8 @@ class Ocp {
   /// Leaves component i of x_0 free in [lower, upper] (a decision variable; its
   /// initial_state() value is then only the guess), e.g. the duration of a free-time
   /// problem (core/time_scaling.hpp).  Transcriptions with x_0 among their variables
-  /// (multiple shooting, collocation) honour it; the other backends refuse such an OCP.
+  /// (multiple shooting, collocation) honour it, and altro optimizes it in its backward
+  /// pass; the other backends refuse such an OCP.
   void set_initial_state_free(int i, double lower, double upper);
   [[nodiscard]] bool has_free_initial_state() const { return !x0_free_.empty(); }
   /// The bounds of x_0's component i: [x0_i, x0_i], or its free range.

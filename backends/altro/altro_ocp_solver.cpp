@@ -11,7 +11,8 @@ AltroOcpSolver::AltroOcpSolver(const SolverConfig& config) {
 }
 
 Support AltroOcpSolver::supports(const core::Ocp& ocp) const {
-  if (const Support free = OcpSolver::supports(ocp); !free.ok) return free;
+  // A free initial state component (horizon.free_time) is a variable of the backward
+  // pass (AltroSolver), so OcpSolver's refusal of it does not apply.
   const std::string why = altro::AltroSolver::unsupported(ocp);
   return {why.empty(), why};
 }

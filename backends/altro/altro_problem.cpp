@@ -15,6 +15,9 @@ std::string AltroProblem::unsupported(const core::Ocp& ocp) {
   for (int i = 0; i < ocp.nx(); ++i) {
     if (t.is_quaternion_component(i) && (std::isfinite(ocp.state_lower()[i]) || std::isfinite(ocp.state_upper()[i])))
       return "bounds on quaternion component " + ocp.model().state_names()[idx(i)] + " are not supported by altro";
+    const auto [lo, hi] = ocp.initial_state_range(i);
+    if (lo < hi && t.is_quaternion_component(i))
+      return "a free initial quaternion component (" + ocp.model().state_names()[idx(i)] + ") is not supported by altro";
   }
   if (ocp.has_goal()) {
     // A partial goal on a quaternion has no tangent-space form.
@@ -43,7 +46,16 @@ AltroProblem::AltroProblem(const core::Ocp& ocp)
       if (c.stages.contains(k, n_)) general_rows_[idx(k)] += c.function->size();
   general_rows_[idx(n_)] += terms_.goal_rows();
   max_general_rows_ = *std::max_element(general_rows_.begin(), general_rows_.end());
+  for (int i = 0; i < nx_; ++i) {
+    const auto [lo, hi] = ocp.initial_state_range(i);
+    if (lo < hi) free_initial_.push_back({i, tangent_.tangent_index(i), lo, hi});
+  }
   build_boxes();
+}
+
+void AltroProblem::initial_state(const Eigen::Ref<const Eigen::VectorXd>& from, Eigen::Ref<Eigen::VectorXd> x0) const {
+  x0 = ocp_.initial_state();
+  for (const FreeInitialComponent& f : free_initial_) x0[f.var] = std::clamp(from[f.var], f.lower, f.upper);
 }
 
 void AltroProblem::build_boxes() {

@@ -33,6 +33,15 @@ struct BoxRow {
   const core::SoftPenalty* soft = nullptr;  // a soft state bound's price (nullptr: hard)
 };
 
+/// A free component of x_0 (core::Ocp::set_initial_state_free; a free-time problem's
+/// duration T, core/time_scaling.hpp): a decision variable of the backward pass, kept
+/// in [lower, upper] by its step.
+struct FreeInitialComponent {
+  int var = 0;  // index into x
+  int z = 0;    // tangent index
+  double lower = 0.0, upper = 0.0;
+};
+
 /// The violation of one row with value c: |c| for equalities, max(0, c) otherwise.
 inline double violation(double c, bool equality) { return equality ? std::abs(c) : std::max(0.0, c); }
 
@@ -53,6 +62,12 @@ class AltroProblem {
   [[nodiscard]] int nx() const { return nx_; }
   [[nodiscard]] int ndx() const { return ndx_; }
   [[nodiscard]] int nu() const { return nu_; }
+
+  /// x_0's free components (empty for a fixed initial state).
+  [[nodiscard]] const std::vector<FreeInitialComponent>& free_initial() const { return free_initial_; }
+  /// The initial state of a trajectory whose first knot is `from`: the OCP's initial
+  /// state, its free components taken from `from` clamped into their ranges.
+  void initial_state(const Eigen::Ref<const Eigen::VectorXd>& from, Eigen::Ref<Eigen::VectorXd> x0) const;
 
   /// Stage k's box rows: input bounds at k = 0; state then input bounds at 0 < k < N;
   /// state bounds then goal components at k = N.
@@ -77,6 +92,7 @@ class AltroProblem {
   core::TangentSpace tangent_;
   transcription::StageTerms terms_;
   int n_, nx_, ndx_, nu_;
+  std::vector<FreeInitialComponent> free_initial_;
   std::vector<BoxRow> boxes_first_, boxes_mid_, boxes_last_;
   std::vector<int> general_rows_;
   int max_general_rows_ = 0;

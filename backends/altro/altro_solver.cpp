@@ -16,6 +16,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// The projection is tried from AL iterates with c_max up to this (a Newton method
 /// needs a nearby feasible point).
 constexpr double kProjectionReach = 1e-2;
+/// The trust region of x_0's free components: a step changes each by at most this
+/// fraction of its range.  Chosen by measurement (docs/altro.md, "Minimum time"): without
+/// it the first Newton steps (the Gauss-Newton curvature weight / (2T) of the cost weight T
+/// makes the unconstrained step -2T) drive T far below the minimum time and the AL reaches
+/// penalty_max before it recovers; with 0.1 step_min_time and obstacle_min_time fail, with
+/// 0.005-0.05 they succeed at final times 0.1-2 % apart.
+constexpr double kFreeInitialRadius = 0.02;
 
 /// The PHR augmented-Lagrangian term of one row and its multiplier-like
 /// coefficient lambda + mu c (0 for an inactive inequality).
@@ -156,6 +163,7 @@ void AltroSolver::enter_phase(bool slacks) {
     s.k.setZero();
     s.d.setZero();
   }
+  phase_->initial.step.setZero();
 }
 
 // --- The augmented Lagrangian -------------------------------------------------
@@ -427,14 +435,69 @@ bool AltroSolver::backward_pass(double rho) {
     dv1_ += s.d.dot(r.qu);
     dv2_ += 0.5 * s.d.dot(r.quu_d);
   }
-  return r.vxx.allFinite() && r.vx.allFinite();
+  if (!r.vxx.allFinite() || !r.vx.allFinite()) return false;
+  return problem_.free_initial().empty() || step_free_initial(rho);
+}
+
+bool AltroSolver::step_free_initial(double rho) {
+  // x_0's free components are variables of V_0(dx_0) = vx^T dx_0 + 1/2 dx_0^T vxx dx_0,
+  // the recursion's last value function (the cost-to-go of the closed-loop policy, so the
+  // step accounts for how the gains respond): its Newton step (rho on the diagonal, as on
+  // Q_uu) on the components not held at a bound by a gradient pointing out of their range,
+  // shortened to stay in the ranges and to change none by more than kFreeInitialRadius of
+  // its range.  Its expected change joins the inputs'.
+  const std::vector<FreeInitialComponent>& free = problem_.free_initial();
+  const RiccatiBuffers& r = phase_->riccati;
+  InitialStep& s = phase_->initial;
+  const auto x0 = iterate().x.col(0);
+  const auto m = static_cast<Eigen::Index>(free.size());
+  auto held = [&](Eigen::Index i) {
+    const FreeInitialComponent& f = free[static_cast<std::size_t>(i)];
+    const double g = r.vx[f.z], v = x0[f.var], eps = 1e-12 * (1.0 + std::abs(v));
+    return (v <= f.lower + eps && g > 0.0) || (v >= f.upper - eps && g < 0.0);
+  };
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const int zi = free[static_cast<std::size_t>(i)].z;
+    const bool hi = held(i);
+    s.gradient[i] = hi ? 0.0 : r.vx[zi];
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const bool off = hi || held(j);
+      s.hessian(i, j) = off ? (i == j ? 1.0 : 0.0) : r.vxx(zi, free[static_cast<std::size_t>(j)].z) + (i == j ? rho : 0.0);
+    }
+  }
+  s.llt.compute(s.hessian);
+  if (s.llt.info() != Eigen::Success) return false;
+  s.step = -s.gradient;
+  s.llt.solveInPlace(s.step);
+  double beta = 1.0;  // the largest fraction of the step in the ranges and the trust region
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const FreeInitialComponent& f = free[static_cast<std::size_t>(i)];
+    const double v = x0[f.var];
+    if (s.step[i] > 0.0) beta = std::min(beta, (f.upper - v) / s.step[i]);
+    if (s.step[i] < 0.0) beta = std::min(beta, (f.lower - v) / s.step[i]);
+    if (s.step[i] != 0.0) beta = std::min(beta, kFreeInitialRadius * (f.upper - f.lower) / std::abs(s.step[i]));
+  }
+  s.step *= std::max(beta, 0.0);
+  double quadratic = 0.0;
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (Eigen::Index j = 0; j < m; ++j)
+      quadratic += s.step[i] * r.vxx(free[static_cast<std::size_t>(i)].z, free[static_cast<std::size_t>(j)].z) * s.step[j];
+  dv1_ += s.gradient.dot(s.step);
+  dv2_ += 0.5 * quadratic;
+  return s.step.allFinite();
 }
 
 double AltroSolver::rollout(double alpha) {
   const int n = problem_.horizon();
   Iterate& it = iterate();
   Eigen::VectorXd& dx = workspace_.dx;
-  it.x_trial.col(0) = problem_.ocp().initial_state();
+  it.x_trial.col(0) = it.x.col(0);
+  const std::vector<FreeInitialComponent>& free = problem_.free_initial();
+  for (std::size_t i = 0; i < free.size(); ++i) {
+    const FreeInitialComponent& f = free[i];
+    const double step = alpha * phase_->initial.step[static_cast<Eigen::Index>(i)];
+    it.x_trial(f.var, 0) = std::clamp(it.x(f.var, 0) + step, f.lower, f.upper);
+  }
   for (int k = 0; k < n; ++k) {
     const StageFactors& s = factors(k);
     problem_.tangent().minus(it.x_trial.col(k), it.x.col(k), dx);
@@ -459,7 +522,14 @@ double AltroSolver::gradient_measure() const {
   const int n = problem_.horizon();
   const Iterate& it = iterate();
   double g = 0.0;
-  for (int k = 0; k < n; ++k) g += (factors(k).d.array().abs() / (it.w.col(k).array().abs() + 1.0)).maxCoeff();
+  for (int k = 0; k < n; ++k) {
+    double term = (factors(k).d.array().abs() / (it.w.col(k).array().abs() + 1.0)).maxCoeff();
+    // x_0's free components count as stage 0's inputs.
+    const std::vector<FreeInitialComponent>& free = problem_.free_initial();
+    for (std::size_t i = 0; k == 0 && i < free.size(); ++i)
+      term = std::max(term, std::abs(phase_->initial.step[static_cast<Eigen::Index>(i)]) / (std::abs(it.x(free[i].var, 0)) + 1.0));
+    g += term;
+  }
   return g / n;
 }
 
@@ -513,7 +583,7 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
   it.w.topLeftCorner(nu, n) = guess.u.leftCols(n);
   if (slacks) {
     it.x = guess.x;
-    it.x.col(0) = ocp.initial_state();
+    problem_.initial_state(guess.x.col(0), it.x.col(0));
     for (const int q : ocp.model().quaternion_offsets())
       for (int k = 0; k <= n; ++k) it.x.col(k).segment<4>(q).normalize();
     // Slacks that reproduce the guess: s_k = x_{k+1} (-) Phi(x_k, u_k).
@@ -522,7 +592,7 @@ void AltroSolver::initialize(const core::Trajectory& guess) {
       it.w.col(k).segment(nu, slack_count()) = workspace_.dx;
     }
   } else {
-    it.x.col(0) = ocp.initial_state();
+    problem_.initial_state(guess.x.col(0), it.x.col(0));
     for (int k = 0; k < n; ++k) dynamics(k, it.x.col(k), it.w.col(k), it.x.col(k + 1));
   }
   it.x_trial = it.x;
@@ -590,7 +660,7 @@ bool AltroSolver::drop_slacks() {
   const int nu = problem_.nu();
   const Iterate& from = iterate();
   Iterate& to = workspace_.phase(false).iterate;
-  to.x.col(0) = problem_.ocp().initial_state();
+  to.x.col(0) = from.x.col(0);  // x_0's free components as the infeasible phase left them
   to.w = from.w.topRows(nu);
   for (int k = 0; k < problem_.horizon(); ++k) {
     problem_.tangent().minus(to.x.col(k), from.x.col(k), workspace_.dx);

@@ -170,6 +170,9 @@ class AltroSolver {
   [[nodiscard]] const StageExpansion& expansion(int k) const { return factors(k).e; }
   /// One Riccati recursion with regularization rho; false if Q_uu is not positive definite.
   bool backward_pass(double rho);
+  /// The last backward pass's step of x_0's free components (AltroProblem::free_initial();
+  /// empty when x_0 is fixed): the rollout starts from x_0 + alpha step.
+  [[nodiscard]] const Eigen::VectorXd& free_initial_step() const { return phase_->initial.step; }
   /// Expected change of the AL for step length alpha from the last backward pass.
   [[nodiscard]] double expected_change(double alpha) const { return alpha * dv1_ + alpha * alpha * dv2_; }
   /// Rolls out the feedback law with step alpha into the trial iterate; returns its
@@ -212,6 +215,10 @@ class AltroSolver {
   [[nodiscard]] StageRows& rows(int k) { return workspace_.rows[static_cast<std::size_t>(k)]; }
   [[nodiscard]] const StageRows& rows(int k) const { return workspace_.rows[static_cast<std::size_t>(k)]; }
 
+  /// The Newton step of x_0's free components on the value function V_0 of the recursion
+  /// just finished (into phase_->initial, its expected change into dv1_, dv2_); false if
+  /// its Hessian is not positive definite.
+  bool step_free_initial(double rho);
   /// Adds the AL terms of stage k's rows (values at the iterate's (x, w) computed
   /// here) to its expansion.
   void expand_rows(int k, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& w);

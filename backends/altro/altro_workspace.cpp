@@ -28,6 +28,10 @@ PhaseWorkspace::PhaseWorkspace(const AltroProblem& problem, int width) : nw(widt
   // Sized by a factorization, not by LLT(nw): that constructor leaves its info
   // member uninitialized, and moving it out reads an invalid enum (UBSan).
   r.llt.compute(Eigen::MatrixXd::Identity(nw, nw));
+  const auto m = static_cast<Eigen::Index>(problem.free_initial().size());
+  initial.step = initial.gradient = Eigen::VectorXd::Zero(m);
+  initial.hessian = Eigen::MatrixXd::Identity(m, m);
+  initial.llt.compute(initial.hessian);
 }
 
 AltroWorkspace::AltroWorkspace(const AltroProblem& p)

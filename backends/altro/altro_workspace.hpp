@@ -56,6 +56,15 @@ struct Iterate {
   Eigen::MatrixXd x, w, x_trial, w_trial;
 };
 
+/// The backward pass's step of x_0's free components (AltroProblem::free_initial(), m
+/// of them): the Newton step of the value function V_0 on them, held in their ranges and
+/// in a trust region.
+struct InitialStep {
+  Eigen::VectorXd step, gradient;  // m
+  Eigen::MatrixXd hessian;         // m x m
+  Eigen::LLT<Eigen::MatrixXd> llt;
+};
+
 /// The buffers whose size depends on nw.
 struct PhaseWorkspace {
   PhaseWorkspace(const AltroProblem& problem, int width);  // nw = width
@@ -63,6 +72,7 @@ struct PhaseWorkspace {
   Iterate iterate;
   std::vector<StageFactors> stages;
   RiccatiBuffers riccati;
+  InitialStep initial;
 };
 
 struct AltroWorkspace {

@@ -74,8 +74,9 @@ bool solve_normal_equations(cholmod_common* cc, int rows, int cols, const System
   return ok && step.allFinite();
 }
 
-/// One projection of a view's iterate.  y = [u_0, dx_1, u_1, ..., dx_N]: u_k at
-/// k (nu + ndx), dx_k at k (nu + ndx) - ndx.
+/// One projection of a view's iterate.  y = [u_0, dx_1, u_1, ..., dx_N, dx_0,free]: u_k at
+/// k (nu + ndx), dx_k at k (nu + ndx) - ndx, then x_0's free components (AltroProblem::
+/// free_initial(), a free-time problem's duration) at N (nu + ndx).
 class Projector {
  public:
   Projector(const ProjectionView& view, cholmod_common* cc, SystemBuffers& system);
@@ -85,6 +86,9 @@ class Projector {
   enum class Step { improved, grew, factorization_failed, no_progress };
   [[nodiscard]] int offset_u(int k) const { return k * (nu_ + ndx_); }
   [[nodiscard]] int offset_x(int k) const { return k * (nu_ + ndx_) - ndx_; }  // k >= 1
+  [[nodiscard]] int offset_free(std::size_t i) const { return n_ * (nu_ + ndx_) + static_cast<int>(i); }
+  /// Adds row `row` of a stage-0 Jacobian over [dx_0; ...] at x_0's free components.
+  void add_free_initial(int row, const Eigen::Ref<const Eigen::RowVectorXd>& jacobian_row);
   /// Refreshes the row values at the iterate; the largest violation, defects included.
   double c_max();
   void refresh_values();
@@ -144,7 +148,7 @@ Projector::Projector(const ProjectionView& view, cholmod_common* cc, SystemBuffe
       ndx_(p_.ndx()),
       nu_(p_.nu()),
       nx_(p_.nx()),
-      ny_(p_.horizon() * (p_.nu() + p_.ndx())),
+      ny_(p_.horizon() * (p_.nu() + p_.ndx()) + static_cast<int>(p_.free_initial().size())),
       defect_(ndx_),
       dx_(ndx_),
       step_(ny_),
@@ -241,12 +245,16 @@ ProjectionResult Projector::run(double tolerance, int max_iterations) {
 void Projector::compute_metric() {
   metric_.assign(idx(ny_), 0.0);
   double hmax = 0.0;
+  const std::vector<FreeInitialComponent>& free = p_.free_initial();
   for (int k = 0; k <= n_; ++k) {
     f_.cost_expansion(k, x_.col(k), w_.col(k), h_, g_);
     if (k >= 1)
       for (int j = 0; j < ndx_; ++j) metric_[idx(offset_x(k) + j)] = h_(j, j);
     if (k < n_)
       for (int j = 0; j < nu_; ++j) metric_[idx(offset_u(k) + j)] = h_(ndx_ + j, ndx_ + j);
+    // x_0's free component: its largest cost curvature on any stage (the duration's at x_N).
+    for (std::size_t i = 0; i < free.size(); ++i)
+      metric_[idx(offset_free(i))] = std::max(metric_[idx(offset_free(i))], h_(free[i].z, free[i].z));
   }
   for (const double v : metric_) hmax = std::max(hmax, v);
   const double floor = std::max(kMetricFloor * hmax, 1e-12);
@@ -286,6 +294,11 @@ void Projector::add(int row, int col, double v) {
   system_.tx.push_back(v * metric_[idx(col)]);
 }
 
+void Projector::add_free_initial(int row, const Eigen::Ref<const Eigen::RowVectorXd>& jacobian_row) {
+  const std::vector<FreeInitialComponent>& free = p_.free_initial();
+  for (std::size_t i = 0; i < free.size(); ++i) add(row, offset_free(i), jacobian_row[free[i].z]);
+}
+
 void Projector::add_dynamics_rows() {
   for (int k = 0; k < n_; ++k) {
     const auto xk = x_.col(k);
@@ -295,6 +308,7 @@ void Projector::add_dynamics_rows() {
     for (int i = 0; i < ndx_; ++i) {
       if (k >= 1)
         for (int j = 0; j < ndx_; ++j) add(rows_ + i, offset_x(k) + j, a_(i, j));
+      if (k == 0) add_free_initial(rows_ + i, a_.row(i));
       for (int j = 0; j < nu_; ++j) add(rows_ + i, offset_u(k) + j, b_(i, j));
       add(rows_ + i, offset_x(k + 1) + i, -1.0);
       system_.rhs.push_back(defect_[i]);
@@ -315,7 +329,9 @@ void Projector::add_general_rows() {
       char& active = gen_active_[idx(k)][idx(i)];
       active = active || p_.general_equality(k, i) || c[i] > 0.0;
       if (!active) continue;
-      for (int j = 0; j < ndx_; ++j) add(rows_, offset_x(k) + j, jac(i, j));
+      if (k >= 1)
+        for (int j = 0; j < ndx_; ++j) add(rows_, offset_x(k) + j, jac(i, j));
+      if (k == 0) add_free_initial(rows_, jac.row(i).head(ndx_));
       if (k < n_)
         for (int j = 0; j < nu_; ++j) add(rows_, offset_u(k) + j, jac(i, ndx_ + j));
       system_.rhs.push_back(c[i]);
@@ -364,6 +380,11 @@ bool Projector::backtrack(int it, double& c, bool& grew) {
       p_.tangent().plus(x_old_.col(k), dx_, x_.col(k));
     }
     for (int k = 0; k < n_; ++k) w_.col(k).head(nu_) = w_old_.col(k).head(nu_) + alpha * step_.segment(offset_u(k), nu_);
+    const std::vector<FreeInitialComponent>& free = p_.free_initial();
+    for (std::size_t i = 0; i < free.size(); ++i) {
+      const FreeInitialComponent& fi = free[i];
+      x_(fi.var, 0) = std::clamp(x_old_(fi.var, 0) + alpha * step_[offset_free(i)], fi.lower, fi.upper);
+    }
     const double c_new = c_max();
     if (verbose_)
       std::printf("projection %2d  rows %6d  beta %.0e  alpha %.3g  c_max %.3e -> %.3e\n", it, rows_, beta_, alpha, c,

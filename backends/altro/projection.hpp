@@ -5,7 +5,8 @@
 //
 //   minimize 1/2 dy^T H dy   subject to   D dy = -d(y),
 //
-// with y = [u_0, dx_1, u_1, ..., dx_N] (tangent states, x_0 fixed), d = the
+// with y = [u_0, dx_1, u_1, ..., dx_N] (tangent states, x_0 fixed but for its free
+// components, which join y: a free-time problem's duration), d = the
 // continuity defects Phi(x_k, u_k) (-) x_{k+1} and the active rows (equalities,
 // violated inequalities and inequalities with a positive multiplier, held at 0),
 // D their Jacobian, and H the diagonal of the Gauss-Newton cost Hessian (floored,
@@ -30,7 +31,7 @@ namespace ocplab::backends::altro {
 /// What the projection reads and writes.
 struct ProjectionView {
   StageFunctions& functions;  // of the problem the iterate belongs to
-  Eigen::MatrixXd& x;         // states, nx x (N+1); x_0 is kept
+  Eigen::MatrixXd& x;         // states, nx x (N+1); x_0 is kept but for its free components
   Eigen::MatrixXd& w;         // inputs, nu x (N+1) (column N unused): no slacks
   bool verbose = false;       // one line per trial step on stdout
   /// Per stage (N + 1), shifts of the rows' values (box, general; >= 0): row c is

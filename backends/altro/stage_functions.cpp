@@ -33,6 +33,7 @@ StageFunctions::StageFunctions(const AltroProblem& problem, const integrators::R
   jgu_ = Eigen::MatrixXd::Zero(rows, nu);
   zero_u_ = Eigen::VectorXd::Zero(nu);
   phi_ = Eigen::VectorXd::Zero(nx);
+  x0_ = Eigen::VectorXd::Zero(nx);
   dx_ = Eigen::VectorXd::Zero(ndx);
   fx_ = Eigen::MatrixXd::Zero(nx, nx);
   fu_ = Eigen::MatrixXd::Zero(nx, nu);
@@ -169,7 +170,8 @@ void StageFunctions::tangent_jacobians(const Eigen::Ref<const Eigen::VectorXd>& 
 
 double StageFunctions::max_defect(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w) {
   const core::TangentSpace& tangent = problem_.tangent();
-  tangent.minus(x.col(0), problem_.ocp().initial_state(), dx_);
+  problem_.initial_state(x.col(0), x0_);  // x_0's free components: their distance to their ranges
+  tangent.minus(x.col(0), x0_, dx_);
   double d = dx_.cwiseAbs().maxCoeff();
   for (int k = 0; k < problem_.horizon(); ++k) {
     tangent.minus(step(k, x.col(k), w.col(k).head(problem_.nu())), x.col(k + 1), dx_);

@@ -57,7 +57,8 @@ class StageFunctions {
   void tangent_jacobians(const Eigen::Ref<const Eigen::VectorXd>& at, Eigen::Ref<Eigen::MatrixXd> a,
                          Eigen::Ref<Eigen::MatrixXd> b) const;
   /// Largest dynamics defect |Phi(x_k, u_k) (-) x_{k+1}| (tangent, inf-norm) of a
-  /// trajectory (x: nx x (N+1), inputs in the first nu rows of w), x_0 included.
+  /// trajectory (x: nx x (N+1), inputs in the first nu rows of w), x_0 included (its
+  /// fixed components against the initial state, its free ones against their ranges).
   double max_defect(const Eigen::MatrixXd& x, const Eigen::MatrixXd& w);
 
  private:
@@ -74,7 +75,7 @@ class StageFunctions {
   const AltroProblem& problem_;
   integrators::Rk4 rk4_;
   std::vector<CostBuffers> stage_costs_, terminal_costs_;
-  Eigen::VectorXd zero_u_, phi_, dx_;
+  Eigen::VectorXd zero_u_, phi_, dx_, x0_;
   Eigen::MatrixXd fx_, fu_, fx_tangent_, jgx_, jgu_;
 };
 
