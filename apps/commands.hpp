@@ -75,6 +75,8 @@ struct RunArgs {
   /// --dump-qp: "" (none), rows of steps.csv ("0,17,250"), or "fallback" (every step
   /// whose feedback left the fast path): their QPs as DIR/qp_<row>.json for `ocplab qp`.
   std::string dump_qp;
+  /// --set key=value: scenario overrides (control::apply_overrides), e.g. simulation.sensor.model=odometry.
+  std::vector<std::string> sets;
 };
 int run_run(const RunArgs& args);
 

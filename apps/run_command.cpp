@@ -11,6 +11,7 @@
 #include "control/plan_cache.hpp"
 #include "control/run_files.hpp"
 #include "control/run_output.hpp"
+#include "control/sweep.hpp"
 #include "backends/qp/qp_json.hpp"
 #include "problems/scenario.hpp"
 
@@ -126,7 +127,15 @@ Flight fly(const problems::Scenario& scenario, const RunArgs& args, const std::s
 int run_run(const RunArgs& args) {
   return run_guarded([&] {
     const std::string name = args.scenario.empty() ? kDefaultScenario : args.scenario;
-    const problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
+    problems::Scenario scenario = problems::load_scenario(problems::resolve_scenario(name));
+    if (!args.sets.empty()) {
+      control::Overrides overrides;
+      for (const control::SweepAxis& a : control::parse_sets(args.sets)) {
+        if (a.values.size() != 1) throw core::ValidationError("--set " + a.key, "run takes one value per key");
+        overrides.emplace_back(a.key, a.values.front());
+      }
+      scenario = control::apply_overrides(scenario, overrides);
+    }
     const std::string dir = args.out.empty() ? "results/run_" + scenario.name : args.out;
     const bool tty = stdout_is_terminal();
     control::ExperimentOptions options;
@@ -181,6 +190,9 @@ void register_run_command(CLI::App& app) {
                 cmd.add_option("--plan", args.plan,
                                "Track this plan.csv (e.g. from `ocplab plan`, any backend) instead of planning the "
                                "first phase");
+                cmd.add_option("--set", args.sets,
+                               "Override a scenario key, key=value (repeatable; as `ocplab sweep --set` with one "
+                               "value), e.g. --set simulation.sensor.model=odometry");
                 cmd.add_option("--dump-qp", args.dump_qp,
                                "Write the QPs of these steps.csv rows (0-based, comma-separated) or of every step off "
                                "the fast path ('fallback') as DIR/qp_<row>.json, for `ocplab qp`");

@@ -6,6 +6,7 @@ add_library(ocplab_control STATIC
   baseline.cpp
   tracking.cpp
   closed_loop.cpp
+  sensing.cpp
   experiment.cpp
   online_planner.cpp
   freeflyer_flight.cpp

@@ -7,6 +7,7 @@
 
 #include "core/manifold.hpp"
 #include "core/validation.hpp"
+#include "problems/scenario.hpp"
 
 namespace ocplab::control {
 
@@ -46,7 +47,21 @@ void ClosedLoopOptions::validate() const {
                                 std::pair{"noise.theta", noise.theta}, std::pair{"noise.w", noise.w}}) {
     if (!(v >= 0.0) || !std::isfinite(v)) throw core::ValidationError(name, "must be non-negative and finite");
   }
+  if (sensor) {
+    if (noise.any()) {
+      throw core::ValidationError("noise", "a sensor replaces the measurement noise (give a sensor or noise, not both)");
+    }
+    std::string error;
+    if (!problems::sensor_table().is_valid(*sensor, &error)) {
+      const std::size_t colon = error.find(": ");
+      throw core::ValidationError("sensor." + error.substr(0, colon), error.substr(colon + 2));
+    }
+  }
 }
+
+namespace {
+constexpr double kSampleTolerance = 1e-9;  // [s] a sample this close to a breakpoint is taken there
+}  // namespace
 
 double MeasurementNoise::of(const std::string& label) const {
   if (label == "p") return p;
@@ -127,13 +142,53 @@ void ClosedLoop::bind(std::vector<LoopController> controllers, bool initialize) 
     b.quaternions = model.quaternion_offsets();
     b.noise = Eigen::VectorXd::Zero(model.ndx());
     b.position = b.errors.index("p") >= 0 ? b.errors.group(b.errors.index("p")) : core::StateGroup{};
+    if (options_.sensor) {
+      // Independent, reproducible streams per controller.
+      const std::uint64_t seed = options_.seed * 0x9E3779B97F4A7C15ULL + (i + 1) * 0xBF58476D1CE4E5B9ULL;
+      b.sensing = std::make_unique<SensingChannel>(model, *options_.sensor, seed, options_.ts);
+      b.fed = Eigen::VectorXd::Zero(model.nx());
+    }
   }
   controllers_ = std::move(controllers);
   bindings_ = std::move(bindings);
-  for (LoopController& c : controllers_) {
-    if (initialize) c.mpc->initialize(measure(c));
-    c.mpc->prepare(plant_.time());
+  if (options_.sensor) {
+    sample_t0_ = plant_.time();
+    next_sample_ = 0;
+    sample_all();
+    for (Binding& b : bindings_) b.sensing->command(plant_.time(), b.u);
   }
+  for (std::size_t c = 0; c < controllers_.size(); ++c) {
+    LoopController& lc = controllers_[c];
+    if (initialize) {
+      // The guess from what the controller knows (its first estimate; the true state
+      // only when that is not finite, e.g. a NaN fault at the start).
+      Binding& b = bindings_[c];
+      if (b.sensing) b.sensing->estimate(plant_.time(), lc.mpc->ocp().parameters(), b.fed);
+      lc.mpc->initialize(b.sensing && b.fed.allFinite() ? b.fed : measure(lc));
+    }
+    lc.mpc->prepare(plant_.time());
+  }
+}
+
+void ClosedLoop::sample_all() {
+  const double at = sample_time(next_sample_);
+  for (std::size_t c = 0; c < controllers_.size(); ++c) {
+    bool corrupt = false;
+    for (const Fault& f : options_.faults) {
+      corrupt = corrupt || (f.kind == Fault::Kind::nan_measurement && f.active(at) &&
+                            (f.controller < 0 || f.controller == static_cast<int>(c)));
+    }
+    bindings_[c].sensing->observe(at, measure(controllers_[c]), corrupt);
+  }
+  ++next_sample_;
+}
+
+SensingCounters ClosedLoop::sensing_counters() const {
+  SensingCounters out;
+  for (const Binding& b : bindings_) {
+    if (b.sensing) out += b.sensing->counters();
+  }
+  return out;
 }
 
 void ClosedLoop::apply(std::size_t c, double t) {
@@ -153,10 +208,10 @@ void ClosedLoop::apply(std::size_t c, double t) {
   }
 }
 
-core::Status ClosedLoop::advance(double dt, bool fail_first, int& retries) {
+core::Status ClosedLoop::advance(double dt, bool fail_first, int& retries, bool output) {
   core::Status s = fail_first ? core::Status{core::StatusCode::integrator_failure, core::NanOrigin::none, 0,
                                              "injected integrator failure"}
-                              : plant_.advance(dt);
+                              : (output ? plant_.advance_to_output(dt) : plant_.advance(dt));
   if (s.ok()) return s;
   // The plant is back where it was: integrate the interval again in four restarted
   // sub-steps (a step-size or Newton failure rarely survives the restarts).
@@ -181,9 +236,15 @@ core::Status ClosedLoop::step() {
     r.t = t;
     r.controller = static_cast<int>(c);
     r.x = measure(lc);
-    Eigen::VectorXd measured = r.x;
-    add_noise(c, measured);
     Binding& b = bindings_[c];
+    Eigen::VectorXd measured;
+    if (b.sensing) {
+      b.sensing->estimate(t, lc.mpc->ocp().parameters(), b.fed);
+      measured = b.fed;
+    } else {
+      measured = r.x;
+      add_noise(c, measured);
+    }
     double stall = 0.0;
     for (const Fault& f : options_.faults) {
       if (!f.active(t) || (f.controller >= 0 && f.controller != static_cast<int>(c))) continue;
@@ -193,7 +254,8 @@ core::Status ClosedLoop::step() {
         continue;
       }
       r.fault = to_string(f.kind);
-      if (f.kind == Fault::Kind::nan_measurement) measured[0] = std::numeric_limits<double>::quiet_NaN();
+      // With a sensor the fault corrupts its samples instead (sample_all).
+      if (f.kind == Fault::Kind::nan_measurement && !b.sensing) measured[0] = std::numeric_limits<double>::quiet_NaN();
       if (f.kind == Fault::Kind::qp_failure) lc.mpc->inject_fault({true, 0.0});
       if (f.kind == Fault::Kind::deadline_overrun) {
         stall = f.stall_s;
@@ -222,6 +284,13 @@ core::Status ClosedLoop::step() {
       delay = ts;
     }
     r.delay_s = delay;
+    if (b.sensing) {
+      b.sensing->command(t + delay, b.u);  // an overrun's at t + ts
+      r.estimate_errors.resize(b.errors.size());
+      r.sample_errors.resize(b.errors.size());
+      b.errors.evaluate(r.x, measured, r.estimate_errors);
+      b.errors.evaluate(r.x, b.sensing->newest_sample(), r.sample_errors);
+    }
     int inputs = 0;
     for (int n : b.inputs) inputs += n;
     r.u = b.u.segment(lc.input_offset, inputs);
@@ -239,10 +308,22 @@ core::Status ClosedLoop::step() {
   for (const Fault& f : options_.faults) fail_first = fail_first || (f.kind == Fault::Kind::integrator_failure && f.active(t));
   int retries = 0;
   double now = 0.0;
+  // Flies to `until` (from t), taking the sensor's samples on the way: at a sample
+  // inside the stretch the plant stops at an output point (no integrator restart).
   auto fly = [&](double until) {
-    const core::Status s = advance(until - now, fail_first, retries);
+    core::Status s;
+    while (options_.sensor && s.ok() && sample_time(next_sample_) - t < until - kSampleTolerance) {
+      const double at = sample_time(next_sample_) - t;
+      s = advance(at - now, fail_first, retries, true);
+      fail_first = false;
+      now = at;
+      if (s.ok()) sample_all();
+    }
+    if (!s.ok()) return s;
+    s = advance(until - now, fail_first, retries);
     fail_first = false;
     now = until;
+    if (s.ok() && options_.sensor && std::abs(sample_time(next_sample_) - t - until) <= kSampleTolerance) sample_all();
     return s;
   };
   for (const auto& [delay, c] : order) {

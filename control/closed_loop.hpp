@@ -4,7 +4,10 @@
 // of any model family) at a fixed control period ts.  Every tick t_k = k ts
 //
 //   1. measures each controller's state from the plant (ground truth, plus
-//      optional Gaussian noise),
+//      optional Gaussian noise), or, with a sensor (ClosedLoopOptions::sensor,
+//      control/sensing.hpp), hands it the state its SensingChannel makes of the
+//      samples taken at the sensor's rate while the plant flew (the newest, or an
+//      EKF's estimate); records keep the true state,
 //   2. runs each controller's feedback (MpcController::feedback, timed),
 //   3. advances the plant by the feedback delay with the previous commands held,
 //      applies the new commands, and advances the rest of the period: the
@@ -30,11 +33,14 @@
 // and leaves the plant where it was.
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "control/mpc_controller.hpp"
+#include "control/sensing.hpp"
 #include "control/tracking.hpp"
 #include "core/manifold.hpp"
 #include "core/status.hpp"
@@ -90,7 +96,10 @@ struct ClosedLoopOptions {
   /// a step whose (stalled) feedback passes it issues its fallback command at the deadline.
   double deadline_s = 0.0;
   MeasurementNoise noise{};
-  unsigned long long seed = 1;
+  unsigned long long seed = 1;  // of the noise and of the sensor
+  /// A sensor per controller (exclusive with `noise`): samples from the loop's start at
+  /// sensor->rate_hz; each controller's channel seeded from (seed, its index).
+  std::optional<problems::SensorSettings> sensor{};
   std::vector<Fault> faults{};
   /// Called right after each controller's feedback, with the record's index, the
   /// controller's index and the controller (its QP as solved: `ocplab run --dump-qp`).
@@ -126,6 +135,10 @@ struct LoopRecord {
   Eigen::Matrix3Xd prediction;  // the predicted positions (group p, zero-padded to 3-D) of the NMPC solution
   const char* fault = "";  // the fault active for this controller at this tick ("" = none)
   int integrator_retries = 0;  // plant intervals of this tick integrated again after a failure
+  /// With a sensor (else empty), per state group as `errors`: the error of the state the
+  /// controller's feedback got (the estimate, or the newest sample) against the true x, and
+  /// of the newest sample that reached it (NaN entries while it is NaN).
+  Eigen::VectorXd estimate_errors, sample_errors;
 };
 
 class ClosedLoop {
@@ -154,6 +167,10 @@ class ClosedLoop {
   [[nodiscard]] Eigen::VectorXd measure(const LoopController& c) const;
   /// The tracking-error labels of controller c's model (LoopRecord::errors).
   [[nodiscard]] const TrackingErrors& errors(std::size_t c) const { return bindings_[c].errors; }
+  /// Controller c's sensing channel (nullptr without a sensor).
+  [[nodiscard]] const SensingChannel* sensing(std::size_t c) const { return bindings_[c].sensing.get(); }
+  /// The sensing counters summed over the controllers (zero without a sensor).
+  [[nodiscard]] SensingCounters sensing_counters() const;
 
  private:
   struct Binding {
@@ -165,10 +182,17 @@ class ClosedLoop {
     std::vector<int> quaternions;
     Eigen::VectorXd noise;    // scratch (ndx)
     core::StateGroup position;  // group "p" (size 0 without one)
+    std::unique_ptr<SensingChannel> sensing;  // with a sensor
+    Eigen::VectorXd fed;        // scratch (nx): the state the feedback gets
   };
   void apply(std::size_t c, double t);
   void add_noise(std::size_t c, Eigen::VectorXd& x);
-  core::Status advance(double dt, bool fail_first, int& retries);
+  /// output: the end is a sensor sample inside the period (System::advance_to_output).
+  core::Status advance(double dt, bool fail_first, int& retries, bool output = false);
+  /// The time of sensor sample k of the loop.
+  [[nodiscard]] double sample_time(long k) const { return sample_t0_ + static_cast<double>(k) / options_.sensor->rate_hz; }
+  /// Every controller's channel samples the plant now (the sample's time).
+  void sample_all();
 
   sim::System& plant_;
   ClosedLoopOptions options_;
@@ -177,6 +201,8 @@ class ClosedLoop {
   std::vector<LoopRecord> records_;
   std::mt19937_64 rng_;
   int ticks_ = 0;
+  double sample_t0_ = 0.0;  // the first sample's time (the plant's at bind)
+  long next_sample_ = 0;    // the index of the next sample to take
 };
 
 }  // namespace ocplab::control

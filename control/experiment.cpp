@@ -103,6 +103,11 @@ Scenario inherit_control(Scenario next, const Scenario& first) {
   next.controller.options = first.controller.options;
   next.controller.deadline_s = first.controller.deadline_s;
   next.controller.baseline = first.controller.baseline;
+  // The vehicles keep their sensors (which replace any noise of the next file).
+  if (first.simulation.sensor) {
+    next.simulation.sensor = first.simulation.sensor;
+    next.simulation.noise_p = next.simulation.noise_v = next.simulation.noise_theta = next.simulation.noise_w = 0.0;
+  }
   return next;
 }
 
@@ -115,7 +120,8 @@ ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
   o.delay_s = s.simulation.delay_s;
   o.noise = {s.simulation.noise_p, s.simulation.noise_v, s.simulation.noise_theta, s.simulation.noise_w};
   o.seed = s.simulation.seed;
-  if (pert.noise) o.noise = *pert.noise;
+  o.sensor = s.simulation.sensor;
+  if (pert.noise && !o.sensor) o.noise = *pert.noise;  // a sensor has its own noise
   if (pert.seed) o.seed = *pert.seed;
   return o;
 }
@@ -123,7 +129,7 @@ ClosedLoopOptions loop_options(const Scenario& s, const Perturbation& pert) {
 /// The summary of the records; `clearance[i]` is the scenario whose obstacles apply to phase i.
 void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
   ExperimentSummary& sm = r.summary;
-  std::vector<std::vector<double>> errors;
+  std::vector<std::vector<double>> errors, estimate_errors, sample_errors;
   std::vector<double> delay, fb, prep;
   sm.min_obstacle_clearance_m = kInf;
   for (std::size_t i = 0; i < r.records.size();) {
@@ -147,10 +153,18 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
         if (it == sm.error_labels.end()) {
           sm.error_labels.push_back(labels[e]);
           errors.emplace_back();
+          estimate_errors.emplace_back();
+          sample_errors.emplace_back();
           it = sm.error_labels.end() - 1;
         }
-        errors[static_cast<std::size_t>(it - sm.error_labels.begin())].push_back(rec.errors[static_cast<Eigen::Index>(e)]);
+        const auto label = static_cast<std::size_t>(it - sm.error_labels.begin());
+        const auto at = static_cast<Eigen::Index>(e);
+        errors[label].push_back(rec.errors[at]);
+        if (rec.estimate_errors.size() == 0) continue;
+        if (std::isfinite(rec.estimate_errors[at])) estimate_errors[label].push_back(rec.estimate_errors[at]);
+        if (std::isfinite(rec.sample_errors[at])) sample_errors[label].push_back(rec.sample_errors[at]);
       }
+      if (rec.estimate_errors.size() > 0 && !rec.estimate_errors.allFinite()) ++sm.nonfinite_estimates;
       delay.push_back(rec.delay_s);
       fb.push_back(rec.step.feedback_s);
       prep.push_back(rec.step.preparation_s);
@@ -167,6 +181,10 @@ void summarize(ExperimentResult& r, const std::vector<Scenario>& clearance) {
     i = j;
   }
   for (std::vector<double>& e : errors) sm.errors.push_back(stats_of(std::move(e)));
+  if (!r.records.empty() && r.records.front().estimate_errors.size() > 0) {
+    for (std::vector<double>& e : estimate_errors) sm.estimate_errors.push_back(stats_of(std::move(e)));
+    for (std::vector<double>& e : sample_errors) sm.sample_errors.push_back(stats_of(std::move(e)));
+  }
   sm.delay = stats_of(delay);
   sm.feedback = stats_of(fb);
   sm.preparation = stats_of(prep);
@@ -322,6 +340,7 @@ class Experiment {
       result_.records.push_back(r);
       result_.record_phase.push_back(index);
     }
+    result_.sensing += loop.sensing_counters();
     info.t_end = plant_->time();
     result_.phases.push_back(info);
     if (ok && until_event && !event()) {

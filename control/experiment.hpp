@@ -73,6 +73,12 @@ struct ExperimentSummary {
   /// the steps where one exceeded kSoftActiveSlack (a soft row gave way).
   double max_slack = 0.0;
   int soft_active_steps = 0;
+  /// With a sensor (simulation.sensor; else empty): per label of error_labels, the
+  /// statistics of the error of the state the controllers got (LoopRecord::estimate_errors)
+  /// and of the newest raw sample (sample_errors), over their finite values; and the
+  /// records where the state the controller got was not finite.
+  std::vector<Stats> estimate_errors, sample_errors;
+  int nonfinite_estimates = 0;
 };
 
 /// A slack above this counts as a soft row that gave way (the interior point method
@@ -94,6 +100,8 @@ struct ExperimentResult {
   /// (aligned with `records`; empty when no phase planned online).
   std::vector<OnlinePlanRecord> online_plans;
   std::vector<OnlineTick> online_ticks;
+  /// What the sensors did over every phase (zero without a sensor).
+  SensingCounters sensing;
 };
 
 /// Departures of the simulated world from the scenario (`ocplab montecarlo`).
@@ -106,7 +114,7 @@ struct Perturbation {
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // [N m], world axes (free-flyer)
   /// A constant bias on every input (nu, model units) of the generic plant; empty = none.
   Eigen::VectorXd input_bias;
-  std::optional<MeasurementNoise> noise;             // replaces the scenario's noise
+  std::optional<MeasurementNoise> noise;             // replaces the scenario's noise (ignored with a sensor)
   std::optional<unsigned long long> seed;            // replaces the scenario's seed
   std::optional<double> deadline_s;                  // replaces every phase's controller.deadline_s
   std::vector<Fault> faults;

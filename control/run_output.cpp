@@ -159,6 +159,21 @@ StepTable steps_table(const problems::Scenario& scenario, const ExperimentResult
     add("planner_event", Kind::text,
         [ticks](std::size_t k, StepTable::Column& c) { c.texts.emplace_back((*ticks)[k].event); });
   }
+  if (scenario.simulation.sensor) {
+    // Per label (as e_<label>): the error of the state the controller got, and of the newest raw sample.
+    for (const auto& [prefix, member] : {std::pair{"est_err_", &LoopRecord::estimate_errors},
+                                         std::pair{"meas_err_", &LoopRecord::sample_errors}}) {
+      for (const std::string& label : r.summary.error_labels) {
+        optional(prefix + label, [&r, label, member](std::size_t k) -> std::optional<double> {
+          const std::vector<std::string>& labels = r.record_labels[static_cast<std::size_t>(r.record_phase[k])];
+          const auto it = std::find(labels.begin(), labels.end(), label);
+          const Eigen::VectorXd& v = r.records[k].*member;
+          if (it == labels.end() || v.size() == 0) return std::nullopt;
+          return v[static_cast<Eigen::Index>(it - labels.begin())];
+        });
+      }
+    }
+  }
   for (std::size_t k = 0; k < table.rows; ++k) {
     for (const Filler& f : fillers) f.fill(k, table.columns[f.column]);
   }
@@ -230,6 +245,30 @@ nlohmann::json final_goal_distance(const problems::Scenario& scenario, const Exp
     return number(std::sqrt(d2));
   }
   return nullptr;
+}
+
+/// simulation.sensor: the sensor and estimator, what they did, and the RMS and maximum
+/// errors per label of the state the controllers got and of the newest raw samples.
+nlohmann::json sensing_json(const problems::Scenario& scenario, const ExperimentResult& r) {
+  const problems::SensorSettings& s = *scenario.simulation.sensor;
+  const ExperimentSummary& sm = r.summary;
+  nlohmann::json estimate = nlohmann::json::object(), sample = nlohmann::json::object();
+  for (std::size_t i = 0; i < sm.error_labels.size() && i < sm.estimate_errors.size(); ++i) {
+    estimate[sm.error_labels[i] + "_rms"] = number(sm.estimate_errors[i].rms);
+    estimate[sm.error_labels[i] + "_max"] = number(sm.estimate_errors[i].max);
+    sample[sm.error_labels[i] + "_rms"] = number(sm.sample_errors[i].rms);
+    sample[sm.error_labels[i] + "_max"] = number(sm.sample_errors[i].max);
+  }
+  return {{"model", problems::sensor_model_table().name(s.model)},
+          {"rate_hz", s.rate_hz},
+          {"delay_s", s.delay_s},
+          {"estimator", problems::estimator_table().name(s.estimator)},
+          {"samples", r.sensing.samples},
+          {"fused", r.sensing.fused},
+          {"rejected", r.sensing.rejected},
+          {"nonfinite_estimates", sm.nonfinite_estimates},
+          {"estimate_error", estimate},
+          {"sample_error", sample}};
 }
 
 /// reference online: the re-plans (each with its trigger, latency and outcome) and
@@ -304,6 +343,7 @@ nlohmann::json summary_json(const problems::Scenario& scenario, const Experiment
                 {"error_test_fails", pc.error_test_fails}, {"nonlinear_conv_fails", pc.nonlinear_conv_fails},
                 {"failures", pc.failures}};
   j["online"] = r.online_plans.empty() ? nlohmann::json(nullptr) : online_json(r);
+  if (scenario.simulation.sensor) j["sensing"] = sensing_json(scenario, r);
   j["final_goal_distance_m"] = final_goal_distance(scenario, r);
   j["step_response"] = scenario.simulation.reference == problems::Scenario::Simulation::Reference::setpoint
                            ? step_response_json(r)

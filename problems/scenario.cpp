@@ -368,7 +368,7 @@ void read_planner(const YamlReader& p, Scenario::Planner& planner) {
 
 void read_simulation(const YamlReader& r, Scenario& s) {
   Scenario::Simulation& sim = s.simulation;
-  io::read_table(r, simulation_table(), sim, {"waypoints", "noise", "plant", "then", "grasp", "online"});
+  io::read_table(r, simulation_table(), sim, {"waypoints", "noise", "sensor", "plant", "then", "grasp", "online"});
   const core::Model& model = *s.model.model;
   s.locations["simulation"] = r.where();
   if (const auto w = r.optional("waypoints")) {
@@ -406,6 +406,20 @@ void read_simulation(const YamlReader& r, Scenario& s) {
     r.fail("simulation.delay: constant needs delay_s");
   }
   if (const auto n = r.optional("noise")) io::read_table(*n, noise_table(), sim);
+  if (const auto n = r.optional("sensor")) {
+    if (r.has("noise")) n->fail("conflicts with simulation.noise (the sensor's noise_* replace it: give one of the two)");
+    if (!n->is_map()) n->fail("must be a map");
+    SensorSettings sensor;
+    if (const auto m = n->optional("model")) {
+      if (!m->is_scalar()) m->fail("must be a single value");
+      if (sensor_model_table().parse(m->where(), m->as_string()) == SensorSettings::Model::odometry) {
+        sensor = odometry_preset();
+      }
+    }
+    io::read_table(*n, sensor_table(), sensor);
+    sim.sensor = sensor;
+    s.locations["simulation.sensor"] = n->where();
+  }
   if (const auto o = r.optional("online")) {
     if (sim.reference != Scenario::Simulation::Reference::online) o->fail("needs simulation.reference: online");
     io::read_table(*o, online_table(), sim.online);

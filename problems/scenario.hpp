@@ -17,6 +17,7 @@
 #include "core/option_table.hpp"
 #include "problems/delay_mode.hpp"
 #include "problems/model_family.hpp"
+#include "problems/sensor_settings.hpp"
 
 namespace ocplab::problems {
 
@@ -154,7 +155,11 @@ struct Scenario {
     /// Standard deviations of the measurement noise (per component): p [m], v [m/s],
     /// theta [rad] (a rotation vector applied to q), w [rad/s].
     double noise_p = 0.0, noise_v = 0.0, noise_theta = 0.0, noise_w = 0.0;
-    unsigned long long seed = 1;
+    unsigned long long seed = 1;  // of the noise and of the sensor
+    /// simulation.sensor (control/sensing.hpp): sampled, noisy, biased measurements and an
+    /// optional state estimate feed the controllers; absent: the exact state at each tick
+    /// (plus simulation.noise, which a sensor replaces: the two are exclusive).
+    std::optional<SensorSettings> sensor;
     /// The simulated system (freeflyer family): its configuration ("" = the model's),
     /// rotor drag and motor lag of the plant.
     std::string plant_configuration;
@@ -230,6 +235,11 @@ const core::OptionTable<Scenario::Simulation>& noise_table();          // simula
 const core::OptionTable<Scenario::Simulation>& plant_table();          // simulation.plant
 const core::OptionTable<Scenario::Simulation>& grasp_table();          // simulation.grasp
 const core::OptionTable<Scenario::Simulation::Online>& online_table();  // simulation.online
+const core::EnumTable<SensorSettings::Model>& sensor_model_table();
+const core::EnumTable<SensorSettings::Estimator>& estimator_table();
+/// simulation.sensor: `model` first sets every other key to its preset (ideal: the
+/// struct's defaults; odometry: odometry_preset()), then the keys given override it.
+const core::OptionTable<SensorSettings>& sensor_table();
 
 /// Reads a scenario file (throws core::ValidationError "<file>:<line>: <path>: <reason>").
 Scenario load_scenario(const std::string& path);

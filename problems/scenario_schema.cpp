@@ -243,4 +243,43 @@ const core::OptionTable<Scenario::Simulation::Online>& online_table() {
   return table;
 }
 
+const core::EnumTable<SensorSettings::Model>& sensor_model_table() {
+  using M = SensorSettings::Model;
+  static const core::EnumTable<M> table("sensor model", {{M::ideal, "ideal"}, {M::odometry, "odometry"}});
+  return table;
+}
+
+const core::EnumTable<SensorSettings::Estimator>& estimator_table() {
+  using E = SensorSettings::Estimator;
+  static const core::EnumTable<E> table("estimator", {{E::none, "none"}, {E::ekf, "ekf"}});
+  return table;
+}
+
+const core::OptionTable<SensorSettings>& sensor_table() {
+  using S = SensorSettings;
+  using T = core::OptionTable<S>;
+  const R rate{0.0, 1e4, true, false, true};
+  static const T table(
+      "simulation.sensor",
+      {T::enumeration("model", &S::model, sensor_model_table(),
+                      "ideal (exact samples) or odometry (RotorS-like preset); sets the other keys' defaults"),
+       T::real("rate_hz", &S::rate_hz, rate, "samples per second [Hz] (from the phase's start)"),
+       T::real("delay_s", &S::delay_s, R::closed(0.0, 1.0), "a sample reaches the controller this long after its time [s]"),
+       T::real("noise_p", &S::noise_p, R::nonnegative(), "position white noise std per sample [m]"),
+       T::real("noise_v", &S::noise_v, R::nonnegative(), "velocity white noise std per sample [m/s]"),
+       T::real("noise_theta", &S::noise_theta, R::nonnegative(), "attitude white noise std per sample [rad]"),
+       T::real("noise_w", &S::noise_w, R::nonnegative(), "angular rate white noise std per sample [rad/s]"),
+       T::real("bias_walk_p", &S::bias_walk_p, R::nonnegative(), "position bias random walk [m/sqrt(s)]"),
+       T::real("bias_walk_v", &S::bias_walk_v, R::nonnegative(), "velocity bias random walk [m/s/sqrt(s)]"),
+       T::real("bias_walk_theta", &S::bias_walk_theta, R::nonnegative(), "attitude bias random walk [rad/sqrt(s)]"),
+       T::real("bias_walk_w", &S::bias_walk_w, R::nonnegative(), "angular rate bias random walk [rad/s/sqrt(s)]"),
+       T::enumeration("estimator", &S::estimator, estimator_table(),
+                      "none (the newest sample) or ekf (the manifold EKF on the controller's model)"),
+       T::real("ekf_q_p", &S::ekf_q_p, R::positive(), "EKF process noise on p [m/sqrt(s)]"),
+       T::real("ekf_q_v", &S::ekf_q_v, R::positive(), "EKF process noise on v [m/s/sqrt(s)]"),
+       T::real("ekf_q_theta", &S::ekf_q_theta, R::positive(), "EKF process noise on the attitude [rad/sqrt(s)]"),
+       T::real("ekf_q_w", &S::ekf_q_w, R::positive(), "EKF process noise on w and every other group [unit/sqrt(s)]")});
+  return table;
+}
+
 }  // namespace ocplab::problems

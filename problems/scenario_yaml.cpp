@@ -211,9 +211,15 @@ std::string scenario_yaml(const Scenario& s) {
     emit_table(e, online_table(), m.online, true);
     e << YAML::EndMap;
   }
-  e << YAML::Key << "noise" << YAML::Value;
-  emit_table(e, noise_table(), m, true);
-  e << YAML::EndMap;
+  if (m.sensor) {
+    e << YAML::Key << "sensor" << YAML::Value;
+    emit_table(e, sensor_table(), *m.sensor, true);
+    e << YAML::EndMap;
+  } else {
+    e << YAML::Key << "noise" << YAML::Value;
+    emit_table(e, noise_table(), m, true);
+    e << YAML::EndMap;
+  }
   e << YAML::Key << "plant" << YAML::Value;
   emit_table(e, plant_table(), m, true);
   e << YAML::EndMap;

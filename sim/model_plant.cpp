@@ -110,7 +110,7 @@ void ModelPlant::restart() {
   ++counters_.restarts;
 }
 
-core::Status ModelPlant::advance(double dt) {
+core::Status ModelPlant::advance(double dt, bool renormalize) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
@@ -132,6 +132,7 @@ core::Status ModelPlant::advance(double dt) {
     return r.status;
   }
   time_ += dt;
+  if (!renormalize) return r.status;
   for (int q : quaternions_) {
     const double n = x_.segment<4>(q).norm();
     if (std::abs(n - 1.0) > 1e-12) {

@@ -40,7 +40,9 @@ class ModelPlant final : public System {
              const ModelPlantOptions& options = {});
 
   [[nodiscard]] double time() const override { return time_; }
-  core::Status advance(double dt) override;
+  core::Status advance(double dt) override { return advance(dt, true); }
+  /// System::advance_to_output: no renormalization, so no restart at the output point.
+  core::Status advance_to_output(double dt) override { return advance(dt, false); }
   [[nodiscard]] std::vector<std::string> points() const override { return {kPoint}; }
   [[nodiscard]] Eigen::VectorXd measure(const std::string& point, bool whole) const override;
   [[nodiscard]] std::vector<std::string> actuators() const override { return {kPoint}; }
@@ -56,6 +58,8 @@ class ModelPlant final : public System {
   [[nodiscard]] const core::Model& model() const { return *model_; }
 
  private:
+  /// Integrates by dt; renormalize: the quaternions after it (then CVODE restarts).
+  core::Status advance(double dt, bool renormalize);
   void check_point(const std::string& name, const char* field) const;
   void refresh_input();
   void restart();

@@ -470,7 +470,7 @@ void Plant::restart(detail::Cluster& c, double t) {
   ++counters_.restarts;
 }
 
-core::Status Plant::advance(double dt) {
+core::Status Plant::advance(double dt, bool renormalize) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
@@ -526,7 +526,7 @@ core::Status Plant::advance(double dt) {
     }
   }
   for (const auto& c : clusters_) {
-    if (!options_.renormalize_quaternions) break;
+    if (!options_.renormalize_quaternions || !renormalize) break;
     Eigen::Map<Eigen::Vector4d> q(c->x.data() + 6);
     if (std::abs(q.norm() - 1.0) > 1e-12) {
       q.normalize();

@@ -102,7 +102,9 @@ class Plant final : public System {
   void set_disturbance(const std::string& body, const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
 
   /// Integrates every cluster by dt >= 0 [s].  On failure the state and time stay as before.
-  core::Status advance(double dt) override;
+  core::Status advance(double dt) override { return advance(dt, true); }
+  /// System::advance_to_output: no renormalization, so no restart at the output point.
+  core::Status advance_to_output(double dt) override { return advance(dt, false); }
   [[nodiscard]] double time() const override { return time_; }
   [[nodiscard]] PlantCounters counters() const override { return counters_; }
 
@@ -159,6 +161,8 @@ class Plant final : public System {
   [[nodiscard]] double shaft_power_W() const;
 
  private:
+  /// Integrates by dt; renormalize: the quaternions after it (then that cluster restarts).
+  core::Status advance(double dt, bool renormalize);
   struct BodyRecord;
   struct MemberMotion;
   Plant(const PlantOptions& options, int /*private tag*/);

@@ -53,6 +53,11 @@ class System {
   /// Integrates by dt >= 0 [s] with the commands held.  On failure the state and
   /// the time stay as before, and the status says why (never an exception).
   virtual core::Status advance(double dt) = 0;
+  /// advance(dt) to an output point inside a longer stretch of held commands (a sensor
+  /// sample, control/sensing.hpp): the integrator keeps its history -- no quaternion
+  /// renormalization, hence no CVODE restart -- and the next advance continues it.  A
+  /// state measured there may have quaternions off unit norm by the integration error.
+  virtual core::Status advance_to_output(double dt) { return advance(dt); }
 
   /// The points a controller can measure.
   [[nodiscard]] virtual std::vector<std::string> points() const = 0;
