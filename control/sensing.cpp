@@ -30,6 +30,16 @@ double by_label(const std::string& label, double p, double v, double theta, doub
   return 0.0;
 }
 
+/// The slot for a new last entry of a ring of `cap` slots (head: the oldest, count: in use);
+/// a full ring drops its oldest entry.
+int push_slot(int& head, int& count, int cap) {
+  if (count == cap) {
+    head = (head + 1) % cap;
+    --count;
+  }
+  return (head + count++) % cap;
+}
+
 }  // namespace
 
 Eigen::VectorXd per_tangent_direction(const core::Model& model,
@@ -207,16 +217,10 @@ void SensingChannel::observe(double t, const Eigen::Ref<const Eigen::VectorXd>& 
   sensor_.sample(t, x, sample_);
   if (corrupt) sample_[0] = kNaN;
   ++counters_.samples;
-  const int cap = static_cast<int>(pending_t_.size());
-  if (pending_count_ == cap) {
-    // Cannot happen with the sizes above (estimate() drains every tick); keep the newest.
-    pending_head_ = (pending_head_ + 1) % cap;
-    --pending_count_;
-  }
-  const int slot = (pending_head_ + pending_count_) % cap;
+  // (The ring never fills with the sizes of the constructor: estimate() drains it every tick.)
+  const int slot = push_slot(pending_head_, pending_count_, static_cast<int>(pending_t_.size()));
   pending_t_[static_cast<std::size_t>(slot)] = t;
   pending_.col(slot) = sample_;
-  ++pending_count_;
 }
 
 void SensingChannel::command(double t, const Eigen::Ref<const Eigen::VectorXd>& u) {
@@ -228,14 +232,9 @@ void SensingChannel::command(double t, const Eigen::Ref<const Eigen::VectorXd>& 
       return;
     }
   }
-  if (input_count_ == cap) {
-    input_head_ = (input_head_ + 1) % cap;
-    --input_count_;
-  }
-  const int slot = (input_head_ + input_count_) % cap;
+  const int slot = push_slot(input_head_, input_count_, cap);
   input_t_[static_cast<std::size_t>(slot)] = t;
   inputs_.col(slot) = u;
-  ++input_count_;
 }
 
 int SensingChannel::input_at(double t) const {

@@ -44,6 +44,8 @@ std::string generated() {
   section("`planner` (and `options`, the backend's options below; `soft`, as `controller.soft`)", problems::planner_table().markdown());
   section("`simulation` (and `waypoints`, `then`)", problems::simulation_table().markdown());
   section("`simulation.noise`", problems::noise_table().markdown());
+  section("`simulation.sensor` (defaults of `model: ideal`; `odometry` presets other values, docs/scenarios.md)",
+          problems::sensor_table().markdown());
   section("`simulation.plant`", problems::plant_table().markdown());
   section("`simulation.grasp`", problems::grasp_table().markdown());
   md += "## Backend options (`planner.options`, `--option`)\n\n";

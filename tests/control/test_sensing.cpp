@@ -278,9 +278,10 @@ TEST(Sensing, WithoutAnEstimatorTheControllerGetsTheNewestSample) {
 
 TEST(Sensing, IdealSamplesAtEveryTickAreTheExactState) {
   SensorSettings s;  // ideal, no estimator, 100 Hz, no delay
-  const ExperimentResult with = run_experiment(with_sensor(setpoint_run("step", 2.0), s), {});
-  ClosedLoopOptions o;
-  const ExperimentResult without = run_experiment(setpoint_run("step", 2.0), {});
+  Scenario plain = setpoint_run("step", 2.0);
+  plain.simulation.delay = problems::DelayMode::zero;  // no wall-clock delay in the comparison
+  const ExperimentResult with = run_experiment(with_sensor(plain, s), {});
+  const ExperimentResult without = run_experiment(plain, {});
   ASSERT_TRUE(with.status.ok());
   ASSERT_TRUE(without.status.ok());
   ASSERT_EQ(with.records.size(), without.records.size());
