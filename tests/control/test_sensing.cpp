@@ -276,6 +276,22 @@ TEST(Sensing, WithoutAnEstimatorTheControllerGetsTheNewestSample) {
   EXPECT_EQ(r.sensing.fused, r.sensing.samples - 13);
 }
 
+TEST(Sensing, ARateAndDelayUnrelatedToTheControlPeriodFly) {
+  // 33 Hz samples fall between ticks of 10 Hz; 45 ms of latency spans several of them.
+  SensorSettings s = problems::odometry_preset();
+  s.rate_hz = 33.0;
+  s.delay_s = 0.045;
+  const ExperimentResult r = run_experiment(with_sensor(setpoint_run("step", 5.0), s), {});
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  EXPECT_EQ(r.sensing.samples, 166);  // t = k / 33 for k = 0..165 (<= 5 s)
+  EXPECT_EQ(r.sensing.rejected, 0);
+  EXPECT_EQ(r.summary.nonfinite_estimates, 0);
+  const std::size_t p = 0;  // label p
+  ASSERT_EQ(r.summary.error_labels[p], "p");
+  EXPECT_LT(r.summary.estimate_errors[p].rms, r.summary.sample_errors[p].rms);
+  EXPECT_LT(r.records.back().e_p, 0.05);
+}
+
 TEST(Sensing, IdealSamplesAtEveryTickAreTheExactState) {
   SensorSettings s;  // ideal, no estimator, 100 Hz, no delay
   Scenario plain = setpoint_run("step", 2.0);
@@ -323,6 +339,18 @@ TEST(Sensing, IsDeterministicForAFixedSeed) {
   }
   EXPECT_EQ(same, 0.0);
   EXPECT_GT(different, 0.0);
+}
+
+TEST(Sensing, APerturbationsNoiseIsNotAddedToASensor) {
+  // A Monte Carlo run's measurement noise would conflict with the sensor: the sensor's own applies.
+  Scenario s = with_sensor(setpoint_run("step", 2.0), problems::odometry_preset());
+  s.simulation.delay = problems::DelayMode::zero;
+  ExperimentOptions noisy;
+  noisy.perturbation.noise = MeasurementNoise{1e-3, 1e-3, 1e-3, 1e-3};
+  const ExperimentResult a = run_experiment(s, {}, noisy), b = run_experiment(s, {});
+  ASSERT_TRUE(a.status.ok()) << a.status.message;
+  ASSERT_EQ(a.records.size(), b.records.size());
+  for (std::size_t k = 0; k < a.records.size(); ++k) EXPECT_EQ(a.records[k].u, b.records[k].u) << k;
 }
 
 TEST(Sensing, ShippedConfigurationsFlyWithTheOdometryPreset) {
