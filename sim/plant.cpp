@@ -471,7 +471,7 @@ void Plant::restart(detail::Cluster& c, double t) {
   ++counters_.restarts;
 }
 
-core::Status Plant::advance(double dt) {
+core::Status Plant::advance(double dt, bool renormalize) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
@@ -520,7 +520,7 @@ core::Status Plant::advance(double dt) {
   // its norm is off by kQuaternionDrift; a cluster restarting anyway (its commands changed)
   // is renormalized at that restart, off by less.
   for (const auto& c : clusters_) {
-    if (!options_.renormalize_quaternions) break;
+    if (!options_.renormalize_quaternions || !renormalize) break;
     if (std::abs(Eigen::Map<Eigen::Vector4d>(c->x.data() + 6).norm() - 1.0) > kQuaternionDrift) c->needs_reset = true;
   }
   time_ = t_out;

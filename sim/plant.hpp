@@ -104,7 +104,9 @@ class Plant final : public System {
   void set_disturbance(const std::string& body, const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
 
   /// Integrates every cluster by dt >= 0 [s].  On failure the state and time stay as before.
-  core::Status advance(double dt) override;
+  core::Status advance(double dt) override { return advance(dt, true); }
+  /// System::advance_to_output: no renormalization, so no restart at the output point.
+  core::Status advance_to_output(double dt) override { return advance(dt, false); }
   [[nodiscard]] double time() const override { return time_; }
   [[nodiscard]] PlantCounters counters() const override { return counters_; }
 
@@ -161,6 +163,8 @@ class Plant final : public System {
   [[nodiscard]] double shaft_power_W() const;
 
  private:
+  /// Integrates by dt; renormalize: check the quaternions' drift after it (PlantOptions).
+  core::Status advance(double dt, bool renormalize);
   struct BodyRecord;
   struct MemberMotion;
   Plant(const PlantOptions& options, int /*private tag*/);
