@@ -52,6 +52,7 @@ struct PlanArgs {
   std::string backend;        // "": the scenario's planner.backend
   std::string transcription;  // "": the scenario's (or the other backend's default)
   std::string guess;          // "": the scenario's initial guess
+  std::string warm_start;     // "": none; else a plan directory of the same problem and backend
   std::string out;            // "": results/plan_<scenario>
 };
 int run_plan(const PlanArgs& args);

@@ -3,8 +3,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
+#include "control/compare.hpp"
 #include "control/run_files.hpp"
+#include "core/validation.hpp"
 
 namespace ocplab::control {
 namespace {
@@ -93,15 +96,85 @@ backends::SolverConfig planner_config(const problems::Scenario& scenario, const 
   return config;
 }
 
+nlohmann::json warm_start_json(const core::Ocp& ocp, const backends::OcpResult& result) {
+  const backends::NlpSolution& n = result.nlp;
+  return {{"backend", result.summary.backend},
+          {"transcription", result.transcription},
+          {"knots", ocp.horizon() + 1},
+          {"nx", ocp.nx()},
+          {"nu", ocp.nu()},
+          {"z", n.z},
+          {"lambda", n.lambda},
+          {"z_lower_multipliers", n.z_lower_multipliers},
+          {"z_upper_multipliers", n.z_upper_multipliers}};
+}
+
+backends::OcpResult read_warm_start(const std::string& dir, const core::Ocp& ocp, const core::Trajectory& grid,
+                                    const std::string& backend) {
+  const std::string field = "--warm-start";
+  const std::string csv = dir + "/plan.csv", json = dir + "/warm_start.json";
+  for (const std::string& f : {csv, json}) {
+    if (!std::filesystem::is_regular_file(f)) {
+      throw core::ValidationError(field, f + " does not exist (a directory written by a successful `ocplab plan`)");
+    }
+  }
+  nlohmann::json doc;
+  try {
+    std::ifstream in(json);
+    doc = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw core::ValidationError(field, json + ": not JSON: " + e.what());
+  }
+  const auto need = [&](const char* key) -> const nlohmann::json& {
+    if (!doc.is_object() || !doc.contains(key)) throw core::ValidationError(field, json + ": no \"" + std::string(key) + "\"");
+    return doc.at(key);
+  };
+  backends::OcpResult warm;
+  try {
+    warm.summary.backend = need("backend").get<std::string>();
+    warm.transcription = need("transcription").get<std::string>();
+    const int knots = need("knots").get<int>(), nx = need("nx").get<int>(), nu = need("nu").get<int>();
+    const auto fits = [&](const char* what, int got, int want) {
+      if (got != want) {
+        throw core::ValidationError(field, json + ": " + what + " " + std::to_string(got) + ", the problem has " +
+                                               std::to_string(want));
+      }
+    };
+    fits("knots", knots, ocp.horizon() + 1);
+    fits("nx", nx, ocp.nx());
+    fits("nu", nu, ocp.nu());
+    if (warm.summary.backend != backend) {
+      throw core::ValidationError(field, json + ": written by backend " + warm.summary.backend +
+                                             ", this solve uses " + backend + " (use --guess " + csv + ")");
+    }
+    warm.nlp.z = need("z").get<std::vector<double>>();
+    warm.nlp.lambda = need("lambda").get<std::vector<double>>();
+    warm.nlp.z_lower_multipliers = need("z_lower_multipliers").get<std::vector<double>>();
+    warm.nlp.z_upper_multipliers = need("z_upper_multipliers").get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw core::ValidationError(field, json + ": " + e.what());
+  }
+  for (const auto* v : {&warm.nlp.z, &warm.nlp.lambda, &warm.nlp.z_lower_multipliers, &warm.nlp.z_upper_multipliers}) {
+    for (const double x : *v) {
+      if (!std::isfinite(x)) throw core::ValidationError(field, json + ": a vector holds a non-finite value");
+    }
+  }
+  warm.trajectory = read_guess_csv(csv, ocp, grid);
+  warm.summary.status = core::Status::Success();
+  return warm;
+}
+
 bool write_plan_directory(const std::string& dir, const problems::Scenario& scenario, const core::Ocp& ocp,
                           const backends::OcpResult& result) {
   make_directory(dir);
-  const std::string csv_path = dir + "/plan.csv";
+  const std::string csv_path = dir + "/plan.csv", warm_path = dir + "/warm_start.json";
   const bool usable = result.summary.status.ok() && result.trajectory.x.cols() == ocp.horizon() + 1;
   if (usable) {
     write_file_atomically(csv_path, plan_csv(ocp.model(), result.trajectory));
+    write_file_atomically(warm_path, warm_start_json(ocp, result).dump() + "\n");
   } else {
     std::filesystem::remove(csv_path);
+    std::filesystem::remove(warm_path);
   }
   write_file_atomically(dir + "/plan.json", plan_json(scenario, ocp, result).dump(2) + "\n");
   return usable;

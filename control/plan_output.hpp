@@ -28,9 +28,23 @@ nlohmann::json plan_json(const problems::Scenario& scenario, const core::Ocp& oc
 backends::SolverConfig planner_config(const problems::Scenario& scenario, const std::string& backend,
                                       const std::string& transcription);
 
-/// The directory of `ocplab plan`: plan.json always (it carries the status), plan.csv only
-/// for a usable plan (success and every knot; a stale one is removed, so no trajectory
-/// file outlives a failed solve).  Returns whether plan.csv was written.
+/// warm_start.json: what a later solve of the same problem by the same backend starts from
+/// (`ocplab plan --warm-start DIR`): "backend", "transcription", "knots", "nx", "nu" and the
+/// result's NLP vectors in the backend's own layout, "z", "lambda", "z_lower_multipliers",
+/// "z_upper_multipliers" (ALTRO: its multipliers, then its final penalty, in "lambda").
+nlohmann::json warm_start_json(const core::Ocp& ocp, const backends::OcpResult& result);
+
+/// A previous plan directory as a warm start of `ocp`: DIR/plan.csv (read_guess_csv against
+/// `grid`) as the trajectory, DIR/warm_start.json's vectors as its NLP solution.  Throws
+/// ValidationError("--warm-start", ...) naming the file and what does not fit (missing file,
+/// knots, nx, nu, another backend than `backend`).  The backend itself checks the vectors'
+/// sizes and falls back to the trajectory alone when they do not fit.
+backends::OcpResult read_warm_start(const std::string& dir, const core::Ocp& ocp, const core::Trajectory& grid,
+                                    const std::string& backend);
+
+/// The directory of `ocplab plan`: plan.json always (it carries the status), plan.csv and
+/// warm_start.json only for a usable plan (success and every knot; stale ones are removed,
+/// so no trajectory file outlives a failed solve).  Returns whether plan.csv was written.
 bool write_plan_directory(const std::string& dir, const problems::Scenario& scenario, const core::Ocp& ocp,
                           const backends::OcpResult& result);
 

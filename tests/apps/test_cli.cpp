@@ -274,6 +274,77 @@ TEST(Cli, FailedPlanWritesItsStatusAndNoTrajectoryFile) {
   EXPECT_FALSE(exists(out + "/plan.csv"));
 }
 
+CommandCall plan_warm(const std::string& scenario, const std::string& out, const std::string& backend,
+                      const std::string& warm, const std::string& guess = "") {
+  PlanArgs a;
+  a.scenario = scenario;
+  a.out = out;
+  a.backend = backend;
+  a.warm_start = warm;
+  a.guess = guess;
+  return call(ocplab::apps::run_plan, a);
+}
+
+TEST(Cli, AWarmStartFromTheSameProblemsPlanConvergesAtOnceWithItsCost) {
+  // The bounded inputs are active, so a cold AL start needs several multiplier updates; the
+  // plan's own multipliers and penalty (warm_start.json) need none.  Ipopt: its primal-dual point.
+  const std::string path = write_planar_scenario("tiny_warm", "");
+  for (const std::string backend : {"altro", "ipopt"}) {
+    const std::string cold = ::testing::TempDir() + "/warm_cold_" + backend, warm = ::testing::TempDir() + "/warm_" + backend;
+    ASSERT_EQ(plan_warm(path, cold, backend, "").exit_code, 0);
+    ASSERT_TRUE(exists(cold + "/warm_start.json")) << backend;
+    const CommandCall r = plan_warm(path, warm, backend, cold);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const auto jc = plan_json(cold), jw = plan_json(warm);
+    EXPECT_EQ(jw["status"], "success") << backend;
+    EXPECT_GT(jc["iterations"].get<int>(), 3) << backend;  // the cold start is not already one step
+    EXPECT_LE(jw["iterations"].get<int>(), 3) << backend << ": cold " << jc["iterations"];
+    EXPECT_NEAR(jw["cost"].get<double>(), jc["cost"].get<double>(), 1e-6 * jc["cost"].get<double>()) << backend;
+    EXPECT_LE(jw["c_max"].get<double>(), 1e-5) << backend;
+  }
+  // --guess with the same plan.csv alone starts ALTRO's AL from zero multipliers: no faster than cold.
+  const std::string guessed = ::testing::TempDir() + "/warm_guess";
+  ASSERT_EQ(plan_warm(path, guessed, "altro", "", ::testing::TempDir() + "/warm_cold_altro/plan.csv").exit_code, 0);
+  EXPECT_GT(plan_json(guessed)["iterations"].get<int>(), 3);
+}
+
+TEST(Cli, AWarmStartThatDoesNotFitIsRejectedWithTheFieldNamed) {
+  const std::string path = write_planar_scenario("tiny_warm_bad", "");
+  const std::string dir = ::testing::TempDir() + "/warm_bad_src", out = ::testing::TempDir() + "/warm_bad_out";
+  ASSERT_EQ(plan_warm(path, dir, "altro", "").exit_code, 0);
+  std::filesystem::remove_all(out);
+  // Another backend, another grid, no such directory, --guess beside it, a damaged file.
+  EXPECT_TRUE(IsBadInput(plan_warm(path, out, "ipopt", dir), "--warm-start"));
+  const std::string longer = ::testing::TempDir() + "/tiny_warm_long.yaml";
+  {
+    std::string text;
+    FILE* f = std::fopen(path.c_str(), "r");
+    for (int ch = std::fgetc(f); ch != EOF; ch = std::fgetc(f)) text += static_cast<char>(ch);
+    std::fclose(f);
+    text.replace(text.find("knots: 41"), 9, "knots: 51");
+    f = std::fopen(longer.c_str(), "w");
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  }
+  const CommandCall knots = plan_warm(longer, out, "altro", dir);
+  EXPECT_TRUE(IsBadInput(knots, "--warm-start"));
+  EXPECT_NE(knots.err.find("knots 41, the problem has 51"), std::string::npos) << knots.err;
+  EXPECT_TRUE(IsBadInput(plan_warm(path, out, "altro", dir + "_none"), "--warm-start"));
+  EXPECT_TRUE(IsBadInput(plan_warm(path, out, "altro", dir, dir + "/plan.csv"), "--warm-start"));
+  {
+    FILE* f = std::fopen((dir + "/warm_start.json").c_str(), "w");
+    std::fputs("{\"backend\": \"altro\", \"knots\": 41", f);
+    std::fclose(f);
+  }
+  EXPECT_TRUE(IsBadInput(plan_warm(path, out, "altro", dir), "--warm-start"));
+  EXPECT_FALSE(exists(out));  // nothing written
+  // A failed solve leaves no warm start behind, as no plan.csv.
+  ASSERT_EQ(plan_warm(path, dir, "ipopt", "").exit_code, 0);
+  ASSERT_TRUE(exists(dir + "/warm_start.json"));
+  ASSERT_EQ(plan(write_planar_scenario("tiny_warm_fail", "max_iter: 2, hessian_approximation: exact"), dir).exit_code, 1);
+  EXPECT_FALSE(exists(dir + "/warm_start.json"));
+}
+
 TEST(Cli, PlanRejectsABadScenarioWithTheFieldNamed) {
   const std::string out = ::testing::TempDir() + "/plan_bad";
   std::filesystem::remove_all(out);
