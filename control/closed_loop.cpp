@@ -208,10 +208,10 @@ void ClosedLoop::apply(std::size_t c, double t) {
   }
 }
 
-core::Status ClosedLoop::advance(double dt, bool fail_first, int& retries, bool output) {
+core::Status ClosedLoop::advance(double dt, bool fail_first, int& retries, double hold) {
   core::Status s = fail_first ? core::Status{core::StatusCode::integrator_failure, core::NanOrigin::none, 0,
                                              "injected integrator failure"}
-                              : (output ? plant_.advance_to_output(dt) : plant_.advance(dt));
+                              : (hold > dt ? plant_.advance_to_output(dt, hold) : plant_.advance(dt));
   if (s.ok()) return s;
   // The plant is back where it was: integrate the interval again in four restarted
   // sub-steps (a step-size or Newton failure rarely survives the restarts).
@@ -314,7 +314,7 @@ core::Status ClosedLoop::step() {
     core::Status s;
     while (options_.sensor && s.ok() && sample_time(next_sample_) - t < until - kSampleTolerance) {
       const double at = sample_time(next_sample_) - t;
-      s = advance(at - now, fail_first, retries, true);
+      s = advance(at - now, fail_first, retries, until - now);  // the commands hold until `until`
       fail_first = false;
       now = at;
       if (s.ok()) sample_all();

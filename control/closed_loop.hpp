@@ -187,8 +187,9 @@ class ClosedLoop {
   };
   void apply(std::size_t c, double t);
   void add_noise(std::size_t c, Eigen::VectorXd& x);
-  /// output: the end is a sensor sample inside the period (System::advance_to_output).
-  core::Status advance(double dt, bool fail_first, int& retries, bool output = false);
+  /// hold > dt: the end is a sensor sample inside a stretch whose commands hold for `hold`
+  /// (System::advance_to_output).
+  core::Status advance(double dt, bool fail_first, int& retries, double hold = 0.0);
   /// The time of sensor sample k of the loop.
   [[nodiscard]] double sample_time(long k) const { return sample_t0_ + static_cast<double>(k) / options_.sensor->rate_hz; }
   /// Every controller's channel samples the plant now (the sample's time).

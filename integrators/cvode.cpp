@@ -588,7 +588,7 @@ void Cvode::reset(double t0, std::span<const double> x0) {
   s.ready = true;
 }
 
-CvodeResult Cvode::advance(double t_out, std::span<double> x_out) {
+CvodeResult Cvode::advance(double t_out, std::span<double> x_out, double t_stop) {
   Impl& s = *impl_;
   CvodeResult result;
   result.t = s.t;
@@ -633,7 +633,8 @@ CvodeResult Cvode::advance(double t_out, std::span<double> x_out) {
   double t_internal = s.t;
   CVodeGetCurrentTime(s.mem, &t_internal);
   int flag = CV_SUCCESS;
-  if (t_out > t_internal) flag = CVodeSetStopTime(s.mem, t_out);
+  const double stop = std::isfinite(t_stop) ? std::max(t_out, t_stop) : t_out;
+  if (stop > t_internal) flag = CVodeSetStopTime(s.mem, stop);
   double t_reached = s.t;
   if (flag == CV_SUCCESS) flag = CVode(s.mem, t_out, s.y, &t_reached, CV_NORMAL);
 

@@ -144,7 +144,10 @@ class Cvode {
   // without touching CVODE or x_out.  After a failure, reset() before continuing (continuing
   // after CV_TOO_MUCH_WORK is allowed and spends another max_steps).  Allocates only for a
   // failure message and when a root is found (the result vectors).
-  CvodeResult advance(double t_out, std::span<double> x_out);
+  // t_stop > t_out: the right-hand side stays as it is until t_stop, so CVODE may step past
+  // t_out (up to t_stop) and interpolate x_out there, keeping its step size (an output point:
+  // the next advance continues from CVODE's internal time).
+  CvodeResult advance(double t_out, std::span<double> x_out, double t_stop = 0.0);
 
   // Rebuilds all CVODE memory for a system of a different size (or a different object).  Options
   // are kept; reset() must be called before the next advance().  Same exceptions as the

@@ -110,7 +110,7 @@ void ModelPlant::restart() {
   ++counters_.restarts;
 }
 
-core::Status ModelPlant::advance(double dt, bool renormalize) {
+core::Status ModelPlant::advance(double dt, bool renormalize, double hold) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
@@ -119,7 +119,7 @@ core::Status ModelPlant::advance(double dt, bool renormalize) {
   saved_ = x_;
   if (needs_reset_) restart();
   integrators::CvodeResult r =
-      cvode_.advance(time_ + dt, std::span<double>(x_.data(), static_cast<std::size_t>(x_.size())));
+      cvode_.advance(time_ + dt, std::span<double>(x_.data(), static_cast<std::size_t>(x_.size())), time_ + hold);
   counters_.add(cvode_.stats(), counted_);
   if (r.status.ok() && !x_.allFinite()) {
     r.status = {core::StatusCode::nan_detected, core::NanOrigin::model, 0, "the plant state became non-finite"};

@@ -42,7 +42,7 @@ class ModelPlant final : public System {
   [[nodiscard]] double time() const override { return time_; }
   core::Status advance(double dt) override { return advance(dt, true); }
   /// System::advance_to_output: no renormalization, so no restart at the output point.
-  core::Status advance_to_output(double dt) override { return advance(dt, false); }
+  core::Status advance_to_output(double dt, double hold) override { return advance(dt, false, hold); }
   [[nodiscard]] std::vector<std::string> points() const override { return {kPoint}; }
   [[nodiscard]] Eigen::VectorXd measure(const std::string& point, bool whole) const override;
   [[nodiscard]] std::vector<std::string> actuators() const override { return {kPoint}; }
@@ -59,7 +59,8 @@ class ModelPlant final : public System {
 
  private:
   /// Integrates by dt; renormalize: the quaternions after it (then CVODE restarts).
-  core::Status advance(double dt, bool renormalize);
+  /// hold > dt: CVODE may step up to hold past now (the input is held; an output point).
+  core::Status advance(double dt, bool renormalize, double hold = 0.0);
   void check_point(const std::string& name, const char* field) const;
   void refresh_input();
   void restart();

@@ -471,7 +471,7 @@ void Plant::restart(detail::Cluster& c, double t) {
   ++counters_.restarts;
 }
 
-core::Status Plant::advance(double dt, bool renormalize) {
+core::Status Plant::advance(double dt, bool renormalize, double hold) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw core::ValidationError("dt", "must be finite and non-negative (got " + core::format_number(dt) + ")");
   }
@@ -487,7 +487,7 @@ core::Status Plant::advance(double dt, bool renormalize) {
       if (options_.renormalize_quaternions) Eigen::Map<Eigen::Vector4d>(c.x.data() + 6).normalize();
       restart(c, time_);
     }
-    integrators::CvodeResult result = c.cvode->advance(t_out, c.rigid_state());
+    integrators::CvodeResult result = c.cvode->advance(t_out, c.rigid_state(), time_ + hold);
     count(c);
     if (result.status.ok()) {
       // The rotor speeds at t_out, exactly (reversing rotors that passed zero counted).

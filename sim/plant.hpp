@@ -106,7 +106,7 @@ class Plant final : public System {
   /// Integrates every cluster by dt >= 0 [s].  On failure the state and time stay as before.
   core::Status advance(double dt) override { return advance(dt, true); }
   /// System::advance_to_output: no renormalization, so no restart at the output point.
-  core::Status advance_to_output(double dt) override { return advance(dt, false); }
+  core::Status advance_to_output(double dt, double hold) override { return advance(dt, false, hold); }
   [[nodiscard]] double time() const override { return time_; }
   [[nodiscard]] PlantCounters counters() const override { return counters_; }
 
@@ -164,7 +164,8 @@ class Plant final : public System {
 
  private:
   /// Integrates by dt; renormalize: check the quaternions' drift after it (PlantOptions).
-  core::Status advance(double dt, bool renormalize);
+  /// hold > dt: CVODE may step up to hold past now (the commands are held; an output point).
+  core::Status advance(double dt, bool renormalize, double hold = 0.0);
   struct BodyRecord;
   struct MemberMotion;
   Plant(const PlantOptions& options, int /*private tag*/);

@@ -57,7 +57,9 @@ class System {
   /// sample, control/sensing.hpp): the integrator keeps its history -- no quaternion
   /// renormalization, hence no CVODE restart -- and the next advance continues it.  A
   /// state measured there may have quaternions off unit norm by the integration error.
-  virtual core::Status advance_to_output(double dt) { return advance(dt); }
+  /// hold >= dt: the inputs stay as they are for hold from now, so the integrator may step
+  /// past the output point and interpolate there (default: an ordinary advance).
+  virtual core::Status advance_to_output(double dt, double /*hold*/) { return advance(dt); }
 
   /// The points a controller can measure.
   [[nodiscard]] virtual std::vector<std::string> points() const = 0;

@@ -378,10 +378,22 @@ TEST(Sensing, SamplingStopsThePlantWithoutRestartingIt) {
   sim::Plant sampled = sim::Plant::from_assembly(fr::configuration_by_name("single"), sim::State13(s.initial_state));
   for (sim::Plant* p : {&once, &sampled}) p->set_commands("cobot1", rpm);
   ASSERT_TRUE(once.advance(0.1).ok());
-  for (int k = 0; k < 9; ++k) ASSERT_TRUE(sampled.advance_to_output(0.01).ok());
+  // Held to the period's end, CVODE steps past the outputs and interpolates there: hardly
+  // more steps than one advance.  Held only to each output: it stops there.
+  sim::Plant stopped = sim::Plant::from_assembly(fr::configuration_by_name("single"), sim::State13(s.initial_state));
+  stopped.set_commands("cobot1", rpm);
+  for (int k = 0; k < 9; ++k) {
+    ASSERT_TRUE(sampled.advance_to_output(0.01, 0.1 - 0.01 * k).ok());
+    ASSERT_TRUE(stopped.advance_to_output(0.01, 0.01).ok());
+  }
   ASSERT_TRUE(sampled.advance(0.01).ok());
-  EXPECT_EQ(sampled.counters().restarts, once.counters().restarts);
-  EXPECT_LT((sampled.measure("cobot1", true) - once.measure("cobot1", true)).norm(), 1e-8);
+  ASSERT_TRUE(stopped.advance(0.01).ok());
+  for (const sim::Plant* p : {&sampled, &stopped}) {
+    EXPECT_EQ(p->counters().restarts, once.counters().restarts);
+    EXPECT_LT((p->measure("cobot1", true) - once.measure("cobot1", true)).norm(), 1e-8);
+  }
+  EXPECT_LE(sampled.counters().steps, once.counters().steps + 2);
+  EXPECT_GT(stopped.counters().steps, sampled.counters().steps);
 }
 
 TEST(Sensing, OutputsOnlyWithASensor) {
