@@ -491,7 +491,8 @@ core::Status Plant::advance(double dt, bool renormalize, double hold) {
     count(c);
     if (result.status.ok()) {
       // The rotor speeds at t_out, exactly (reversing rotors that passed zero counted).
-      counters_.lag_switches += c.lagged_speeds(t_out, std::span<double>(c.x).subspan(13));
+      c.lagged_speeds(t_out, std::span<double>(c.x).subspan(13));
+      counters_.lag_switches += c.zero_crossings(t_out);
     }
     if (!result.status.ok()) {
       ++counters_.failures;

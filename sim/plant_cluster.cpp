@@ -39,15 +39,24 @@ void Cluster::begin_segment(double t) {
   std::copy(x.begin() + 13, x.end(), segment_speed.begin());
 }
 
-int Cluster::lagged_speeds(double t, std::span<double> out) const {
+void Cluster::lagged_speeds(double t, std::span<double> out) const {
   const double dt = t - segment_t0;
-  int crossed = 0;
   for (const ClusterVehicle& veh : vehicles) {
     if (veh.speed_offset < 0) continue;
     for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
       const std::size_t i = static_cast<std::size_t>(veh.speed_offset - 13) + k;
       out[i] = problems::freeflyer::motor_lag_speed(veh.aero, veh.command[k], segment_speed[i], dt);
-      if (problems::freeflyer::motor_lag_zero_time(veh.aero, veh.command[k], segment_speed[i]) < dt) ++crossed;
+    }
+  }
+}
+
+int Cluster::zero_crossings(double t) const {
+  int crossed = 0;
+  for (const ClusterVehicle& veh : vehicles) {
+    if (veh.speed_offset < 0) continue;
+    for (std::size_t k = 0; k < veh.rotors.size(); ++k) {
+      const std::size_t i = static_cast<std::size_t>(veh.speed_offset - 13) + k;
+      if (problems::freeflyer::motor_lag_zero_time(veh.aero, veh.command[k], segment_speed[i]) < t - segment_t0) ++crossed;
     }
   }
   return crossed;

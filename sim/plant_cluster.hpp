@@ -66,9 +66,10 @@ struct Cluster final : integrators::OdeSystem {
   [[nodiscard]] std::span<double> rigid_state() { return std::span<double>(x).first(13); }
   /// An advance starts at t from x: the rotor speeds' closed form starts from x's.
   void begin_segment(double t);
-  /// x's rotor speeds at t (>= segment_t0) into out (size x.size() - 13); returns the
-  /// number of reversing rotors that passed zero by then.
-  int lagged_speeds(double t, std::span<double> out) const;
+  /// x's rotor speeds at t (>= segment_t0) into out (size x.size() - 13).
+  void lagged_speeds(double t, std::span<double> out) const;
+  /// The reversing rotors of the segment that have passed zero by t.
+  [[nodiscard]] int zero_crossings(double t) const;
   bool rhs(double t, std::span<const double> xs, std::span<double> xdot) const override;
   /// f at the current state x (the rotor speeds' rates included, size x.size()): what an observer sees.
   void derivative(std::span<double> xdot) const;

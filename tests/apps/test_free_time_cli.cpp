@@ -16,49 +16,68 @@ namespace {
 
 using testing::call;
 
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+/// `ocplab plan` of a shipped scenario into dir/plan, then (when it succeeded) `ocplab run
+/// --plan` of that plan.csv into dir/run; the callers assert both exit codes.
+struct PlannedAndFlown {
+  testing::CommandCall plan, run;
+  nlohmann::json plan_json, summary;
+};
+PlannedAndFlown plan_and_fly(const std::string& scenario, const std::string& backend, const std::string& dir) {
+  PlannedAndFlown out;
+  PlanArgs plan;
+  plan.scenario = scenario;
+  plan.backend = backend;
+  plan.out = dir + "/plan";
+  out.plan = call(run_plan, plan);
+  if (out.plan.exit_code != 0) return out;
+  out.plan_json = read_json(plan.out + "/plan.json");
+  RunArgs run;
+  run.scenario = scenario;
+  run.plan = plan.out + "/plan.csv";
+  run.out = dir + "/run";
+  out.run = call(run_run, run);
+  if (out.run.exit_code == 0) out.summary = read_json(run.out + "/summary.json");
+  return out;
+}
+
 TEST(FreeTimeCli, PlanReportsItsFinalTimeAndRunAndGuessTakeThePlan) {
 #ifndef NDEBUG
   GTEST_SKIP() << "slow without optimization (run it in Release)";
 #endif
   const std::string dir = (std::filesystem::path(::testing::TempDir()) / "free_time_cli").string();
-  PlanArgs plan;
-  plan.scenario = "step_min_time";
-  plan.out = dir + "/plan";
-  const testing::CommandCall p = call(run_plan, plan);
-  ASSERT_EQ(p.exit_code, 0) << p.out << p.err;
-  std::ifstream in(plan.out + "/plan.json");
-  const nlohmann::json j = nlohmann::json::parse(in);
+  const PlannedAndFlown f = plan_and_fly("step_min_time", "", dir);
+  ASSERT_EQ(f.plan.exit_code, 0) << f.plan.out << f.plan.err;
+  const nlohmann::json& j = f.plan_json;
   const double final_time = j.at("final_time_s").get<double>();
   EXPECT_TRUE(j.at("free_time").get<bool>());
   EXPECT_GT(final_time, 12.5);   // 5 m at the speed bound 0.4 m/s
   EXPECT_LT(final_time, 100.0);  // the thesis's fixed duration
   EXPECT_NEAR(j.at("dt").get<double>(), final_time / 100.0, 1e-12);
   // plan.csv's last row is at the final time (6 decimals).
-  std::ifstream csv(plan.out + "/plan.csv");
+  std::ifstream csv(dir + "/plan/plan.csv");
   std::string line, last;
   while (std::getline(csv, line))
     if (!line.empty()) last = line;
   EXPECT_NEAR(std::stod(last.substr(0, last.find(','))), final_time, 1e-6);
 
-  RunArgs run;
-  run.scenario = "step_min_time";
-  run.plan = plan.out + "/plan.csv";
-  run.out = dir + "/run";
-  const testing::CommandCall r = call(run_run, run);
-  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  std::ifstream s(run.out + "/summary.json");
-  const nlohmann::json summary = nlohmann::json::parse(s);
+  ASSERT_EQ(f.run.exit_code, 0) << f.run.out << f.run.err;
+  const nlohmann::json& summary = f.summary;
   EXPECT_EQ(summary.at("status").get<std::string>(), "success");
   EXPECT_NEAR(summary.at("simulated_s").get<double>(), final_time, 0.1);  // the plan's duration, on ts = 0.1 s
   EXPECT_LT(summary.at("tracking").at("p_max").get<double>(), 0.02);
 
-  PlanArgs again = plan;
-  again.guess = plan.out + "/plan.csv";
+  PlanArgs again;
+  again.scenario = "step_min_time";
+  again.guess = dir + "/plan/plan.csv";
   again.out = dir + "/again";
   const testing::CommandCall g = call(run_plan, again);
   ASSERT_EQ(g.exit_code, 0) << g.out << g.err;
-  std::ifstream in2(again.out + "/plan.json");
-  EXPECT_NEAR(nlohmann::json::parse(in2).at("final_time_s").get<double>(), final_time, 1e-4 * final_time);
+  EXPECT_NEAR(read_json(again.out + "/plan.json").at("final_time_s").get<double>(), final_time, 1e-4 * final_time);
 }
 
 /// ALTRO's minimum-time plan of obstacle_min_time through the CLI (`ocplab plan --backend
@@ -69,14 +88,9 @@ TEST(FreeTimeCli, AltroPlansObstacleMinTimeAndTheClosedLoopFliesIt) {
   GTEST_SKIP() << "slow without optimization (run it in Release)";
 #endif
   const std::string dir = (std::filesystem::path(::testing::TempDir()) / "free_time_cli_altro").string();
-  PlanArgs plan;
-  plan.scenario = "obstacle_min_time";
-  plan.backend = "altro";
-  plan.out = dir + "/plan";
-  const testing::CommandCall p = call(run_plan, plan);
-  ASSERT_EQ(p.exit_code, 0) << p.out << p.err;
-  std::ifstream in(plan.out + "/plan.json");
-  const nlohmann::json j = nlohmann::json::parse(in);
+  const PlannedAndFlown f = plan_and_fly("obstacle_min_time", "altro", dir);
+  ASSERT_EQ(f.plan.exit_code, 0) << f.plan.out << f.plan.err;
+  const nlohmann::json& j = f.plan_json;
   EXPECT_EQ(j.at("backend").get<std::string>(), "altro");
   EXPECT_EQ(j.at("status").get<std::string>(), "success");
   const double final_time = j.at("final_time_s").get<double>();
@@ -86,14 +100,8 @@ TEST(FreeTimeCli, AltroPlansObstacleMinTimeAndTheClosedLoopFliesIt) {
   EXPECT_LE(j.at("c_max").get<double>(), 1e-5);
   EXPECT_GE(j.at("min_obstacle_clearance_m").get<double>(), -1e-5);
 
-  RunArgs run;
-  run.scenario = "obstacle_min_time";
-  run.plan = plan.out + "/plan.csv";
-  run.out = dir + "/run";
-  const testing::CommandCall r = call(run_run, run);
-  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  std::ifstream s(run.out + "/summary.json");
-  const nlohmann::json summary = nlohmann::json::parse(s);
+  ASSERT_EQ(f.run.exit_code, 0) << f.run.out << f.run.err;
+  const nlohmann::json& summary = f.summary;
   EXPECT_EQ(summary.at("status").get<std::string>(), "success");
   EXPECT_NEAR(summary.at("simulated_s").get<double>(), final_time, 0.1);
   EXPECT_LT(summary.at("tracking").at("p_max").get<double>(), 0.02);
