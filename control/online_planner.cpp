@@ -178,6 +178,7 @@ void OnlinePlanner::start(double t, const Eigen::VectorXd& x, const std::string&
   pending_snapshot_ = req.obstacles;
   in_flight_ = true;
   wall_start_ = Clock::now();
+  missed_s_ = 0.0;
   if (scenario_.simulation.online.synchronous) {
     finished_ = solve(req, current_, t);
     return;
@@ -208,8 +209,14 @@ std::optional<OnlinePlanner::Solved> OnlinePlanner::collect(double t) {
   // Ready by t if it took no more than (t - t_start) of wall time: wait at most that long.
   const double budget = (t - rec.t_start) - seconds(Clock::now() - wall_start_);
   const auto wait = std::chrono::duration<double>(std::max(0.0, budget));
-  if (future_.wait_for(wait) != std::future_status::ready) return std::nullopt;
+  if (future_.wait_for(wait) != std::future_status::ready) {
+    missed_s_ = seconds(Clock::now() - wall_start_);
+    return std::nullopt;
+  }
   Solved s = future_.get();
+  // Its latency is when the loop could have it: at least as late as a wait that found it
+  // not ready (the solve's own clock misses the thread's start and the hand-over).
+  s.wall_s = std::max(s.wall_s, missed_s_);
   if (s.wall_s > t - rec.t_start + 1e-9) {
     // Finished during the wait but later than this tick: it is used from the next one.
     finished_ = std::move(s);

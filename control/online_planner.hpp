@@ -113,6 +113,7 @@ class OnlinePlanner {
   bool in_flight_ = false;
   std::vector<core::SphereObstacle> pending_snapshot_;
   std::chrono::steady_clock::time_point wall_start_{};
+  double missed_s_ = 0.0;  // the wall time since wall_start_ at which collect() last found it not ready
   std::future<Solved> future_;
   std::optional<Solved> finished_;
   std::atomic<bool> stop_{false};
